@@ -1,0 +1,336 @@
+"""Every interface of beliefplan, in one short module.
+
+Miura & Shirai (1992) plan vision and motion by the recurrence of their eq. 3:
+the optimal cost at pose :math:`x_i` with distribution information (belief)
+:math:`D_i` is
+
+.. math::
+
+    C_o(x_i, D_i) = \\min_{x_{i+1}, o_{i+1}} \\Big[ C_m(x_i, x_{i+1}) + C_v(o_{i+1})
+        + \\gamma \\sum_s P_{obsd}(s; D_i, x_{i+1}, o_{i+1})
+          \\, C_o(x_{i+1}, \\mathrm{fuse}(D_i, s, x_{i+1}, o_{i+1})) \\Big]
+
+and a branch ends when a final decision can be made (their Fig. 2 a and c).
+The pieces of that formula are the interfaces below:
+
+* :class:`Belief` -- the distribution information :math:`D` (immutable, hashable);
+* :class:`Action` -- a non-terminal step ("move to viewpoint 3 and look"), and
+  :class:`Decision` -- a final motion ("take the pass") that ends a branch;
+* :class:`SensorModel` -- enumerates the predicted outcomes of an action, each
+  with its probability :math:`P_{obsd}` and fused posterior (eq. 1-2);
+* :class:`CostModel` -- :math:`C_m + C_v` of an action and the expected cost of a
+  decision, both as functions of the belief;
+* :class:`Problem` -- ties them to a pose, the candidate actions (viewpoints),
+  the decisions and the termination test.
+
+A general discrete POMDP fits without special cases: the pose is ``None``, an
+action's outcomes are the observations with :math:`P(o \\mid b, a)` and the
+posterior :math:`b_{ao}`, the action cost is the expected immediate cost
+:math:`-r(b, a)`, and ``discount`` is :math:`\\gamma`.
+
+A domain author subclasses :class:`Problem` (or passes a sensor and a cost
+model to it) and overrides hooks; the planner only calls the helper methods
+:meth:`Problem.outcomes`, :meth:`Problem.action_cost` and friends.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, NamedTuple
+
+if TYPE_CHECKING:  # pragma: no cover
+    import networkx as nx
+    import numpy as np
+
+__all__ = [
+    "Pose",
+    "Belief",
+    "Action",
+    "Decision",
+    "Outcome",
+    "Step",
+    "SensorModel",
+    "CostModel",
+    "Problem",
+]
+
+#: A pose of the agent: any hashable value (``None`` where the pose never changes).
+Pose = Hashable
+
+
+class Belief(ABC):
+    """Distribution information :math:`D`: what the agent believes about the world.
+
+    Beliefs are immutable values.  Equality and hashing go through :attr:`key`,
+    a canonical form rounded to a stated tolerance, so that the planner's
+    transposition table finds beliefs that are equal up to round-off.
+    """
+
+    __slots__ = ()
+
+    @property
+    @abstractmethod
+    def key(self) -> Hashable:
+        """Canonical, hashable form of the belief (rounded to its tolerance)."""
+
+    @abstractmethod
+    def sample(self, rng: np.random.Generator) -> Any:
+        """Draw one true world from the belief (used by :func:`beliefplan.simulate`)."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if hasattr(self, name):
+            raise AttributeError(f"{type(self).__name__} is immutable: cannot set {name!r}")
+        object.__setattr__(self, name, value)
+
+    def __eq__(self, other: object) -> bool:
+        return type(self) is type(other) and self.key == other.key  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash((type(self).__name__, self.key))
+
+
+@dataclass(frozen=True)
+class Action:
+    """A non-terminal step: move to a viewpoint and observe, listen, open-and-reset, ...
+
+    Parameters
+    ----------
+    name : str
+        Readable name, also used in plan renderings and JSON.
+    target : hashable, optional
+        The viewpoint :math:`x_{i+1}` the action moves to (``None`` if the pose
+        does not change).
+    """
+
+    name: str
+    target: Hashable = None
+
+    def __str__(self) -> str:
+        return self.name
+
+
+@dataclass(frozen=True)
+class Decision(Action):
+    """A final decision ("pass", "detour", "open-left") that ends the branch.
+
+    Its expected cost depends on the belief (:meth:`CostModel.decision_cost`).
+    """
+
+
+class Outcome(NamedTuple):
+    """One predicted result of an action (section III of the paper).
+
+    Attributes
+    ----------
+    probability : float
+        :math:`P_{obsd}(s; D_i, x_{i+1}, o_{i+1})`.
+    belief : Belief
+        The fused posterior :math:`\\mathrm{fuse}(D_i, s, x_{i+1}, o_{i+1})` (eq. 1-2).
+    pose : hashable
+        The pose after the action.
+    label : str
+        What was observed, as the simulator reports it.  An outcome that stands
+        for several observations with the same posterior joins their labels
+        with ``"|"``.
+    """
+
+    probability: float
+    belief: Belief
+    pose: Pose
+    label: str
+
+
+class Step(NamedTuple):
+    """What executing an action in a true world returns (for simulation)."""
+
+    label: str
+    cost: float
+    world: Any
+
+
+class SensorModel(ABC):
+    """Predicts sensor information: the outcome distribution of an action."""
+
+    @abstractmethod
+    def outcomes(self, belief: Belief, pose: Pose, action: Action) -> Sequence[Outcome]:
+        """Every predicted outcome of ``action`` with its probability and posterior.
+
+        The probabilities must sum to one.  This is the paper's "recursive
+        prediction of sensor information": for every possible true state and
+        every possible observation, fuse by Bayes rule (eq. 1-2) and weigh by
+        the probability of that combination.
+        """
+
+
+class CostModel(ABC):
+    """The costs of eq. 3: motion, observation and final decisions."""
+
+    @abstractmethod
+    def action_cost(self, belief: Belief, pose: Pose, action: Action) -> float:
+        """Expected immediate cost :math:`C_m(x_i, x_{i+1}) + C_v(o_{i+1})` of ``action``."""
+
+    def decision_cost(self, belief: Belief, pose: Pose, decision: Decision) -> float:
+        """Expected cost of the final ``decision`` under ``belief`` (default: none exist)."""
+        raise NotImplementedError(f"{type(self).__name__} defines no final decisions")
+
+    #: ``(low, high)`` of every action cost, or ``None`` if unknown (used for the pruning bound).
+    action_cost_range: tuple[float, float] | None = None
+    #: ``(low, high)`` of every decision cost, or ``None`` if unknown.
+    decision_cost_range: tuple[float, float] | None = None
+
+
+class Problem:
+    """A planning problem: the pieces of eq. 3 tied to a pose and a belief.
+
+    Subclass it and override the hooks below, or pass a ``sensor`` and a
+    ``costs`` object and override only :meth:`actions` (and :meth:`decisions`
+    where final decisions exist).
+
+    Parameters
+    ----------
+    initial_belief : Belief
+        :math:`D_0`.
+    initial_pose : hashable, optional
+        :math:`x_0`.
+    sensor : SensorModel
+    costs : CostModel
+    discount : float, optional
+        :math:`\\gamma` in (0, 1]; 1 for the paper's undiscounted costs.
+    rewards : bool, optional
+        True when the domain states rewards; costs are then negated rewards and
+        plans also report ``expected_reward``.
+    name : str, optional
+    """
+
+    def __init__(
+        self,
+        *,
+        initial_belief: Belief,
+        initial_pose: Pose = None,
+        sensor: SensorModel,
+        costs: CostModel,
+        discount: float = 1.0,
+        rewards: bool = False,
+        name: str = "",
+    ) -> None:
+        from .errors import InvalidProblem
+
+        if not (isinstance(discount, (int, float)) and 0.0 < discount <= 1.0):
+            raise InvalidProblem(f"discount must be in (0, 1], got {discount!r}")
+        self.initial_belief = initial_belief
+        self.initial_pose = initial_pose
+        self.sensor = sensor
+        self.costs = costs
+        self.discount = float(discount)
+        self.rewards = bool(rewards)
+        self.name = name
+
+    # ----------------------------------------------------------- domain hooks
+    def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
+        """The non-terminal actions :math:`(x_{i+1}, o_{i+1}) \\in \\mathcal{X} \\times \\mathcal{O}`."""
+        raise NotImplementedError(f"{type(self).__name__} must define actions()")
+
+    def decisions(self, belief: Belief, pose: Pose) -> Sequence[Decision]:
+        """The final decisions allowed now (Fig. 2 b: "detour" but not "pass")."""
+        return ()
+
+    def final_decision(self, belief: Belief, pose: Pose) -> Decision | None:
+        """The termination test: the decision that can be made without observing.
+
+        Return a decision in cases (a) and (c) of the paper's Fig. 2, where the
+        branch ends; ``None`` (the default) where further sensing may pay.
+        """
+        return None
+
+    def viewpoint_graph(self) -> nx.Graph | None:
+        """Neighbour graph over actions for hill-climbing (``None``: no structure).
+
+        Hill-climbing at a DP stage moves from an action to its best neighbour
+        while that lowers the cost.  Actions not in the graph are always tried.
+        """
+        return None
+
+    def hill_climb_starts(self, belief: Belief, pose: Pose) -> Sequence[Action]:
+        """Actions to start hill-climbing from, besides the planner's spread restarts."""
+        return ()
+
+    def lower_bound(self, belief: Belief, pose: Pose, horizon: int) -> float:
+        """An admissible lower bound on the optimal cost (for branch-and-bound)."""
+        return -math.inf
+
+    def value_bounds(self, belief: Belief, pose: Pose, horizon: int) -> tuple[float, float]:
+        """Range that contains the optimal cost of any node with ``horizon`` steps left.
+
+        The default derives it from ``costs.action_cost_range`` and
+        ``costs.decision_cost_range``; it is ``(-inf, inf)`` when they are unknown.
+        Used for the rigorous bound on what probability pruning can cost.
+        """
+        a = self.costs.action_cost_range
+        d = self.costs.decision_cost_range
+        has_decisions = d is not None
+        if a is None:
+            return (-math.inf, math.inf)
+        end = d if has_decisions else (0.0, 0.0)
+        if end is None:
+            return (-math.inf, math.inf)
+        g = self.discount
+        lo, hi = math.inf, -math.inf
+        acc_lo = acc_hi = 0.0
+        for k in range(horizon + 1):
+            gk = g**k
+            if has_decisions or k == horizon:
+                lo = min(lo, acc_lo + gk * end[0])
+                hi = max(hi, acc_hi + gk * end[1])
+            acc_lo += gk * a[0]
+            acc_hi += gk * a[1]
+        return (lo, hi)
+
+    # ------------------------------------------------------- simulation hooks
+    def sample_world(self, rng: np.random.Generator) -> Any:
+        """Draw a true world from the initial belief."""
+        return self.initial_belief.sample(rng)
+
+    def step(
+        self, world: Any, belief: Belief, pose: Pose, action: Action, rng: np.random.Generator
+    ) -> Step:
+        """Execute ``action`` in the true ``world``: observed label, realized cost, next world."""
+        raise NotImplementedError(f"{type(self).__name__} does not support simulation")
+
+    def realized_decision_cost(self, world: Any, pose: Pose, decision: Decision) -> float:
+        """The cost that ``decision`` actually incurs in the true ``world``."""
+        raise NotImplementedError(f"{type(self).__name__} does not support simulation")
+
+    # ------------------------------------------- helpers called by the search
+    def outcomes(self, belief: Belief, pose: Pose, action: Action) -> Sequence[Outcome]:
+        """Predicted outcomes of ``action`` (delegates to the sensor model)."""
+        return self.sensor.outcomes(belief, pose, action)
+
+    def action_cost(self, belief: Belief, pose: Pose, action: Action) -> float:
+        """:math:`C_m + C_v` of ``action`` (delegates to the cost model)."""
+        return float(self.costs.action_cost(belief, pose, action))
+
+    def decision_cost(self, belief: Belief, pose: Pose, decision: Decision) -> float:
+        """Expected cost of a final decision (delegates to the cost model)."""
+        return float(self.costs.decision_cost(belief, pose, decision))
+
+    def horizon_cost(self, belief: Belief, pose: Pose) -> tuple[float, Decision | None]:
+        """Cost when no step is left: the best final decision, or 0 if there are none."""
+        best: tuple[float, Decision | None] = (0.0, None)
+        first = True
+        for d in self.decisions(belief, pose):
+            c = self.decision_cost(belief, pose, d)
+            if first or c < best[0]:
+                best, first = (c, d), False
+        return best
+
+    def plot_plan(self, plan: Any, path: str) -> None:
+        """Draw ``plan`` to ``path`` (domains override; the default draws the tree)."""
+        from .plotting import plot_plan_tree
+
+        plot_plan_tree(plan, path)
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name!r}>"
