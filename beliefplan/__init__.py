@@ -37,10 +37,30 @@ from .interfaces import (
     Step,
 )
 
+from .plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
+from .planner import PlannerOptions, plan
+from .pomdp import DiscretePOMDP
+from .registry import domain_names, make, register, registry
+from .simulate import SimulationResult, simulate
+
 __version__ = "0.1.0"
 
 __all__ = [
     "Action",
+    "Branch",
+    "DecisionNode",
+    "DiscretePOMDP",
+    "LeafNode",
+    "Plan",
+    "PlanStats",
+    "PlannerOptions",
+    "SimulationResult",
+    "domain_names",
+    "make",
+    "plan",
+    "register",
+    "registry",
+    "simulate",
     "Belief",
     "BeliefPlanError",
     "CostModel",

@@ -1,0 +1,338 @@
+"""The contingent plan a search returns, and its statistics.
+
+A plan is a tree (a DAG once memoization shares subtrees) of
+:class:`DecisionNode` -- the action chosen at a pose and belief, with one
+:class:`Branch` per predicted outcome -- and :class:`LeafNode` -- where a final
+decision is made or the horizon ends.  :class:`Plan` wraps the root with the
+expected cost, the rigorous error bound and the search statistics, and renders
+the tree as text, as a :mod:`networkx` graph and as JSON-safe dictionaries.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, field
+from typing import Any, Union
+
+import networkx as nx
+import numpy as np
+
+from .interfaces import Action, Belief, Decision, Pose
+
+__all__ = ["LeafNode", "Branch", "DecisionNode", "PlanNode", "PlanStats", "Plan", "jsonable"]
+
+
+@dataclass(frozen=True, eq=False)
+class LeafNode:
+    """Where a branch ends.
+
+    Attributes
+    ----------
+    reason : str
+        ``"decided"`` -- the termination test made a final decision (Fig. 2 a/c);
+        ``"best-decision"`` -- deciding now was cheaper than observing again;
+        ``"horizon"`` -- no steps left (the best decision, if any, is taken);
+        ``"pruned"`` -- the outcome's probability was under the pruning threshold;
+        ``"budget"`` -- the node or time budget ran out.
+    bound : float
+        Bound on ``|expected_cost - optimum|`` at this node.
+    """
+
+    belief: Belief
+    pose: Pose
+    horizon: int
+    expected_cost: float
+    decision: Decision | None
+    reason: str
+    bound: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Branch:
+    """One predicted outcome of an action: its probability, label and subplan."""
+
+    probability: float
+    label: str
+    node: PlanNode
+
+
+@dataclass(frozen=True, eq=False)
+class DecisionNode:
+    """The action chosen at a pose and belief, and what to do after each outcome."""
+
+    belief: Belief
+    pose: Pose
+    horizon: int
+    expected_cost: float
+    action: Action
+    action_cost: float
+    branches: tuple[Branch, ...]
+    bound: float = 0.0
+
+
+PlanNode = Union[LeafNode, DecisionNode]
+
+
+@dataclass
+class PlanStats:
+    """What a search did.
+
+    Attributes
+    ----------
+    nodes_expanded : int
+        Decision nodes whose options were evaluated.
+    leaves : int
+        Leaf nodes created.
+    memo_hits : int
+        Transposition-table hits.
+    pruned : int
+        Outcome branches not expanded because their probability was under the threshold.
+    pruned_mass : float
+        Sum over pruned branches of their path probability from the root.
+    bb_cutoffs : int
+        Actions abandoned by branch-and-bound.
+    actions_evaluated : int
+        Action evaluations (hill-climbing evaluates fewer than exhaustive search).
+    seconds : float
+        Wall-clock time of the search.
+    budget_exhausted : bool
+        Whether the node or time budget stopped the search early.
+    """
+
+    nodes_expanded: int = 0
+    leaves: int = 0
+    memo_hits: int = 0
+    pruned: int = 0
+    pruned_mass: float = 0.0
+    bb_cutoffs: int = 0
+    actions_evaluated: int = 0
+    seconds: float = 0.0
+    budget_exhausted: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def jsonable(value: Any) -> Any:
+    """Convert poses, numpy scalars and arrays to JSON-safe Python values."""
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(value, np.ndarray):
+        return [jsonable(v) for v in value.tolist()]
+    if isinstance(value, (tuple, list)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    return str(value)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A contingent plan: the result of :func:`beliefplan.plan`.
+
+    Attributes
+    ----------
+    root : DecisionNode or LeafNode
+    expected_cost : float
+        :math:`C_o(x_0, D_0)` of eq. 3 as the search computed it.
+    bound : float
+        Rigorous bound on ``|expected_cost - optimum|`` from probability pruning
+        and budgets, over the actions the search considered (``0`` when exact).
+        Hill-climbing restricts the actions considered and is not covered.
+    stats : PlanStats
+    options : Any
+        The :class:`~beliefplan.planner.PlannerOptions` used.
+    rewards : bool
+        Whether the problem states rewards (``expected_reward`` is then defined).
+    problem_name : str
+    """
+
+    root: PlanNode
+    expected_cost: float
+    bound: float
+    stats: PlanStats
+    options: Any
+    rewards: bool = False
+    problem_name: str = ""
+    discount: float = 1.0
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def expected_reward(self) -> float | None:
+        """``-expected_cost`` when the problem states rewards, else ``None``."""
+        return -self.expected_cost if self.rewards else None
+
+    @property
+    def first_action(self) -> Action | None:
+        """The action (or final decision) to take now."""
+        r = self.root
+        return r.action if isinstance(r, DecisionNode) else r.decision
+
+    @property
+    def exact(self) -> bool:
+        """True when no pruning, budget or hill-climbing could make the plan suboptimal."""
+        return self.bound == 0.0 and not getattr(self.options, "hill_climb", False)
+
+    # ---------------------------------------------------------------- walks
+    def nodes(self) -> Iterator[PlanNode]:
+        """Every distinct node once (depth first)."""
+        seen: set[int] = set()
+        stack: list[PlanNode] = [self.root]
+        while stack:
+            n = stack.pop()
+            if id(n) in seen:
+                continue
+            seen.add(id(n))
+            yield n
+            if isinstance(n, DecisionNode):
+                stack.extend(b.node for b in reversed(n.branches))
+
+    def paths(self, *, max_paths: int = 10_000) -> list[tuple[float, list[str], LeafNode]]:
+        """Root-to-leaf paths: ``(probability, labels along the path, leaf)``.
+
+        Raises ``ValueError`` when there are more than ``max_paths`` paths (the
+        number of paths of a memoized plan can grow exponentially).
+        """
+        out: list[tuple[float, list[str], LeafNode]] = []
+
+        def walk(n: PlanNode, p: float, labels: list[str]) -> None:
+            if isinstance(n, LeafNode):
+                if len(out) >= max_paths:
+                    raise ValueError(f"the plan has more than {max_paths} paths")
+                out.append((p, labels, n))
+                return
+            for b in n.branches:
+                walk(b.node, p * b.probability, [*labels, f"{n.action.name}:{b.label}"])
+
+        walk(self.root, 1.0, [])
+        return out
+
+    # ------------------------------------------------------------- renders
+    def render(self, *, max_depth: int = 6) -> str:
+        """A readable, indented text rendering of the tree (to ``max_depth`` decisions)."""
+        lines = [
+            f"plan for {self.problem_name or 'problem'}: expected cost {self.expected_cost:.6g}"
+            + (f" (reward {self.expected_reward:.6g})" if self.rewards else "")
+            + (f", bound {self.bound:.3g}" if self.bound else ", exact" if self.exact else "")
+        ]
+
+        def leaf_text(n: LeafNode) -> str:
+            what = n.decision.name if n.decision is not None else "stop"
+            return f"{what}  [{n.reason}, E[cost]={n.expected_cost:.6g}]"
+
+        def walk(n: PlanNode, indent: str, depth: int) -> None:
+            if isinstance(n, LeafNode):
+                lines.append(f"{indent}{leaf_text(n)}")
+                return
+            lines.append(
+                f"{indent}{n.action.name}  [cost {n.action_cost:.4g}, E[cost]={n.expected_cost:.6g}]"
+            )
+            if depth >= max_depth:
+                lines.append(f"{indent}  ...")
+                return
+            for b in n.branches:
+                if isinstance(b.node, LeafNode):
+                    lines.append(f"{indent}  p={b.probability:.4f} {b.label} -> {leaf_text(b.node)}")
+                else:
+                    lines.append(f"{indent}  p={b.probability:.4f} {b.label} ->")
+                    walk(b.node, indent + "    ", depth + 1)
+
+        walk(self.root, "", 1)
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.render()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The tree as nested JSON-safe dictionaries.
+
+        Every node has an ``id``; a node shared by memoization is written once
+        and referred to later as ``{"ref": id}``, so the size stays linear in
+        the number of distinct nodes.
+        """
+        ids: dict[int, int] = {}
+
+        def node(n: PlanNode) -> dict[str, Any]:
+            if id(n) in ids:
+                return {"ref": ids[id(n)]}
+            ids[id(n)] = len(ids)
+            base: dict[str, Any] = {
+                "id": ids[id(n)],
+                "pose": jsonable(n.pose),
+                "horizon": n.horizon,
+                "expected_cost": jsonable(n.expected_cost),
+                "bound": jsonable(n.bound),
+            }
+            if isinstance(n, LeafNode):
+                base.update(
+                    type="leaf",
+                    decision=None if n.decision is None else n.decision.name,
+                    reason=n.reason,
+                )
+            else:
+                base.update(
+                    type="decision",
+                    action=n.action.name,
+                    target=jsonable(n.action.target),
+                    action_cost=jsonable(n.action_cost),
+                    outcomes=[
+                        {"probability": b.probability, "label": b.label, "node": node(b.node)}
+                        for b in n.branches
+                    ],
+                )
+            return base
+
+        return {
+            "problem": self.problem_name,
+            "expected_cost": jsonable(self.expected_cost),
+            "expected_reward": jsonable(self.expected_reward),
+            "first_action": None if self.first_action is None else self.first_action.name,
+            "bound": jsonable(self.bound),
+            "exact": self.exact,
+            "stats": jsonable(self.stats.as_dict()),
+            "plan": node(self.root),
+        }
+
+    def to_networkx(self) -> nx.DiGraph:
+        """The plan as a directed graph.
+
+        Decision nodes (``kind="decision"``) point to one chance node
+        (``kind="chance"``) for their action, which points to each outcome's
+        node with edge attributes ``probability`` and ``label``; leaves have
+        ``kind="leaf"``.  Shared subtrees appear once.
+        """
+        g = nx.DiGraph()
+        ids: dict[int, int] = {}
+
+        def add(n: PlanNode) -> int:
+            if id(n) in ids:
+                return ids[id(n)]
+            i = ids[id(n)] = len(ids)
+            if isinstance(n, LeafNode):
+                g.add_node(
+                    i,
+                    kind="leaf",
+                    decision=None if n.decision is None else n.decision.name,
+                    reason=n.reason,
+                    expected_cost=n.expected_cost,
+                    pose=n.pose,
+                )
+                return i
+            g.add_node(
+                i, kind="decision", action=n.action.name, expected_cost=n.expected_cost, pose=n.pose
+            )
+            c = ("chance", i)
+            g.add_node(c, kind="chance", action=n.action.name, action_cost=n.action_cost)
+            g.add_edge(i, c)
+            for b in n.branches:
+                g.add_edge(c, add(b.node), probability=b.probability, label=b.label)
+            return i
+
+        add(self.root)
+        return g

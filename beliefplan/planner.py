@@ -1,0 +1,364 @@
+"""The expectimin search of eq. 3, made tractable.
+
+:func:`plan` evaluates the recurrence of Miura & Shirai's eq. 3 depth first.
+At a decision node (pose :math:`x_i`, belief :math:`D_i`, ``h`` steps left) it
+takes the cheapest of
+
+* a final decision allowed now (its expected cost under :math:`D_i`), and
+* every candidate action :math:`a`:
+  :math:`Q(a) = C_m + C_v + \\gamma \\sum_s P_{obsd}(s)\\, C_o(x_{i+1}, D_{i+1}^s)`,
+
+and a branch ends when the problem's termination test makes a final decision
+(Fig. 2 a/c) or no steps are left.  Four devices keep it tractable, each
+switchable so that the exact search remains available as a reference:
+
+memoization
+    A transposition table keyed by (pose, belief key, steps left): the
+    paper's observation that the optimal plan from a pose and belief "is
+    independent of how such information has been acquired".
+hill-climbing
+    Over the problem's viewpoint graph at each DP stage (the paper's ref. [8]),
+    from the problem's starts and evenly spread restarts.  Off means exhaustive.
+probability pruning
+    Outcomes under ``prune_below`` are not expanded; they are valued by the
+    best decision available there, clipped into the problem's value range, and
+    each adds its probability times its possible error to a rigorous bound.
+branch-and-bound
+    An action is abandoned once its partial value plus admissible lower bounds
+    on its remaining outcomes cannot beat the incumbent.  Child values are
+    always computed in full, so this never changes the result or the memo.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+from .errors import InvalidProblem
+from .interfaces import Action, Belief, Decision, Pose, Problem
+from .plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
+
+__all__ = ["PlannerOptions", "plan"]
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Options of :func:`plan` (see there)."""
+
+    horizon: int
+    prune_below: float = 0.0
+    memoize: bool = True
+    hill_climb: bool = True
+    restarts: int = 2
+    branch_and_bound: bool = True
+    time_budget: float | None = None
+    node_budget: int | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.horizon, int) or isinstance(self.horizon, bool) or self.horizon < 0:
+            raise InvalidProblem(f"horizon must be an integer >= 0, got {self.horizon!r}")
+        if not (0.0 <= self.prune_below < 1.0):
+            raise InvalidProblem(f"prune_below must be in [0, 1), got {self.prune_below!r}")
+        if self.restarts < 0:
+            raise InvalidProblem(f"restarts must be >= 0, got {self.restarts!r}")
+        if self.time_budget is not None and not self.time_budget > 0:
+            raise InvalidProblem(f"time_budget must be > 0 seconds, got {self.time_budget!r}")
+        if self.node_budget is not None and self.node_budget < 1:
+            raise InvalidProblem(f"node_budget must be >= 1, got {self.node_budget!r}")
+
+
+class _Search:
+    """One run of the search; holds the memo and the statistics."""
+
+    def __init__(self, problem: Problem, opts: PlannerOptions) -> None:
+        self.p = problem
+        self.o = opts
+        self.g = problem.discount
+        self.stats = PlanStats()
+        self.memo: dict[tuple[Any, Belief, int], PlanNode] = {}
+        self.deadline = None if opts.time_budget is None else time.perf_counter() + opts.time_budget
+        graph = problem.viewpoint_graph() if opts.hill_climb else None
+        self.graph = graph if graph is not None and graph.number_of_nodes() > 0 else None
+        cls = type(problem)
+        self.has_lb = cls.lower_bound is not Problem.lower_bound
+        self.generic_bounds = cls.value_bounds is Problem.value_bounds
+        self._vb_cache: dict[int, tuple[float, float]] = {}
+
+    # ---------------------------------------------------------- bounds
+    def value_bounds(self, b: Belief, x: Pose, h: int) -> tuple[float, float]:
+        if self.generic_bounds:
+            vb = self._vb_cache.get(h)
+            if vb is None:
+                vb = self._vb_cache[h] = self.p.value_bounds(b, x, h)
+            return vb
+        return self.p.value_bounds(b, x, h)
+
+    def lower(self, b: Belief, x: Pose, h: int) -> float:
+        lo = self.value_bounds(b, x, h)[0]
+        if self.has_lb:
+            lo = max(lo, self.p.lower_bound(b, x, h))
+        return lo
+
+    def out_of_budget(self) -> bool:
+        if self.stats.budget_exhausted:
+            return True
+        o = self.o
+        if (o.node_budget is not None and self.stats.nodes_expanded >= o.node_budget) or (
+            self.deadline is not None and time.perf_counter() >= self.deadline
+        ):
+            self.stats.budget_exhausted = True
+        return self.stats.budget_exhausted
+
+    def estimate_leaf(self, b: Belief, x: Pose, h: int, reason: str) -> LeafNode:
+        """Value a node without expanding it, with the error that may cost."""
+        cost, d = self.p.horizon_cost(b, x)
+        lo, hi = self.value_bounds(b, x, h)
+        if self.has_lb:
+            lo = max(lo, self.p.lower_bound(b, x, h))
+        est = min(max(cost, lo), hi) if lo <= hi else cost
+        err = max(est - lo, hi - est) if math.isfinite(lo) and math.isfinite(hi) else math.inf
+        self.stats.leaves += 1
+        return LeafNode(b, x, h, est, d, reason, err)
+
+    # ---------------------------------------------------------- search
+    def solve(self, b: Belief, x: Pose, h: int, mass: float) -> PlanNode:
+        if self.o.memoize:
+            k = (x, b, h)
+            hit = self.memo.get(k)
+            if hit is not None:
+                self.stats.memo_hits += 1
+                return hit
+            n = self.expand(b, x, h, mass)
+            self.memo[k] = n
+            return n
+        return self.expand(b, x, h, mass)
+
+    def expand(self, b: Belief, x: Pose, h: int, mass: float) -> PlanNode:
+        p = self.p
+        final = p.final_decision(b, x)
+        if final is not None:
+            self.stats.leaves += 1
+            return LeafNode(b, x, h, p.decision_cost(b, x, final), final, "decided")
+        if h == 0:
+            cost, d = p.horizon_cost(b, x)
+            self.stats.leaves += 1
+            return LeafNode(b, x, 0, cost, d, "horizon")
+        if self.out_of_budget():
+            return self.estimate_leaf(b, x, h, "budget")
+        self.stats.nodes_expanded += 1
+
+        best_val = math.inf
+        best: tuple[Decision | None, Action | None, float, tuple[Branch, ...], float] = (
+            None, None, 0.0, (), 0.0
+        )
+        worst_err = 0.0
+        for d in p.decisions(b, x):
+            c = p.decision_cost(b, x, d)
+            if c < best_val:
+                best_val, best = c, (d, None, 0.0, (), 0.0)
+
+        actions = list(p.actions(b, x))
+        outcome_cache: dict[int, Any] = {}
+
+        def outs(i: int) -> Any:
+            if i not in outcome_cache:
+                outcome_cache[i] = p.outcomes(b, x, actions[i])
+            return outcome_cache[i]
+
+        results: dict[int, tuple[float, float, float, tuple[Branch, ...]] | None] = {}
+
+        def evaluate(i: int) -> float:
+            """Q-value of action i (inf when branch-and-bound abandons it)."""
+            nonlocal best_val, best, worst_err
+            if i in results:
+                r = results[i]
+                return math.inf if r is None else r[0]
+            res = self.q_value(b, x, h, actions[i], outs(i), best_val, mass)
+            err = res[1]
+            worst_err = max(worst_err, err)
+            if res[0] == math.inf:
+                results[i] = None
+                return math.inf
+            results[i] = res
+            if res[0] < best_val:
+                best_val, best = res[0], (None, actions[i], res[2], res[3], err)
+            return res[0]
+
+        if self.graph is not None and len(actions) > 1:
+            self.hill_climb(b, x, actions, evaluate)
+        else:
+            order = range(len(actions))
+            if self.o.branch_and_bound and len(actions) > 1:
+                lbs = [self.action_lower_bound(b, x, h, a, outs(i)) for i, a in enumerate(actions)]
+                order = sorted(order, key=lambda i: (lbs[i], i))
+            for i in order:
+                evaluate(i)
+
+        decision, action, a_cost, branches, _ = best
+        if action is None:
+            self.stats.leaves += 1
+            if decision is None:  # no decision and no action: nothing to do
+                cost, decision = p.horizon_cost(b, x)
+                return LeafNode(b, x, h, cost, decision, "horizon", worst_err)
+            return LeafNode(b, x, h, best_val, decision, "best-decision", worst_err)
+        return DecisionNode(b, x, h, best_val, action, a_cost, branches, worst_err)
+
+    def action_lower_bound(self, b: Belief, x: Pose, h: int, a: Action, outs: Any) -> float:
+        c = self.p.action_cost(b, x, a)
+        return c + self.g * sum(o.probability * self.lower(o.belief, o.pose, h - 1) for o in outs)
+
+    def q_value(
+        self, b: Belief, x: Pose, h: int, a: Action, outs: Any, incumbent: float, mass: float
+    ) -> tuple[float, float, float, tuple[Branch, ...]]:
+        """(Q, error bound, action cost, branches); Q is inf if abandoned."""
+        p, g, st = self.p, self.g, self.stats
+        st.actions_evaluated += 1
+        c = p.action_cost(b, x, a)
+        bnb = self.o.branch_and_bound and incumbent < math.inf
+        lbs = [self.lower(o.belief, o.pose, h - 1) for o in outs] if bnb else None
+        rest_lb = sum(o.probability * lb for o, lb in zip(outs, lbs)) if lbs is not None else 0.0
+        if bnb and c + g * rest_lb >= incumbent:
+            st.bb_cutoffs += 1
+            return (math.inf, 0.0, c, ())
+        total = 0.0
+        err = 0.0
+        branches = []
+        for j, o in enumerate(outs):
+            if o.probability < self.o.prune_below:
+                st.pruned += 1
+                st.pruned_mass += mass * o.probability
+                child: PlanNode = self.estimate_leaf(o.belief, o.pose, h - 1, "pruned")
+            else:
+                child = self.solve(o.belief, o.pose, h - 1, mass * o.probability)
+            total += o.probability * child.expected_cost
+            err += o.probability * child.bound
+            branches.append(Branch(float(o.probability), o.label, child))
+            if lbs is not None:
+                rest_lb -= o.probability * lbs[j]
+                if j + 1 < len(outs) and c + g * (total + rest_lb) >= incumbent:
+                    st.bb_cutoffs += 1
+                    return (math.inf, g * err, c, ())
+        return (c + g * total, g * err, c, tuple(branches))
+
+    def hill_climb(self, b: Belief, x: Pose, actions: list[Action], evaluate: Any) -> None:
+        """Hill-climbing over the viewpoint graph (actions outside it are always tried)."""
+        assert self.graph is not None
+        graph = self.graph
+        index = {a: i for i, a in enumerate(actions)}
+        on_graph = [i for i, a in enumerate(actions) if a in graph]
+        for i, a in enumerate(actions):
+            if a not in graph:
+                evaluate(i)
+        if not on_graph:
+            return
+        starts: list[int] = [index[a] for a in self.p.hill_climb_starts(b, x) if a in index]
+        n = len(on_graph)
+        k = min(n, self.o.restarts + 1)
+        starts += [on_graph[(j * n) // k] for j in range(k)]
+        for s in dict.fromkeys(starts):
+            cur, cur_val = s, evaluate(s)
+            while True:
+                nbrs = [index[a] for a in graph.neighbors(actions[cur]) if a in index]
+                vals = [(evaluate(j), j) for j in nbrs]
+                if not vals:
+                    break
+                v, j = min(vals)
+                if v < cur_val:
+                    cur, cur_val = j, v
+                else:
+                    break
+
+
+def plan(
+    problem: Problem,
+    *,
+    horizon: int,
+    prune_below: float = 0.0,
+    memoize: bool = True,
+    hill_climb: bool = True,
+    restarts: int = 2,
+    branch_and_bound: bool = True,
+    time_budget: float | None = None,
+    node_budget: int | None = None,
+    belief: Belief | None = None,
+    pose: Pose = None,
+) -> Plan:
+    """Find the contingent plan that minimizes the expected total cost (eq. 3).
+
+    Parameters
+    ----------
+    problem : Problem
+    horizon : int
+        Most non-terminal steps (observations, moves) before the branch ends;
+        at the horizon the best final decision is taken (cost 0 if none exist).
+    prune_below : float, optional
+        Outcome branches with conditional probability under this are not
+        expanded (``0`` keeps all).  The plan's ``bound`` covers the loss.
+    memoize : bool, optional
+        Use the transposition table keyed by (pose, belief, steps left).
+    hill_climb : bool, optional
+        Hill-climb over ``problem.viewpoint_graph()`` at each stage instead of
+        trying every action; no effect when the problem has no graph.
+    restarts : int, optional
+        Extra evenly spread hill-climbing starts besides the problem's own.
+    branch_and_bound : bool, optional
+        Abandon actions that admissible lower bounds show cannot win.
+    time_budget, node_budget : optional
+        Stop expanding after this many seconds or decision nodes; unexpanded
+        nodes are valued like pruned ones and the bound says what that may cost.
+    belief, pose : optional
+        Plan from here instead of the problem's initial belief and pose.
+
+    Returns
+    -------
+    Plan
+        With ``expected_cost``, ``first_action``, the contingent tree,
+        ``bound`` and ``stats``.
+
+    Notes
+    -----
+    With ``hill_climb=False`` and ``prune_below=0`` (and no budget) the result
+    is the exact optimum of the recurrence; memoization and branch-and-bound
+    never change it.
+
+    Examples
+    --------
+    >>> import beliefplan
+    >>> p = beliefplan.plan(beliefplan.make("tiger"), horizon=2)
+    >>> p.first_action.name
+    'listen'
+    """
+    opts = PlannerOptions(
+        horizon=horizon,
+        prune_below=float(prune_below),
+        memoize=memoize,
+        hill_climb=hill_climb,
+        restarts=restarts,
+        branch_and_bound=branch_and_bound,
+        time_budget=time_budget,
+        node_budget=node_budget,
+    )
+    search = _Search(problem, opts)
+    b0 = problem.initial_belief if belief is None else belief
+    x0 = problem.initial_pose if pose is None else pose
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 6 * horizon + 2000))
+    t0 = time.perf_counter()
+    try:
+        root = search.solve(b0, x0, horizon, 1.0)
+    finally:
+        sys.setrecursionlimit(limit)
+    search.stats.seconds = time.perf_counter() - t0
+    return Plan(
+        root=root,
+        expected_cost=float(root.expected_cost),
+        bound=float(root.bound),
+        stats=search.stats,
+        options=replace(opts),
+        rewards=problem.rewards,
+        problem_name=problem.name,
+        discount=problem.discount,
+    )

@@ -1,0 +1,161 @@
+"""Executing a plan in sampled true worlds.
+
+:func:`simulate` is the check that a plan's expected cost is what execution
+delivers: it draws true worlds from the initial belief, follows the plan with
+observations produced by the problem's own generative model
+(:meth:`~beliefplan.Problem.step`), and reports the mean realized cost with a
+confidence interval and how often each leaf was reached.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidProblem, SimulationError
+from .interfaces import Problem
+from .plan import Branch, DecisionNode, LeafNode, Plan
+
+__all__ = ["SimulationResult", "simulate", "as_generator"]
+
+
+def as_generator(seed: Any) -> np.random.Generator:
+    """Normalize ``seed`` (None, int, SeedSequence or Generator) to a ``Generator`` once."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    return np.random.default_rng(seed)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Outcome of :func:`simulate`.
+
+    Attributes
+    ----------
+    episodes : int
+    planned_cost : float
+        The plan's expected cost.
+    mean_cost : float
+        Mean realized (discounted) cost.
+    stderr : float
+        Standard error of the mean.
+    ci95 : tuple of float
+        Normal-approximation 95 % interval of the mean.
+    leaf_counts : dict
+        How often each leaf was reached, keyed by its path
+        (``"action:label > ... > decision"``).
+    costs : numpy.ndarray
+        Every episode's realized cost.
+    """
+
+    episodes: int
+    planned_cost: float
+    mean_cost: float
+    stderr: float
+    ci95: tuple[float, float]
+    leaf_counts: dict[str, int]
+    costs: np.ndarray = field(repr=False)
+
+    @property
+    def z_score(self) -> float:
+        """``(mean_cost - planned_cost) / stderr`` (0 when the spread is 0)."""
+        if self.stderr == 0:
+            return 0.0 if math.isclose(self.mean_cost, self.planned_cost, abs_tol=1e-9) else math.inf
+        return (self.mean_cost - self.planned_cost) / self.stderr
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "episodes": self.episodes,
+            "planned_cost": self.planned_cost,
+            "mean_cost": self.mean_cost,
+            "stderr": self.stderr,
+            "ci95": list(self.ci95),
+            "z_score": self.z_score if math.isfinite(self.z_score) else None,
+            "leaf_counts": dict(self.leaf_counts),
+        }
+
+
+def _match(node: DecisionNode, label: str) -> Branch:
+    for b in node.branches:
+        if b.label == label or label in b.label.split("|"):
+            return b
+    raise SimulationError(
+        f"observation {label!r} after {node.action.name!r} is not among the plan's outcomes "
+        f"{[b.label for b in node.branches]}"
+    )
+
+
+def simulate(
+    problem: Problem, plan: Plan, *, episodes: int, seed: Any = None, progress: Any = None
+) -> SimulationResult:
+    """Execute ``plan`` in ``episodes`` true worlds drawn from the initial belief.
+
+    Parameters
+    ----------
+    problem : Problem
+        Must implement the simulation hooks ``sample_world``, ``step`` and
+        ``realized_decision_cost``.
+    plan : Plan
+    episodes : int
+    seed : int, Generator or None
+        Source of all randomness (normalized once to a ``numpy.random.Generator``).
+    progress : callable, optional
+        Called as ``progress(done, episodes)`` every few episodes.
+
+    Returns
+    -------
+    SimulationResult
+
+    Examples
+    --------
+    >>> import beliefplan
+    >>> prob = beliefplan.make("tiger")
+    >>> res = beliefplan.simulate(prob, beliefplan.plan(prob, horizon=3), episodes=2000, seed=1)
+    >>> abs(res.z_score) < 4
+    True
+    """
+    if not isinstance(episodes, (int, np.integer)) or episodes < 1:
+        raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
+    rng = as_generator(seed)
+    g = problem.discount
+    costs = np.empty(int(episodes))
+    counts: Counter[str] = Counter()
+    step_every = max(1, episodes // 20)
+    for e in range(int(episodes)):
+        world = problem.sample_world(rng)
+        node = plan.root
+        total, disc = 0.0, 1.0
+        path: list[str] = []
+        while isinstance(node, DecisionNode):
+            st = problem.step(world, node.belief, node.pose, node.action, rng)
+            total += disc * st.cost
+            disc *= g
+            world = st.world
+            br = _match(node, st.label)
+            path.append(f"{node.action.name}:{br.label}")
+            node = br.node
+        assert isinstance(node, LeafNode)
+        if node.decision is not None:
+            total += disc * problem.realized_decision_cost(world, node.pose, node.decision)
+            path.append(node.decision.name)
+        else:
+            path.append(f"<{node.reason}>")
+        counts[" > ".join(path)] += 1
+        costs[e] = total
+        if progress is not None and (e + 1) % step_every == 0:
+            progress(e + 1, int(episodes))
+    mean = float(costs.mean())
+    se = float(costs.std(ddof=1) / math.sqrt(episodes)) if episodes > 1 else math.inf
+    return SimulationResult(
+        episodes=int(episodes),
+        planned_cost=plan.expected_cost,
+        mean_cost=mean,
+        stderr=se,
+        ci95=(mean - 1.96 * se, mean + 1.96 * se),
+        leaf_counts=dict(counts.most_common()),
+        costs=costs,
+    )
