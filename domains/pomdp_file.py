@@ -1,0 +1,625 @@
+"""Reader for Cassandra's ``.pomdp`` file format.
+
+Tony Cassandra's ``.pomdp`` format is the lingua franca of finite POMDP
+benchmarks (Tiger, Hallway, Network, ...).  A file has a *preamble*
+
+.. code-block:: text
+
+    discount: 0.95
+    values: reward                      # or cost
+    states: tiger-left tiger-right      # a list of names, or a count
+    actions: 3                          # states, actions and observations alike
+    observations: hear-left hear-right
+    start: uniform                      # or a vector, a state, include:/exclude:
+
+followed by ``T:``, ``O:`` and ``R:`` entries, each in one of three forms
+(names, zero-based indices or the wildcard ``*`` wherever a state, action or
+observation is expected)::
+
+    T: a : s : s' p          O: a : s' : o p          R: a : s : s' : o v
+    T: a : s   <row>         O: a : s'   <row>        R: a : s : s'   <row over o>
+    T: a       <matrix>      O: a        <matrix>     R: a : s        <matrix s' x o>
+
+where a ``T``/``O`` matrix may also be ``identity`` (``T`` only) or ``uniform``
+and a row may be ``uniform``.  Entries not given are 0; later entries
+override earlier ones.  Comments run from ``#`` to the end of the line;
+line breaks are not significant except in error messages.
+
+The reward :math:`R(s, a, s', o)` is reduced to the expected immediate reward
+of the belief MDP,
+
+.. math::
+
+    r(a, s) = \\sum_{s'} T(s, a, s') \\sum_o O(s', a, o) R(s, a, s', o),
+
+and the cost handed to :class:`~beliefplan.DiscretePOMDP` is :math:`C = -r`
+for ``values: reward`` and :math:`C = r` for ``values: cost``.  The planner
+then evaluates :math:`V_h(b) = \\mathrm{opt}_a [r(b,a) + \\gamma \\sum_o
+P(o|b,a) V_{h-1}(b_{ao})]` with :math:`V_0 = 0` -- the finite-horizon form of
+Miura & Shirai's eq. 3 with a transition in front; ``.pomdp`` files have no
+terminal decisions.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from beliefplan.errors import InvalidProblem, ParseError
+from beliefplan.pomdp import DiscretePOMDP
+
+__all__ = ["PomdpSpec", "parse_pomdp", "read_pomdp", "make_pomdp_file", "data_path", "PROB_TOL"]
+
+#: How far a row of probabilities may be from summing to one (it is then renormalized).
+PROB_TOL = 1e-5
+
+_NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+_INT = re.compile(r"^\d+$")
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
+_PREAMBLE = ("discount", "values", "states", "actions", "observations", "start")
+_BODY = ("T", "O", "R")
+_RESERVED = frozenset(_PREAMBLE + _BODY + ("uniform", "identity"))
+_KINDS = {"states": "state", "actions": "action", "observations": "observation"}
+
+
+@dataclass(frozen=True, eq=False)
+class PomdpSpec:
+    """The contents of a ``.pomdp`` file as arrays (read-only).
+
+    Attributes
+    ----------
+    name : str
+        The file stem (``"pomdp"`` for text without a path).
+    states, actions, observations : tuple of str
+        Names as declared; ``"0"``, ``"1"``, ... where the file gives a count.
+    discount : float
+        :math:`\\gamma`.
+    values : str
+        ``"reward"`` or ``"cost"``.
+    start : ndarray, shape (S,)
+    T : ndarray, shape (A, S, S)
+        ``T[a, s, s']``.
+    O : ndarray, shape (A, S, Z)
+        ``O[a, s', o]``.
+    R : ndarray, shape (A, S, S, Z)
+        ``R[a, s, s', o]`` as written in the file (a reward or a cost).
+    """
+
+    name: str
+    states: tuple[str, ...]
+    actions: tuple[str, ...]
+    observations: tuple[str, ...]
+    discount: float
+    values: str
+    start: np.ndarray
+    T: np.ndarray
+    O: np.ndarray  # noqa: E741 - the standard name
+    R: np.ndarray
+
+    @property
+    def rewards(self) -> bool:
+        """True when the file states rewards (``values: reward``)."""
+        return self.values == "reward"
+
+    @property
+    def immediate(self) -> np.ndarray:
+        """:math:`r(a, s) = \\sum_{s'} T(s,a,s') \\sum_o O(s',a,o) R(s,a,s',o)`, shape (A, S)."""
+        return np.einsum("ast,ato,asto->as", self.T, self.O, self.R)
+
+    @property
+    def cost(self) -> np.ndarray:
+        """Expected immediate cost ``C[a, s]``: ``-immediate`` for rewards, else ``immediate``."""
+        r = self.immediate
+        return -r if self.rewards else r
+
+    def to_pomdp(self, *, name: str | None = None) -> DiscretePOMDP:
+        """The :class:`~beliefplan.DiscretePOMDP` of this file (no terminal decisions)."""
+        return DiscretePOMDP(
+            T=self.T,
+            O=self.O,
+            C=self.cost,
+            start=self.start,
+            discount=self.discount,
+            state_names=self.states,
+            action_names=self.actions,
+            observation_names=self.observations,
+            rewards=self.rewards,
+            name=self.name if name is None else name,
+        )
+
+
+class _Token:
+    __slots__ = ("text", "line")
+
+    def __init__(self, text: str, line: int) -> None:
+        self.text = text
+        self.line = line
+
+    def __repr__(self) -> str:
+        return f"_Token({self.text!r}, {self.line})"
+
+
+def _tokenize(text: str) -> list[_Token]:
+    tokens = []
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0]
+        for word in line.split():
+            for piece in re.split(r"(:)", word):
+                if piece:
+                    tokens.append(_Token(piece, lineno))
+    return tokens
+
+
+class _Parser:
+    def __init__(self, text: str, path: str | None) -> None:
+        self.path = path
+        self.toks = _tokenize(text)
+        self.pos = 0
+        self.last_line = self.toks[-1].line if self.toks else 1
+        self.names: dict[str, tuple[str, ...]] = {}
+        self.index: dict[str, dict[str, int]] = {}
+        self.discount: float | None = None
+        self.values: str | None = None
+        self.start: np.ndarray | None = None
+        self.start_line = 0
+        self.T: np.ndarray | None = None
+
+    # ------------------------------------------------------------ utilities
+    def error(self, message: str, line: int | None) -> ParseError:
+        return ParseError(message, line=line, path=self.path)
+
+    def peek(self, k: int = 0) -> _Token | None:
+        i = self.pos + k
+        return self.toks[i] if i < len(self.toks) else None
+
+    def next(self, expected: str) -> _Token:
+        tok = self.peek()
+        if tok is None:
+            raise self.error(f"unexpected end of file, expected {expected}", self.last_line)
+        self.pos += 1
+        return tok
+
+    def expect_colon(self, after: str) -> None:
+        tok = self.next(f"':' after {after!r}")
+        if tok.text != ":":
+            raise self.error(f"expected ':' after {after!r}, found {tok.text!r}", tok.line)
+
+    def at_statement(self) -> bool:
+        tok = self.peek()
+        if tok is None:
+            return True
+        if tok.text == "start":
+            nxt = self.peek(1)
+            return nxt is not None and nxt.text in (":", "include", "exclude")
+        return tok.text in _PREAMBLE + _BODY
+
+    def number(self, what: str) -> tuple[float, _Token]:
+        tok = self.next(what)
+        if not _NUMBER.match(tok.text):
+            raise self.error(f"expected {what}, found {tok.text!r}", tok.line)
+        return float(tok.text), tok
+
+    def probability(self, value: float, tok: _Token, where: str) -> float:
+        if not (-PROB_TOL <= value <= 1.0 + PROB_TOL):
+            raise self.error(f"probability {tok.text!r} in {where} is not in [0, 1]", tok.line)
+        return value
+
+    def numbers(self, count: int, ncols: int, what: str, where: str, first_line: int) -> np.ndarray:
+        """``count`` numbers (a row or a matrix with ``ncols`` columns), read greedily."""
+        got: list[_Token] = []
+        while True:
+            tok = self.peek()
+            if tok is None or not _NUMBER.match(tok.text):
+                break
+            got.append(tok)
+            self.pos += 1
+        if len(got) == count:
+            return np.array([float(t.text) for t in got])
+        tok = self.peek()
+        if len(got) < count and tok is not None and not self.at_statement():
+            raise self.error(f"expected a number ({what} of {where}), found {tok.text!r}", tok.line)
+        # Diagnose a row of the wrong length when the numbers are laid out one row a line.
+        lines: dict[int, int] = {}
+        for t in got:
+            lines[t.line] = lines.get(t.line, 0) + 1
+        if count > ncols and any(n % ncols for n in lines.values()):
+            for ln, n in lines.items():
+                if n != ncols:
+                    raise self.error(
+                        f"row of {n} numbers in {where}, expected {ncols} ({what})", ln
+                    )
+        if len(got) < count:
+            line = got[-1].line if got else first_line
+            shape = f"{count // ncols}x{ncols} matrix" if count > ncols else "row"
+            raise self.error(
+                f"truncated {shape} in {where}: expected {count} numbers ({what}), "
+                f"found {len(got)}",
+                line,
+            )
+        raise self.error(
+            f"too many numbers in {where}: expected {count} ({what}), found {len(got)}",
+            got[count].line,
+        )
+
+    def ref(self, kind: str) -> list[int]:
+        """A state/action/observation: name, zero-based index or ``*`` (indices it denotes)."""
+        single = _KINDS[kind]
+        tok = self.next(f"a{'n' if single[0] in 'ao' else ''} {single}")
+        n = len(self.names[kind])
+        if tok.text == "*":
+            return list(range(n))
+        if _INT.match(tok.text):
+            i = int(tok.text)
+            if i >= n:
+                raise self.error(
+                    f"{single} index {i} out of range (there are {n} {kind})", tok.line
+                )
+            return [i]
+        i2 = self.index[kind].get(tok.text)
+        if i2 is None:
+            known = ", ".join(self.names[kind][:10]) + (", ..." if n > 10 else "")
+            raise self.error(f"unknown {single} {tok.text!r}; expected one of: {known}", tok.line)
+        return [i2]
+
+    # ------------------------------------------------------------- preamble
+    def declare(self, kw: _Token) -> None:
+        kind = kw.text
+        if kind in self.names:
+            raise self.error(f"{kind!r} declared twice", kw.line)
+        single = _KINDS[kind]
+        tok = self.next(f"a count or a list of {kind}")
+        if _INT.match(tok.text):
+            n = int(tok.text)
+            if n < 1:
+                raise self.error(f"the number of {kind} must be >= 1, found {tok.text!r}", tok.line)
+            names: tuple[str, ...] = tuple(str(i) for i in range(n))
+        else:
+            got = []
+            self.pos -= 1
+            while not self.at_statement():
+                t = self.next(f"a{'n' if single[0] in 'ao' else ''} {single} name")
+                if not _NAME.match(t.text) or t.text in _RESERVED:
+                    raise self.error(
+                        f"expected a{'n' if single[0] in 'ao' else ''} {single} name "
+                        f"(a letter, then letters, digits, '_', '-' or '.') "
+                        f"or the next section, found {t.text!r}",
+                        t.line,
+                    )
+                if t.text in got:
+                    raise self.error(f"{single} {t.text!r} declared twice", t.line)
+                got.append(t.text)
+            if not got:
+                raise self.error(f"expected a count or a list of {kind} after '{kind}:'", kw.line)
+            names = tuple(got)
+        self.names[kind] = names
+        self.index[kind] = {nm: i for i, nm in enumerate(names)}
+
+    def parse_start(self, kw: _Token) -> None:
+        if "states" not in self.names:
+            raise self.error("'start' before 'states:'; declare the states first", kw.line)
+        if self.start is not None:
+            raise self.error("'start' given twice", kw.line)
+        n = len(self.names["states"])
+        mode = self.next("':', 'include' or 'exclude' after 'start'")
+        if mode.text in ("include", "exclude"):
+            self.expect_colon(f"start {mode.text}")
+            chosen = np.zeros(n, dtype=bool)
+            count = 0
+            while not self.at_statement():
+                chosen[self.ref("states")] = True
+                count += 1
+            if count == 0:
+                raise self.error(f"'start {mode.text}:' lists no states", mode.line)
+            if mode.text == "exclude":
+                chosen = ~chosen
+            if not chosen.any():
+                raise self.error("'start exclude:' excludes every state", mode.line)
+            self.start = chosen / chosen.sum()
+        elif mode.text == ":":
+            tok = self.peek()
+            if tok is not None and tok.text == "uniform":
+                self.pos += 1
+                self.start = np.full(n, 1.0 / n)
+            elif tok is not None and not _NUMBER.match(tok.text) and not self.at_statement():
+                s = self.ref("states")
+                if len(s) != 1:
+                    raise self.error(
+                        "'start: *' is not a distribution; use 'start: uniform'", tok.line
+                    )
+                self.start = np.zeros(n)
+                self.start[s[0]] = 1.0
+            else:
+                vec = self.numbers(n, n, "one probability per state", "start", kw.line)
+                for v, t in zip(vec, self.toks[self.pos - n : self.pos], strict=True):
+                    self.probability(v, t, "start")
+                total = vec.sum()
+                if abs(total - 1.0) > PROB_TOL:
+                    raise self.error(f"start probabilities sum to {total!r}, expected 1", kw.line)
+                self.start = vec / total
+        else:
+            raise self.error(
+                f"expected ':', 'include' or 'exclude' after 'start', found {mode.text!r}",
+                mode.line,
+            )
+        self.start_line = kw.line
+
+    def preamble(self, kw: _Token) -> None:
+        if kw.text == "start":
+            self.parse_start(kw)
+            return
+        self.expect_colon(kw.text)
+        if kw.text == "discount":
+            if self.discount is not None:
+                raise self.error("'discount' declared twice", kw.line)
+            g, tok = self.number("a discount factor in (0, 1]")
+            if not 0.0 < g <= 1.0:
+                raise self.error(f"discount {tok.text!r} is not in (0, 1]", tok.line)
+            self.discount = g
+        elif kw.text == "values":
+            if self.values is not None:
+                raise self.error("'values' declared twice", kw.line)
+            tok = self.next("'reward' or 'cost'")
+            if tok.text not in ("reward", "cost"):
+                raise self.error(
+                    f"expected 'reward' or 'cost' after 'values:', found {tok.text!r}", tok.line
+                )
+            self.values = tok.text
+        else:
+            self.declare(kw)
+
+    # ----------------------------------------------------------------- body
+    def begin_body(self, kw: _Token) -> None:
+        for key in ("discount", "states", "actions", "observations"):
+            missing = self.discount is None if key == "discount" else key not in self.names
+            if missing:
+                raise self.error(
+                    f"missing '{key}:' in the preamble (it must come before the first "
+                    f"{kw.text!r} entry)",
+                    kw.line,
+                )
+        a, s, z = (len(self.names[k]) for k in ("actions", "states", "observations"))
+        self.T = np.zeros((a, s, s))
+        self.O = np.zeros((a, s, z))
+        self.R = np.zeros((a, s, s, z))
+        self.T_line = np.zeros((a, s), dtype=int)
+        self.O_line = np.zeros((a, s), dtype=int)
+        if self.start is None:
+            self.start = np.full(s, 1.0 / s)
+
+    def prob_row(self, n: int, what: str, where: str, line: int) -> np.ndarray:
+        tok = self.peek()
+        if tok is not None and tok.text == "uniform":
+            self.pos += 1
+            return np.full(n, 1.0 / n)
+        row = self.numbers(n, n, what, where, line)
+        self.check_probs(row, n, where)
+        return row
+
+    def check_probs(self, arr: np.ndarray, count: int, where: str) -> None:
+        for v, t in zip(arr.ravel(), self.toks[self.pos - count : self.pos], strict=True):
+            self.probability(v, t, where)
+
+    def trans(self, kw: _Token, table: str) -> None:
+        """``T:`` or ``O:`` (``table``), all three forms."""
+        self.expect_colon(table)
+        S = len(self.names["states"])
+        is_t = table == "T"
+        cols = "states" if is_t else "observations"
+        ncol = len(self.names[cols])
+        arr, lines = (self.T, self.T_line) if is_t else (self.O, self.O_line)
+        what = "one probability per end state" if is_t else "one probability per observation"
+        a = self.ref("actions")
+        tok = self.peek()
+        if tok is not None and tok.text == ":":
+            self.pos += 1
+            s = self.ref("states")
+            tok = self.peek()
+            if tok is not None and tok.text == ":":
+                self.pos += 1
+                c = self.ref(cols)
+                p, ptok = self.number(f"a probability for {table}")
+                arr[np.ix_(a, s, c)] = self.probability(p, ptok, f"{table}: entry")
+            else:
+                row = self.prob_row(ncol, what, f"{table}: row", kw.line)
+                arr[np.ix_(a, s, range(ncol))] = row
+            lines[np.ix_(a, s)] = kw.line
+            return
+        tok = self.peek()
+        if tok is not None and tok.text == "identity":
+            if not is_t:
+                raise self.error("'identity' is only defined for T: matrices", tok.line)
+            self.pos += 1
+            mat = np.eye(S)
+        elif tok is not None and tok.text == "uniform":
+            self.pos += 1
+            mat = np.full((S, ncol), 1.0 / ncol)
+        else:
+            mat = self.numbers(S * ncol, ncol, what + " in each row", f"{table}: matrix", kw.line)
+            self.check_probs(mat, S * ncol, f"{table}: matrix")
+            mat = mat.reshape(S, ncol)
+        arr[a] = mat
+        lines[a, :] = kw.line
+
+    def reward(self, kw: _Token) -> None:
+        self.expect_colon("R")
+        S, Z = len(self.names["states"]), len(self.names["observations"])
+        a = self.ref("actions")
+        self.expect_colon("R: action")
+        s = self.ref("states")
+        tok = self.peek()
+        if tok is None or tok.text != ":":
+            what = "one value per observation in each row"
+            mat = self.numbers(S * Z, Z, what, "R: matrix", kw.line)
+            self.R[np.ix_(a, s, range(S), range(Z))] = mat.reshape(S, Z)
+            return
+        self.pos += 1
+        s2 = self.ref("states")
+        tok = self.peek()
+        if tok is None or tok.text != ":":
+            row = self.numbers(Z, Z, "one value per observation", "R: row", kw.line)
+            self.R[np.ix_(a, s, s2, range(Z))] = row
+            return
+        self.pos += 1
+        o = self.ref("observations")
+        v, _ = self.number("a value for R")
+        self.R[np.ix_(a, s, s2, o)] = v
+
+    # ------------------------------------------------------------ top level
+    def parse(self, name: str) -> PomdpSpec:
+        body = False
+        while self.peek() is not None:
+            kw = self.next("a section")
+            if kw.text in _PREAMBLE and (kw.text == "start" or self.peek_is_colon()):
+                if body:
+                    raise self.error(
+                        f"{kw.text!r} after the first T:/O:/R: entry; the preamble comes first",
+                        kw.line,
+                    )
+                self.preamble(kw)
+            elif kw.text in _BODY:
+                if not body:
+                    self.begin_body(kw)
+                    body = True
+                if kw.text == "R":
+                    self.reward(kw)
+                else:
+                    self.trans(kw, kw.text)
+            else:
+                raise self.error(
+                    "expected a section ('discount:', 'values:', 'states:', 'actions:', "
+                    f"'observations:', 'start:', 'T:', 'O:' or 'R:'), found {kw.text!r}",
+                    kw.line,
+                )
+        if not body:
+            for key in ("discount", "states", "actions", "observations"):
+                missing = self.discount is None if key == "discount" else key not in self.names
+                if missing:
+                    raise self.error(f"missing '{key}:' in the preamble", self.last_line)
+            raise self.error("no T: entries (every transition row must sum to 1)", self.last_line)
+        self.check_rows("T", self.T, self.T_line, "states")
+        self.check_rows("O", self.O, self.O_line, "states")
+        assert self.start is not None and self.discount is not None
+        return PomdpSpec(
+            name=name,
+            states=self.names["states"],
+            actions=self.names["actions"],
+            observations=self.names["observations"],
+            discount=float(self.discount),
+            values=self.values or "reward",
+            start=_frozen(self.start),
+            T=_frozen(self.T),
+            O=_frozen(self.O),
+            R=_frozen(self.R),
+        )
+
+    def peek_is_colon(self) -> bool:
+        tok = self.peek()
+        return tok is not None and tok.text == ":"
+
+    def check_rows(self, table: str, arr: np.ndarray, lines: np.ndarray, rows: str) -> None:
+        sums = arr.sum(axis=2)
+        bad = np.argwhere(np.abs(sums - 1.0) > PROB_TOL)
+        if bad.size:
+            a, s = (int(i) for i in bad[0])
+            label = "end state" if table == "T" else "observation"
+            row = f"{table}: {self.names['actions'][a]} : {self.names[rows][s]}"
+            line = int(lines[a, s])
+            if line == 0:
+                raise self.error(
+                    f"row {row} is never given (its {label} probabilities sum to 0, expected 1)",
+                    self.last_line,
+                )
+            raise self.error(
+                f"row {row} sums to {sums[a, s]!r}; its {label} probabilities must sum to 1",
+                line,
+            )
+        arr /= sums[:, :, None]
+
+
+def _frozen(arr: np.ndarray) -> np.ndarray:
+    out = np.array(arr, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+def parse_pomdp(text: str, *, path: str | os.PathLike[str] | None = None) -> PomdpSpec:
+    """Parse the text of a Cassandra ``.pomdp`` file.
+
+    Parameters
+    ----------
+    text : str
+        The file's contents.
+    path : str or path-like, optional
+        Where the text came from: used in error messages and, through its stem,
+        as the problem's name (default ``"pomdp"``).
+
+    Returns
+    -------
+    PomdpSpec
+        The arrays, names, discount and value sense, with every ``T`` and ``O``
+        row checked and renormalized to sum to exactly one.
+
+    Raises
+    ------
+    ParseError
+        For malformed text, with the one-based line number and the path: a bad
+        token (the message names it and what was expected), an unknown name, a
+        row or matrix of the wrong length, a probability outside [0, 1], a row
+        of probabilities that does not sum to one within ``PROB_TOL``, or a
+        missing preamble line.
+
+    Examples
+    --------
+    >>> spec = parse_pomdp('''
+    ... discount: 0.9
+    ... values: cost
+    ... states: 2
+    ... actions: stay
+    ... observations: 1
+    ... T: stay identity
+    ... O: * uniform
+    ... R: stay : 1 : * : * 5
+    ... ''')
+    >>> spec.states, spec.cost.tolist()
+    (('0', '1'), [[0.0, 5.0]])
+    """
+    p = None if path is None else os.fspath(path)
+    name = Path(p).stem if p else "pomdp"
+    if not isinstance(text, str):
+        got = type(text).__name__
+        raise ParseError(f"expected the text of a .pomdp file (str), got {got}", path=p)
+    return _Parser(text, p).parse(name)
+
+
+def read_pomdp(path: str | os.PathLike[str]) -> DiscretePOMDP:
+    """Read a ``.pomdp`` file as a :class:`~beliefplan.DiscretePOMDP` named after its stem.
+
+    Raises
+    ------
+    ParseError
+        If the file cannot be read or is malformed (see :func:`parse_pomdp`).
+    """
+    p = os.fspath(path)
+    try:
+        text = Path(p).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ParseError("no such .pomdp file", path=p) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParseError(f"cannot read .pomdp file: {exc}", path=p) from None
+    return parse_pomdp(text, path=p).to_pomdp()
+
+
+def make_pomdp_file(*, path: str) -> DiscretePOMDP:
+    """A finite POMDP read from a Cassandra .pomdp file (parameter: path)."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise InvalidProblem(f"path must be a file name, got {path!r}")
+    return read_pomdp(path)
+
+
+def data_path(name: str) -> Path:
+    """Path of a ``.pomdp`` file shipped in ``domains/data`` (e.g. ``"tiger.95.pomdp"``)."""
+    return Path(__file__).with_name("data") / name
