@@ -208,8 +208,8 @@ class _Parser:
             raise self.error(f"probability {tok.text!r} in {where} is not in [0, 1]", tok.line)
         return value
 
-    def numbers(self, count: int, ncols: int, what: str, where: str, first_line: int) -> np.ndarray:
-        """``count`` numbers (a row or a matrix with ``ncols`` columns), read greedily."""
+    def numbers(self, count: int, ncol: int, what: str, where: str, first_line: int) -> np.ndarray:
+        """``count`` numbers (a row or a matrix with ``ncol`` columns), read greedily."""
         got: list[_Token] = []
         while True:
             tok = self.peek()
@@ -220,25 +220,27 @@ class _Parser:
         if len(got) == count:
             return np.array([float(t.text) for t in got])
         tok = self.peek()
+        if not got and tok is None:
+            raise self.error(f"unexpected end of file, expected {what} of {where}", self.last_line)
         if len(got) < count and tok is not None and not self.at_statement():
             raise self.error(f"expected a number ({what} of {where}), found {tok.text!r}", tok.line)
         # Diagnose a row of the wrong length when the numbers are laid out one row a line.
         lines: dict[int, int] = {}
         for t in got:
             lines[t.line] = lines.get(t.line, 0) + 1
-        if count > ncols and any(n % ncols for n in lines.values()):
-            for ln, n in lines.items():
-                if n != ncols:
-                    raise self.error(
-                        f"row of {n} numbers in {where}, expected {ncols} ({what})", ln
-                    )
+        groups = list(lines.items())
         if len(got) < count:
-            line = got[-1].line if got else first_line
-            shape = f"{count // ncols}x{ncols} matrix" if count > ncols else "row"
+            groups = groups[:-1]  # a short last line is a truncated matrix
+        if count > ncol:
+            for ln, n in groups:
+                if n % ncol:
+                    raise self.error(f"row of {n} numbers in {where}, expected {ncol} ({what})", ln)
+        if len(got) < count:
+            shape = f"{count // ncol}x{ncol} matrix" if count > ncol else "row"
             raise self.error(
                 f"truncated {shape} in {where}: expected {count} numbers ({what}), "
                 f"found {len(got)}",
-                line,
+                got[-1].line if got else first_line,
             )
         raise self.error(
             f"too many numbers in {where}: expected {count} ({what}), found {len(got)}",
@@ -287,6 +289,12 @@ class _Parser:
                         f"expected a{'n' if single[0] in 'ao' else ''} {single} name "
                         f"(a letter, then letters, digits, '_', '-' or '.') "
                         f"or the next section, found {t.text!r}",
+                        t.line,
+                    )
+                if self.peek_is_colon():
+                    raise self.error(
+                        f"unknown section {t.text + ':'!r}; expected 'discount:', 'values:', "
+                        "'states:', 'actions:', 'observations:', 'start:', 'T:', 'O:' or 'R:'",
                         t.line,
                     )
                 if t.text in got:
@@ -423,12 +431,14 @@ class _Parser:
                 c = self.ref(cols)
                 p, ptok = self.number(f"a probability for {table}")
                 arr[np.ix_(a, s, c)] = self.probability(p, ptok, f"{table}: entry")
+                lines[np.ix_(a, s)] = kw.line
             else:
                 row = self.prob_row(ncol, what, f"{table}: row", kw.line)
                 arr[np.ix_(a, s, range(ncol))] = row
-            lines[np.ix_(a, s)] = kw.line
+                lines[np.ix_(a, s)] = self.toks[self.pos - 1].line
             return
         tok = self.peek()
+        row_lines = np.full(S, kw.line)
         if tok is not None and tok.text == "identity":
             if not is_t:
                 raise self.error("'identity' is only defined for T: matrices", tok.line)
@@ -441,8 +451,10 @@ class _Parser:
             mat = self.numbers(S * ncol, ncol, what + " in each row", f"{table}: matrix", kw.line)
             self.check_probs(mat, S * ncol, f"{table}: matrix")
             mat = mat.reshape(S, ncol)
+            first = self.pos - S * ncol
+            row_lines = np.array([self.toks[first + i * ncol].line for i in range(S)])
         arr[a] = mat
-        lines[a, :] = kw.line
+        lines[a, :] = row_lines
 
     def reward(self, kw: _Token) -> None:
         self.expect_colon("R")

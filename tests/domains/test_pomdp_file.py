@@ -1,0 +1,474 @@
+"""Tests of the Cassandra ``.pomdp`` reader (domains/pomdp_file.py)."""
+
+from __future__ import annotations
+
+import math
+import textwrap
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+import beliefplan
+from beliefplan.errors import BeliefPlanError, ParseError
+from domains.pomdp_file import (
+    PomdpSpec,
+    data_path,
+    make_pomdp_file,
+    parse_pomdp,
+    read_pomdp,
+)
+
+TIGER = data_path("tiger.95.pomdp")
+MACHINE = data_path("machine-repair.pomdp")
+
+
+def parse(text: str, path: str | None = None) -> PomdpSpec:
+    return parse_pomdp(textwrap.dedent(text), path=path)
+
+
+HEAD2 = """\
+discount: 0.9
+values: reward
+states: a b
+actions: go stay
+observations: x y
+"""
+
+
+# --------------------------------------------------------------- the forms
+def test_counts_give_index_names_and_cost_values():
+    spec = parse(
+        """
+        discount: 0.5
+        values: cost
+        states: 3
+        actions: 2
+        observations: 1
+        T: * identity
+        O: * uniform
+        R: 1 : 2 : * : * 4.5
+        """
+    )
+    assert spec.states == ("0", "1", "2")
+    assert spec.actions == ("0", "1")
+    assert spec.observations == ("0",)
+    assert spec.values == "cost" and not spec.rewards
+    assert spec.discount == 0.5
+    np.testing.assert_array_equal(spec.cost, [[0, 0, 0], [0, 0, 4.5]])
+    m = spec.to_pomdp()
+    assert not m.rewards and np.array_equal(m.C, spec.cost)
+
+
+def test_names_entries_rows_and_matrices():
+    spec = parse(
+        HEAD2
+        + """
+        T: go : a : b 1.0
+        T: go : b
+        0.25 0.75
+        T: stay
+        1 0
+        0 1
+        O: go
+        0.5 0.5
+        0.1 0.9
+        O: stay : a : x 1
+        O: stay : b : y 1.0
+        R: go : a : b : x 3
+        R: go : b : a
+        1 2
+        R: stay : a
+        1 2
+        3 4
+        """
+    )
+    np.testing.assert_array_equal(spec.T[0], [[0, 1], [0.25, 0.75]])
+    np.testing.assert_array_equal(spec.T[1], np.eye(2))
+    np.testing.assert_array_equal(spec.O[0], [[0.5, 0.5], [0.1, 0.9]])
+    np.testing.assert_array_equal(spec.O[1], np.eye(2))
+    assert spec.R[0, 0, 1, 0] == 3 and spec.R[0, 0, 1, 1] == 0
+    np.testing.assert_array_equal(spec.R[0, 1, 0], [1, 2])
+    np.testing.assert_array_equal(spec.R[1, 0], [[1, 2], [3, 4]])
+    # r(a, s) = sum_s' T(s, a, s') sum_o O(s', a, o) R(s, a, s', o), written out by hand
+    r_go_a = 1.0 * (0.1 * 3 + 0.9 * 0)  # go from a lands in b, which shows x w.p. 0.1
+    r_go_b = 0.25 * (0.5 * 1 + 0.5 * 2) + 0.75 * 0
+    r_stay_a = 1.0 * (1.0 * 1 + 0.0 * 2)  # stay in a, observe x
+    np.testing.assert_allclose(spec.immediate, [[r_go_a, r_go_b], [r_stay_a, 0.0]])
+    np.testing.assert_allclose(spec.cost, -spec.immediate)
+    assert spec.rewards
+
+
+def test_wildcards_identity_uniform_and_override_order():
+    spec = parse(
+        HEAD2
+        + """
+        T: * uniform
+        T: stay identity        # overrides the wildcard for 'stay'
+        T: go : * : a 1         # sets column a ...
+        T: go : * : b 0         # ... and clears b for every start state
+        O: * : * uniform
+        O: go : * : x 0.75
+        O: go : * : y 0.25
+        R: * : * : * : * -1
+        R: * : b : * : * 2      # later entries win
+        """
+    )
+    np.testing.assert_array_equal(spec.T[0], [[1, 0], [1, 0]])
+    np.testing.assert_array_equal(spec.T[1], np.eye(2))
+    np.testing.assert_array_equal(spec.O[0], [[0.75, 0.25], [0.75, 0.25]])
+    np.testing.assert_array_equal(spec.O[1], np.full((2, 2), 0.5))
+    np.testing.assert_array_equal(spec.immediate, [[-1, 2], [-1, 2]])
+
+
+def test_layout_is_free_and_comments_are_ignored():
+    spec = parse(
+        """
+        # a comment line
+        discount:0.9 values:reward   # two on a line
+        states:a b actions:go
+        observations:
+          x
+        T:go:a:b 1 T:go:b:b
+        1.0
+        O:go
+        uniform R:go:*:*:* 5
+        """
+    )
+    np.testing.assert_array_equal(spec.T[0], [[0, 1], [0, 1]])
+    np.testing.assert_array_equal(spec.cost, [[-5, -5]])
+
+
+def test_indices_may_name_declared_entities():
+    spec = parse(HEAD2 + "T: 0 identity\nT: 1 : 1 : 0 1\nT: stay : a : a 1\nO: * uniform\n")
+    np.testing.assert_array_equal(spec.T[1], [[1, 0], [1, 0]])
+
+
+@pytest.mark.parametrize(
+    ("start", "expected"),
+    [
+        ("", [1 / 3, 1 / 3, 1 / 3]),
+        ("start: uniform", [1 / 3, 1 / 3, 1 / 3]),
+        ("start: 0.2 0.3 0.5", [0.2, 0.3, 0.5]),
+        ("start: c", [0, 0, 1]),
+        ("start include: a c", [0.5, 0, 0.5]),
+        ("start exclude: a", [0, 0.5, 0.5]),
+        ("start include: 1", [0, 1, 0]),
+    ],
+)
+def test_start_forms(start, expected):
+    head = "discount: 1\nstates: a b c\nactions: 1\nobservations: 1\n"
+    text = f"{head}{start}\nT: 0 identity\nO: 0 uniform\n"
+    np.testing.assert_allclose(parse_pomdp(text).start, expected)
+
+
+def test_rows_are_renormalized_within_tolerance():
+    spec = parse(HEAD2 + "T: * \n0.333333 0.666666\n0 1\nO: * uniform\n")
+    assert abs(spec.T[0, 0].sum() - 1.0) < 1e-15
+    read_only = spec.T
+    with pytest.raises(ValueError):
+        read_only[0, 0, 0] = 1.0
+
+
+# ------------------------------------------------------------ the examples
+def test_tiger_file_arrays_match_the_published_problem():
+    spec = parse_pomdp(TIGER.read_text(), path=TIGER)
+    assert spec.name == "tiger.95"
+    assert spec.actions == ("listen", "open-left", "open-right")
+    assert spec.discount == 0.95 and spec.rewards
+    np.testing.assert_array_equal(spec.immediate, [[-1, -1], [-100, 10], [10, -100]])
+
+
+def test_read_and_make_name_the_problem_after_the_stem():
+    m = read_pomdp(TIGER)
+    assert isinstance(m, beliefplan.DiscretePOMDP) and m.name == "tiger.95" and m.rewards
+    assert m.D is None
+    m2 = beliefplan.make("pomdp-file", path=str(MACHINE))
+    assert m2.name == "machine-repair" and not m2.rewards
+    assert make_pomdp_file(path=str(MACHINE)).discount == 0.9
+    spec = beliefplan.registry()["pomdp-file"]
+    assert spec.description.startswith("A finite POMDP read from a Cassandra .pomdp file")
+
+
+def _exact_dp(T, O, r, gamma, b, h, best):  # noqa: E741
+    """Finite-horizon value over every observation sequence (V_0 = 0), no memo."""
+    if h == 0:
+        return 0.0
+    values = []
+    for a in range(T.shape[0]):
+        pred = b @ T[a]
+        v = float(b @ r[a])
+        for o in range(O.shape[2]):
+            joint = pred * O[a][:, o]
+            p = joint.sum()
+            if p > 0:
+                v += gamma * p * _exact_dp(T, O, r, gamma, joint / p, h - 1, best)
+        values.append(v)
+    return best(values)
+
+
+# The tiger problem as published (Kaelbling, Littman & Cassandra 1998), typed in by hand.
+_TIGER_T = np.array([np.eye(2), np.full((2, 2), 0.5), np.full((2, 2), 0.5)])
+_TIGER_O = np.array([[[0.85, 0.15], [0.15, 0.85]], np.full((2, 2), 0.5), np.full((2, 2), 0.5)])
+_TIGER_R = np.array([[-1.0, -1.0], [-100.0, 10.0], [10.0, -100.0]])
+
+
+@pytest.mark.parametrize("h", range(1, 7))
+def test_tiger_known_answer_and_tiger_reset(h):
+    want = _exact_dp(_TIGER_T, _TIGER_O, _TIGER_R, 0.95, np.array([0.5, 0.5]), h, max)
+    got = beliefplan.plan(read_pomdp(TIGER), horizon=h, hill_climb=False)
+    assert got.expected_reward == pytest.approx(want, abs=1e-9)
+    ref = beliefplan.plan(beliefplan.make("tiger-reset"), horizon=h, hill_climb=False)
+    assert got.expected_cost == pytest.approx(ref.expected_cost, abs=1e-9)
+
+
+def test_tiger_file_equals_tiger_reset_arrays():
+    a, b = read_pomdp(TIGER), beliefplan.make("tiger-reset")
+    for name in ("T", "O", "C"):  # tiger-reset computes 1 - 0.85
+        np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-15)
+    assert a.discount == b.discount and a.state_names == b.state_names
+
+
+@pytest.mark.parametrize("h", [1, 3, 5])
+def test_machine_repair_known_answer_in_costs(h):
+    T = np.array([[[0.9, 0.1], [0, 1]], [[0.9, 0.1], [0, 1]], [[1, 0], [1, 0]]])
+    O = np.array([np.full((2, 2), 0.5), [[0.8, 0.2], [0.3, 0.7]], np.full((2, 2), 0.5)])  # noqa: E741
+    c = np.array([[0.0, 10.0], [1.0, 1.0], [4.0, 4.0]])
+    want = _exact_dp(T, O, c, 0.9, np.array([0.8, 0.2]), h, min)
+    got = beliefplan.plan(read_pomdp(MACHINE), horizon=h, hill_climb=False)
+    assert got.expected_cost == pytest.approx(want, abs=1e-9)
+    assert got.expected_reward is None
+
+
+# ------------------------------------------------- round trip (hypothesis)
+_RESERVED = {"discount", "values", "states", "actions", "observations", "start"}
+_RESERVED |= {"T", "O", "R", "uniform", "identity", "include", "exclude"}
+_names = st.builds(
+    lambda head, tail: head + tail,
+    st.sampled_from("abcxyzTOR"),
+    st.text(alphabet="ab01_-T", max_size=4),
+).filter(lambda s: s not in _RESERVED)
+
+
+@st.composite
+def _stochastic(draw, rows, cols):
+    w = draw(hnp.arrays(np.int64, (rows, cols), elements=st.integers(0, 6))).astype(float)
+    w[np.arange(rows), draw(hnp.arrays(np.int64, rows, elements=st.integers(0, cols - 1)))] += 1
+    return w / w.sum(axis=1, keepdims=True)
+
+
+@st.composite
+def random_pomdps(draw):
+    S, A, Z = draw(st.integers(1, 4)), draw(st.integers(1, 3)), draw(st.integers(1, 3))
+    named = draw(st.booleans())
+
+    def names(n):
+        if not named:
+            return tuple(str(i) for i in range(n))
+        return tuple(draw(st.lists(_names, min_size=n, max_size=n, unique=True)))
+
+    values = st.floats(-100, 100, allow_nan=False, allow_infinity=False)
+    return {
+        "states": names(S),
+        "actions": names(A),
+        "observations": names(Z),
+        "named": named,
+        "discount": draw(st.integers(1, 100)) / 100,
+        "values": draw(st.sampled_from(["reward", "cost"])),
+        "start": draw(_stochastic(1, S))[0],
+        "T": np.array([draw(_stochastic(S, S)) for _ in range(A)]),
+        "O": np.array([draw(_stochastic(S, Z)) for _ in range(A)]),
+        "R": draw(hnp.arrays(np.float64, (A, S, S, Z), elements=values)),
+        "forms": {k: draw(st.sampled_from(["entry", "row", "matrix"])) for k in "TOR"},
+        "junk_first": draw(st.booleans()),
+        "compact": draw(st.booleans()),
+    }
+
+
+def write_pomdp(p) -> str:
+    """Write ``p`` (from :func:`random_pomdps`) as .pomdp text in the chosen forms."""
+    sep = ":" if p["compact"] else " : "
+    st_, ac, ob = p["states"], p["actions"], p["observations"]
+    decl = (lambda n: " ".join(n)) if p["named"] else (lambda n: str(len(n)))
+    row = " ".join
+    out = [
+        f"discount: {p['discount']!r}",
+        f"values: {p['values']}",
+        f"states: {decl(st_)}",
+        f"actions: {decl(ac)}",
+        f"observations: {decl(ob)}",
+        "start: " + row(repr(float(v)) for v in p["start"]),
+    ]
+    if p["junk_first"]:  # overridden below: later entries win
+        out += ["T: * uniform", "O: * : * uniform", "R: * : * : * : * 12345", "# junk done"]
+    for table, cols in (("T", st_), ("O", ob)):
+        arr, form = p[table], p["forms"][table]
+        for a, an in enumerate(ac):
+            if form == "matrix":
+                out.append(f"{table}{sep}{an}")
+                out += [row(repr(float(v)) for v in r) for r in arr[a]]
+                continue
+            for s, sn in enumerate(st_):
+                if form == "row":
+                    out.append(f"{table}{sep}{an}{sep}{sn}")
+                    out.append(row(repr(float(v)) for v in arr[a, s]))
+                else:
+                    out += [
+                        f"{table}{sep}{an}{sep}{sn}{sep}{cn} {float(arr[a, s, c])!r}"
+                        for c, cn in enumerate(cols)
+                    ]
+    form = p["forms"]["R"]
+    for a, an in enumerate(ac):
+        for s, sn in enumerate(st_):
+            if form == "matrix":
+                out.append(f"R{sep}{an}{sep}{sn}")
+                out += [row(repr(float(v)) for v in r) for r in p["R"][a, s]]
+                continue
+            for s2, s2n in enumerate(st_):
+                if form == "row":
+                    out.append(f"R{sep}{an}{sep}{sn}{sep}{s2n}")
+                    out.append(row(repr(float(v)) for v in p["R"][a, s, s2]))
+                else:
+                    out += [
+                        f"R{sep}{an}{sep}{sn}{sep}{s2n}{sep}{on} {float(p['R'][a, s, s2, o])!r}"
+                        for o, on in enumerate(ob)
+                    ]
+    return "\n".join(out) + "\n"
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_pomdps())
+def test_write_then_parse_round_trips(p):
+    spec = parse_pomdp(write_pomdp(p), path="random.pomdp")
+    assert (spec.states, spec.actions, spec.observations) == (
+        p["states"],
+        p["actions"],
+        p["observations"],
+    )
+    assert spec.discount == p["discount"] and spec.values == p["values"]
+    for name in ("start", "T", "O"):
+        np.testing.assert_allclose(getattr(spec, name), p[name], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(spec.R, p["R"])
+    m = spec.to_pomdp()
+    r = np.einsum("ast,ato,asto->as", p["T"], p["O"], p["R"])
+    np.testing.assert_allclose(m.C, -r if p["values"] == "reward" else r, atol=1e-9)
+
+
+# ----------------------------------------------------------- malformed files
+_GOOD = """\
+discount: 0.95
+values: reward
+states: tiger-left tiger-right
+actions: listen open-left open-right
+observations: tiger-left tiger-right
+T: listen
+identity
+T: open-left uniform
+T: open-right uniform
+O: listen
+0.85 0.15
+0.15 0.85
+O: open-left : * uniform  O: open-right uniform
+R: listen : * : * : * -1
+"""
+
+
+def _lines():
+    return _GOOD.splitlines()
+
+
+def _edit(line, new):
+    lines = _lines()
+    lines[line - 1] = new
+    return "\n".join(lines) + "\n"
+
+
+def test_good_base_text_parses():
+    parse_pomdp(_GOOD)
+
+
+_BAD = [  # (id, text, expected line or None for the last line, words in the message)
+    ("bad-number", _edit(11, "0.85 0.l5"), 11, ["'0.l5'", "expected a number"]),
+    ("bad-discount", _edit(1, "discount: 0.9x"), 1, ["'0.9x'", "discount"]),
+    ("row-too-long", _edit(12, "0.15 0.80 0.05"), 12, ["row of 3 numbers", "expected 2"]),
+    ("row-too-short", _edit(11, "0.85"), 11, ["row of 1 numbers", "expected 2"]),
+    ("too-many", _edit(12, "0.15 0.85 0.1 0.9"), 12, ["too many numbers", "found 6"]),
+    (
+        "unknown-state",
+        _edit(14, "R: listen : tiger-middle : * : * -1"),
+        14,
+        ["unknown state 'tiger-middle'", "tiger-left"],
+    ),
+    ("unknown-action", _edit(8, "T: open-middle uniform"), 8, ["unknown action 'open-middle'"]),
+    (
+        "unknown-observation",
+        _edit(14, "R: listen : * : * : heard-it -1"),
+        14,
+        ["unknown observation 'heard-it'"],
+    ),
+    (
+        "not-summing",
+        _edit(12, "0.15 0.80"),
+        12,
+        ["O: listen : tiger-right", "sums to", "must sum to 1"],
+    ),
+    (
+        "row-never-given",
+        _GOOD.replace("T: open-right uniform\n", "T: open-right : tiger-left uniform\n"),
+        None,
+        ["T: open-right : tiger-right", "never given"],
+    ),
+    ("probability-range", _edit(11, "1.5 -0.5"), 11, ["'1.5'", "not in [0, 1]"]),
+    ("missing-discount", _edit(1, "# no discount"), 6, ["missing 'discount:'"]),
+    ("missing-states", _edit(3, ""), 6, ["missing 'states:'"]),
+    ("truncated-matrix", _edit(12, "0.15"), 12, ["truncated 2x2 matrix", "found 3"]),
+    ("truncated-entry", _GOOD + "R: listen : *", 15, ["unexpected end of file"]),
+    ("values", _edit(2, "values: utility"), 2, ["'utility'", "'reward' or 'cost'"]),
+    ("index-range", _edit(6, "T: 7 identity"), 6, ["action index 7 out of range"]),
+    ("bad-section-preamble", _edit(6, "Q: listen"), 6, ["unknown section 'Q:'"]),
+    ("bad-section-body", _GOOD + "Q: listen\n", 15, ["found 'Q'", "expected a section"]),
+    ("late-preamble", _GOOD + "states: 4\n", 15, ["'states' after the first"]),
+    ("dup-name", _edit(3, "states: tiger-left tiger-left"), 3, ["declared twice"]),
+    ("bad-word", _edit(7, "uniformly"), 7, ["'uniformly'", "expected a number"]),
+]
+
+
+@pytest.mark.parametrize(("text", "line", "words"), [c[1:] for c in _BAD], ids=[c[0] for c in _BAD])
+def test_malformed_files_name_line_and_token(text, line, words):
+    with pytest.raises(ParseError) as info:
+        parse_pomdp(text, path="bad.pomdp")
+    err = info.value
+    assert err.path == "bad.pomdp"
+    if line is None:
+        line = len(text.splitlines())
+    assert err.line == line, str(err)
+    msg = str(err)
+    assert msg.startswith(f"bad.pomdp:{line}:")
+    for w in words:
+        assert w in msg, msg
+
+
+def test_empty_text_reports_missing_preamble():
+    with pytest.raises(ParseError, match="missing 'discount:'"):
+        parse_pomdp("# nothing here\n")
+
+
+def test_missing_file_names_the_path(tmp_path):
+    missing = tmp_path / "nope.pomdp"
+    with pytest.raises(ParseError) as info:
+        beliefplan.make("pomdp-file", path=str(missing))
+    assert info.value.path == str(missing) and str(missing) in str(info.value)
+    with pytest.raises(BeliefPlanError):
+        make_pomdp_file(path=42)  # type: ignore[arg-type]
+
+
+def test_read_from_a_written_file(tmp_path):
+    f = tmp_path / "two.pomdp"
+    f.write_text(HEAD2 + "T: * identity\nO: * uniform\nR: go : * : * : * 1\n")
+    m = read_pomdp(f)
+    assert m.name == "two"
+    p = beliefplan.plan(m, horizon=3, hill_climb=False)
+    assert p.expected_reward == pytest.approx(1 + 0.9 + 0.81)
+    assert math.isclose(p.discount, 0.9)
