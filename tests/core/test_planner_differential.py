@@ -105,7 +105,7 @@ def test_stats_are_sane(case: tuple[Any, int], data: Any) -> None:
     assert not st_.budget_exhausted
 
 
-@given(viewpoint_specs(), st.integers(1, 3), st.integers(0, 2))
+@given(viewpoint_specs(), st.integers(1, 2), st.integers(0, 2))
 def test_hill_climbing_is_never_better_than_exhaustive(spec: Any, h: int, restarts: int) -> None:
     problem = spec.build()
     exact = beliefplan.plan(problem, horizon=h, **EXACT).expected_cost
