@@ -166,7 +166,9 @@ class _Parser:
         self.values: str | None = None
         self.start: np.ndarray | None = None
         self.start_line = 0
-        self.T: np.ndarray | None = None
+        empty = np.zeros((0, 0, 0))
+        self.T, self.O, self.R = empty, empty, np.zeros((0, 0, 0, 0))  # set in begin_body
+        self.T_line = self.O_line = np.zeros((0, 0), dtype=int)
 
     # ------------------------------------------------------------ utilities
     def error(self, message: str, line: int | None) -> ParseError:
@@ -234,7 +236,10 @@ class _Parser:
         if count > ncol:
             for ln, n in groups:
                 if n % ncol:
-                    raise self.error(f"row of {n} numbers in {where}, expected {ncol} ({what})", ln)
+                    plural = "s" if n != 1 else ""
+                    raise self.error(
+                        f"row of {n} number{plural} in {where}, expected {ncol} ({what})", ln
+                    )
         if len(got) < count:
             shape = f"{count // ncol}x{ncol} matrix" if count > ncol else "row"
             raise self.error(
@@ -346,7 +351,8 @@ class _Parser:
                     self.probability(v, t, "start")
                 total = vec.sum()
                 if abs(total - 1.0) > PROB_TOL:
-                    raise self.error(f"start probabilities sum to {total!r}, expected 1", kw.line)
+                    msg = f"start probabilities sum to {float(total):.10g}, expected 1"
+                    raise self.error(msg, kw.line)
                 self.start = vec / total
         else:
             raise self.error(
@@ -386,7 +392,7 @@ class _Parser:
             if missing:
                 raise self.error(
                     f"missing '{key}:' in the preamble (it must come before the first "
-                    f"{kw.text!r} entry)",
+                    f"'{kw.text}:' entry)",
                     kw.line,
                 )
         a, s, z = (len(self.names[k]) for k in ("actions", "states", "observations"))
@@ -533,6 +539,7 @@ class _Parser:
         return tok is not None and tok.text == ":"
 
     def check_rows(self, table: str, arr: np.ndarray, lines: np.ndarray, rows: str) -> None:
+        np.clip(arr, 0.0, None, out=arr)  # entries within PROB_TOL below zero
         sums = arr.sum(axis=2)
         bad = np.argwhere(np.abs(sums - 1.0) > PROB_TOL)
         if bad.size:
@@ -546,7 +553,8 @@ class _Parser:
                     self.last_line,
                 )
             raise self.error(
-                f"row {row} sums to {sums[a, s]!r}; its {label} probabilities must sum to 1",
+                f"row {row} sums to {float(sums[a, s]):.10g}; "
+                f"its {label} probabilities must sum to 1",
                 line,
             )
         arr /= sums[:, :, None]

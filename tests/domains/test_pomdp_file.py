@@ -393,7 +393,7 @@ _BAD = [  # (id, text, expected line or None for the last line, words in the mes
     ("bad-number", _edit(11, "0.85 0.l5"), 11, ["'0.l5'", "expected a number"]),
     ("bad-discount", _edit(1, "discount: 0.9x"), 1, ["'0.9x'", "discount"]),
     ("row-too-long", _edit(12, "0.15 0.80 0.05"), 12, ["row of 3 numbers", "expected 2"]),
-    ("row-too-short", _edit(11, "0.85"), 11, ["row of 1 numbers", "expected 2"]),
+    ("row-too-short", _edit(11, "0.85"), 11, ["row of 1 number in", "expected 2"]),
     ("too-many", _edit(12, "0.15 0.85 0.1 0.9"), 12, ["too many numbers", "found 6"]),
     (
         "unknown-state",
