@@ -472,3 +472,14 @@ def test_read_from_a_written_file(tmp_path):
     p = beliefplan.plan(m, horizon=3, hill_climb=False)
     assert p.expected_reward == pytest.approx(1 + 0.9 + 0.81)
     assert math.isclose(p.discount, 0.9)
+
+
+def test_crlf_line_endings_and_tabs():
+    text = HEAD2.replace("\n", "\r\n").replace(" ", "\t") + "T:\t*\tidentity\r\nO: * uniform\r\n"
+    np.testing.assert_array_equal(parse_pomdp(text).T[0], np.eye(2))
+
+
+@pytest.mark.parametrize("name", ["tiger.95.pomdp", "machine-repair.pomdp"])
+def test_example_files_pass_the_conformance_checks(name):
+    testing = pytest.importorskip("beliefplan.testing")
+    testing.check_domain(read_pomdp(data_path(name)))
