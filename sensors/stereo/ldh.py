@@ -78,6 +78,11 @@ class MatchOptions:
         Clusters with fewer votes than this fraction of the largest cluster are dropped.
     min_cluster_votes : int
         Clusters with fewer votes are dropped.
+    max_gap : int
+        Runs of non-empty bins separated by at most this many empty bins form one cluster.
+    candidate_tolerance : int
+        A cluster contains a candidate disparity within this many bins of it
+        (edge positions are quantized to one pixel in each image).
     blur_sigma : float
         Gaussian pre-smoothing (pixels; 0 disables).
     max_hypotheses : int or None
@@ -85,14 +90,16 @@ class MatchOptions:
     """
 
     disparity_range: tuple[int, int] = (0, 128)
-    window: tuple[int, int] = (9, 21)
+    window: tuple[int, int] = (13, 21)
     min_contrast: float = 20.0
     contrast_tol: float = 0.35
     angle_tol: float = math.radians(20.0)
     max_slant: float = math.radians(60.0)
     bin_fraction: float = 0.2
-    min_cluster_fraction: float = 0.25
+    min_cluster_fraction: float = 0.3
     min_cluster_votes: int = 3
+    max_gap: int = 1
+    candidate_tolerance: int = 1
     blur_sigma: float = 0.8
     max_hypotheses: int | None = None
 
@@ -377,86 +384,116 @@ def _histograms(
     return np.rint(out)
 
 
+def _cluster_table(hist: np.ndarray, cand: np.ndarray, opt: MatchOptions) -> dict[str, np.ndarray]:
+    """Vectorized cluster analysis of many histograms (n_features, n_disp).
+
+    A bin is non-empty when it holds at least ``bin_fraction`` of the largest
+    bin (and at least one vote); runs of non-empty bins separated by at most
+    ``max_gap`` empty bins form one cluster.  A cluster "contains" a candidate
+    of the feature if the candidate lies within ``candidate_tolerance`` bins of
+    it.  Returns one entry per cluster: ``feature``, ``lo``, ``hi`` (bin
+    indices), ``votes``, ``peak``, ``has_candidate``, ``accepted`` and
+    ``chosen`` (the feature's candidate nearest the peak, -1 if none).
+    """
+    nf, nd = hist.shape
+    if nf == 0 or nd == 0:
+        e = np.zeros(0, dtype=int)
+        return {k: e for k in ("feature", "lo", "hi", "votes", "peak", "has_candidate",
+                               "accepted", "chosen")}
+    top = hist.max(axis=1, keepdims=True)
+    mask = hist >= np.maximum(1.0, opt.bin_fraction * top)
+    if opt.max_gap > 0:  # close interior gaps of at most max_gap empty bins
+        idx = np.arange(nd)
+        last = np.maximum.accumulate(np.where(mask, idx, -1), axis=1)
+        nxt = np.minimum.accumulate(np.where(mask, idx, nd)[:, ::-1], axis=1)[:, ::-1]
+        mask = mask | ((last >= 0) & (nxt < nd) & (nxt - last - 1 <= opt.max_gap))
+    prev = np.zeros_like(mask)
+    prev[:, 1:] = mask[:, :-1]
+    run = np.cumsum(mask & ~prev, axis=1) * mask  # 0 = no cluster, 1.. = cluster id
+    stride = nd + 1
+    keyfull = np.where(mask, np.arange(nf)[:, None] * stride + run, -1)
+    sel = mask.ravel()
+    key_m = keyfull.ravel()[sel]
+    hist_m = hist.ravel()[sel]
+    bins_m = np.tile(np.arange(nd), nf)[sel]
+    size = nf * stride
+    votes = np.bincount(key_m, weights=hist_m, minlength=size)
+    lo = np.full(size, nd)
+    np.minimum.at(lo, key_m, bins_m)
+    hi = np.full(size, -1)
+    np.maximum.at(hi, key_m, bins_m)
+    order = np.lexsort((hist_m, key_m))  # peak: the last of each key by votes
+    ks = key_m[order]
+    last = np.ones(ks.size, dtype=bool)
+    last[:-1] = ks[1:] != ks[:-1]
+    peak = np.full(size, -1)
+    peak[ks[last]] = bins_m[order][last]
+    # assign each own candidate to the cluster it falls in, or one within tolerance
+    assigned = keyfull.copy()
+    for t in range(1, opt.candidate_tolerance + 1):
+        from_left = np.full_like(keyfull, -1)
+        from_left[:, t:] = keyfull[:, :-t] if t < nd else -1
+        from_right = np.full_like(keyfull, -1)
+        from_right[:, :-t] = keyfull[:, t:] if t < nd else -1
+        near = np.where(from_left >= 0, from_left, from_right)
+        assigned = np.where(assigned >= 0, assigned, near)
+    cf, cbin = np.nonzero(cand & (assigned >= 0))
+    ckey = assigned[cf, cbin]
+    has_cand = np.bincount(ckey, minlength=size) > 0
+    exists = votes > 0
+    exists[np.arange(nf) * stride] = False
+    biggest = np.zeros(nf)
+    np.maximum.at(biggest, np.arange(size) // stride, np.where(exists, votes, 0.0))
+    accepted = (
+        exists
+        & has_cand
+        & (votes >= opt.min_cluster_votes)
+        & (votes >= opt.min_cluster_fraction * np.repeat(biggest, stride))
+    )
+    chosen = np.full(size, -1)
+    dist = np.abs(cbin - peak[ckey])
+    order = np.lexsort((dist, ckey))
+    ck, cb = ckey[order], cbin[order]
+    first = np.ones(ck.size, dtype=bool)
+    first[1:] = ck[1:] != ck[:-1]
+    chosen[ck[first]] = cb[first]
+    keys = np.nonzero(exists)[0]
+    return {
+        "feature": keys // stride,
+        "lo": lo[keys],
+        "hi": hi[keys],
+        "votes": votes[keys],
+        "peak": peak[keys],
+        "has_candidate": has_cand[keys],
+        "accepted": accepted[keys],
+        "chosen": chosen[keys],
+    }
+
+
 def _clusters_of(hist: np.ndarray, cand: np.ndarray, opt: MatchOptions) -> list[tuple]:
     """Clusters of one histogram: (lo_idx, hi_idx, votes, peak_idx, has_cand, accepted)."""
-    top = float(hist.max()) if hist.size else 0.0
-    thr = max(1.0, opt.bin_fraction * top)
-    mask = hist >= thr
-    runs: list[list[Any]] = []
-    i = 0
-    n = hist.size
-    while i < n:
-        if not mask[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and mask[j + 1]:
-            j += 1
-        seg = hist[i : j + 1]
-        runs.append([i, j, float(seg.sum()), i + int(np.argmax(seg)), bool(cand[i : j + 1].any())])
-        i = j + 1
-    biggest = max((r[2] for r in runs), default=0.0)
-    for r in runs:
-        r.append(
-            r[4] and r[2] >= opt.min_cluster_votes and r[2] >= opt.min_cluster_fraction * biggest
-        )
-    return [tuple(r) for r in runs]
+    t = _cluster_table(hist[None, :], cand[None, :], opt)
+    return list(
+        zip(t["lo"], t["hi"], t["votes"], t["peak"], t["has_candidate"], t["accepted"],
+            strict=True)
+    )
 
 
 def _hypotheses(
     hist: np.ndarray, cand: np.ndarray, opt: MatchOptions
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Vectorized cluster analysis of many histograms.
+    """Hypotheses of many features: ``(feature_index, disparity_index, weight, offsets)``.
 
-    Returns ``(feature_index, disparity_index, weight, offsets)`` with the
-    hypotheses of each feature heaviest first; ``disparity_index`` is the
-    feature's own candidate in the cluster nearest to the cluster's peak.
+    Accepted clusters are the hypotheses, heaviest first, weighted by their
+    normalized votes; the disparity is the feature's own candidate nearest to
+    the cluster's peak.
     """
-    nf, nd = hist.shape
-    top = hist.max(axis=1, keepdims=True) if nd else np.zeros((nf, 1))
-    thr = np.maximum(1.0, opt.bin_fraction * top)
-    mask = hist >= thr
-    prev = np.zeros_like(mask)
-    prev[:, 1:] = mask[:, :-1]
-    starts = mask & ~prev
-    run = np.cumsum(starts, axis=1) * mask  # 0 = no cluster, 1.. = cluster id
-    stride = nd + 1
-    key = (np.arange(nf)[:, None] * stride + run).ravel()
-    sel = mask.ravel()
-    key_m = key[sel]
-    hist_m = hist.ravel()[sel]
-    bins_m = np.tile(np.arange(nd), nf)[sel]
-    cand_m = cand.ravel()[sel]
-    votes = np.bincount(key_m, weights=hist_m, minlength=nf * stride)
-    has_cand = np.bincount(key_m, weights=cand_m.astype(float), minlength=nf * stride) > 0
-    # peak of each cluster: the last of each key after sorting by (key, votes)
-    order = np.lexsort((hist_m, key_m))
-    ks = key_m[order]
-    last = np.ones(ks.size, dtype=bool)
-    last[:-1] = ks[1:] != ks[:-1]
-    peak = np.full(nf * stride, -1)
-    peak[ks[last]] = bins_m[order][last]
-    biggest = votes.reshape(nf, stride)[:, 1:].max(axis=1) if nd else np.zeros(nf)
-    accepted = (
-        has_cand
-        & (votes >= opt.min_cluster_votes)
-        & (votes >= opt.min_cluster_fraction * np.repeat(biggest, stride))
-    )
-    accepted[np.arange(nf) * stride] = False
-    # the feature's own candidate nearest to the peak, within each accepted cluster
-    cm = cand_m & accepted[key_m]
-    ck, cb = key_m[cm], bins_m[cm]
-    dist = np.abs(cb - peak[ck])
-    order = np.lexsort((dist, ck))
-    ck, cb = ck[order], cb[order]
-    first = np.ones(ck.size, dtype=bool)
-    first[1:] = ck[1:] != ck[:-1]
-    keys = ck[first]
-    chosen = cb[first]
-    feat = keys // stride
-    v = votes[keys]
+    nf = hist.shape[0]
+    t = _cluster_table(hist, cand, opt)
+    acc = t["accepted"]
+    feat, chosen, v = t["feature"][acc], t["chosen"][acc], t["votes"][acc]
     total = np.bincount(feat, weights=v, minlength=nf)
-    weight = v / total[feat]
+    weight = v / total[feat] if feat.size else v
     order = np.lexsort((-weight, feat))
     feat, chosen, weight = feat[order], chosen[order], weight[order]
     if opt.max_hypotheses is not None:
