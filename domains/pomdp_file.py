@@ -165,7 +165,6 @@ class _Parser:
         self.discount: float | None = None
         self.values: str | None = None
         self.start: np.ndarray | None = None
-        self.start_line = 0
         empty = np.zeros((0, 0, 0))
         self.T, self.O, self.R = empty, empty, np.zeros((0, 0, 0, 0))  # set in begin_body
         self.T_line = self.O_line = np.zeros((0, 0), dtype=int)
@@ -359,7 +358,6 @@ class _Parser:
                 f"expected ':', 'include' or 'exclude' after 'start', found {mode.text!r}",
                 mode.line,
             )
-        self.start_line = kw.line
 
     def preamble(self, kw: _Token) -> None:
         if kw.text == "start":
