@@ -36,7 +36,6 @@ from .interfaces import (
     SensorModel,
     Step,
 )
-
 from .plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
 from .planner import PlannerOptions, plan
 from .pomdp import DiscretePOMDP

@@ -20,6 +20,7 @@ Invalid numbers raise :class:`~beliefplan.errors.InvalidBelief` naming the value
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Hashable, Sequence
 from typing import Any
 
@@ -92,7 +93,10 @@ def _check_covariance(name: str, cov: np.ndarray, dim: int) -> np.ndarray:
 
 def _round_key(arr: np.ndarray, decimals: int) -> tuple[float, ...]:
     # + 0.0 folds -0.0 into 0.0 so that equal values hash equally
-    return tuple((np.round(np.asarray(arr, dtype=float).ravel(), decimals) + 0.0).tolist())
+    flat = np.asarray(arr, dtype=float).ravel()
+    if flat.size <= 16:  # Python's round is faster on a few values; same result
+        return tuple(round(v, decimals) + 0.0 for v in flat.tolist())
+    return tuple((np.round(flat, decimals) + 0.0).tolist())
 
 
 # ------------------------------------------------------------- Mahalanobis
@@ -146,13 +150,20 @@ def discretize_normal(mean: float, std: float, n: int) -> tuple[np.ndarray, np.n
         raise ValueError(f"n must be >= 1, got {n!r}")
     if not std > 0:
         raise ValueError(f"std must be > 0, got {std!r}")
+    probs, cond = _standard_bins(int(n))
+    return probs.copy(), mean + std * cond
+
+
+@functools.lru_cache(maxsize=64)
+def _standard_bins(n: int) -> tuple[np.ndarray, np.ndarray]:
     if n == 1:
-        return np.ones(1), np.array([float(mean)])
+        return np.ones(1), np.zeros(1)
     edges = stats.norm.ppf(np.linspace(0.0, 1.0, n + 1))
     pdf = stats.norm.pdf(edges)  # 0 at +-inf
     probs = np.full(n, 1.0 / n)
     cond = (pdf[:-1] - pdf[1:]) / probs
-    return probs, mean + std * cond
+    cond.setflags(write=False)
+    return probs, cond
 
 
 # ------------------------------------------------------------ DiscreteBelief
@@ -376,6 +387,18 @@ class GaussianBelief(Belief):
         self.key_decimals = key_decimals
         self._key = (_round_key(m, key_decimals), _round_key(self.cov, key_decimals))
 
+    @classmethod
+    def _trusted(cls, mean: np.ndarray, cov: np.ndarray, key_decimals: int) -> GaussianBelief:
+        """Build without validation, for results of operations on valid beliefs."""
+        self = object.__new__(cls)
+        mean = np.array(mean, dtype=float).ravel()
+        cov = np.array(cov, dtype=float)
+        mean.setflags(write=False)
+        cov.setflags(write=False)
+        self.mean, self.cov, self.key_decimals = mean, cov, key_decimals
+        self._key = (_round_key(mean, key_decimals), _round_key(cov, key_decimals))
+        return self
+
     @property
     def key(self) -> Hashable:
         return self._key
@@ -401,6 +424,26 @@ class GaussianBelief(Belief):
         x, P = kf_update(self.mean.copy(), self.cov.copy(), z, R, H)
         P = (P + P.T) / 2.0
         return GaussianBelief(np.asarray(x).ravel(), P, key_decimals=self.key_decimals)
+
+    def update_batch(self, zs: Any, R: Any, H: Any = None) -> list[GaussianBelief]:
+        r"""Kalman updates for many measurements ``zs`` (shape ``(n, m)``) with one noise ``R``.
+
+        The gain and the posterior covariance do not depend on the measured
+        value, so filterpy computes them once; each posterior mean is then
+        :math:`\mu + K (z - H \mu)`.  Equal to calling :meth:`update` for each row.
+        """
+        from filterpy.kalman import update as kf_update
+
+        zs = np.asarray(zs, float)
+        if zs.ndim == 1:
+            zs = zs[:, None]
+        R = np.atleast_2d(np.asarray(R, float))
+        H = np.eye(self.dim) if H is None else np.atleast_2d(np.asarray(H, float))
+        _x, P = kf_update(self.mean.copy(), self.cov.copy(), zs[0], R, H)
+        P = (P + P.T) / 2.0
+        K = P @ H.T @ np.linalg.inv(R)  # the Kalman gain, K = P+ H^T R^-1
+        means = self.mean + (zs - self.mean @ H.T) @ K.T
+        return [GaussianBelief._trusted(m, P, self.key_decimals) for m in means]
 
     def predict(self, F: Any = None, Q: Any = None, u: Any = None, B: Any = None) -> GaussianBelief:
         """Kalman prediction ``x' = F x + B u + w``, ``w ~ N(0, Q)`` (filterpy)."""

@@ -86,7 +86,7 @@ class Belief(ABC):
         object.__setattr__(self, name, value)
 
     def __eq__(self, other: object) -> bool:
-        return type(self) is type(other) and self.key == other.key  # type: ignore[attr-defined]
+        return type(self) is type(other) and self.key == other.key
 
     def __hash__(self) -> int:
         return hash((type(self).__name__, self.key))
@@ -204,6 +204,9 @@ class Problem:
         plans also report ``expected_reward``.
     name : str, optional
     """
+
+    #: Horizon the CLI uses when none is given.
+    default_horizon: int = 3
 
     def __init__(
         self,

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
-from typing import Any, Union
+from typing import Any
 
 import networkx as nx
 import numpy as np
@@ -71,7 +71,7 @@ class DecisionNode:
     bound: float = 0.0
 
 
-PlanNode = Union[LeafNode, DecisionNode]
+PlanNode = LeafNode | DecisionNode
 
 
 @dataclass
@@ -98,6 +98,8 @@ class PlanStats:
         Wall-clock time of the search.
     budget_exhausted : bool
         Whether the node or time budget stopped the search early.
+    hill_climbed : bool
+        Whether hill-climbing restricted the actions tried (a viewpoint graph existed).
     """
 
     nodes_expanded: int = 0
@@ -109,6 +111,7 @@ class PlanStats:
     actions_evaluated: int = 0
     seconds: float = 0.0
     budget_exhausted: bool = False
+    hill_climbed: bool = False
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -177,7 +180,7 @@ class Plan:
     @property
     def exact(self) -> bool:
         """True when no pruning, budget or hill-climbing could make the plan suboptimal."""
-        return self.bound == 0.0 and not getattr(self.options, "hill_climb", False)
+        return self.bound == 0.0 and not self.stats.hill_climbed
 
     # ---------------------------------------------------------------- walks
     def nodes(self) -> Iterator[PlanNode]:

@@ -188,9 +188,10 @@ class _Search:
             return res[0]
 
         if self.graph is not None and len(actions) > 1:
+            self.stats.hill_climbed = True
             self.hill_climb(b, x, actions, evaluate)
         else:
-            order = range(len(actions))
+            order: list[int] = list(range(len(actions)))
             if self.o.branch_and_bound and len(actions) > 1:
                 lbs = [self.action_lower_bound(b, x, h, a, outs(i)) for i, a in enumerate(actions)]
                 order = sorted(order, key=lambda i: (lbs[i], i))

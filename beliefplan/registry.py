@@ -134,4 +134,13 @@ def make(name: str, **params: Any) -> Problem:
                 f"domain {name!r} has no parameter {unknown[0]!r}; "
                 f"parameters: {', '.join(spec.parameters()) or '(none)'}"
             )
+    missing = [
+        k
+        for k, p in sig.parameters.items()
+        if p.default is p.empty and p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD) and k not in params
+    ]
+    if missing:
+        raise InvalidProblem(
+            f"domain {name!r} needs the parameter {missing[0]!r} (e.g. --param {missing[0]}=...)"
+        )
     return spec.factory(**params)

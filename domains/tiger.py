@@ -50,7 +50,7 @@ def make_tiger(
     _check(accuracy, discount)
     if not 0.0 <= prior_left <= 1.0:
         raise InvalidProblem(f"prior_left must be in [0, 1], got {prior_left!r}")
-    return DiscretePOMDP(
+    problem = DiscretePOMDP(
         T=[np.eye(2)],
         O=[_hearing(accuracy)],
         C=[[listen_cost, listen_cost]],
@@ -63,6 +63,8 @@ def make_tiger(
         decision_names=("open-left", "open-right"),
         name="tiger",
     )
+    problem.default_horizon = 5
+    return problem
 
 
 def make_tiger_reset(
@@ -83,7 +85,7 @@ def make_tiger_reset(
             [treasure_reward, tiger_reward],  # open-right
         ]
     )
-    return DiscretePOMDP(
+    problem = DiscretePOMDP(
         T=[np.eye(2), uniform, uniform],
         O=[_hearing(accuracy), uniform, uniform],
         C=-reward,
@@ -95,3 +97,5 @@ def make_tiger_reset(
         rewards=True,
         name="tiger-reset",
     )
+    problem.default_horizon = 10
+    return problem

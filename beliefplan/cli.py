@@ -1,0 +1,312 @@
+"""The ``beliefplan`` command line.
+
+::
+
+    beliefplan domains
+    beliefplan plan DOMAIN|FILE.pomdp [--horizon H] [--prune EPS] [--no-memo] [--no-hill-climb]
+                    [--no-bnb] [--time-budget S] [--node-budget N] [--param key=value ...]
+                    [--scenario FILE.toml] [--json] [--plot FILE]
+    beliefplan simulate DOMAIN|FILE.pomdp --episodes N --seed S [planner options] [--json]
+
+Sub-commands of plug-ins (such as ``stereo-match``) come from the entry-point
+group ``beliefplan.commands``: each entry is a callable ``add_command(subparsers)``
+that adds its parser and sets ``func`` to a handler returning the exit code.
+
+Every error prints one line on stderr and exits with status 2 (set
+``BELIEFPLAN_DEBUG=1`` for the traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import tempfile
+import warnings
+from collections.abc import Sequence
+from importlib import metadata
+from typing import Any, NoReturn
+
+from .errors import BeliefPlanError
+from .interfaces import Problem
+from .planner import plan as run_plan
+from .registry import make, registry
+from .simulate import simulate
+
+__all__ = ["main", "build_parser", "parse_param", "write_atomically"]
+
+COMMAND_GROUP = "beliefplan.commands"
+
+
+class UsageError(BeliefPlanError):
+    """A command-line argument is malformed."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:  # one line, exit 2
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def parse_param(text: str) -> tuple[str, Any]:
+    """Parse ``key=value``; the value is JSON when it parses as JSON, else a string.
+
+    Examples
+    --------
+    >>> parse_param("accuracy=0.9"), parse_param("name=left"), parse_param("on=true")
+    (('accuracy', 0.9), ('name', 'left'), ('on', True))
+    """
+    key, sep, raw = text.partition("=")
+    key = key.strip().replace("-", "_")
+    if not sep or not key.isidentifier():
+        raise UsageError(f"--param expects key=value with a Python identifier as key, got {text!r}")
+    raw = raw.strip()
+    try:
+        value: Any = json.loads(raw)
+    except json.JSONDecodeError:
+        low = raw.lower()
+        value = {"true": True, "false": False, "none": None}.get(low, raw)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise UsageError(f"--param {key}: value must be finite, got {raw!r}")
+    return key, value
+
+
+def write_atomically(path: str, write: Any) -> None:
+    """Call ``write(tmp_path)`` and move the result to ``path``; leave nothing half-written."""
+    path = os.path.abspath(path)
+    folder = os.path.dirname(path)
+    if not os.path.isdir(folder):
+        raise UsageError(f"cannot write {path!r}: folder {folder!r} does not exist")
+    ext = os.path.splitext(path)[1]
+    fd, tmp = tempfile.mkstemp(prefix=".beliefplan-", suffix=ext, dir=folder)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _check_plot_path(path: str | None) -> None:
+    if path is None:
+        return
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    ext = os.path.splitext(path)[1].lstrip(".").lower()
+    supported = Figure().canvas.get_supported_filetypes()
+    if ext not in supported:
+        raise UsageError(
+            f"--plot {path!r}: unknown picture format {ext!r}; "
+            f"expected one of {', '.join(sorted(supported))}"
+        )
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise UsageError(f"--plot {path!r}: folder {folder!r} does not exist")
+
+
+def _problem(args: argparse.Namespace) -> Problem:
+    params: dict[str, Any] = {}
+    for text in args.param or ():
+        k, v = parse_param(text)
+        params[k] = v
+    if getattr(args, "scenario", None):
+        params["scenario"] = args.scenario
+    target = args.domain
+    if target.endswith(".pomdp"):
+        if not os.path.isfile(target):
+            raise UsageError(f"no such .pomdp file: {target!r}")
+        return make("pomdp-file", path=target, **params)
+    return make(target, **params)
+
+
+def _plan(args: argparse.Namespace, problem: Problem) -> Any:
+    horizon = args.horizon if args.horizon is not None else getattr(problem, "default_horizon", 3)
+    return run_plan(
+        problem,
+        horizon=horizon,
+        prune_below=args.prune,
+        memoize=not args.no_memo,
+        hill_climb=not args.no_hill_climb,
+        branch_and_bound=not args.no_bnb,
+        time_budget=args.time_budget,
+        node_budget=args.node_budget,
+    )
+
+
+def _cmd_domains(args: argparse.Namespace) -> int:
+    reg = registry()
+    width = max((len(n) for n in reg), default=0)
+    for name, spec in reg.items():
+        print(f"{name:<{width}}  {spec.description}")
+    return 0
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    _check_plot_path(args.plot)
+    problem = _problem(args)
+    result = _plan(args, problem)
+    if args.plot:
+        write_atomically(args.plot, lambda tmp: problem.plot_plan(result, tmp))
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(result.render(max_depth=args.depth))
+        s = result.stats
+        print(
+            f"nodes expanded {s.nodes_expanded}, memo hits {s.memo_hits}, pruned {s.pruned} "
+            f"(mass {s.pruned_mass:.3g}), branch-and-bound cut-offs {s.bb_cutoffs}, {s.seconds:.3f} s"
+        )
+        if args.plot:
+            print(f"picture written to {args.plot}")
+    return 0
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    problem = _problem(args)
+    result = _plan(args, problem)
+
+    def progress(done: int, total: int) -> None:
+        print(f"\r{done}/{total} episodes", end="", file=sys.stderr, flush=True)
+
+    show = args.progress or (sys.stderr.isatty() and not args.json)
+    sim = simulate(
+        problem, result, episodes=args.episodes, seed=args.seed, progress=progress if show else None
+    )
+    if show:
+        print(file=sys.stderr)
+    if args.json:
+        out = sim.to_dict()
+        out["expected_reward"] = result.expected_reward
+        out["bound"] = result.bound
+        print(json.dumps(out))
+    else:
+        lo, hi = sim.ci95
+        print(f"planned expected cost {sim.planned_cost:.6g} (bound {result.bound:.3g})")
+        print(f"mean realized cost    {sim.mean_cost:.6g} +- {sim.stderr:.3g} (95% CI [{lo:.6g}, {hi:.6g}]), "
+              f"{sim.episodes} episodes, z = {sim.z_score:.2f}")
+        for leaf, n in list(sim.leaf_counts.items())[: args.leaves]:
+            print(f"  {n:>7}  {leaf}")
+        if len(sim.leaf_counts) > args.leaves:
+            print(f"  ... {len(sim.leaf_counts) - args.leaves} more leaves")
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return v
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return v
+
+
+def _probability(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}") from None
+    if not 0.0 <= v < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}")
+    return v
+
+
+def _seconds(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {text!r}") from None
+    if not (v > 0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {text!r}")
+    return v
+
+
+def _planner_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("domain", help="a registered domain name or a Cassandra .pomdp file")
+    p.add_argument("--horizon", type=_nonneg_int, help="most observation steps (default: the domain's)")
+    p.add_argument("--prune", type=_probability, default=0.0, metavar="EPS",
+                   help="do not expand outcomes with probability under EPS")
+    p.add_argument("--no-memo", action="store_true", help="disable the transposition table")
+    p.add_argument("--no-hill-climb", action="store_true", help="try every viewpoint (exhaustive)")
+    p.add_argument("--no-bnb", action="store_true", help="disable branch-and-bound")
+    p.add_argument("--time-budget", type=_seconds, metavar="S", help="stop expanding after S seconds")
+    p.add_argument("--node-budget", type=_positive_int, metavar="N", help="stop after N decision nodes")
+    p.add_argument("--param", action="append", metavar="KEY=VALUE", help="domain parameter (repeatable)")
+    p.add_argument("--scenario", metavar="FILE.toml", help="scenario file, for domains that take one")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser, with the sub-commands of installed plug-ins."""
+    parser = _Parser(prog="beliefplan", description="Plan sensing and motion under uncertainty.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+
+    d = sub.add_parser("domains", help="list the registered domains")
+    d.set_defaults(func=_cmd_domains)
+
+    p = sub.add_parser("plan", help="plan and print the contingent plan")
+    _planner_options(p)
+    p.add_argument("--plot", metavar="FILE", help="draw the plan to FILE (png, pdf, svg, ...)")
+    p.add_argument("--depth", type=_positive_int, default=6, help="text rendering depth (default 6)")
+    p.set_defaults(func=_cmd_plan)
+
+    s = sub.add_parser("simulate", help="execute the plan in sampled worlds")
+    _planner_options(s)
+    s.add_argument("--episodes", type=_positive_int, required=True)
+    s.add_argument("--seed", type=_nonneg_int, required=True)
+    s.add_argument("--progress", action="store_true", help="show progress on stderr")
+    s.add_argument("--leaves", type=_positive_int, default=12, help="leaves to list (default 12)")
+    s.set_defaults(func=_cmd_simulate)
+
+    for ep in metadata.entry_points(group=COMMAND_GROUP):
+        try:
+            ep.load()(sub)
+        except Exception as exc:  # a broken plug-in must not break the CLI
+            warnings.warn(f"could not load command plug-in {ep.name!r}: {exc}", stacklevel=1)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (0, or 2 on any error)."""
+    debug = bool(os.environ.get("BELIEFPLAN_DEBUG"))
+    try:
+        with warnings.catch_warnings():
+            if not debug:
+                warnings.simplefilter("ignore")
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            return int(args.func(args) or 0)
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0) if isinstance(exc.code, int) else 0
+    except KeyboardInterrupt:
+        print("beliefplan: interrupted", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        if debug:
+            raise
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        kind = "error" if isinstance(exc, (BeliefPlanError, OSError)) else type(exc).__name__
+        print(f"beliefplan: {kind}: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+
