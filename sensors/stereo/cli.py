@@ -53,7 +53,7 @@ def _plot(result: MatchResult, left: np.ndarray, path: str) -> None:
     nh = result.n_hypotheses
     for k, color, name in ((1, "lime", "1 hypothesis"), (2, "orange", "2"), (3, "red", ">= 3")):
         sel = nh == k if k < 3 else nh >= 3
-        ax.scatter(result.cols[sel], result.rows[sel], s=1, c=color, label=name)
+        ax.scatter(result.cols[sel], result.rows[sel], s=1, c=color, label=name, rasterized=True)
     ax.legend(loc="lower right", markerscale=8, fontsize=8)
     ax.set_title(f"LDH features: {len(result)} ({1000 * result.seconds:.0f} ms)")
     ax.set_axis_off()
@@ -76,6 +76,10 @@ def handler(args: argparse.Namespace) -> int:
     InvalidProblem
         For a bad disparity range or an unwritable plot path.
     """
+    if args.plot:
+        directory = os.path.dirname(os.path.abspath(args.plot))
+        if not os.path.isdir(directory):
+            raise InvalidProblem(f"cannot write plot {args.plot!r}: no directory {directory!r}")
     left = read_gray(args.left)
     right = read_gray(args.right)
     kwargs: dict[str, Any] = {}
