@@ -1,0 +1,199 @@
+"""The stereo side of the two-box world: the scene, the rendered pairs and the LDH matcher.
+
+The first stereo pair (the paper's Fig. 6) is rendered from the start pose by
+:func:`sensors.stereo.render.render_pair`; the LDH matcher
+(:func:`sensors.stereo.ldh.feature_hypotheses`) is run at the image position
+of each feature corner, and each of its hypotheses becomes a normal component
+(:func:`sensors.stereo.ldh.feature_mixture`, Fig. 8).  Each box is drawn as two
+boxes: a randomly textured body and, next to its feature corner, a striped strip
+``stripe_count`` periods wide; the stripes repeat once inside the LDH window,
+so the histogram has two accepted clusters whose sizes the matcher turns into
+the hypotheses' weights (Fig. 7).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from beliefplan.beliefs import GaussianBelief, GaussianMixtureBelief
+from beliefplan.errors import FusionError, InvalidProblem
+from sensors.stereo.geometry import StereoRig
+from sensors.stereo.ldh import Feature, feature_hypotheses, feature_mixture
+from sensors.stereo.render import Box, StereoPair, render_pair
+
+from .scenario import TwoBoxScenario
+
+__all__ = [
+    "make_rig",
+    "scene_boxes",
+    "outline_boxes",
+    "render_view",
+    "match_feature",
+    "first_view",
+    "FirstView",
+    "measure_view",
+]
+
+BACKGROUND = 128.0
+
+
+def make_rig(s: TwoBoxScenario, *, band: bool = False) -> StereoRig:
+    """The scenario's rig at the origin (``band=True``: only ``match_rows`` rows)."""
+    return StereoRig(
+        baseline=s.rig_baseline,
+        focal_px=s.rig_focal_px,
+        image_width=s.rig_image_width,
+        image_height=s.match_rows if band else s.rig_image_height,
+        pixel_sigma=s.rig_pixel_sigma,
+    )
+
+
+def outline_boxes(s: TwoBoxScenario, shift_left: Any = (0, 0), shift_right: Any = (0, 0)) -> list[Box]:
+    """The two boxes as plain rectangles (for occlusion tests and drawings)."""
+    dl, dr = np.asarray(shift_left, float), np.asarray(shift_right, float)
+    return [
+        Box(s.left_box_x_min + dl[0], s.left_box_x_max + dl[0],
+            s.left_box_z_min + dl[1], s.left_box_z_max + dl[1], texture="flat"),
+        Box(s.right_box_x_min + dr[0], s.right_box_x_max + dr[0],
+            s.right_box_z_min + dr[1], s.right_box_z_max + dr[1], texture="flat"),
+    ]
+
+
+def scene_boxes(s: TwoBoxScenario, shift_left: Any = (0, 0), shift_right: Any = (0, 0)) -> list[Box]:
+    """The textured boxes to render, optionally moved so that the corners sit elsewhere.
+
+    The stripe period in world units is ``stripe_period_px`` pixels at the depth
+    of the corner seen from the start.
+    """
+    dl, dr = np.asarray(shift_left, float), np.asarray(shift_right, float)
+    out = []
+    for side, d in (("left", dl), ("right", dr)):
+        x0, x1 = getattr(s, f"{side}_box_x_min") + d[0], getattr(s, f"{side}_box_x_max") + d[0]
+        z0, z1 = getattr(s, f"{side}_box_z_min") + d[1], getattr(s, f"{side}_box_z_max") + d[1]
+        depth = getattr(s, f"{side}_box_z_min") - s.start_z
+        period = s.stripe_period_px * depth / s.rig_focal_px
+        w = min(s.stripe_count * period, 0.9 * (x1 - x0))
+        seed = s.texture_seed + (0 if side == "left" else 1)
+        stripes = dict(texture="stripes", period=period, levels=(s.stripe_low, s.stripe_high))
+        if side == "left":
+            out.append(Box(x0, x1 - w, z0, z1, texture="random", period=s.texel, seed=seed))
+            out.append(Box(x1 - w, x1, z0, z1, **stripes))
+        else:
+            out.append(Box(x0 + w, x1, z0, z1, texture="random", period=s.texel, seed=seed))
+            out.append(Box(x0, x0 + w, z0, z1, **stripes))
+    return out
+
+
+def render_view(
+    s: TwoBoxScenario, rig: StereoRig, boxes: list[Box], rng: Any, *, band: bool = True
+) -> StereoPair:
+    """Render the pair seen by ``rig`` (posed); ``band`` keeps only ``match_rows`` rows."""
+    r = rig if not band else StereoRig(
+        baseline=rig.baseline, focal_px=rig.focal_px, image_width=rig.image_width,
+        image_height=s.match_rows, pixel_sigma=rig.pixel_sigma, pose=rig.pose,
+    )
+    return render_pair(r, boxes, background=BACKGROUND, noise_sigma=s.image_noise, rng=rng)
+
+
+def match_feature(s: TwoBoxScenario, pair: StereoPair, point: Any, **kwargs: Any) -> Feature:
+    """LDH hypotheses of the feature nearest the projection of ``point`` (at most two)."""
+    row, col = pair.corner_pixel(point)
+    return feature_hypotheses(
+        pair.left, pair.right, row, int(round(col)),
+        disparity_range=(s.disparity_min, s.disparity_max), max_hypotheses=2, **kwargs,
+    )
+
+
+@dataclass(frozen=True)
+class FirstView:
+    """The first stereo pair and what the matcher made of it (Figs. 6-8)."""
+
+    rig: StereoRig
+    pair: StereoPair
+    left: Feature
+    right: Feature
+    left_mixture: GaussianMixtureBelief
+    right_mixture: GaussianMixtureBelief
+    look_at: tuple[float, float]
+
+
+def start_rig(s: TwoBoxScenario, *, band: bool = True) -> tuple[StereoRig, tuple[float, float]]:
+    """The rig at the start, looking at the centre of the nominal gap."""
+    (a, b), (c, d) = s.left_feature, s.right_feature
+    look = ((a + c) / 2.0, (b + d) / 2.0)
+    return make_rig(s, band=band).looking_at((s.start_x, s.start_z), look), look
+
+
+def first_view(s: TwoBoxScenario) -> FirstView:
+    """Render the pair seen from the start and run the LDH matcher on both features.
+
+    Raises
+    ------
+    InvalidProblem
+        If the matcher finds no hypothesis for a feature (e.g. it is outside the image).
+    """
+    rig, look = start_rig(s)
+    pair = render_view(s, rig, scene_boxes(s), s.render_seed)
+    mixtures, feats = [], []
+    for name, point in (("L", s.left_feature), ("R", s.right_feature)):
+        if not rig.visible(point):
+            raise InvalidProblem(f"the {name} feature {point} is not in both images from the start")
+        f = match_feature(s, pair, point)
+        if not f.hypotheses:
+            raise InvalidProblem(f"the LDH matcher found no hypothesis for the {name} feature")
+        feats.append(f)
+        labels = tuple(f"{name}{i + 1}" for i in range(len(f.hypotheses)))
+        mixtures.append(feature_mixture(f, rig, labels=labels))
+    return FirstView(rig, pair, feats[0], feats[1], mixtures[0], mixtures[1], look)
+
+
+def measure_view(
+    s: TwoBoxScenario,
+    rig: StereoRig,
+    boxes: list[Box],
+    prior: GaussianMixtureBelief,
+    point_guesses: list[Any],
+    rng: Any,
+    *,
+    pair: StereoPair | None = None,
+) -> tuple[GaussianMixtureBelief | None, StereoPair]:
+    """One feature seen again from ``rig``: matched, turned into a mixture, fused with ``prior``.
+
+    The matcher is run at the projection of every prior hypothesis (the
+    robot does not know which is true); the observed mixtures are fused with
+    the prior by :meth:`GaussianMixtureBelief.fuse`, which drops the pairs that
+    fail the Mahalanobis gate of eq. 5.  Returns ``None`` when nothing survives.
+    """
+    if pair is None:
+        pair = render_view(s, rig, boxes, rng)
+    comps: list[GaussianBelief] = []
+    weights: list[float] = []
+    seen: set[tuple[int, float]] = set()
+    for guess in point_guesses:
+        if not rig.visible(guess):
+            continue
+        try:
+            f = match_feature(s, pair, guess)
+        except InvalidProblem:
+            continue
+        for d, w in f.hypotheses:
+            key = (f.col, round(d, 3))
+            if key in seen or d <= 0:
+                continue
+            seen.add(key)
+            p = rig.triangulate(float(f.col), float(f.col) - d)
+            try:
+                comps.append(GaussianBelief(p, rig.point_covariance(p)))
+            except InvalidProblem:
+                continue
+            weights.append(w)
+    if not comps:
+        return None, pair
+    obs = GaussianMixtureBelief(np.array(weights) / np.sum(weights), comps)
+    try:
+        return prior.fuse(obs, confidence=s.confidence), pair
+    except FusionError:
+        return None, pair
