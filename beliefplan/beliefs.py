@@ -292,7 +292,10 @@ class GridBelief(Belief):
         self.probs = flat.reshape(shape)
         self.probs.setflags(write=False)
         self.key_decimals = key_decimals
-        self._key = (tuple(a.size for a in axes_t), _round_key(self.probs, key_decimals))
+        self._key = (
+            tuple(_round_key(a, key_decimals) for a in axes_t),
+            _round_key(self.probs, key_decimals),
+        )
 
     @classmethod
     def from_gaussian(cls, axes: Sequence[Any], mean: Any, cov: Any) -> GridBelief:

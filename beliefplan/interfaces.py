@@ -268,17 +268,21 @@ class Problem:
         """Range that contains the optimal cost of any node with ``horizon`` steps left.
 
         The default derives it from ``costs.action_cost_range`` and
-        ``costs.decision_cost_range``; it is ``(-inf, inf)`` when they are unknown.
+        ``costs.decision_cost_range``; it is ``(-inf, inf)`` when they are
+        unknown (a problem that overrides :meth:`decisions` or
+        :meth:`final_decision` must state ``decision_cost_range``).
         Used for the rigorous bound on what probability pruning can cost.
         """
         a = self.costs.action_cost_range
         d = self.costs.decision_cost_range
+        cls = type(self)
+        may_decide = (
+            cls.decisions is not Problem.decisions or cls.final_decision is not Problem.final_decision
+        )
+        if a is None or (d is None and may_decide):
+            return (-math.inf, math.inf)
         has_decisions = d is not None
-        if a is None:
-            return (-math.inf, math.inf)
-        end = d if has_decisions else (0.0, 0.0)
-        if end is None:
-            return (-math.inf, math.inf)
+        end = d if d is not None else (0.0, 0.0)
         g = self.discount
         lo, hi = math.inf, -math.inf
         acc_lo = acc_hi = 0.0

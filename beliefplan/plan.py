@@ -308,7 +308,9 @@ class Plan:
         Decision nodes (``kind="decision"``) point to one chance node
         (``kind="chance"``) for their action, which points to each outcome's
         node with edge attributes ``probability`` and ``label``; leaves have
-        ``kind="leaf"``.  Shared subtrees appear once.
+        ``kind="leaf"``.  Shared subtrees appear once; outcomes of one action
+        that lead to the same subplan share one edge (probabilities added,
+        labels joined with ``"|"``).
         """
         g = nx.DiGraph()
         ids: dict[int, int] = {}
@@ -334,7 +336,13 @@ class Plan:
             g.add_node(c, kind="chance", action=n.action.name, action_cost=n.action_cost)
             g.add_edge(i, c)
             for b in n.branches:
-                g.add_edge(c, add(b.node), probability=b.probability, label=b.label)
+                j = add(b.node)
+                if g.has_edge(c, j):  # two outcomes share one (memoized) subplan
+                    e = g.edges[c, j]
+                    e["probability"] += b.probability
+                    e["label"] = f"{e['label']}|{b.label}"
+                else:
+                    g.add_edge(c, j, probability=b.probability, label=b.label)
             return i
 
         add(self.root)

@@ -233,11 +233,6 @@ def test_repr_is_valid_python() -> None:
     assert eval(repr(g), {"GaussianBelief": GaussianBelief}) == g
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="GridBelief.key is (shape, rounded probs) and leaves out the axes, so grid "
-    "beliefs over different coordinates compare and hash equal (the memo would merge them)",
-)
 def test_grid_beliefs_on_different_axes_differ() -> None:
     p = np.full(5, 0.2)
     assert GridBelief([np.linspace(0, 1, 5)], p) != GridBelief([np.linspace(10, 11, 5)], p)

@@ -156,12 +156,6 @@ def test_plan_from_another_belief_and_pose() -> None:
     assert close(got, naive_value(tiger, 3, b, None))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Problem.value_bounds ignores decisions whose cost range is unknown "
-    "(decision_cost_range=None): its 'lower bounds' are then too high and "
-    "branch-and-bound cuts the optimal action, so the default exact plan is wrong",
-)
 def test_unknown_decision_cost_range_does_not_break_branch_and_bound() -> None:
     from strategies import ViewpointSpec
 
