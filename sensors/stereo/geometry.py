@@ -491,9 +491,14 @@ def _support_width_from_covs(
     """
     a = np.linspace(0.0, 2 * np.pi, n_angles, endpoint=False)
     u = np.stack([np.sin(a), np.cos(a)], -1)  # (A, 2)
-    proj = np.einsum("...i,ai->...a", delta, u)
-    q1 = np.sqrt(np.maximum(np.einsum("ai,...ij,aj->...a", u, s1, u), 0.0))
-    q2 = np.sqrt(np.maximum(np.einsum("ai,...ij,aj->...a", u, s2, u), 0.0))
+    uu = np.stack([u[:, 0] ** 2, 2 * u[:, 0] * u[:, 1], u[:, 1] ** 2])  # (3, A)
+
+    def quad(s: np.ndarray) -> np.ndarray:  # u^T S u for every direction, as one matmul
+        coef = np.stack([s[..., 0, 0], s[..., 0, 1], s[..., 1, 1]], -1)
+        return np.sqrt(np.maximum(coef @ uu, 0.0))
+
+    proj = delta @ u.T
+    q1, q2 = quad(np.asarray(s1)), quad(np.asarray(s2))
     spread = k_sigma * (q1 + q2)
     dmax = np.max(proj + spread, axis=-1)
     dmin = np.maximum(np.max(proj - spread, axis=-1), 0.0)
