@@ -143,7 +143,7 @@ def discretize_normal(mean: float, std: float, n: int) -> tuple[np.ndarray, np.n
     Examples
     --------
     >>> p, z = discretize_normal(0.0, 1.0, 2)
-    >>> p.tolist(), [round(v, 6) for v in z]
+    >>> p.tolist(), [round(v, 6) for v in z.tolist()]
     ([0.5, 0.5], [-0.797885, 0.797885])
     """
     if n < 1:
@@ -184,7 +184,7 @@ class DiscreteBelief(Belief):
     --------
     >>> b = DiscreteBelief([0.5, 0.5], labels=("tiger-left", "tiger-right"))
     >>> post, evidence = b.update([0.85, 0.15])
-    >>> [round(p, 3) for p in post.probs], round(evidence, 3)
+    >>> [round(float(p), 3) for p in post.probs], round(evidence, 3)
     ([0.85, 0.15], 0.5)
     """
 
