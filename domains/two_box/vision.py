@@ -4,7 +4,8 @@ The first stereo pair (the paper's Fig. 6) is rendered from the start pose by
 :func:`sensors.stereo.render.render_pair`; the LDH matcher
 (:func:`sensors.stereo.ldh.feature_hypotheses`) is run at the image position
 of each feature corner, and each of its hypotheses becomes a normal component
-(:func:`sensors.stereo.ldh.feature_mixture`, Fig. 8).  Each box is drawn as two
+(as :func:`sensors.stereo.ldh.feature_mixture` does, Fig. 8, but from the
+sub-pixel edge column).  Each box is drawn as two
 boxes: a randomly textured body and, next to its feature corner, a striped strip
 ``stripe_count`` periods wide; the stripes repeat once inside the LDH window,
 so the histogram has two accepted clusters whose sizes the matcher turns into
@@ -13,15 +14,16 @@ the hypotheses' weights (Fig. 7).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
+import cv2
 import numpy as np
 
 from beliefplan.beliefs import GaussianBelief, GaussianMixtureBelief
 from beliefplan.errors import FusionError, InvalidProblem
 from sensors.stereo.geometry import StereoRig
-from sensors.stereo.ldh import Feature, feature_hypotheses, feature_mixture
+from sensors.stereo.ldh import Feature, feature_hypotheses, match
 from sensors.stereo.render import Box, StereoPair, render_pair
 
 from .scenario import TwoBoxScenario
@@ -98,13 +100,85 @@ def render_view(
     return render_pair(r, boxes, background=BACKGROUND, noise_sigma=s.image_noise, rng=rng)
 
 
-def match_feature(s: TwoBoxScenario, pair: StereoPair, point: Any, **kwargs: Any) -> Feature:
-    """LDH hypotheses of the feature nearest the projection of ``point`` (at most two)."""
-    row, col = pair.corner_pixel(point)
-    return feature_hypotheses(
-        pair.left, pair.right, row, int(round(col)),
+def _subpixel_column(img: np.ndarray, row: int, col: int, blur: float = 0.8) -> float:
+    """Sub-pixel column of the edge at ``(row, col)``: a parabola through ``|dI/dx|`` (as the matcher)."""
+    c0, c1 = max(0, col - 6), min(img.shape[1], col + 7)
+    r0, r1 = max(0, row - 6), min(img.shape[0], row + 7)
+    patch = cv2.GaussianBlur(img[r0:r1, c0:c1].astype(np.float32), (0, 0), blur)
+    gx = np.abs(cv2.Sobel(patch, cv2.CV_32F, 1, 0, ksize=3))[row - r0]
+    j = col - c0
+    if not 0 < j < gx.size - 1:
+        return float(col)
+    a, b, c = float(gx[j - 1]), float(gx[j]), float(gx[j + 1])
+    den = a - 2 * b + c
+    off = 0.5 * (a - c) / den if den < 0 else 0.0
+    return col + float(np.clip(off, -0.5, 0.5))
+
+
+def match_feature(
+    s: TwoBoxScenario, pair: StereoPair, point: Any, **kwargs: Any
+) -> tuple[Feature, float]:
+    """LDH hypotheses (at most two) of the feature nearest the projection of ``point``.
+
+    The matcher runs on a crop of the columns that can hold the feature and its
+    partners (disparity is unchanged by a common crop), which makes it several
+    times faster.  Returns the feature (in full-image columns) and the sub-pixel
+    column of its left edge.
+    """
+    row, colf = pair.corner_pixel(point)
+    col = int(round(colf))
+    w = pair.left.shape[1]
+    c0, c1 = max(0, col - s.disparity_max - 30), min(w, col + 30)
+    f = feature_hypotheses(
+        pair.left[:, c0:c1], pair.right[:, c0:c1], row, col - c0,
         disparity_range=(s.disparity_min, s.disparity_max), max_hypotheses=2, **kwargs,
     )
+    f = replace(f, col=f.col + c0)
+    return f, _subpixel_column(pair.left, row, f.col)
+
+
+def match_near(
+    s: TwoBoxScenario, pair: StereoPair, point: Any, radius: int = 4
+) -> list[tuple[Feature, float]]:
+    """Every matched feature on the middle row within ``radius`` px of the projection of ``point``.
+
+    One LDH run (:func:`sensors.stereo.ldh.match`) on a crop of the columns
+    that can hold these features and their partners.
+    """
+    row, colf = pair.corner_pixel(point)
+    col = int(round(colf))
+    w = pair.left.shape[1]
+    c0, c1 = max(0, col - s.disparity_max - 30), min(w, col + 30)
+    if c1 - c0 < 8:
+        return []
+    res = match(pair.left[:, c0:c1], pair.right[:, c0:c1],
+                disparity_range=(s.disparity_min, s.disparity_max), max_hypotheses=2)
+    sel = np.nonzero((res.rows == row) & (np.abs(res.cols + c0 - col) <= radius))[0]
+    out = []
+    for i in sel:
+        f = res.feature(int(i))
+        if f.hypotheses:
+            f = replace(f, col=f.col + c0)
+            out.append((f, _subpixel_column(pair.left, row, f.col)))
+    return out
+
+
+def feature_components(
+    feature: Feature, x_left: float, rig: StereoRig, labels: Any = None
+) -> GaussianMixtureBelief:
+    """The feature as a mixture of normals, one per hypothesis (Fig. 8).
+
+    As :func:`sensors.stereo.ldh.feature_mixture`, but triangulated from the
+    sub-pixel left edge ``x_left`` (``X_R = x_left - D``) instead of the
+    integer column.
+    """
+    hyps = sorted(feature.hypotheses, key=lambda h: -h[1])
+    comps = []
+    for d, _ in hyps:
+        p = rig.triangulate(x_left, x_left - d)
+        comps.append(GaussianBelief(p, rig.point_covariance(p)))
+    w = np.array([h[1] for h in hyps], dtype=float)
+    return GaussianMixtureBelief(w / w.sum(), comps, labels)
 
 
 @dataclass(frozen=True)
@@ -141,12 +215,12 @@ def first_view(s: TwoBoxScenario) -> FirstView:
     for name, point in (("L", s.left_feature), ("R", s.right_feature)):
         if not rig.visible(point):
             raise InvalidProblem(f"the {name} feature {point} is not in both images from the start")
-        f = match_feature(s, pair, point)
+        f, xl = match_feature(s, pair, point)
         if not f.hypotheses:
             raise InvalidProblem(f"the LDH matcher found no hypothesis for the {name} feature")
         feats.append(f)
         labels = tuple(f"{name}{i + 1}" for i in range(len(f.hypotheses)))
-        mixtures.append(feature_mixture(f, rig, labels=labels))
+        mixtures.append(feature_components(f, xl, rig, labels))
     return FirstView(rig, pair, feats[0], feats[1], mixtures[0], mixtures[1], look)
 
 
@@ -162,8 +236,9 @@ def measure_view(
 ) -> tuple[GaussianMixtureBelief | None, StereoPair]:
     """One feature seen again from ``rig``: matched, turned into a mixture, fused with ``prior``.
 
-    The matcher is run at the projection of every prior hypothesis (the
-    robot does not know which is true); the observed mixtures are fused with
+    The matcher is run around the projection of every prior hypothesis (the
+    robot does not know which is true), and every edge within a few pixels
+    contributes its hypotheses; the observed mixtures are fused with
     the prior by :meth:`GaussianMixtureBelief.fuse`, which drops the pairs that
     fail the Mahalanobis gate of eq. 5.  Returns ``None`` when nothing survives.
     """
@@ -175,21 +250,18 @@ def measure_view(
     for guess in point_guesses:
         if not rig.visible(guess):
             continue
-        try:
-            f = match_feature(s, pair, guess)
-        except InvalidProblem:
-            continue
-        for d, w in f.hypotheses:
-            key = (f.col, round(d, 3))
-            if key in seen or d <= 0:
-                continue
-            seen.add(key)
-            p = rig.triangulate(float(f.col), float(f.col) - d)
-            try:
-                comps.append(GaussianBelief(p, rig.point_covariance(p)))
-            except InvalidProblem:
-                continue
-            weights.append(w)
+        for f, xl in match_near(s, pair, guess):
+            for d, w in f.hypotheses:
+                key = (f.col, round(d, 3))
+                if key in seen or d <= 0:
+                    continue
+                seen.add(key)
+                p = rig.triangulate(xl, xl - d)
+                try:
+                    comps.append(GaussianBelief(p, rig.point_covariance(p)))
+                except InvalidProblem:
+                    continue
+                weights.append(w)
     if not comps:
         return None, pair
     obs = GaussianMixtureBelief(np.array(weights) / np.sum(weights), comps)
