@@ -1,0 +1,161 @@
+"""Pictures of the two-box world: the plan (Fig. 12), the uncertainty map (Fig. 4), the belief (Fig. 8).
+
+All figures are drawn with matplotlib's Agg backend and written atomically
+(a temporary file in the target directory, then :func:`os.replace`).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections import defaultdict
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+from beliefplan.plan import DecisionNode, LeafNode  # noqa: E402
+
+__all__ = ["plot_plan", "plot_uncertainty_map", "plot_distributions", "plan_paths"]
+
+
+def _save(fig: Any, path: str) -> None:
+    d = os.path.dirname(os.path.abspath(path))
+    ext = os.path.splitext(path)[1] or ".png"
+    fd, tmp = tempfile.mkstemp(suffix=ext, dir=d)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def plan_paths(plan: Any) -> list[dict[str, Any]]:
+    """The plan's possible paths grouped by (surviving hypothesis, decision), with probabilities.
+
+    Each entry has ``hypothesis``, ``decision``, ``probability``, ``points`` (the
+    observation points along the path) and ``pose`` (where the final motion starts).
+    """
+    groups: dict[tuple, dict[str, Any]] = defaultdict(lambda: {"probability": 0.0})
+
+    def walk(n: Any, p: float, hyp: str, points: tuple) -> None:
+        if isinstance(n, LeafNode):
+            key = (hyp, None if n.decision is None else n.decision.name, points)
+            g = groups[key]
+            g.update(hypothesis=hyp, decision=key[1], points=list(points), pose=n.pose)
+            g["probability"] += p
+            return
+        assert isinstance(n, DecisionNode)
+        for b in n.branches:
+            walk(b.node, p * b.probability, b.label.split(" ")[0], points + (n.action.target,))
+
+    walk(plan.root, 1.0, "", ())
+    return sorted(groups.values(), key=lambda g: -g["probability"])
+
+
+def _world(ax: Any, problem: Any) -> None:
+    s = problem.scenario
+    for side in ("left", "right"):
+        x0, x1 = getattr(s, f"{side}_box_x_min"), getattr(s, f"{side}_box_x_max")
+        z0, z1 = getattr(s, f"{side}_box_z_min"), getattr(s, f"{side}_box_z_max")
+        ax.add_patch(Rectangle((x0, z0), x1 - x0, z1 - z0, fc="#c8a26b", ec="k", zorder=3))
+    ax.add_patch(Rectangle((s.search_x_min, s.search_z_min), s.search_x_max - s.search_x_min,
+                           s.search_z_max - s.search_z_min, fill=False, ec="tab:blue", ls="--",
+                           lw=1.2, label="search area"))
+    ax.plot([s.passage_x, s.passage_x], [s.passage_z_min, s.passage_z_max], color="tab:green",
+            lw=6, alpha=0.35, solid_capstyle="butt", label="passageway")
+    ax.plot(s.start_x, s.start_z, "ks", ms=8, label="start", zorder=5)
+    ax.plot(s.destination_x, s.destination_z, "k*", ms=14, label="destination", zorder=5)
+
+
+def plot_plan(problem: Any, plan: Any, path: str) -> None:
+    """Fig. 12: boxes, destination, passageway, search area, excluded areas, observation points, paths."""
+    fig, ax = plt.subplots(figsize=(7.5, 8.5))
+    _world(ax, problem)
+    g = problem.grid_points
+    amb, occ = problem.ambiguous, problem.occluded | problem.invisible
+    ax.scatter(*g[amb].T, marker="x", c="tab:red", s=28, label="excluded: may not resolve")
+    ax.scatter(*g[occ & ~amb].T, marker="x", c="tab:purple", s=28,
+               label="excluded: occlusion / out of view")
+    ax.scatter(*g[problem.allowed].T, marker=".", c="tab:blue", s=10, label="observation grid")
+    for mix in (problem.view.left_mixture, problem.view.right_mixture):
+        for lab, c in zip(mix.labels, mix.components):
+            ax.plot(*c.mean, "o", mfc="none", mec="k", ms=6, zorder=6)
+            ax.annotate(lab, c.mean, textcoords="offset points", xytext=(4, -10), fontsize=8)
+    colors = {"pass": "tab:orange", "detour": "tab:green"}
+    r = problem.roadmap
+    start = np.array([problem.scenario.start_x, problem.scenario.start_z])
+    paths = plan_paths(plan)
+    for k, pth in enumerate(paths):
+        pts = [start] + [np.asarray(p) for p in pth["points"]]
+        dec = pth["decision"] or "stop"
+        tail = r.polyline(pth["pose"], dec) if dec in colors else np.array([pth["pose"]])
+        poly = np.vstack([np.array(pts), tail[1:]])
+        off = (k - len(paths) / 2) * 0.012
+        ax.plot(poly[:, 0] + off, poly[:, 1], color=colors.get(dec, "gray"), lw=1.6, alpha=0.85)
+        ax.text(0.02, 0.98 - 0.035 * k, f"{pth['hypothesis']} -> {dec}: p = {pth['probability']:.3f}",
+                transform=ax.transAxes, fontsize=8.5, va="top", color=colors.get(dec, "gray"),
+                bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
+    for pth in paths:
+        for p in pth["points"]:
+            ax.plot(*p, "D", color="tab:red", ms=9, zorder=7)
+    obs = sorted({tuple(p) for pth in paths for p in pth["points"]})
+    title = f"two-box plan (Fig. 12): E[time] = {plan.expected_cost:.3f} s"
+    if obs:
+        title += "\nobservation at " + ", ".join(f"({x:.2f}, {z:.2f})" for x, z in obs)
+    ax.set_title(title, fontsize=10)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
+    ax.grid(alpha=0.2)
+    _save(fig, path)
+
+
+def plot_uncertainty_map(problem: Any, path: str, *, hypothesis: str = "L1-R1") -> None:
+    """Fig. 4 for this scenario: spread of the distance after one more look from each viewpoint."""
+    from sensors.stereo.geometry import GaussianBelief, uncertainty_map
+
+    h = next(x for x in problem.initial_belief.hypotheses if x.label == hypothesis)
+    s = problem.scenario
+    xs = np.linspace(s.search_x_min - 0.5, s.search_x_max + 0.5, 81)
+    zs = np.linspace(max(0.05, s.search_z_min - 0.5), s.search_z_max + 0.5, 61)
+    prior = (GaussianBelief(h.left_mean, np.array([[h.left_cov[0], h.left_cov[1]],
+                                                   [h.left_cov[1], h.left_cov[2]]])),
+             GaussianBelief(h.right_mean, np.array([[h.right_cov[0], h.right_cov[1]],
+                                                    [h.right_cov[1], h.right_cov[2]]])))
+    um = uncertainty_map(h.left_mean, h.right_mean, xs, zs, problem.rig, prior=prior)
+    fig, ax = plt.subplots(figsize=(7, 5.5))
+    im = ax.imshow(um.width95 * 1000, origin="lower", cmap="gray_r",
+                   extent=(xs[0], xs[-1], zs[0], zs[-1]), aspect="equal")
+    fig.colorbar(im, ax=ax, label="95 % width of the fused distance (mm)")
+    _world(ax, problem)
+    ax.set_title(f"Fig. 4: distance uncertainty after a second look ({hypothesis})", fontsize=10)
+    ax.set_ylim(zs[0], max(zs[-1], s.destination_z + 0.3))
+    _save(fig, path)
+
+
+def plot_distributions(problem: Any, path: str) -> None:
+    """Fig. 8 for this scenario: the mixtures of the two feature positions after the first look."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))
+    for ax, mix, name in zip(axes, (problem.view.left_mixture, problem.view.right_mixture),
+                             ("left feature", "right feature")):
+        means = np.array([c.mean for c in mix.components])
+        lo, hi = means.min(0) - 0.08, means.max(0) + 0.08
+        gx, gz = np.meshgrid(np.linspace(lo[0], hi[0], 200), np.linspace(lo[1], hi[1], 300))
+        dens = mix.pdf(np.stack([gx, gz], -1))
+        ax.contourf(gx, gz, np.log10(dens + 1e-3), levels=20, cmap="Greys")
+        for lab, w, c in zip(mix.labels, mix.weights, mix.components):
+            ax.annotate(f"{lab} (w={w:.2f})", c.mean, textcoords="offset points", xytext=(6, 6),
+                        color="tab:red")
+        ax.set_title(f"Fig. 8: {name}", fontsize=10)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("z (m)")
+    _save(fig, path)
