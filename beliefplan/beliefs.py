@@ -207,7 +207,7 @@ class DiscreteBelief(Belief):
         self.probs = p
         self.labels = labels
         self.key_decimals = key_decimals
-        self._key = _round_key(p, key_decimals)
+        self._key = (labels, _round_key(p, key_decimals))
 
     @property
     def key(self) -> Hashable:
