@@ -424,6 +424,10 @@ class TwoBoxProblem(Problem):
             costs=costs,
             name="two-box",
         )
+        #: Planning horizon the CLI uses by default (the scenario's ``horizon``).
+        self.default_horizon = s.horizon
+        #: What the simulation's second looks did: resolved to the true or a wrong
+        #: combination, left unresolved, or lost the feature (no pair passed eq. 5).
         self.sim_counts: dict[str, int] = {}
 
     # ------------------------------------------------------------ exclusion

@@ -1,0 +1,163 @@
+"""The two-box domain: Fig. 12 structure, exclusion areas, matcher weights, scenario files,
+exactness against exhaustive DP, and simulation (real rendering + matching) against the plan."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import beliefplan
+from beliefplan.errors import InvalidProblem, ParseError
+from beliefplan.plan import DecisionNode, LeafNode
+from domains.two_box import load_scenario, make_two_box
+from domains.two_box.plots import plan_paths
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return make_two_box()
+
+
+@pytest.fixture(scope="module")
+def default_plan(problem):
+    return beliefplan.plan(problem, horizon=problem.scenario.horizon)
+
+
+def test_registered_and_described():
+    spec = beliefplan.registry()["two-box"]
+    assert "pass" in spec.description and "detour" in spec.description
+
+
+def test_fig12_structure(default_plan):
+    root = default_plan.root
+    assert isinstance(root, DecisionNode) and root.action.name.startswith("look@")
+    assert all(isinstance(b.node, LeafNode) for b in root.branches), "one observation only"
+    assert math.isclose(sum(b.probability for b in root.branches), 1.0, abs_tol=1e-9)
+    pairs = {(b.label.split(" ")[0], b.node.decision.name) for b in root.branches}
+    assert pairs == {("L1-R1", "pass"), ("L1-R1", "detour"), ("L1-R2", "pass"),
+                     ("L2-R1", "pass"), ("L2-R2", "pass")}
+    assert len(plan_paths(default_plan)) == 5
+
+
+def test_json_labels_outcomes_and_leaves(default_plan):
+    d = json.loads(json.dumps(default_plan.to_dict()))
+    outs = d["plan"]["outcomes"]
+    assert {o["label"].split(" ")[0] for o in outs} == {"L1-R1", "L1-R2", "L2-R1", "L2-R2"}
+    assert {o["node"]["decision"] for o in outs} == {"pass", "detour"}
+    assert all(o["label"].split(" ")[1].startswith("d=") for o in outs)
+
+
+def test_decisions_follow_fig2(problem, default_plan):
+    w, delta = problem.scenario.robot_width, problem.scenario.delta
+    for b in default_plan.root.branches:
+        p = b.node.belief.p_pass(w)
+        if b.node.decision.name == "pass":
+            assert p >= 1 - delta
+    p0 = problem.initial_belief.p_pass(w)
+    assert delta < p0 < 1 - delta, "the first look alone must not decide"
+
+
+def test_exclusion_areas(problem, default_plan):
+    assert problem.ambiguous.any() and problem.allowed.any()
+    chosen = default_plan.root.action.target
+    i = int(np.argmin(np.linalg.norm(problem.grid_points - np.array(chosen), axis=1)))
+    assert problem.allowed[i]
+    # the line of sight through L1 and L2 (it passes the start's left lens): from a view
+    # with a lens on it the false match may fall where the first one did, so it is excluded
+    sc = problem.scenario
+    mix = problem.view.left_mixture
+    a, b = (np.asarray(c.mean) for c in mix.components)
+    u = (a - b) / np.linalg.norm(a - b)
+
+    def off_line(q):
+        rel = q - b
+        return abs(rel[0] * u[1] - rel[1] * u[0])
+
+    on_line = []
+    for i, q in enumerate(problem.grid_points):
+        rig = problem.rig.looking_at(q, problem.look_at)
+        in_range = sc.disparity_min < rig.disparity(b) < sc.disparity_max  # F' can be matched
+        if in_range and min(off_line(c) for c in rig.lens_centers()) < 0.03:
+            on_line.append(i)
+    assert on_line
+    assert problem.ambiguous[on_line].all()
+    # the observation points offered to the planner are exactly the allowed ones
+    offered = {a.target for a in problem.actions(problem.initial_belief, (-9.0, -9.0))}
+    allowed = {(round(float(x), 6), round(float(z), 6)) for x, z in problem.grid_points[problem.allowed]}
+    assert offered == allowed
+
+
+def test_weights_come_from_the_matcher(problem):
+    b = problem.initial_belief
+    wl = dict(zip(problem.view.left_mixture.labels, problem.view.left_mixture.weights))
+    wr = dict(zip(problem.view.right_mixture.labels, problem.view.right_mixture.weights))
+    for h in b.hypotheses:
+        assert math.isclose(h.weight, wl[h.left] * wr[h.right], rel_tol=1e-12)
+    lw = [f[1] for f in problem.view.left.hypotheses]
+    assert len(lw) == 2 and not math.isclose(lw[0], 0.5)
+    other = make_two_box(stripe_count=2.5)
+    assert [h.label for h in other.initial_belief.hypotheses] == [h.label for h in b.hypotheses]
+    assert not np.allclose([h.weight for h in other.initial_belief.hypotheses],
+                           [h.weight for h in b.hypotheses])
+
+
+def test_scenario_toml_and_errors(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text("[robot]\nwidth = 0.55\n[search]\nspacing = 0.5\n[planning]\ndelta = 0.1\n")
+    s = load_scenario(f)
+    assert (s.robot_width, s.search_spacing, s.delta) == (0.55, 0.5, 0.1)
+    assert load_scenario(f, robot_width=0.6).robot_width == 0.6
+    p = beliefplan.make("two-box", scenario=str(f), search_spacing=0.5)
+    assert p.scenario.robot_width == 0.55
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[robot\nwidth = 1\n")
+    with pytest.raises(ParseError, match="invalid TOML"):
+        load_scenario(bad)
+    bad.write_text("[robot]\nheight = 1\n")
+    with pytest.raises(ParseError, match="robot_height"):
+        load_scenario(bad)
+    with pytest.raises(ParseError, match="cannot read"):
+        load_scenario(tmp_path / "missing.toml")
+    with pytest.raises(InvalidProblem, match="robot_width must be > 0"):
+        load_scenario(robot_width=-1.0)
+    with pytest.raises(InvalidProblem, match="delta"):
+        load_scenario(delta=0.7)
+    with pytest.raises(InvalidProblem, match="outcome_bins must be an integer"):
+        load_scenario(outcome_bins=2.5)
+    with pytest.raises(InvalidProblem, match="number"):
+        load_scenario(robot_width="wide")
+    with pytest.raises(InvalidProblem, match="no parameter 'nonsense'"):
+        beliefplan.make("two-box", nonsense=1)
+    with pytest.raises(InvalidProblem, match="left box must lie left"):
+        load_scenario(left_box_x_max=0.5)
+
+
+def test_roadmap_is_networkx_and_costs_consistent(problem):
+    import networkx as nx
+
+    r = problem.roadmap
+    assert isinstance(r.graph, nx.Graph) and "passage-in" in r.graph
+    x = (problem.scenario.start_x, problem.scenario.start_z)
+    assert r.pass_cost(x) < r.detour_cost(x) < r.blocked_cost(x)
+
+
+def test_full_planner_matches_exhaustive_on_coarse_grid():
+    p = make_two_box(search_spacing=0.5)
+    full = beliefplan.plan(p, horizon=2)
+    exact = beliefplan.plan(p, horizon=2, hill_climb=False, memoize=False, branch_and_bound=False)
+    assert exact.exact
+    assert full.expected_cost == pytest.approx(exact.expected_cost, abs=1e-9)
+    assert full.first_action == exact.first_action
+    assert full.stats.actions_evaluated < exact.stats.actions_evaluated
+
+
+def test_simulate_agrees_with_plan(problem, default_plan):
+    """Rendered second views, matched by LDH, followed through the plan (a few hundred episodes)."""
+    res = beliefplan.simulate(problem, default_plan, episodes=200, seed=7)
+    assert abs(res.z_score) < 4.0, res.to_dict()
+    # the second look resolves the correspondences in nearly every episode
+    c = problem.sim_counts
+    assert c.get("resolved-true", 0) >= 0.9 * 2 * 200 / 2
