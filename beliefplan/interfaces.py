@@ -264,6 +264,16 @@ class Problem:
         """An admissible lower bound on the optimal cost (for branch-and-bound)."""
         return -math.inf
 
+    def action_lower_bound(self, belief: Belief, pose: Pose, action: Action, horizon: int) -> float:
+        """An admissible lower bound on the value of ``action`` that needs no outcome enumeration.
+
+        Branch-and-bound calls it before predicting the sensor information, so
+        a cheap bound here (e.g. motion and observation cost plus the shortest
+        final motion from the viewpoint) skips the expensive part of eq. 3 for
+        viewpoints that cannot win.  Default: ``-inf`` (no bound).
+        """
+        return -math.inf
+
     def value_bounds(self, belief: Belief, pose: Pose, horizon: int) -> tuple[float, float]:
         """Range that contains the optimal cost of any node with ``horizon`` steps left.
 

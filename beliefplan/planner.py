@@ -25,7 +25,9 @@ probability pruning
     each adds its probability times its possible error to a rigorous bound.
 branch-and-bound
     An action is abandoned once its partial value plus admissible lower bounds
-    on its remaining outcomes cannot beat the incumbent.  Child values are
+    on its remaining outcomes cannot beat the incumbent (first, where the
+    problem supplies :meth:`~beliefplan.Problem.action_lower_bound`, before
+    its outcomes are enumerated at all).  Child values are
     always computed in full, so this never changes the result or the memo.
 """
 
@@ -84,6 +86,7 @@ class _Search:
         self.graph = graph if graph is not None and graph.number_of_nodes() > 0 else None
         cls = type(problem)
         self.has_lb = cls.lower_bound is not Problem.lower_bound
+        self.has_alb = cls.action_lower_bound is not Problem.action_lower_bound
         self.generic_bounds = cls.value_bounds is Problem.value_bounds
         self._vb_cache: dict[int, tuple[float, float]] = {}
 
@@ -176,6 +179,11 @@ class _Search:
             if i in results:
                 r = results[i]
                 return math.inf if r is None else r[0]
+            if self.o.branch_and_bound and self.has_alb and best_val < math.inf:
+                if p.action_lower_bound(b, x, actions[i], h) >= best_val:
+                    self.stats.bb_cutoffs += 1
+                    results[i] = None
+                    return math.inf
             res = self.q_value(b, x, h, actions[i], outs(i), best_val, mass)
             err = res[1]
             worst_err = max(worst_err, err)
@@ -193,7 +201,10 @@ class _Search:
         else:
             order: list[int] = list(range(len(actions)))
             if self.o.branch_and_bound and len(actions) > 1:
-                lbs = [self.action_lower_bound(b, x, h, a, outs(i)) for i, a in enumerate(actions)]
+                if self.has_alb:  # cheap: no outcome enumeration
+                    lbs = [p.action_lower_bound(b, x, a, h) for a in actions]
+                else:
+                    lbs = [self.action_lower_bound(b, x, h, a, outs(i)) for i, a in enumerate(actions)]
                 order = sorted(order, key=lambda i: (lbs[i], i))
             for i in order:
                 evaluate(i)

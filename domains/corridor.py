@@ -201,6 +201,10 @@ class Corridor(Problem):
         x = float(pose)
         return min(self.pass_time(x, 1.0), self.detour_time(x))
 
+    def action_lower_bound(self, belief: Belief, pose: Any, action: Action, horizon: int) -> float:
+        # get to the viewpoint and look, then at least the bound from there
+        return self.costs.action_cost(belief, pose, action) + self.lower_bound(belief, action.target, 0)
+
     # --------------------------------------------------------- simulation
     def sample_world(self, rng: np.random.Generator) -> float:
         return float(self.initial_belief.sample(rng)[0])

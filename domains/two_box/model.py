@@ -528,6 +528,19 @@ class TwoBoxProblem(Problem):
             return min(r.pass_cost(pose), r.detour_cost(pose))
         return min(r.detour_cost(pose), r.pass_cost(pose) + self.scenario.observation_time)
 
+    def action_lower_bound(self, belief: Belief, pose: Pose, action: Action, horizon: int) -> float:
+        """Admissible without predicting the look: get there, look, then the shortest final motion.
+
+        Any plan after the look ends with a pass or a detour from some later
+        point; the roadmap's path lengths obey the triangle inequality, so
+        that costs at least the cheaper final motion from the viewpoint itself.
+        """
+        r = self.roadmap
+        t = action.target
+        return self.costs.action_cost(belief, pose, action) + self.discount * min(
+            r.pass_cost(t), r.detour_cost(t)
+        )
+
     # ------------------------------------------------------------ simulation
     def sample_world(self, rng: np.random.Generator) -> dict[str, Any]:
         """Which combination is true and the true corners, drawn from the initial belief."""

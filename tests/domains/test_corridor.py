@@ -84,3 +84,37 @@ def test_simulation_agrees_with_the_plan():
 def test_bad_parameters(params):
     with pytest.raises(InvalidProblem):
         beliefplan.make("corridor", **params)
+
+
+def test_cheap_action_bounds_never_change_the_optimum():
+    from domains.corridor import Corridor
+
+    class NoActionBound(Corridor):  # the same problem without the cheap bound
+        def action_lower_bound(self, belief, pose, action, horizon):
+            return -math.inf
+
+    class Counting(Corridor):
+        calls = 0
+
+        def action_lower_bound(self, belief, pose, action, horizon):
+            Counting.calls += 1
+            return super().action_lower_bound(belief, pose, action, horizon)
+
+    params = dict(spacing=1.0, bins=3)
+    counted = Counting(**params)
+    with_bound = beliefplan.plan(counted, horizon=2, hill_climb=False)
+    without = beliefplan.plan(NoActionBound(**params), horizon=2, hill_climb=False)
+    off = beliefplan.plan(NoActionBound(**params), horizon=2, hill_climb=False, branch_and_bound=False)
+    assert Counting.calls > 0
+    assert with_bound.expected_cost == pytest.approx(off.expected_cost, abs=1e-9)
+    assert without.expected_cost == pytest.approx(off.expected_cost, abs=1e-9)
+    assert with_bound.first_action == off.first_action
+    # the bound is admissible: never above the action's exact value with one step left
+    b, x = counted.initial_belief, 0.0
+    for a in counted.actions(b, x):
+        q = counted.action_cost(b, x, a) + sum(
+            o.probability
+            * beliefplan.plan(counted, horizon=0, belief=o.belief, pose=o.pose).expected_cost
+            for o in counted.outcomes(b, x, a)
+        )
+        assert counted.action_lower_bound(b, x, a, 1) <= q + 1e-9
