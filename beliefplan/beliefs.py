@@ -419,14 +419,8 @@ class GaussianBelief(Belief):
         For ``H = I`` this is the product of two normals: eq. 2 of the paper
         when both :math:`P_1` and :math:`P_2` are normal.
         """
-        from filterpy.kalman import update as kf_update
-
-        z = np.atleast_1d(np.asarray(z, float))
-        R = np.atleast_2d(np.asarray(R, float))
-        H = np.eye(self.dim) if H is None else np.atleast_2d(np.asarray(H, float))
-        x, P = kf_update(self.mean.copy(), self.cov.copy(), z, R, H)
-        P = (P + P.T) / 2.0
-        return GaussianBelief(np.asarray(x).ravel(), P, key_decimals=self.key_decimals)
+        post = self.update_batch(np.atleast_1d(np.asarray(z, float))[None, :], R, H)[0]
+        return GaussianBelief(post.mean, post.cov, key_decimals=self.key_decimals)  # validated
 
     def update_batch(self, zs: Any, R: Any, H: Any = None) -> list[GaussianBelief]:
         r"""Kalman updates for many measurements ``zs`` (shape ``(n, m)``) with one noise ``R``.
@@ -442,10 +436,11 @@ class GaussianBelief(Belief):
             zs = zs[:, None]
         R = np.atleast_2d(np.asarray(R, float))
         H = np.eye(self.dim) if H is None else np.atleast_2d(np.asarray(H, float))
-        _x, P = kf_update(self.mean.copy(), self.cov.copy(), zs[0], R, H)
+        x0, P = kf_update(self.mean.copy(), self.cov.copy(), zs[0], R, H)
         P = (P + P.T) / 2.0
         K = P @ H.T @ np.linalg.inv(R)  # the Kalman gain, K = P+ H^T R^-1
-        means = self.mean + (zs - self.mean @ H.T) @ K.T
+        # filterpy's mean for the first row; mu + K (z - H mu) = x0 + K (z - z0) for the others
+        means = np.asarray(x0, float).ravel() + (zs - zs[0]) @ K.T
         return [GaussianBelief._trusted(m, P, self.key_decimals) for m in means]
 
     def predict(self, F: Any = None, Q: Any = None, u: Any = None, B: Any = None) -> GaussianBelief:
