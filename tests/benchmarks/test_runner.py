@@ -1,0 +1,75 @@
+"""The benchmark runner: a tiny run writes JSON, Markdown and plots; argument errors exit 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from benchmarks import runner
+from benchmarks.suite_peers import reference_values
+
+
+def test_tiny_run_writes_json_markdown_and_plots(tmp_path) -> None:
+    code = runner.main(["--suite", "tiny", "--only", "core,variants,scaling", "--out", str(tmp_path),
+                        "--quiet"])
+    assert code == 0
+    report = json.loads((tmp_path / "results.json").read_text())
+    assert report["profile"] == "tiny"
+    assert {"cpu", "cores_logical", "python", "packages"} <= set(report["machine"])
+    names = [s["name"] for s in report["suites"]]
+    assert names == ["core", "variants", "scaling"]
+    assert all(not s.get("skipped") for s in report["suites"]), report["suites"]
+    md = (tmp_path / "results.md").read_text()
+    assert "| h |" in md and "Machine:" in md
+    assert list((tmp_path / "plots").glob("*.png"))
+
+
+def test_measure_interleaves_and_reports_spread() -> None:
+    calls: list[str] = []
+    t = runner.measure({"a": lambda: calls.append("a"), "b": lambda: calls.append("b")},
+                       repeats=3, memory=False)
+    assert calls[2:8] == ["a", "b"] * 3  # after the warm-up: A B A B A B
+    assert len(t["a"].samples) == 3 and t["a"].spread[0] <= t["a"].median <= t["a"].spread[1]
+    r, lo, hi = runner.paired_ratio(t["a"], t["b"])
+    assert lo <= r <= hi
+
+
+def test_fits() -> None:
+    xs = [1, 2, 4, 8]
+    assert runner.fit_power(xs, [3 * x**2 for x in xs])["exponent"] == pytest.approx(2.0)
+    assert runner.fit_exponential(xs, [2.0**x for x in xs])["growth"] == pytest.approx(2.0)
+
+
+def test_independent_tiger_reference() -> None:
+    v = reference_values(400)
+    assert v[1] == pytest.approx(-1.0) and v[2] == pytest.approx(-1.95)
+    assert v[3] == pytest.approx(2.3098)
+    assert v[400] == pytest.approx(19.371, abs=1e-3)  # the literature's infinite-horizon value
+
+
+@pytest.mark.parametrize("args", [["--suite", "huge"], ["--only", "nope"], ["--bogus"]])
+def test_argument_errors_exit_2_with_one_line(args: list[str]) -> None:
+    proc = subprocess.run([sys.executable, "-m", "benchmarks", *args], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_peers_skip_cleanly_without_pomdp_py(tmp_path, monkeypatch) -> None:
+    import builtins
+
+    real_import = builtins.__import__
+
+    def fake(name, *a, **k):
+        if name == "pomdp_py" or name.startswith("pomdp_py."):
+            raise ImportError("No module named 'pomdp_py'")
+        return real_import(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", fake)
+    rep = runner.run_suites(["peers"], runner.PROFILES["tiny"], tmp_path)
+    assert "pomdp-py is not installed" in rep["suites"][0]["skipped"]
+    assert "Skipped" in (tmp_path / "results.md").read_text()
