@@ -449,10 +449,12 @@ class GaussianBelief(Belief):
 
         F = np.eye(self.dim) if F is None else np.atleast_2d(np.asarray(F, float))
         Q = np.zeros((self.dim, self.dim)) if Q is None else np.atleast_2d(np.asarray(Q, float))
-        if u is not None:
+        if u is None:  # no control input: filterpy's default B u = 0
+            x, P = kf_predict(self.mean.copy(), self.cov.copy(), F, Q)
+        else:
             u = np.atleast_1d(np.asarray(u, float))
             B = np.eye(self.dim) if B is None else np.atleast_2d(np.asarray(B, float))
-        x, P = kf_predict(self.mean.copy(), self.cov.copy(), F, Q, u, B)
+            x, P = kf_predict(self.mean.copy(), self.cov.copy(), F, Q, u, B)
         return GaussianBelief(np.asarray(x).ravel(), (P + P.T) / 2.0, key_decimals=self.key_decimals)
 
     def fuse(self, other: GaussianBelief) -> GaussianBelief:

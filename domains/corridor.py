@@ -193,7 +193,9 @@ class Corridor(Problem):
         return self._graph
 
     def hill_climb_starts(self, belief: Belief, pose: Any) -> Sequence[Action]:
-        return self.actions(belief, pose)[:1]
+        """Climb from the nearest viewpoint (cheapest) and the farthest one (most precise)."""
+        acts = self.actions(belief, pose)
+        return (acts[0], acts[-1]) if acts else ()
 
     def lower_bound(self, belief: Belief, pose: Any, horizon: int) -> float:
         # Any plan ends by passing (>= the unobstructed pass from here) or by a
