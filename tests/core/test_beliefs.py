@@ -296,3 +296,18 @@ def test_spd_strategy_is_accepted_and_asymmetry_rejected(dim: int, data: Any) ->
         bad[0, 1] += 0.5
         with pytest.raises(InvalidBelief, match="symmetric"):
             GaussianBelief(np.zeros(dim), bad)
+
+
+def test_kalman_predict_matches_the_textbook_formula() -> None:
+    b = GaussianBelief([1.0, 2.0], [[1.0, 0.2], [0.2, 0.5]])
+    F = np.array([[1.0, 0.5], [0.0, 1.0]])
+    Q = np.diag([0.1, 0.2])
+    B = np.array([[0.5], [1.0]])
+    u = np.array([2.0])
+    assert b.predict() == b  # nothing moves, nothing is added
+    p = b.predict(F=F, Q=Q)
+    np.testing.assert_allclose(p.mean, F @ b.mean)
+    np.testing.assert_allclose(p.cov, F @ b.cov @ F.T + Q)
+    pu = b.predict(F=F, Q=Q, u=u, B=B)
+    np.testing.assert_allclose(pu.mean, F @ b.mean + B @ u)
+    np.testing.assert_allclose(pu.cov, p.cov)
