@@ -87,6 +87,8 @@ class Profile:
     scaling_horizons: tuple[int, ...]
     scaling_halvings: int  # grid spacing halved this many times
     domains: tuple[str, ...] = ("tiger", "tiger-reset", "corridor", "light-dark", "two-box")
+    # episodes per policy where each step renders and matches a stereo pair (two-box: ~0.05 s)
+    rendering_episodes: int | None = None
 
 
 PROFILES: dict[str, Profile] = {
@@ -98,7 +100,8 @@ PROFILES: dict[str, Profile] = {
     "quick": Profile("quick", repeats=3, slow_seconds=1.0, episodes=300, peer_budget=0.5,
                      pouct_sims=(10, 100, 1000), pouct_trials=10, peer_converge_max=100, core_horizons=10,
                      core_nomemo_budget=0.5, core_largest_budget=1.0, exhaustive_budget=0.3,
-                     max_horizon=6, scaling_horizons=(1, 2, 4, 8, 16), scaling_halvings=2),
+                     max_horizon=6, scaling_horizons=(1, 2, 4, 8, 16), scaling_halvings=2,
+                     rendering_episodes=100),
     "full": Profile("full", repeats=5, slow_seconds=5.0, episodes=3000, peer_budget=60.0,
                     pouct_sims=(10, 100, 1000, 10000), pouct_trials=100,
                     peer_converge_max=400, core_horizons=10,

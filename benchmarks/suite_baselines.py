@@ -101,13 +101,15 @@ def _summary(costs: np.ndarray) -> dict[str, float]:
 
 def run(ctx: Context) -> dict[str, Any]:
     prof = ctx.profile
-    n = prof.episodes
     tables, notes, data = [], [], {}
     for dom in prof.domains:
         problem = make_domain(dom)
         if problem is None:
             notes.append(f"`{dom}` is not registered in this installation: skipped.")
             continue
+        n = prof.episodes
+        if dom == "two-box" and prof.rendering_episodes is not None:
+            n = min(n, prof.rendering_episodes)
         h = min(HORIZONS.get(dom, 2), prof.max_horizon if prof.name == "tiny" else 10**6)
         seed = ctx.seed
         rows, dd = [], {}
