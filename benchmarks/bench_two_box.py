@@ -31,7 +31,7 @@ def run(problem, horizon, opts):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--horizon", type=int, default=2)
+    ap.add_argument("--horizon", type=int, default=3)
     ap.add_argument("--spacings", default="0.5,0.25,0.125")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--max-exhaustive-seconds", type=float, default=120.0,

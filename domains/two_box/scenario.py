@@ -135,7 +135,7 @@ class TwoBoxScenario:
     observation_time: float = 1.0
     delta: float = 0.05
     outcome_bins: int = 4
-    horizon: int = 2
+    horizon: int = 3
     confidence: float = 0.99
     stripe_period_px: float = 10.0
     stripe_count: float = 1.5
