@@ -90,6 +90,12 @@ def check_domain(
     d_range = problem.costs.decision_cost_range
     graph = problem.viewpoint_graph()
 
+    def check_cost(where: str, what: str, c: float, range_name: str, rng: Any) -> None:
+        if not math.isfinite(c):
+            fail(f"{where}: {what} is not finite: {c!r}")
+        elif rng is not None and not rng[0] - tol <= c <= rng[1] + tol:
+            fail(f"{where}: {what} = {c} outside {range_name} {rng}")
+
     def check_node(b: Belief, x: Any, level: int) -> None:
         where = f"at depth {depth - level}"
         decisions = list(problem.decisions(b, x))
@@ -97,11 +103,8 @@ def check_domain(
             if not isinstance(d, Decision):
                 fail(f"{where}: decisions() must yield Decision, got {d!r}")
                 continue
-            c = problem.decision_cost(b, x, d)
-            if not math.isfinite(c):
-                fail(f"{where}: decision_cost({d.name}) is not finite: {c!r}")
-            elif d_range is not None and not d_range[0] - tol <= c <= d_range[1] + tol:
-                fail(f"{where}: decision_cost({d.name}) = {c} outside decision_cost_range {d_range}")
+            check_cost(where, f"decision_cost({d.name})", problem.decision_cost(b, x, d),
+                       "decision_cost_range", d_range)
         final = problem.final_decision(b, x)
         if final is not None and not isinstance(final, Decision):
             fail(f"{where}: final_decision must return a Decision or None, got {final!r}")
@@ -119,11 +122,8 @@ def check_domain(
             if not isinstance(a, Action) or isinstance(a, Decision):
                 fail(f"{where}: actions() must yield non-terminal Actions, got {a!r}")
                 continue
-            c = problem.action_cost(b, x, a)
-            if not math.isfinite(c):
-                fail(f"{where}: action_cost({a.name}) is not finite: {c!r}")
-            elif a_range is not None and not a_range[0] - tol <= c <= a_range[1] + tol:
-                fail(f"{where}: action_cost({a.name}) = {c} outside action_cost_range {a_range}")
+            check_cost(where, f"action_cost({a.name})", problem.action_cost(b, x, a),
+                       "action_cost_range", a_range)
             outs = list(problem.outcomes(b, x, a))
             if not outs:
                 fail(f"{where}: {a.name} has no outcomes")
