@@ -47,3 +47,25 @@ def test_check_domain_reports_a_broken_domain():
     bad = Bad(initial_belief=DiscreteBelief([1.0]), sensor=BadSensor(), costs=Costs())
     with pytest.raises(ConformanceError, match="sum to 1"):
         check_domain(bad, episodes=0)
+
+
+def test_check_domain_reports_costs_outside_their_declared_range():
+    from beliefplan import Action, CostModel, DiscreteBelief, Outcome, Problem, SensorModel
+
+    class Eye(SensorModel):
+        def outcomes(self, belief, pose, action):
+            return [Outcome(1.0, belief, pose, "saw")]
+
+    class Costs(CostModel):
+        action_cost_range = (0.0, 1.0)
+
+        def action_cost(self, belief, pose, action):
+            return 3.0  # outside the declared range
+
+    class Look(Problem):
+        def actions(self, belief, pose):
+            return [Action("look")]
+
+    bad = Look(initial_belief=DiscreteBelief([1.0]), sensor=Eye(), costs=Costs())
+    with pytest.raises(ConformanceError, match="outside action_cost_range"):
+        check_domain(bad, episodes=0)
