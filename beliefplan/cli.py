@@ -23,7 +23,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 import warnings
 from collections.abc import Sequence
 from importlib import metadata
@@ -32,6 +31,7 @@ from typing import Any, NoReturn
 from .errors import BeliefPlanError
 from .interfaces import Problem
 from .planner import plan as run_plan
+from .plotting import write_atomically
 from .registry import make, registry
 from .simulate import simulate
 
@@ -70,27 +70,6 @@ def parse_param(text: str) -> tuple[str, Any]:
     if isinstance(value, float) and not math.isfinite(value):
         raise UsageError(f"--param {key}: value must be finite, got {raw!r}")
     return key, value
-
-
-def write_atomically(path: str, write: Any) -> None:
-    """Call ``write(tmp_path)`` and move the result to ``path``; leave nothing half-written."""
-    path = os.path.abspath(path)
-    folder = os.path.dirname(path)
-    if not os.path.isdir(folder):
-        raise UsageError(f"cannot write {path!r}: folder {folder!r} does not exist")
-    ext = os.path.splitext(path)[1]
-    fd, tmp = tempfile.mkstemp(prefix=".beliefplan-", suffix=ext, dir=folder)
-    os.close(fd)
-    try:
-        write(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; give it a normal file's mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _check_plot_path(path: str | None) -> None:

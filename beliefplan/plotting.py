@@ -2,9 +2,40 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
+from collections.abc import Callable
 from typing import Any
 
-__all__ = ["plot_plan_tree"]
+__all__ = ["plot_plan_tree", "save_figure", "write_atomically"]
+
+
+def write_atomically(path: str | os.PathLike[str], write: Callable[[str], Any]) -> None:
+    """Call ``write(tmp_path)``, then move the result to ``path``; never leave a half-written file.
+
+    The temporary file sits in the target's folder with the same extension
+    (so that writers that pick a format from it, like matplotlib, still
+    can), and the result gets an ordinary file's mode (``0o666`` less the umask).
+    """
+    path = os.path.abspath(os.fspath(path))
+    ext = os.path.splitext(path)[1]
+    fd, tmp = tempfile.mkstemp(prefix=".beliefplan-", suffix=ext, dir=os.path.dirname(path))
+    os.close(fd)
+    try:
+        write(tmp)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str], **savefig_kwargs: Any) -> None:
+    """``fig.savefig(path, **savefig_kwargs)`` through :func:`write_atomically`."""
+    write_atomically(path, lambda tmp: fig.savefig(tmp, **savefig_kwargs))
 
 
 def plot_plan_tree(plan: Any, path: str | None = None, *, max_depth: int = 4) -> Any:
@@ -67,6 +98,6 @@ def plot_plan_tree(plan: Any, path: str | None = None, *, max_depth: int = 4) ->
     ax.set_ylim(-depth + 0.4, 0.6)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=120)
+        save_figure(fig, path, dpi=120)
         plt.close(fig)
     return fig

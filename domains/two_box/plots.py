@@ -6,8 +6,6 @@ All figures are drawn with matplotlib's Agg backend and written atomically
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections import defaultdict
 from typing import Any
 
@@ -19,22 +17,16 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from beliefplan.plan import DecisionNode, LeafNode  # noqa: E402
+from beliefplan.plotting import save_figure  # noqa: E402
 
 __all__ = ["plot_plan", "plot_uncertainty_map", "plot_distributions", "plan_paths"]
 
 
 def _save(fig: Any, path: str) -> None:
-    d = os.path.dirname(os.path.abspath(path))
-    ext = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(suffix=ext, dir=d)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        os.replace(tmp, path)
+        save_figure(fig, path, dpi=110, bbox_inches="tight")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def plan_paths(plan: Any) -> list[dict[str, Any]]:

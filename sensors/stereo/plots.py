@@ -7,7 +7,6 @@ given ``path``, saves it atomically (temporary file, then rename).
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from typing import Any
 
@@ -18,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from beliefplan.beliefs import GaussianMixtureBelief  # noqa: E402
+from beliefplan.plotting import write_atomically  # noqa: E402
 
 from .geometry import UncertaintyMap  # noqa: E402
 from .ldh import Feature  # noqa: E402
@@ -28,18 +28,8 @@ __all__ = ["save_figure", "plot_uncertainty_map", "plot_ldh", "plot_mixture", "p
 
 def save_figure(fig: Any, path: str | os.PathLike[str], **kwargs: Any) -> None:
     """Save ``fig`` to ``path`` without ever leaving a half-written file."""
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    ext = os.path.splitext(path)[1].lstrip(".") or "png"
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix="." + ext, dir=directory)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format=ext, **kwargs)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    ext = os.path.splitext(os.fspath(path))[1].lstrip(".") or "png"
+    write_atomically(path, lambda tmp: fig.savefig(tmp, format=ext, **kwargs))
 
 
 def _finish(fig: Any, path: str | os.PathLike[str] | None) -> Any:
