@@ -21,8 +21,15 @@ EPISODES = 1000
 def assert_within_4_se(problem: Any, plan: Any, seed: int) -> None:
     res = beliefplan.simulate(problem, plan, episodes=EPISODES, seed=seed)
     assert res.planned_cost == plan.expected_cost
-    # (+ 1e-9: when every episode costs the same, the spread is only round-off)
-    assert abs(res.mean_cost - plan.expected_cost) <= 4 * res.stderr + 1e-9, res.to_dict()
+    # A rare costly event (a wrong decision with probability 1e-3, say) may not occur in
+    # any episode: the sample spread is then 0 although the plan's mean includes it.  An
+    # event of probability q is missed by all N episodes with probability (1 - q)^N, below
+    # 1e-4 once q > ln(1e-4) / -N, so allow that probability times the range of episode
+    # costs on top of 4 standard errors (+ 1e-9 for round-off).
+    lo, hi = problem.value_bounds(problem.initial_belief, problem.initial_pose, plan.root.horizon)
+    rare = (hi - lo) * -np.log(1e-4) / EPISODES if np.isfinite(hi - lo) else 0.0
+    tol = 4 * res.stderr + rare + 1e-9
+    assert abs(res.mean_cost - plan.expected_cost) <= tol, res.to_dict()
     assert sum(res.leaf_counts.values()) == EPISODES
 
 
