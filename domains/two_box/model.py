@@ -4,16 +4,20 @@ Belief
     :class:`TwoBoxBelief` holds the joint hypotheses about the two features:
     before the second look the four combinations ``L1-R1 ... L2-R2`` of the
     matcher's hypotheses (weight = product of the LDH weights, eq. 4's distance
-    normal from the two feature normals); after a look, the one surviving
-    combination with its fused distance.
+    normal from the two feature normals); after a look, the reported
+    combination with its fused distance and the others, reweighted.
 Sensor (eq. 1-3)
-    From an allowed viewpoint the worst-case test of Figs. 9-10 guarantees
-    that a second look leaves only the true combination, so an observation has
-    one outcome per combination (probability = its weight) and per bin of the
-    predicted fused distance: the fused distance mean is normal around the prior
-    mean with the variance the look removes, :math:`\\sigma_0^2 - \\sigma_1^2`,
-    split into equal-probability bins at their conditional means
-    (:func:`beliefplan.discretize_normal`).
+    A look from an allowed viewpoint reports one combination.  With the
+    scenario's calibration (:mod:`domains.two_box.calibration`) it reports
+    ``o`` with probability :math:`\\sum_h w_h P(o \\mid h)`, the confusion
+    measured on the real renderer and matcher; the posterior weights are
+    :math:`w_h P(o \\mid h)` normalized (Bayes over reports).  The reported
+    hypothesis is fused: its distance mean is normal around the prior mean
+    with the variance the look removes, :math:`\\sigma_0^2 - \\sigma_1^2`, split
+    into equal-probability bins whose representatives keep
+    :math:`P(gap \\ge W \\mid \\text{bin})` exact
+    (:func:`beliefplan.beliefs.discretize_fused_mean`).  Without a calibration
+    (the paper's ideal sensor) a look reports the truth.
 Costs
     Time: motion at ``time_per_meter`` along straight segments and a constant
     ``observation_time`` per look; the final motions run on a
@@ -29,16 +33,20 @@ Decisions (Fig. 2)
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
-from typing import Any
+from functools import cached_property
+from typing import Any, NamedTuple
 
 import networkx as nx
 import numpy as np
-from scipy import stats
 
-from beliefplan.beliefs import GaussianMixtureBelief, discretize_normal
+from beliefplan.beliefs import (
+    GaussianBelief,
+    GaussianMixtureBelief,
+    discretize_fused_mean,
+    discretize_normal,
+)
 from beliefplan.errors import InvalidBelief
 from beliefplan.interfaces import (
     Action,
@@ -54,6 +62,7 @@ from beliefplan.interfaces import (
 from sensors.stereo.ambiguity import occludes, worst_case_resolves
 from sensors.stereo.geometry import heading_towards, point_covariances
 
+from .calibration import Calibration, load_calibration
 from .scenario import TwoBoxScenario
 from .vision import FirstView, first_view, make_rig, measure_view, outline_boxes, scene_boxes
 
@@ -73,14 +82,14 @@ DETOUR = Decision("detour")
 #: Bins whose every conditional mean lies this many posterior deviations from W
 #: on one side lead to the same decision and are merged into one outcome.
 _MERGE_SIGMAS = 5.0
+#: Subtracted from the admissible bounds: the martingale holds to rounding, not exactly.
+_BOUND_SLACK = 1e-9
 
 
-@lru_cache(maxsize=64)
-def _standard_bins(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Masses, conditional means and inner edges of ``n`` equal-probability bins of N(0, 1)."""
-    probs, reps = discretize_normal(0.0, 1.0, n)
-    edges = stats.norm.ppf(np.linspace(0.0, 1.0, n + 1)[1:-1])
-    return probs, reps, edges
+def _depths(point: Any, poses: np.ndarray) -> np.ndarray:
+    """Depth of ``point`` along each pose's optical axis (poses (n, 3): x, z, heading)."""
+    d = np.asarray(point, float) - poses[:, :2]
+    return d[:, 0] * np.sin(poses[:, 2]) + d[:, 1] * np.cos(poses[:, 2])
 
 
 def _cov(t: Sequence[float]) -> np.ndarray:
@@ -91,12 +100,12 @@ def _tcov(c: np.ndarray) -> tuple[float, float, float]:
     return (float(c[0, 0]), float((c[0, 1] + c[1, 0]) / 2), float(c[1, 1]))
 
 
-@dataclass(frozen=True)
-class Hypothesis:
+class Hypothesis(NamedTuple):
     """One combination of correspondences, e.g. ``L1-R2``, with its feature normals.
 
     ``gap_mean`` and ``gap_var`` are the normal of the distance between the
     features (eq. 4, linearized); after a look, ``gap_mean`` is the fused value.
+    An immutable named tuple (``h._replace(weight=...)`` makes a reweighted copy).
     """
 
     label: str
@@ -140,13 +149,23 @@ class TwoBoxBelief(Belief):
             if not (h.gap_var > 0 and math.isfinite(h.gap_mean)):
                 raise InvalidBelief(f"hypothesis {h.label}: bad distance normal "
                                     f"({h.gap_mean!r}, {h.gap_var!r})")
-        self.hypotheses = hyps
-        self._pp: dict[float, float] = {}
-        self._key = tuple(
+        self._fill(hyps)
+
+    def _fill(self, hyps: tuple[Hypothesis, ...]) -> None:
+        object.__setattr__(self, "hypotheses", hyps)
+        object.__setattr__(self, "_pp", {})
+        object.__setattr__(self, "_key", tuple(
             (h.label, round(h.weight, 9) + 0.0, round(h.gap_mean, 7) + 0.0,
              round(h.gap_var, 12) + 0.0)
             for h in hyps
-        )
+        ))
+
+    @classmethod
+    def _trusted(cls, hypotheses: Sequence[Hypothesis]) -> TwoBoxBelief:
+        """Build without validation, for the sensor model's posteriors of a valid belief."""
+        self = object.__new__(cls)
+        self._fill(tuple(hypotheses))
+        return self
 
     @property
     def key(self) -> Hashable:
@@ -291,6 +310,33 @@ class TwoBoxCosts(CostModel):
 
 
 @dataclass(frozen=True)
+class Look:
+    """What one real look reported: per feature (left, right) the label, fused mean and status.
+
+    ``status`` is ``"clean"`` (one hypothesis left), ``"split"`` (more than one
+    kept more than 1e-3 of the mass; the heaviest is reported) or ``"lost"`` (no
+    match passed the gate; the heaviest prior hypothesis is reported).
+    """
+
+    reported: tuple[str, str]
+    means: tuple[np.ndarray, np.ndarray]
+    status: tuple[str, str]
+
+
+class _LookStats(NamedTuple):
+    """One hypothesis's look from every allowed viewpoint (arrays over viewpoints)."""
+
+    pl: np.ndarray  # (v, 2, 2) fused left covariance
+    pr: np.ndarray  # (v, 2, 2) fused right covariance
+    var1: np.ndarray  # (v,) fused gap variance
+    reps: np.ndarray  # (v, n) bin representatives (discretize_fused_mean)
+    edges: np.ndarray  # (v, n - 1) inner bin edges on the fused distance
+    single: np.ndarray  # (v,) the one representative when the bins are merged
+    split: np.ndarray  # (v,) bool: bins kept apart
+    means: np.ndarray  # (v, n) conditional mean of the fused distance per bin (labels)
+
+
+@dataclass(frozen=True)
 class _Predicted:
     """One hypothesis's predicted outcomes at one viewpoint (shared by plan and simulation)."""
 
@@ -302,70 +348,144 @@ class _Predicted:
 
 
 class TwoBoxSensor(SensorModel):
-    """The second look: ambiguity resolved, fused distance discretized (eq. 1-2)."""
+    """The second look: calibrated reports weighed by Bayes (eq. 1-2), fused distance in exact bins."""
 
     def __init__(self, problem: TwoBoxProblem) -> None:
         self.p = problem
-        self._stats: dict[Hashable, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
+        self._reports: dict[tuple[Any, ...], tuple[list[str], np.ndarray]] = {}
+        self._stats: dict[Hashable, _LookStats] = {}
 
-    def grid_stats(self, belief: TwoBoxBelief) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Per hypothesis, at every allowed viewpoint at once: fused feature covariances and gap variance.
+    def grid_stats(self, belief: TwoBoxBelief) -> list[_LookStats]:
+        """Per hypothesis, at every allowed viewpoint at once: what a look there predicts.
 
         One vectorized call scores the whole grid (the hot path of the search);
-        results are cached per belief key.
+        results are cached per hypothesis (weights do not enter).
         """
-        hit = self._stats.get(belief.key)
+        return [self._hyp_stats(h) for h in belief.hypotheses]
+
+    def _hyp_stats(self, h: Hypothesis) -> _LookStats:
+        key = (h.label, h.left_mean, h.left_cov, h.right_mean, h.right_cov, h.gap_mean, h.gap_var)
+        hit = self._stats.get(key)
         if hit is not None:
             return hit
-        p = self.p
-        out = []
-        for h in belief.hypotheses:
-            pl = np.linalg.inv(np.linalg.inv(_cov(h.left_cov)) + p.inv_covs[h.left])
-            pr = np.linalg.inv(np.linalg.inv(_cov(h.right_cov)) + p.inv_covs[h.right])
-            g = h.direction
-            var1 = np.einsum("i,nij,j->n", g, pl + pr, g)
-            out.append((pl, pr, var1))
-        if len(self._stats) > 4096:
+        p, s = self.p, self.p.scenario
+        pl = np.linalg.inv(np.linalg.inv(_cov(h.left_cov)) + p.inv_covs[h.left])
+        pr = np.linalg.inv(np.linalg.inv(_cov(h.right_cov)) + p.inv_covs[h.right])
+        g = h.direction
+        var1 = np.einsum("i,nij,j->n", g, pl + pr, g)
+        sd0 = math.sqrt(h.gap_var)
+        sd1 = np.sqrt(var1)
+        n, w = s.outcome_bins, s.robot_width
+        # a look that removes (almost) nothing has one outcome: the prior itself
+        informative = var1 < h.gap_var * (1.0 - 1e-12)
+        reps = np.full((len(var1), n), h.gap_mean)
+        edges = np.full((len(var1), max(n - 1, 0)), h.gap_mean)
+        single = np.full(len(var1), h.gap_mean)
+        if informative.any():
+            _, r, e = discretize_fused_mean(h.gap_mean, sd0, sd1[informative], n, threshold=w)
+            reps[informative], edges[informative] = r, e
+            single[informative] = w + sd1[informative] * (h.gap_mean - w) / sd0
+        z = (reps - w) / sd1[:, None]
+        split = informative & ~(np.all(z >= _MERGE_SIGMAS, axis=1) | np.all(z <= -_MERGE_SIGMAS, axis=1))
+        if n == 1:
+            split[:] = False
+        spread = np.sqrt(np.maximum(h.gap_var - var1, 0.0))
+        means = h.gap_mean + spread[:, None] * discretize_normal(0.0, 1.0, n)[1]
+        hit = _LookStats(pl, pr, var1, reps, edges, single, split, means)
+        if len(self._stats) > 65536:
             self._stats.clear()
-        self._stats[belief.key] = out
-        return out
+        self._stats[key] = hit
+        return hit
+
+    def report_probs(self, belief: TwoBoxBelief, i: int) -> tuple[list[str], np.ndarray]:
+        """The combinations a look from viewpoint ``i`` can report and :math:`P(o \\mid h)`.
+
+        Returns the reported labels ``o`` and an array ``q[h, o]`` over the
+        belief's hypotheses.  With a calibration the two features' reports are
+        independent given the truth, each from the calibrated confusion
+        restricted to the hypotheses the belief still holds (the look only
+        searches for those); without one, a look reports the truth.
+        """
+        hyps = belief.hypotheses
+        key = (i, tuple(h.label for h in hyps))
+        hit = self._reports.get(key)
+        if hit is not None:
+            return hit
+        left = list(dict.fromkeys(h.left for h in hyps))
+        right = list(dict.fromkeys(h.right for h in hyps))
+        cal = self.p.calibration
+        mats = []
+        for side, present in ((0, left), (1, right)):
+            if cal is None:
+                mats.append(np.eye(len(present)))
+                continue
+            full = cal.confusion(side, self.p.targets[i])
+            idx = [cal.labels[side].index(lab) for lab in present]
+            sub = full[np.ix_(idx, idx)]
+            mats.append(sub / sub.sum(axis=1, keepdims=True))
+        ml, mr = mats
+        labels = [f"{a}-{b}" for a in left for b in right]
+        q = np.array([np.outer(ml[left.index(h.left)], mr[right.index(h.right)]).ravel()
+                      for h in hyps])
+        if len(self._reports) > 65536:
+            self._reports.clear()
+        hit = self._reports[key] = (labels, q)
+        return hit
 
     def predict(self, belief: TwoBoxBelief, action: Action) -> list[_Predicted]:
-        """Every surviving hypothesis's outcomes at ``action`` (shared by planning and simulation)."""
-        s = self.p.scenario
+        """Every reported combination's outcomes at ``action`` (shared by planning and simulation).
+
+        Eq. 1-2 over the reports: a look reports combination ``o`` with
+        probability :math:`\\sum_h w_h P(o \\mid h)` and the posterior weight of
+        hypothesis ``h`` is :math:`w_h P(o \\mid h)` normalized.  The reported
+        hypothesis is fused: its distance mean is normal around the prior mean
+        with the variance the look removes, split into equal-probability bins;
+        a wrong report carries no information about the true gap (each bin is
+        as likely), so the other hypotheses keep their prior normals.
+        """
         i = self.p.index[action.target]
+        hyps = belief.hypotheses
+        by_label = {h.label: k for k, h in enumerate(hyps)}
+        look_stats = self.grid_stats(belief)
+        report_labels, q = self.report_probs(belief, i)
+        joint = np.array([h.weight for h in hyps])[:, None] * q
+        totals = joint.sum(axis=0)
         out = []
-        for h, (pls, prs, var1s) in zip(belief.hypotheses, self.grid_stats(belief)):
-            var1 = float(var1s[i])
-            spread = max(h.gap_var - var1, 0.0)
-            sd = math.sqrt(spread)
-            sd1 = math.sqrt(var1)
-            if sd <= 1e-12 * max(1.0, h.gap_mean):
-                reps, probs, edges = np.array([h.gap_mean]), np.ones(1), ()
+        for j, lab in enumerate(report_labels):
+            total = float(totals[j])
+            if total <= 0.0:
+                continue
+            post = (joint[:, j] / total).tolist()
+            k = by_label.get(lab)
+            kept = [(m, h._replace(weight=post[m])) for m, h in enumerate(hyps) if post[m] > 0.0]
+            if k is None or post[k] <= 0.0:
+                out.append(_Predicted(lab, (lab,), (total,),
+                                      (TwoBoxBelief._trusted([h for _, h in kept]),), ()))
+                continue
+            h = hyps[k]
+            st = look_stats[k]
+            var1 = float(st.var1[i])
+            if st.split[i]:
+                reps = st.reps[i].tolist()
+                probs = [1.0 / len(reps)] * len(reps)
+                edges = tuple(st.edges[i].tolist())
+                shown = st.means[i].tolist()
             else:
-                # discretize_normal(gap_mean, sd, n), from the cached standard bins
-                probs, std_reps, std_edges = _standard_bins(s.outcome_bins)
-                reps = h.gap_mean + sd * std_reps
-                z = (reps - s.robot_width) / sd1
-                if np.all(z >= _MERGE_SIGMAS) or np.all(z <= -_MERGE_SIGMAS):
-                    reps, probs, edges = np.array([h.gap_mean]), np.ones(1), ()
-                else:
-                    edges = tuple((h.gap_mean + sd * std_edges).tolist())
+                reps, probs, edges, shown = [float(st.single[i])], [1.0], (), [h.gap_mean]
+            pls, prs = st.pl, st.pr
             pl, pr = _tcov(pls[i]), _tcov(prs[i])
-            labels = [f"{h.label} d={r:.4f}" for r in reps]
+            labels = [f"{lab} d={r:.4f}" for r in shown]
             if len(set(labels)) < len(labels):
-                labels = [f"{lab} [{k + 1}/{len(reps)}]" for k, lab in enumerate(labels)]
-            beliefs = tuple(
-                TwoBoxBelief([Hypothesis(
-                    label=h.label, weight=1.0, left=h.left, right=h.right,
-                    left_mean=h.left_mean, left_cov=pl,
-                    right_mean=h.right_mean, right_cov=pr,
-                    gap_mean=float(r), gap_var=var1,
-                )])
-                for r in reps
-            )
-            out.append(_Predicted(h.label, tuple(labels), tuple(float(h.weight * q) for q in probs),
-                                  beliefs, edges))
+                labels = [f"{x} [{n + 1}/{len(shown)}]" for n, x in enumerate(labels)]
+            base = Hypothesis(label=h.label, weight=post[k], left=h.left, right=h.right,
+                              left_mean=h.left_mean, left_cov=pl, right_mean=h.right_mean,
+                              right_cov=pr, gap_mean=h.gap_mean, gap_var=var1)
+            beliefs = []
+            for r in reps:
+                fused = base._replace(gap_mean=r)
+                beliefs.append(TwoBoxBelief._trusted([fused if m == k else x for m, x in kept]))
+            out.append(_Predicted(lab, tuple(labels), tuple(total * x for x in probs),
+                                  tuple(beliefs), edges))
         return out
 
     def outcomes(self, belief: Belief, pose: Pose, action: Action) -> Sequence[Outcome]:
@@ -385,9 +505,18 @@ class TwoBoxProblem(Problem):
     scenario : TwoBoxScenario
     view : FirstView, optional
         The first stereo pair and its matches (default: rendered and matched now).
+    calibration : Calibration or False, optional
+        What a second look reports against the truth
+        (:mod:`domains.two_box.calibration`).  Default: the scenario's
+        (``calibration_worlds`` > 0: the shipped or cached one, computed now if
+        there is none; 0: the ideal sensor).  ``False`` forces the ideal sensor.
+    progress : callable, optional
+        ``progress(done, total)`` while a calibration is computed.
     """
 
-    def __init__(self, scenario: TwoBoxScenario, *, view: FirstView | None = None) -> None:
+    def __init__(self, scenario: TwoBoxScenario, *, view: FirstView | None = None,
+                 calibration: Calibration | bool | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> None:
         s = scenario
         self.scenario = s
         self.view = first_view(s) if view is None else view
@@ -426,6 +555,12 @@ class TwoBoxProblem(Problem):
         )
         #: Planning horizon the CLI uses by default (the scenario's ``horizon``).
         self.default_horizon = s.horizon
+        #: The calibrated reports of a second look (None: the ideal sensor).
+        self.calibration: Calibration | None = None
+        if isinstance(calibration, Calibration):
+            self.calibration = calibration
+        elif calibration is None and s.calibration_worlds > 0 and pts.size:
+            self.calibration = load_calibration(self, progress=progress)
         #: What the simulation's second looks did: resolved to the true or a wrong
         #: combination, left unresolved, or lost the feature (no pair passed eq. 5).
         self.sim_counts: dict[str, int] = {}
@@ -455,6 +590,9 @@ class TwoBoxProblem(Problem):
             other = 1 - side
             for comp in mixes[side].components:
                 invisible |= ~rig.visible_from(comp.mean, poses)
+                # the matcher only searches disparities in [disparity_min, disparity_max]
+                disp = s.rig_baseline * s.rig_focal_px / _depths(comp.mean, poses)
+                invisible |= (disp < s.disparity_min) | (disp > s.disparity_max)
                 # a front corner is never hidden by its own box from in front of it; the
                 # other box may hide it, wherever that box's own hypotheses put it
                 for oc in mixes[other].components:
@@ -516,30 +654,55 @@ class TwoBoxProblem(Problem):
         best = acts[int(np.argmin(var))]
         return (near, best)
 
-    def lower_bound(self, belief: Belief, pose: Pose, horizon: int) -> float:
-        """Admissible: the cheaper final motion from here, as if the gap were known wide."""
+    def _final_bound(self, belief: Belief, pose: Pose) -> float:
+        """:math:`F(b, x) = p\\,\\min(P_x, D_x) + (1 - p)\\,D_x`, :math:`p = P(gap \\ge W)`.
+
+        :math:`P_x, D_x`: pass and detour times from ``x``.  Every final motion
+        from ``x`` costs at least :math:`F` in expectation: a pass through a gap
+        that is too narrow ends in the detour from the gap, which is no shorter
+        than :math:`D_x` (triangle inequality).
+        """
         r = self.roadmap
+        p = belief.p_pass(self.scenario.robot_width)  # type: ignore[attr-defined]
+        d = r.detour_cost(pose)
+        return d - p * (d - min(r.pass_cost(pose), d))
+
+    def lower_bound(self, belief: Belief, pose: Pose, horizon: int) -> float:
+        """Admissible: decide now, or look and then at least :math:`F` (see :meth:`_final_bound`).
+
+        Why a look cannot beat ``observation_time + F(b, x)``: moving to ``y``
+        and then making a final motion from ``y`` costs at least the final
+        motion from ``x`` (triangle inequality), :math:`F` is linear in
+        :math:`p`, and the sensor model keeps :math:`p` a martingale (the
+        expected posterior :math:`p` over a look's outcomes equals the prior
+        :math:`p` exactly: :func:`beliefplan.beliefs.discretize_fused_mean`,
+        and a wrong report leaves the other hypotheses' normals unchanged).
+        """
         final = self.final_decision(belief, pose)
         if final is not None:
             return self.decision_cost(belief, pose, final)
         if horizon == 0:
             return self.horizon_cost(belief, pose)[0]
-        if PASS in self.decisions(belief, pose):
-            return min(r.pass_cost(pose), r.detour_cost(pose))
-        return min(r.detour_cost(pose), r.pass_cost(pose) + self.scenario.observation_time)
+        decide = min(self.decision_cost(belief, pose, d) for d in self.decisions(belief, pose))
+        if self.discount != 1.0:
+            r = self.roadmap
+            return min(decide, min(r.detour_cost(pose), r.pass_cost(pose)))
+        look = self.scenario.observation_time + self._final_bound(belief, pose)
+        return min(decide, look) - _BOUND_SLACK
 
     def action_lower_bound(self, belief: Belief, pose: Pose, action: Action, horizon: int) -> float:
-        """Admissible without predicting the look: get there, look, then the shortest final motion.
+        """Admissible without predicting the look: get there, look, then at least :math:`F(b, y)`.
 
-        Any plan after the look ends with a pass or a detour from some later
-        point; the roadmap's path lengths obey the triangle inequality, so
-        that costs at least the cheaper final motion from the viewpoint itself.
+        After the look at ``y`` every continuation costs at least
+        :math:`F(b_o, y)`, and :math:`\\sum_o P(o) F(b_o, y) = F(b, y)` by the
+        martingale property (see :meth:`lower_bound`).
         """
-        r = self.roadmap
+        cost = self.costs.action_cost(belief, pose, action)
         t = action.target
-        return self.costs.action_cost(belief, pose, action) + self.discount * min(
-            r.pass_cost(t), r.detour_cost(t)
-        )
+        if self.discount != 1.0:
+            r = self.roadmap
+            return cost + self.discount * min(r.pass_cost(t), r.detour_cost(t))
+        return cost + self._final_bound(belief, t) - _BOUND_SLACK
 
     # ------------------------------------------------------------ simulation
     def sample_world(self, rng: np.random.Generator) -> dict[str, Any]:
@@ -549,9 +712,17 @@ class TwoBoxProblem(Problem):
     def _count(self, key: str) -> None:
         self.sim_counts[key] = self.sim_counts.get(key, 0) + 1
 
-    def step(self, world: Any, belief: Belief, pose: Pose, action: Action,
-             rng: np.random.Generator) -> Step:
-        """Render the view from the target in the true world, match, fuse, and report the bin."""
+    def look(self, world: Any, belief: Belief, action: Action,
+             rng: np.random.Generator) -> Look:
+        """The real second look: render the pair from ``action.target`` in ``world``, match, fuse.
+
+        For each feature the matcher runs around the projection of every prior
+        hypothesis; the matches are fused with the prior mixture (eq. 5 gate) and
+        the hypothesis with the most posterior mass is reported.  A feature for
+        which no match passes the gate is *lost*: the heaviest prior hypothesis is
+        reported with its prior mean.  Shared by :meth:`step` and
+        :func:`domains.two_box.calibration.calibrate`.
+        """
         s = self.scenario
         i = self.index[action.target]
         rig = self.rig.with_pose(tuple(self.poses[i]))
@@ -559,7 +730,9 @@ class TwoBoxProblem(Problem):
                             np.subtract(world["right"], s.right_feature))
         hyps = belief.hypotheses  # type: ignore[attr-defined]
         pair = None
-        fused = []
+        reported: list[str] = []
+        means: list[np.ndarray] = []
+        status: list[str] = []
         for side in ("left", "right"):
             comps: dict[str, tuple[float, tuple, tuple]] = {}
             for h in hyps:
@@ -567,36 +740,45 @@ class TwoBoxProblem(Problem):
                 w, m, c = comps.get(lab, (0.0, getattr(h, f"{side}_mean"), getattr(h, f"{side}_cov")))
                 comps[lab] = (w + h.weight, m, c)
             labels = list(comps)
-            from beliefplan.beliefs import GaussianBelief
-
             prior = GaussianMixtureBelief(
                 np.array([comps[k][0] for k in labels]),
                 [GaussianBelief(comps[k][1], _cov(comps[k][2])) for k in labels], labels)
             post, pair = measure_view(s, rig, boxes, prior, [comps[k][1] for k in labels], rng,
                                       pair=pair)
             if post is None:
-                self._count("lost")
                 k = labels[int(np.argmax([comps[x][0] for x in labels]))]
-                fused.append((k, np.asarray(comps[k][1])))
+                reported.append(k)
+                means.append(np.asarray(comps[k][1], dtype=float))
+                status.append("lost")
                 continue
             mass: dict[str, float] = {}
             for w, lab in zip(post.weights, post.labels):
                 base = lab.split("*")[0]
                 mass[base] = mass.get(base, 0.0) + float(w)
-            winner = max(mass, key=mass.get)
-            if len([v for v in mass.values() if v > 1e-3]) > 1:
-                self._count("unresolved")
+            winner = max(mass, key=mass.__getitem__)
             j = max((j for j, lab in enumerate(post.labels) if lab.split("*")[0] == winner),
                     key=lambda j: post.weights[j])
-            fused.append((winner, post.components[j].mean))
-        combo = f"{fused[0][0]}-{fused[1][0]}"
+            reported.append(winner)
+            means.append(np.asarray(post.components[j].mean, dtype=float))
+            status.append("split" if sum(v > 1e-3 for v in mass.values()) > 1 else "clean")
+        return Look((reported[0], reported[1]), (means[0], means[1]), (status[0], status[1]))
+
+    def step(self, world: Any, belief: Belief, pose: Pose, action: Action,
+             rng: np.random.Generator) -> Step:
+        """Look for real (:meth:`look`) and report the planned outcome it falls in."""
+        res = self.look(world, belief, action, rng)
+        true = world["combo"].split("-")
+        for side, st, rep, tr in zip(("left", "right"), res.status, res.reported, true):
+            self._count(f"{side} {st}")
+            self._count(f"{side} {'right' if rep == tr else 'wrong'}")
+        combo = f"{res.reported[0]}-{res.reported[1]}"
         self._count("resolved-true" if combo == world["combo"] else "resolved-wrong")
         preds = {pr.label: pr for pr in self.sensor.predict(belief, action)}  # type: ignore
-        if combo not in preds:
-            combo = max(hyps, key=lambda h: h.weight).label
+        if combo not in preds:  # a report the model gives no probability (the ideal sensor)
+            combo = max(preds, key=lambda c: sum(preds[c].probs))
             self._count("fallback")
         pr = preds[combo]
-        d = float(np.linalg.norm(fused[1][1] - fused[0][1]))
+        d = float(np.linalg.norm(res.means[1] - res.means[0]))
         k = int(np.searchsorted(np.asarray(pr.edges), d)) if pr.edges else 0
         cost = self.action_cost(belief, pose, action)
         return Step(pr.labels[k], cost, world)

@@ -19,7 +19,8 @@ from matplotlib.patches import Rectangle  # noqa: E402
 from beliefplan.plan import DecisionNode, LeafNode  # noqa: E402
 from beliefplan.plotting import save_figure  # noqa: E402
 
-__all__ = ["plot_plan", "plot_uncertainty_map", "plot_distributions", "plan_paths"]
+__all__ = ["plot_plan", "plot_uncertainty_map", "plot_distributions", "plot_calibration",
+           "plan_paths", "wrong_report_probability"]
 
 
 def _save(fig: Any, path: str) -> None:
@@ -75,7 +76,7 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
     amb, occ = problem.ambiguous, problem.occluded | problem.invisible
     ax.scatter(*g[amb].T, marker="x", c="tab:red", s=28, label="excluded: may not resolve")
     ax.scatter(*g[occ & ~amb].T, marker="x", c="tab:purple", s=28,
-               label="excluded: occlusion / out of view")
+               label="excluded: occlusion / out of view or disparity range")
     ax.scatter(*g[problem.allowed].T, marker=".", c="tab:blue", s=10, label="observation grid")
     for mix in (problem.view.left_mixture, problem.view.right_mixture):
         for lab, c in zip(mix.labels, mix.components):
@@ -106,7 +107,8 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.07), ncol=3, fontsize=7,
+              framealpha=0.9)
     ax.grid(alpha=0.2)
     _save(fig, path)
 
@@ -150,4 +152,57 @@ def plot_distributions(problem: Any, path: str) -> None:
         ax.set_title(f"Fig. 8: {name}", fontsize=10)
         ax.set_xlabel("x (m)")
         ax.set_ylabel("z (m)")
+    _save(fig, path)
+
+
+def wrong_report_probability(problem: Any) -> np.ndarray:
+    """Per allowed viewpoint, the calibrated probability that the second look reports a wrong combination.
+
+    Weighted by the initial belief: :math:`1 - \\sum_h w_h P(o = h \\mid h)`.
+    """
+    b = problem.initial_belief
+    w = np.array([h.weight for h in b.hypotheses])
+    out = np.empty(len(problem.points))
+    for i in range(len(problem.points)):
+        labels, q = problem.sensor.report_probs(b, i)
+        out[i] = 1.0 - float(sum(w[k] * q[k, labels.index(h.label)]
+                                 for k, h in enumerate(b.hypotheses)))
+    return out
+
+
+def plot_calibration(problem: Any, path: str, *, plan: Any = None) -> None:
+    """Where the real second look goes wrong: the calibrated wrong-report probability per viewpoint.
+
+    Allowed viewpoints are coloured by :func:`wrong_report_probability`;
+    excluded ones are crossed; ``plan``'s observation points are marked.
+    """
+    if problem.calibration is None:
+        raise ValueError("the problem has no calibration (the ideal sensor): nothing to draw")
+    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+    s = problem.scenario
+    err = wrong_report_probability(problem)
+    g = problem.grid_points
+    ax.scatter(*g[~problem.allowed].T, marker="x", c="0.6", s=22, label="excluded")
+    sc = ax.scatter(*problem.points.T, c=100 * err, cmap="magma_r", vmin=0,
+                    vmax=max(10.0, float(np.ceil(100 * err.max()))), s=150, marker="s",
+                    edgecolors="k", linewidths=0.3, zorder=4)
+    fig.colorbar(sc, ax=ax, label="P(wrong combination reported) (%)")
+    for x, z, e in zip(*problem.points.T, err):
+        ax.text(x, z, f"{100 * e:.0f}", ha="center", va="center", fontsize=6,
+                color="white" if e > 0.3 else "black", zorder=5)
+    _world(ax, problem)
+    if plan is not None:
+        for pth in plan_paths(plan):
+            for p in pth["points"]:
+                ax.plot(*p, "D", mfc="none", mec="tab:blue", ms=14, mew=2, zorder=6)
+    cal = problem.calibration
+    ax.set_title(f"the second look on the real matcher: {cal.worlds_per_combination} worlds per "
+                 f"combination per viewpoint", fontsize=10)
+    ax.set_xlim(s.search_x_min - 0.4, s.search_x_max + 0.4)
+    ax.set_ylim(min(s.start_z, s.search_z_min) - 0.3,
+                max(s.left_box_z_max, s.right_box_z_max) + 0.2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
     _save(fig, path)

@@ -75,9 +75,9 @@ class TwoBoxScenario:
         Fig. 2: pass when :math:`P(gap \\ge W) \\ge 1 - \\delta`, detour when it is
         :math:`\\le \\delta`.
     outcome_bins : int
-        Equal-probability bins of the predicted fused distance per surviving
-        hypothesis (:func:`beliefplan.discretize_normal`); even, so that no bin
-        sits exactly at the prior mean.
+        Equal-probability bins of the predicted fused distance per reported
+        hypothesis (:func:`beliefplan.beliefs.discretize_fused_mean`); even, so
+        that no bin sits exactly at the prior mean.
     horizon : int
         Most observations the planner considers.
     confidence : float
@@ -103,6 +103,14 @@ class TwoBoxScenario:
     match_rows : int
         Rows of the band around the middle row that is rendered and matched
         (the world is planar, so every row sees the same scene).
+    calibration_worlds : int
+        Worlds per correspondence combination with which the second look is
+        calibrated on the real matcher (:mod:`domains.two_box.calibration`): the
+        planner then predicts that a look may report a wrong hypothesis.  ``0``
+        is the ideal sensor of the paper: outside the excluded areas a look
+        always reports the true combination.
+    calibration_seed : int
+        Seed of the calibration's worlds and image noise.
     """
 
     start_x: float = -0.5
@@ -134,7 +142,7 @@ class TwoBoxScenario:
     time_per_meter: float = 1.0
     observation_time: float = 1.0
     delta: float = 0.05
-    outcome_bins: int = 4
+    outcome_bins: int = 6
     horizon: int = 3
     confidence: float = 0.99
     stripe_period_px: float = 10.0
@@ -148,6 +156,8 @@ class TwoBoxScenario:
     disparity_min: int = 20
     disparity_max: int = 90
     match_rows: int = 24
+    calibration_worlds: int = 16
+    calibration_seed: int = 0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -180,6 +190,8 @@ class TwoBoxScenario:
         for name in ("rig_image_width", "rig_image_height", "outcome_bins", "match_rows"):
             need(getattr(self, name) >= 1, f"{name} must be >= 1, got {getattr(self, name)!r}")
         need(self.horizon >= 0, f"horizon must be >= 0, got {self.horizon!r}")
+        need(self.calibration_worlds >= 0,
+             f"calibration_worlds must be >= 0 (0: ideal sensor), got {self.calibration_worlds!r}")
         need(0.0 < self.delta < 0.5, f"delta must be in (0, 0.5), got {self.delta!r}")
         need(0.0 < self.confidence < 1.0, f"confidence must be in (0, 1), got {self.confidence!r}")
         for box in ("left_box", "right_box"):

@@ -98,7 +98,7 @@ def test_weights_come_from_the_matcher(problem):
         assert math.isclose(h.weight, wl[h.left] * wr[h.right], rel_tol=1e-12)
     lw = [f[1] for f in problem.view.left.hypotheses]
     assert len(lw) == 2 and not math.isclose(lw[0], 0.5)
-    other = make_two_box(stripe_count=2.5)
+    other = make_two_box(stripe_count=2.5, calibration_worlds=0)  # weights only: no calibration
     assert [h.label for h in other.initial_belief.hypotheses] == [h.label for h in b.hypotheses]
     assert not np.allclose([h.weight for h in other.initial_belief.hypotheses],
                            [h.weight for h in b.hypotheses])

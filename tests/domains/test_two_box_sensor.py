@@ -1,0 +1,251 @@
+"""The two-box second look: calibration on the real matcher, reports weighed by eq. 1-2, and the
+martingale that makes the planner's bounds admissible, each against an independent computation."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+
+import beliefplan
+from beliefplan.errors import InvalidProblem, ParseError
+from beliefplan.plan import DecisionNode
+from domains.two_box import make_two_box
+from domains.two_box.calibration import (
+    DEFAULT_CALIBRATION_PATH,
+    Calibration,
+    calibrate,
+    describe,
+    scenario_fingerprint,
+)
+from domains.two_box.model import DETOUR, PASS
+from domains.two_box.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return make_two_box()
+
+
+def _posteriors(problem, belief, action):
+    outs = problem.sensor.outcomes(belief, problem.initial_pose, action)
+    return outs
+
+
+def test_default_scenario_uses_the_shipped_calibration(problem):
+    cal = problem.calibration
+    assert cal is not None
+    assert cal.fingerprint == scenario_fingerprint(problem.scenario)
+    shipped = Calibration.load(DEFAULT_CALIBRATION_PATH)
+    assert cal.fingerprint == shipped.fingerprint
+    assert cal.worlds_per_combination == problem.scenario.calibration_worlds
+    # every allowed viewpoint was calibrated on 16 worlds per combination
+    assert len(cal.points) == len(problem.points)
+    for side in (0, 1):
+        assert np.all(cal.counts[side].sum(axis=(1, 2)) == 4 * cal.worlds_per_combination)
+    text = describe(cal)
+    assert "wrong" in text and "viewpoints" in text
+
+
+def test_fingerprint_ignores_planning_values_only():
+    s = load_scenario()
+    fp = scenario_fingerprint(s)
+    for k, v in (("robot_width", 0.58), ("search_spacing", 0.5), ("delta", 0.1),
+                 ("outcome_bins", 4), ("horizon", 2)):
+        assert scenario_fingerprint(s.with_overrides(**{k: v})) == fp, k
+    for k, v in (("stripe_count", 2.5), ("rig_baseline", 0.3), ("image_noise", 2.0),
+                 ("right_box_x_min", 0.31)):
+        assert scenario_fingerprint(s.with_overrides(**{k: v})) != fp, k
+
+
+def test_confusion_rows_are_smoothed_probabilities(problem):
+    cal = problem.calibration
+    for side in (0, 1):
+        for p in cal.points[:10]:
+            c = cal.confusion(side, p)
+            assert np.allclose(c.sum(axis=1), 1.0) and np.all(c > 0)
+            raw = cal.counts[side][cal.nearest(p)]
+            assert np.allclose(c, (raw + 0.5) / (raw + 0.5).sum(axis=1, keepdims=True))
+
+
+def test_report_probabilities_are_bayes_over_reports(problem):
+    """Outcome probabilities and posterior weights against a plain enumeration (eq. 1-2)."""
+    b = problem.initial_belief
+    cal = problem.calibration
+    for action in problem.all_actions[::7]:
+        outs = problem.sensor.outcomes(b, problem.initial_pose, action)
+        assert math.isclose(sum(o.probability for o in outs), 1.0, abs_tol=1e-12)
+        cl, cr = cal.confusion(0, action.target), cal.confusion(1, action.target)
+        L, R = cal.labels
+        for o in outs:
+            rep = o.label.split(" ")[0]
+            a, c = rep.split("-")
+            lik = {h.label: cl[L.index(h.left), L.index(a)] * cr[R.index(h.right), R.index(c)]
+                   for h in b.hypotheses}
+            z = sum(h.weight * lik[h.label] for h in b.hypotheses)
+            got = {h.label: h.weight for h in o.belief.hypotheses}
+            for h in b.hypotheses:
+                assert got[h.label] == pytest.approx(h.weight * lik[h.label] / z, abs=1e-12)
+        by_report: dict[str, float] = {}
+        for o in outs:
+            r = o.label.split(" ")[0]
+            by_report[r] = by_report.get(r, 0.0) + o.probability
+        for a, c in itertools.product(L, R):
+            want = sum(h.weight * cl[L.index(h.left), L.index(a)] * cr[R.index(h.right), R.index(c)]
+                       for h in b.hypotheses)
+            assert by_report[f"{a}-{c}"] == pytest.approx(want, abs=1e-12)
+
+
+def test_pass_probability_is_a_martingale_over_every_look(problem):
+    """E over a look's outcomes of P(gap >= W) equals the prior's, which makes the bounds admissible."""
+    w = problem.scenario.robot_width
+    beliefs = [problem.initial_belief]
+    first = problem.sensor.outcomes(problem.initial_belief, problem.initial_pose,
+                                    problem.all_actions[5])
+    beliefs += [o.belief for o in first]
+    for b in beliefs:
+        for action in problem.all_actions[::4]:
+            outs = problem.sensor.outcomes(b, problem.initial_pose, action)
+            lhs = sum(o.probability * o.belief.p_pass(w) for o in outs)
+            assert lhs == pytest.approx(b.p_pass(w), abs=1e-12)
+
+
+def test_ideal_sensor_reports_the_truth():
+    p = make_two_box(calibration_worlds=0)
+    assert p.calibration is None
+    for o in p.sensor.outcomes(p.initial_belief, p.initial_pose, p.all_actions[0]):
+        assert len(o.belief.hypotheses) == 1
+        assert o.belief.hypotheses[0].label == o.label.split(" ")[0]
+
+
+def test_bounds_are_admissible_on_the_exact_plan():
+    """Every node of the exhaustive DP's plan is at least the problem's lower bounds."""
+    p = make_two_box(search_spacing=0.5)
+    exact = beliefplan.plan(p, horizon=3, hill_climb=False, memoize=False, branch_and_bound=False)
+    checked = 0
+    stack = [exact.root]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, DecisionNode):
+            assert p.lower_bound(node.belief, node.pose, node.horizon) <= node.expected_cost + 1e-12
+            alb = p.action_lower_bound(node.belief, node.pose, node.action, node.horizon)
+            assert alb <= node.expected_cost + 1e-12
+            checked += 1
+            stack.extend(b.node for b in node.branches)
+    assert checked >= 1
+    full = beliefplan.plan(p, horizon=3)
+    assert full.expected_cost == pytest.approx(exact.expected_cost, abs=1e-9)
+    assert full.stats.actions_evaluated < exact.stats.actions_evaluated
+
+
+def test_calibrate_is_deterministic_and_round_trips(tmp_path):
+    p = make_two_box(search_x_min=-1.0, search_x_max=0.0, search_z_min=0.25, search_z_max=0.5,
+                     search_spacing=0.5, calibration_worlds=0)
+    assert 1 <= len(p.points) <= 6
+    seen = []
+    a = calibrate(p, worlds_per_combination=2, seed=3, processes=1,
+                  progress=lambda d, n: seen.append((d, n)))
+    b = calibrate(p, worlds_per_combination=2, seed=3, processes=2)
+    assert seen[-1] == (len(p.points), len(p.points))
+    for side in (0, 1):
+        assert np.array_equal(a.counts[side], b.counts[side])
+        assert a.counts[side].sum() == len(p.points) * 4 * 2
+    f = tmp_path / "cal.json"
+    a.save(f)
+    c = Calibration.load(f)
+    assert c.fingerprint == a.fingerprint and np.array_equal(c.counts[1], a.counts[1])
+    q = make_two_box(search_x_min=-1.0, search_x_max=0.0, search_z_min=0.25, search_z_max=0.5,
+                     search_spacing=0.5, calibration_worlds=0)
+    q2 = type(q)(q.scenario, view=q.view, calibration=c)
+    assert q2.calibration is c
+    with pytest.raises(InvalidProblem, match="worlds_per_combination"):
+        calibrate(p, worlds_per_combination=0)
+
+
+def test_bad_calibration_files_are_named(tmp_path):
+    f = tmp_path / "bad.json"
+    f.write_text("{not json")
+    with pytest.raises(ParseError, match="bad.json: line 1"):
+        Calibration.load(f)
+    good = json.loads(DEFAULT_CALIBRATION_PATH.read_text())
+    for mutate, match in ((lambda d: d.update(version=99), "version 99"),
+                          (lambda d: d.pop("counts"), "not a two-box calibration"),
+                          (lambda d: d["counts"][0].pop(), "counts\\[0\\] has shape")):
+        d = json.loads(json.dumps(good))
+        mutate(d)
+        f.write_text(json.dumps(d))
+        with pytest.raises(ParseError, match=match):
+            Calibration.load(f)
+
+
+def test_views_out_of_the_matchers_disparity_range_are_excluded(problem):
+    s = problem.scenario
+    for q in problem.points:
+        rig = problem.rig.looking_at(q, problem.look_at)
+        for mix in (problem.view.left_mixture, problem.view.right_mixture):
+            for comp in mix.components:
+                assert s.disparity_min <= rig.disparity(comp.mean) <= s.disparity_max
+
+
+def test_a_wrong_report_can_change_the_decision(problem):
+    """The calibrated model knows that "L1-R2" may really be the narrow L1-R1."""
+    w = problem.scenario.robot_width
+    plan = beliefplan.plan(problem, horizon=problem.scenario.horizon)
+    wide = [b for b in plan.root.branches if b.label.startswith("L1-R2")]
+    assert wide and wide[0].node.decision == PASS
+    hyps = {h.label: h for h in wide[0].node.belief.hypotheses}
+    assert 0.0 < hyps["L1-R1"].weight < 0.1
+    assert wide[0].node.belief.p_pass(w) < 1.0 - 1e-6
+    assert any(b.node.decision == DETOUR for b in plan.root.branches)
+
+
+_SMALL = ["--param", "search_x_min=-1.0", "--param", "search_x_max=0.0",
+          "--param", "search_z_min=0.25", "--param", "search_z_max=0.5",
+          "--param", "search_spacing=0.5"]
+
+
+def test_calibrate_cli_writes_the_file_and_the_picture(tmp_path, capsys):
+    from beliefplan.cli import main
+
+    out, png = tmp_path / "cal.json", tmp_path / "cal.png"
+    rc = main(["two-box-calibrate", *_SMALL, "--worlds", "1", "--seed", "2", "--processes", "1",
+               "--out", str(out), "--plot", str(png), "--quiet"])
+    assert rc == 0, capsys.readouterr().err
+    text = capsys.readouterr().out
+    assert "wrong" in text and str(out) in text
+    cal = Calibration.load(out)
+    assert cal.worlds_per_combination == 1 and cal.seed == 2
+    assert png.stat().st_size > 10_000
+    for argv, needle in ((["--worlds", "0"], "--worlds"), (["--seed", "-1"], "--seed"),
+                         (["--param", "robot_width=-1"], "robot_width"),
+                         (["--out", str(tmp_path / "no" / "c.json")], "no directory")):
+        assert main(["two-box-calibrate", *_SMALL, *argv, "--quiet"]) == 2
+        err = capsys.readouterr().err
+        assert needle in err and err.count("\n") == 1, err
+    assert not (tmp_path / "no").exists()
+
+
+def test_plot_calibration(problem, tmp_path):
+    from domains.two_box.plots import plot_calibration, wrong_report_probability
+
+    e = wrong_report_probability(problem)
+    assert e.shape == (len(problem.points),) and np.all((0 < e) & (e < 1))
+    f = tmp_path / "c.png"
+    plot_calibration(problem, str(f))
+    assert f.stat().st_size > 10_000
+    with pytest.raises(ValueError, match="no calibration"):
+        plot_calibration(make_two_box(calibration_worlds=0), str(tmp_path / "x.png"))
+
+
+@pytest.mark.slow
+def test_simulate_agrees_with_plan_over_1000_episodes(problem):
+    """The calibrated model against rendered and matched second looks (about 50 s)."""
+    plan = beliefplan.plan(problem, horizon=problem.scenario.horizon)
+    problem.sim_counts.clear()
+    res = beliefplan.simulate(problem, plan, episodes=1000, seed=201)
+    assert abs(res.z_score) < 3.0, res.to_dict()
+    wrong = problem.sim_counts.get("resolved-wrong", 0) / 1000
+    assert wrong < 0.053 + 3 * math.sqrt(0.053 * 0.947 / 1000), "the calibrated rate is not low"
