@@ -194,8 +194,9 @@ def _number(convert: Any, ok: Any, expected: str) -> Any:
     return parse
 
 
-_positive_int = _number(int, lambda v: v >= 1, "a whole number >= 1")
-_nonneg_int = _number(int, lambda v: v >= 0, "a whole number >= 0")
+#: argparse types shared with the plug-in commands.
+positive_int = _positive_int = _number(int, lambda v: v >= 1, "a whole number >= 1")
+nonneg_int = _nonneg_int = _number(int, lambda v: v >= 0, "a whole number >= 0")
 _probability = _number(float, lambda v: 0.0 <= v < 1.0, "a number in [0, 1)")
 _seconds = _number(float, lambda v: v > 0 and math.isfinite(v), "seconds > 0")
 

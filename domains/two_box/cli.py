@@ -16,7 +16,7 @@ import os
 import sys
 from typing import Any
 
-from beliefplan.cli import UsageError, parse_param
+from beliefplan.cli import UsageError, nonneg_int, parse_param, positive_int
 from beliefplan.errors import InvalidProblem
 
 __all__ = ["add_command", "handler"]
@@ -63,26 +63,6 @@ def handler(args: argparse.Namespace) -> int:
     return 0
 
 
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
-    return v
-
-
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
-    return v
-
-
 def add_command(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``two-box-calibrate`` to an argparse ``subparsers`` object; sets ``func=handler``."""
     p = subparsers.add_parser(
@@ -93,9 +73,9 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     )
     p.add_argument("--scenario", metavar="FILE.toml", help="scenario file (default: the paper's)")
     p.add_argument("--param", action="append", metavar="KEY=VALUE", help="scenario value (repeatable)")
-    p.add_argument("--worlds", type=_count, help="worlds per combination (default: the scenario's)")
-    p.add_argument("--seed", type=_seed, help="seed (default: the scenario's calibration_seed)")
-    p.add_argument("--processes", type=_count, help="worker processes (default: the cores)")
+    p.add_argument("--worlds", type=positive_int, help="worlds per combination (default: the scenario's)")
+    p.add_argument("--seed", type=nonneg_int, help="seed (default: the scenario's calibration_seed)")
+    p.add_argument("--processes", type=positive_int, help="worker processes (default: the cores)")
     p.add_argument("--out", metavar="FILE.json", help="where to write (default: the cache)")
     p.add_argument("--plot", metavar="FILE", help="draw the wrong-report map to FILE")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
