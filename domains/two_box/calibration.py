@@ -51,6 +51,7 @@ __all__ = [
     "calibrate",
     "scenario_fingerprint",
     "load_calibration",
+    "cache_path",
     "DEFAULT_CALIBRATION_PATH",
     "CALIBRATION_VERSION",
     "describe",
@@ -96,6 +97,9 @@ class Calibration:
         :func:`scenario_fingerprint` of the scenario calibrated.
     status : dict
         Totals of the looks' feature statuses (``clean``, ``split``, ``lost``).
+    spacing : float
+        Grid spacing of the calibrated scenario: a viewpoint within this
+        distance of a calibrated one is served by it (:meth:`covers`).
     """
 
     points: np.ndarray
@@ -105,6 +109,7 @@ class Calibration:
     seed: int
     fingerprint: str
     status: dict[str, int]
+    spacing: float
 
     #: Jeffreys prior added to every cell of a confusion row.
     prior_count = 0.5
@@ -112,6 +117,38 @@ class Calibration:
     def nearest(self, point: Sequence[float]) -> int:
         """Index of the calibrated viewpoint nearest ``point``."""
         return int(np.argmin(np.linalg.norm(self.points - np.asarray(point, float), axis=1)))
+
+    def uncovered(self, points: Any) -> np.ndarray:
+        """Indices of the points farther than ``spacing`` from every calibrated viewpoint."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        if len(pts) == 0:
+            return np.zeros(0, dtype=int)
+        if len(self.points) == 0:
+            return np.arange(len(pts))
+        near = np.min(np.linalg.norm(pts[:, None] - self.points[None], axis=-1), axis=1)
+        return np.nonzero(near > self.spacing + 1e-9)[0]
+
+    def covers(self, points: Any) -> bool:
+        """Whether every point lies within ``spacing`` of a calibrated viewpoint.
+
+        A finer grid over the calibrated area is covered; a larger area is not.
+        """
+        return len(self.uncovered(points)) == 0
+
+    def merge(self, other: Calibration) -> Calibration:
+        """This calibration and ``other``'s viewpoints together (same scenario, worlds and seed)."""
+        same = (self.fingerprint, self.worlds_per_combination, self.seed, self.labels)
+        if same != (other.fingerprint, other.worlds_per_combination, other.seed, other.labels):
+            raise InvalidProblem("cannot merge calibrations of different scenarios, worlds or seeds")
+        status = dict(self.status)
+        for k, v in other.status.items():
+            status[k] = status.get(k, 0) + v
+        return Calibration(
+            np.concatenate([self.points, other.points]), self.labels,
+            (np.concatenate([self.counts[0], other.counts[0]]),
+             np.concatenate([self.counts[1], other.counts[1]])),
+            self.worlds_per_combination, self.seed, self.fingerprint, status,
+            max(self.spacing, other.spacing))
 
     def confusion(self, side: int, point: Sequence[float]) -> np.ndarray:
         """:math:`P(\\text{report } b \\mid \\text{true } a)` for feature ``side`` (0 left, 1 right).
@@ -145,6 +182,7 @@ class Calibration:
             "points": self.points.round(6).tolist(),
             "counts": [self.counts[0].astype(int).tolist(), self.counts[1].astype(int).tolist()],
             "status": dict(self.status),
+            "spacing": self.spacing,
         }
 
     @classmethod
@@ -161,8 +199,11 @@ class Calibration:
                 if c.shape != (len(points), k, k) or np.any(c < 0) or not np.all(np.isfinite(c)):
                     raise ParseError(f"{source}: counts[{side}] has shape {c.shape}, expected "
                                      f"{(len(points), k, k)} of non-negative counts")
+            spacing = float(d["spacing"])
+            if not spacing > 0:
+                raise ParseError(f"{source}: spacing must be > 0, got {spacing!r}")
             return cls(points, labels, (counts[0], counts[1]), int(d["worlds_per_combination"]),
-                       int(d["seed"]), str(d["fingerprint"]), dict(d.get("status", {})))
+                       int(d["seed"]), str(d["fingerprint"]), dict(d.get("status", {})), spacing)
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise ParseError(f"{source}: not a two-box calibration ({exc!r})") from None
 
@@ -222,6 +263,7 @@ def calibrate(
     seed: int = 0,
     processes: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    indices: Sequence[int] | None = None,
 ) -> Calibration:
     """Run the real look from every allowed viewpoint and count what it reports.
 
@@ -238,6 +280,8 @@ def calibrate(
         Worker processes (default: the machine's cores, at most 8).
     progress : callable, optional
         Called as ``progress(done, total)`` after each viewpoint.
+    indices : sequence of int, optional
+        Calibrate only these of ``problem.points`` (default: all).
 
     Returns
     -------
@@ -250,7 +294,11 @@ def calibrate(
     b = problem.initial_belief
     labels = (tuple(dict.fromkeys(h.left for h in b.hypotheses)),  # type: ignore[attr-defined]
               tuple(dict.fromkeys(h.right for h in b.hypotheses)))  # type: ignore[attr-defined]
-    n = len(problem.targets)
+    todo = list(range(len(problem.targets))) if indices is None else [int(i) for i in indices]
+    if any(not 0 <= i < len(problem.targets) for i in todo):
+        raise InvalidProblem(f"indices must lie in [0, {len(problem.targets)}), got {indices!r}")
+    n = len(todo)
+    slot = {i: k for k, i in enumerate(todo)}
     worlds = _worlds(problem, worlds_per_combination, seed)
     _WORKER.update(problem=problem, worlds=worlds, seed=seed, labels=labels)
     counts_l = np.zeros((n, len(labels[0]), len(labels[0])))
@@ -262,7 +310,7 @@ def calibrate(
 
     def collect(res: tuple[int, np.ndarray, np.ndarray, dict[str, int]], done: int) -> None:
         i, cl, cr, st = res
-        counts_l[i], counts_r[i] = cl, cr
+        counts_l[slot[i]], counts_r[slot[i]] = cl, cr
         for k, v in st.items():
             status[k] = status.get(k, 0) + v
         if progress is not None:
@@ -270,24 +318,31 @@ def calibrate(
 
     try:
         if nproc == 1 or n < 2 or sys.platform == "win32":
-            for done, i in enumerate(range(n), 1):
+            for done, i in enumerate(todo, 1):
                 collect(_calibrate_point(i), done)
         else:
             import multiprocessing as mp
 
             with mp.get_context("fork").Pool(nproc) as pool:
-                for done, res in enumerate(pool.imap_unordered(_calibrate_point, range(n)), 1):
+                for done, res in enumerate(pool.imap_unordered(_calibrate_point, todo), 1):
                     collect(res, done)
     finally:
         _WORKER.clear()
-    return Calibration(problem.points.copy(), labels, (counts_l, counts_r),
+    return Calibration(problem.points[todo].copy(), labels, (counts_l, counts_r),
                        worlds_per_combination, seed, scenario_fingerprint(problem.scenario),
-                       status)
+                       status, float(problem.scenario.search_spacing))
 
 
 def _cache_dir() -> Path:
     base = os.environ.get("BELIEFPLAN_CACHE") or os.environ.get("XDG_CACHE_HOME")
     return Path(base) / "beliefplan" if base else Path.home() / ".cache" / "beliefplan"
+
+
+def cache_path(problem: TwoBoxProblem, worlds_per_combination: int, seed: int) -> Path:
+    """Where :func:`load_calibration` caches the calibration of ``problem`` (scenario, viewpoints)."""
+    fp = scenario_fingerprint(problem.scenario)
+    area = hashlib.sha256(np.round(problem.points, 6).tobytes()).hexdigest()[:8]
+    return _cache_dir() / f"two-box-{fp}-{worlds_per_combination}-{seed}-{area}.json"
 
 
 def load_calibration(
@@ -296,28 +351,38 @@ def load_calibration(
     """The calibration of ``problem``'s scenario: shipped, cached, or computed now and cached.
 
     The shipped file (``data/default-calibration.json``) serves every scenario
-    whose looks are those of the default (any grid, costs or robot width:
-    viewpoints off the calibrated grid take the nearest calibrated point).
-    Other scenarios are calibrated once (a few minutes) and cached under
+    whose looks are those of the default (costs, robot width, delta, a finer
+    grid: viewpoints off the calibrated grid take the nearest calibrated point,
+    as long as :meth:`Calibration.covers` them).
+    Viewpoints it does not cover are calibrated now and merged in; other
+    scenarios are calibrated whole (a few minutes).  The result is cached under
     ``$BELIEFPLAN_CACHE`` (default ``~/.cache/beliefplan``).
     """
     s = problem.scenario
     fp = scenario_fingerprint(s)
     want = (s.calibration_worlds, s.calibration_seed)
-    candidates = [DEFAULT_CALIBRATION_PATH, _cache_dir() / f"two-box-{fp}-{want[0]}-{want[1]}.json"]
-    for path in candidates:
+    cached = cache_path(problem, *want)
+    base: Calibration | None = None
+    for path in (cached, DEFAULT_CALIBRATION_PATH):
         if path.is_file():
             cal = Calibration.load(path)
             if cal.fingerprint == fp and (cal.worlds_per_combination, cal.seed) == want:
-                return cal
+                missing = cal.uncovered(problem.points)
+                if len(missing) == 0:
+                    return cal
+                if base is None or len(missing) < len(base.uncovered(problem.points)):
+                    base = cal
+    todo = np.arange(len(problem.points)) if base is None else base.uncovered(problem.points)
     if progress is None:
         progress = _stderr_progress
-    cal = calibrate(problem, worlds_per_combination=want[0], seed=want[1], progress=progress)
+    new = calibrate(problem, worlds_per_combination=want[0], seed=want[1], progress=progress,
+                    indices=todo.tolist())
+    cal = new if base is None else base.merge(new)
     try:
-        candidates[1].parent.mkdir(parents=True, exist_ok=True)
-        cal.save(candidates[1])
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        cal.save(cached)
     except OSError as exc:  # e.g. a read-only home: use it uncached
-        print(f"could not cache the calibration at {candidates[1]}: {exc}", file=sys.stderr)
+        print(f"could not cache the calibration at {cached}: {exc}", file=sys.stderr)
     return cal
 
 

@@ -32,8 +32,8 @@ def _writable(path: str | None, what: str) -> None:
 
 def handler(args: argparse.Namespace) -> int:
     """Run ``two-box-calibrate``; return the exit code (0)."""
-    from .calibration import _cache_dir, calibrate, describe
     from .calibration import _stderr_progress as progress
+    from .calibration import cache_path, calibrate, describe
     from .model import TwoBoxProblem
     from .scenario import load_scenario
 
@@ -50,8 +50,7 @@ def handler(args: argparse.Namespace) -> int:
     problem = TwoBoxProblem(s, calibration=False)
     cal = calibrate(problem, worlds_per_combination=s.calibration_worlds, seed=s.calibration_seed,
                     processes=args.processes, progress=None if args.quiet else progress)
-    out = args.out or str(_cache_dir() / f"two-box-{cal.fingerprint}-{cal.worlds_per_combination}"
-                                         f"-{cal.seed}.json")
+    out = args.out or str(cache_path(problem, cal.worlds_per_combination, cal.seed))
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     cal.save(out)
     stdout = getattr(args, "stdout", None) or sys.stdout

@@ -249,3 +249,26 @@ def test_simulate_agrees_with_plan_over_1000_episodes(problem):
     assert abs(res.z_score) < 3.0, res.to_dict()
     wrong = problem.sim_counts.get("resolved-wrong", 0) / 1000
     assert wrong < 0.053 + 3 * math.sqrt(0.053 * 0.947 / 1000), "the calibrated rate is not low"
+
+
+def test_a_calibration_serves_its_area_and_missing_viewpoints_are_added(problem, tmp_path,
+                                                                          monkeypatch):
+    from domains.two_box.model import TwoBoxProblem
+
+    cal = problem.calibration
+    assert cal.covers(problem.points) and cal.spacing == 0.25
+    assert not cal.covers(np.array([[3.0, 0.0]]))
+    # a finer grid: only the viewpoints more than one spacing from the shipped ones are run
+    monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path))
+    s = load_scenario(search_spacing=0.125)
+    ideal = TwoBoxProblem(s, calibration=False)
+    missing = cal.uncovered(ideal.points)
+    assert 0 < len(missing) < 10
+    seen = []
+    finer = TwoBoxProblem(s, view=ideal.view, progress=lambda d, n: seen.append((d, n)))
+    assert seen[-1] == (len(missing), len(missing))
+    assert finer.calibration.covers(finer.points)
+    assert len(finer.calibration.points) == len(cal.points) + len(missing)
+    # ... and cached: the next problem computes nothing
+    again = TwoBoxProblem(s, view=ideal.view, progress=lambda d, n: pytest.fail("recomputed"))
+    assert np.array_equal(again.calibration.counts[1], finer.calibration.counts[1])
