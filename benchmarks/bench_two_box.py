@@ -4,7 +4,9 @@ Full = hill-climbing + memoization + branch-and-bound (the defaults);
 exhaustive = every grid point at every stage, no memo, no pruning of any kind
 (the exact optimum of eq. 3).  Both run in one process on the same problem
 (same first stereo pair, same exclusion areas), side by side A B A B, and the
-grid spacing is halved to show how each grows.
+grid spacing is halved to show how each grows.  The last columns give the
+optimum found by branch-and-bound without hill-climbing (exact, and cheap
+enough on every grid) and what hill-climbing lost against it.
 
 Run ``python benchmarks/bench_two_box.py [--horizon H] [--spacings 0.5,0.25,0.125]
 [--repeats R] [--max-exhaustive-seconds S]``.
@@ -21,6 +23,9 @@ from domains.two_box import make_two_box
 
 FULL = {}
 EXHAUSTIVE = {"hill_climb": False, "memoize": False, "branch_and_bound": False}
+#: Every viewpoint at every stage but with memo and branch-and-bound: exact (the bounds are
+#: admissible) and cheap, so it measures what hill-climbing loses where exhaustive DP is too slow.
+EXACT_BNB = {"hill_climb": False}
 
 
 def run(problem, horizon, opts):
@@ -40,7 +45,7 @@ def main() -> None:
     print(f"two-box, horizon {a.horizon}; medians of {a.repeats} runs (A B A B)")
     hdr = (f"{'spacing':>8} {'points':>6} | {'full s':>8} {'full nodes':>10} {'full acts':>9} "
            f"{'full E':>9} | {'exh s':>8} {'exh nodes':>9} {'exh acts':>9} {'exh E':>9} | "
-           f"{'ratio':>7} {'same':>5} {'bound':>6}")
+           f"{'ratio':>7} {'same':>5} {'bound':>6} | {'opt E':>9} {'hill loss':>9}")
     print(hdr)
     print("-" * len(hdr))
     skip = False
@@ -69,6 +74,8 @@ def main() -> None:
                 skip = True
         else:
             line += f"{'(skipped)':>39} | {'':>7} {'':>5} {pf.bound:6.2g}"
+        _, po = run(problem, a.horizon, EXACT_BNB)
+        line += f" | {po.expected_cost:9.5f} {pf.expected_cost - po.expected_cost:9.2g}"
         print(line, flush=True)
         pe = None
 
