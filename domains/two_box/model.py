@@ -338,7 +338,7 @@ class _LookStats(NamedTuple):
 
 @dataclass(frozen=True)
 class _Predicted:
-    """One hypothesis's predicted outcomes at one viewpoint (shared by plan and simulation)."""
+    """One reported combination's predicted outcomes at one viewpoint (shared by plan and simulation)."""
 
     label: str
     labels: tuple[str, ...]
