@@ -227,11 +227,7 @@ def _worlds(problem: TwoBoxProblem, n: int, seed: int) -> list[dict[str, Any]]:
     rng = np.random.default_rng([seed, 0])
     out = []
     for h in problem.initial_belief.hypotheses:  # type: ignore[attr-defined]
-        cl = np.array([[h.left_cov[0], h.left_cov[1]], [h.left_cov[1], h.left_cov[2]]])
-        cr = np.array([[h.right_cov[0], h.right_cov[1]], [h.right_cov[1], h.right_cov[2]]])
-        for _ in range(n):
-            out.append({"combo": h.label, "left": rng.multivariate_normal(h.left_mean, cl),
-                        "right": rng.multivariate_normal(h.right_mean, cr)})
+        out.extend(h.sample(rng) for _ in range(n))
     return out
 
 

@@ -60,7 +60,7 @@ from beliefplan.interfaces import (
     Step,
 )
 from sensors.stereo.ambiguity import occludes, worst_case_resolves
-from sensors.stereo.geometry import heading_towards, point_covariances
+from sensors.stereo.geometry import heading_towards, point_covariances, world_to_local
 
 from .calibration import Calibration, load_calibration
 from .scenario import TwoBoxScenario
@@ -84,12 +84,6 @@ DETOUR = Decision("detour")
 _MERGE_SIGMAS = 5.0
 #: Subtracted from the admissible bounds: the martingale holds to rounding, not exactly.
 _BOUND_SLACK = 1e-9
-
-
-def _depths(point: Any, poses: np.ndarray) -> np.ndarray:
-    """Depth of ``point`` along each pose's optical axis (poses (n, 3): x, z, heading)."""
-    d = np.asarray(point, float) - poses[:, :2]
-    return d[:, 0] * np.sin(poses[:, 2]) + d[:, 1] * np.cos(poses[:, 2])
 
 
 def _cov(t: Sequence[float]) -> np.ndarray:
@@ -123,6 +117,12 @@ class Hypothesis(NamedTuple):
     def direction(self) -> np.ndarray:
         d = np.subtract(self.right_mean, self.left_mean)
         return d / np.linalg.norm(d)
+
+    def sample(self, rng: np.random.Generator) -> dict[str, Any]:
+        """A true world under this hypothesis: its label and the true feature positions."""
+        left = rng.multivariate_normal(self.left_mean, _cov(self.left_cov))
+        right = rng.multivariate_normal(self.right_mean, _cov(self.right_cov))
+        return {"combo": self.label, "left": left, "right": right}
 
     def p_pass(self, width: float) -> float:
         """:math:`P(gap \\ge W)` under this hypothesis."""
@@ -185,10 +185,7 @@ class TwoBoxBelief(Belief):
     def sample(self, rng: np.random.Generator) -> dict[str, Any]:
         """A true world: which combination is true and the true feature positions."""
         w = np.array([h.weight for h in self.hypotheses])
-        h = self.hypotheses[int(rng.choice(w.size, p=w / w.sum()))]
-        left = rng.multivariate_normal(h.left_mean, _cov(h.left_cov))
-        right = rng.multivariate_normal(h.right_mean, _cov(h.right_cov))
-        return {"combo": h.label, "left": left, "right": right}
+        return self.hypotheses[int(rng.choice(w.size, p=w / w.sum()))].sample(rng)
 
     def __repr__(self) -> str:
         inner = ", ".join(
@@ -384,7 +381,9 @@ class TwoBoxSensor(SensorModel):
         if informative.any():
             _, r, e = discretize_fused_mean(h.gap_mean, sd0, sd1[informative], n, threshold=w)
             reps[informative], edges[informative] = r, e
-            single[informative] = w + sd1[informative] * (h.gap_mean - w) / sd0
+            # merged bins: the whole range as one bin
+            single[informative] = discretize_fused_mean(h.gap_mean, sd0, sd1[informative], 1,
+                                                        threshold=w)[1][:, 0]
         z = (reps - w) / sd1[:, None]
         split = informative & ~(np.all(z >= _MERGE_SIGMAS, axis=1) | np.all(z <= -_MERGE_SIGMAS, axis=1))
         if n == 1:
@@ -591,7 +590,7 @@ class TwoBoxProblem(Problem):
             for comp in mixes[side].components:
                 invisible |= ~rig.visible_from(comp.mean, poses)
                 # the matcher only searches disparities in [disparity_min, disparity_max]
-                disp = s.rig_baseline * s.rig_focal_px / _depths(comp.mean, poses)
+                disp = s.rig_baseline * s.rig_focal_px / world_to_local(comp.mean, poses)[1]
                 invisible |= (disp < s.disparity_min) | (disp > s.disparity_max)
                 # a front corner is never hidden by its own box from in front of it; the
                 # other box may hide it, wherever that box's own hypotheses put it
@@ -677,6 +676,7 @@ class TwoBoxProblem(Problem):
         expected posterior :math:`p` over a look's outcomes equals the prior
         :math:`p` exactly: :func:`beliefplan.beliefs.discretize_fused_mean`,
         and a wrong report leaves the other hypotheses' normals unchanged).
+        The costs are undiscounted times (the problem's discount is 1).
         """
         final = self.final_decision(belief, pose)
         if final is not None:
@@ -684,9 +684,6 @@ class TwoBoxProblem(Problem):
         if horizon == 0:
             return self.horizon_cost(belief, pose)[0]
         decide = min(self.decision_cost(belief, pose, d) for d in self.decisions(belief, pose))
-        if self.discount != 1.0:
-            r = self.roadmap
-            return min(decide, min(r.detour_cost(pose), r.pass_cost(pose)))
         look = self.scenario.observation_time + self._final_bound(belief, pose)
         return min(decide, look) - _BOUND_SLACK
 
@@ -698,11 +695,7 @@ class TwoBoxProblem(Problem):
         martingale property (see :meth:`lower_bound`).
         """
         cost = self.costs.action_cost(belief, pose, action)
-        t = action.target
-        if self.discount != 1.0:
-            r = self.roadmap
-            return cost + self.discount * min(r.pass_cost(t), r.detour_cost(t))
-        return cost + self._final_bound(belief, t) - _BOUND_SLACK
+        return cost + self._final_bound(belief, action.target) - _BOUND_SLACK
 
     # ------------------------------------------------------------ simulation
     def sample_world(self, rng: np.random.Generator) -> dict[str, Any]:
