@@ -25,10 +25,15 @@ from collections.abc import Hashable, Sequence
 from typing import Any
 
 import numpy as np
-from scipy import special, stats
 
+from ._lazy import deferred_module
 from .errors import FusionError, InvalidBelief
 from .interfaces import Belief
+
+# scipy.stats takes about a second to import; only some belief methods need it
+# (multivariate normal densities), so it is imported at their first use.  The
+# functions below use scipy.special, imported inside them.
+stats = deferred_module("scipy.stats")
 
 __all__ = [
     "DiscreteBelief",
@@ -122,7 +127,15 @@ def mahalanobis2(mean_a: Any, cov_a: Any, mean_b: Any, cov_b: Any) -> float:
 
 
 def chi2_gate(confidence: float, dof: int) -> float:
-    """Threshold on :func:`mahalanobis2` at ``confidence`` (scipy's chi-square quantile).
+    """Threshold on :func:`mahalanobis2` at ``confidence``: the chi-square quantile with ``dof`` degrees.
+
+    Computed as ``2 * scipy.special.gammaincinv(dof / 2, confidence)``, which is
+    what ``scipy.stats.chi2.ppf`` evaluates, without importing :mod:`scipy.stats`.
+
+    Raises
+    ------
+    ValueError
+        If ``confidence`` is not in (0, 1) or ``dof`` is not > 0.
 
     Examples
     --------
@@ -131,7 +144,12 @@ def chi2_gate(confidence: float, dof: int) -> float:
     """
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
-    return float(stats.chi2.ppf(confidence, dof))
+    if not dof > 0:
+        raise ValueError(f"dof (degrees of freedom) must be > 0, got {dof!r}")
+    from scipy.special import gammaincinv
+
+    # the chi-square quantile: chi2(k) is Gamma(k/2, scale 2), so Q_k(p) = 2 P^-1(k/2, p)
+    return float(2.0 * gammaincinv(dof / 2.0, confidence))
 
 
 def discretize_normal(mean: float, std: float, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -156,12 +174,22 @@ def discretize_normal(mean: float, std: float, n: int) -> tuple[np.ndarray, np.n
     return probs.copy(), mean + std * cond
 
 
+_SQRT_2PI = float(np.sqrt(2.0 * np.pi))
+
+
+def _normal_quantiles(n: int) -> np.ndarray:
+    """Standard normal quantiles at ``0, 1/n, ..., 1`` (``-inf`` and ``+inf`` at the ends)."""
+    from scipy.special import ndtri
+
+    return np.asarray(ndtri(np.linspace(0.0, 1.0, n + 1)), dtype=float)
+
+
 @functools.lru_cache(maxsize=64)
 def _standard_bins(n: int) -> tuple[np.ndarray, np.ndarray]:
     if n == 1:
         return np.ones(1), np.zeros(1)
-    edges = stats.norm.ppf(np.linspace(0.0, 1.0, n + 1))
-    pdf = stats.norm.pdf(edges)  # 0 at +-inf
+    edges = _normal_quantiles(n)
+    pdf = np.exp(-(edges**2) / 2.0) / _SQRT_2PI  # the standard normal density; 0 at +-inf
     probs = np.full(n, 1.0 / n)
     cond = (pdf[:-1] - pdf[1:]) / probs
     cond.setflags(write=False)
@@ -180,6 +208,8 @@ def bivariate_normal_cdf(h: Any, k: Any, rho: Any) -> np.ndarray:
     >>> round(float(bivariate_normal_cdf(0.0, 0.0, 0.5)), 12)  # 1/4 + asin(rho) / (2 pi)
     0.333333333333
     """
+    from scipy import special
+
     h, k, r = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (h, k, rho)))
     if np.any(np.abs(r) >= 1.0) or np.any(np.isnan(h)) or np.any(np.isnan(k)):
         raise ValueError("need |rho| < 1 and h, k not NaN")
@@ -257,6 +287,8 @@ def discretize_fused_mean(
     >>> bool(abs((p * stats.norm.sf((0.1 - m) / 0.6)).sum() - stats.norm.sf(0.1)) < 1e-12)
     True
     """
+    from scipy.special import ndtri
+
     if n < 1:
         raise ValueError(f"n must be >= 1, got {n!r}")
     if not prior_std > 0:
@@ -268,14 +300,14 @@ def discretize_fused_mean(
     rho = spread / prior_std
     c = (threshold - mean) / prior_std
     probs = np.full(n, 1.0 / n)
-    e = stats.norm.ppf(np.linspace(0.0, 1.0, n + 1))  # standard edges incl. -inf, +inf
+    e = _normal_quantiles(n)  # standard edges incl. -inf, +inf
     below = np.diff(bivariate_normal_cdf(e, np.asarray(c)[..., None] if np.ndim(c) else c,
                                          rho[..., None]), axis=-1)  # P(bin, X < t)
     q = np.clip(below * n, 0.0, 1.0)  # P(X < t | bin)
     tiny = np.finfo(float).tiny
     p_hi = np.clip(1.0 - q, tiny, 1.0)
     q_lo = np.clip(q, tiny, 1.0)
-    z = np.where(q < 0.5, -special.ndtri(q_lo), special.ndtri(p_hi))
+    z = np.where(q < 0.5, -ndtri(q_lo), ndtri(p_hi))
     reps = threshold + s1[..., None] * z
     edges = mean + spread[..., None] * e[1:-1]
     return probs, reps, edges

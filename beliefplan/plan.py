@@ -13,12 +13,14 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import numpy as np
 
 from .interfaces import Action, Belief, Decision, Pose
+
+if TYPE_CHECKING:  # networkx is imported by Plan.to_networkx only (start-up time)
+    import networkx as nx
 
 __all__ = ["LeafNode", "Branch", "DecisionNode", "PlanNode", "PlanStats", "Plan", "jsonable"]
 
@@ -312,6 +314,8 @@ class Plan:
         that lead to the same subplan share one edge (probabilities added,
         labels joined with ``"|"``).
         """
+        import networkx as nx
+
         g = nx.DiGraph()
         ids: dict[int, int] = {}
 
