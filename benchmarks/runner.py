@@ -61,6 +61,7 @@ SUITES: dict[str, str] = {
     "variants": "benchmarks.suite_variants",
     "baselines": "benchmarks.suite_baselines",
     "scaling": "benchmarks.suite_scaling",
+    "dp": "benchmarks.suite_dp",
 }
 
 
