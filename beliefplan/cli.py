@@ -10,7 +10,13 @@
 
 Sub-commands of plug-ins (such as ``stereo-match``) come from the entry-point
 group ``beliefplan.commands``: each entry is a callable ``add_command(subparsers)``
-that adds its parser and sets ``func`` to a handler returning the exit code.
+that adds its parser (named as the entry point) and sets ``func`` to a handler
+returning the exit code.  A plug-in is imported only when its sub-command is
+the one given (so ``beliefplan domains`` or ``plan tiger`` never pay for OpenCV
+or the two-box model); ``beliefplan --help`` lists the plug-ins by name.
+
+``FILE.pomdp`` is recognized by its suffix in any case (``.POMDP``, as in
+Cassandra's own collection, ``.Pomdp``, ...).
 
 Every error prints one line on stderr and exits with status 2 (set
 ``BELIEFPLAN_DEBUG=1`` for the traceback).
@@ -24,9 +30,8 @@ import math
 import os
 import sys
 import warnings
-from collections.abc import Sequence
-from importlib import metadata
-from typing import Any, NoReturn
+from collections.abc import Collection, Sequence
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from .errors import BeliefPlanError
 from .interfaces import Problem
@@ -35,9 +40,17 @@ from .plotting import write_atomically
 from .registry import make, registry
 from .simulate import simulate
 
-__all__ = ["main", "build_parser", "parse_param", "write_atomically"]
+if TYPE_CHECKING:  # importlib.metadata is imported when the plug-ins are first looked up
+    from importlib.metadata import EntryPoint
+
+__all__ = ["main", "build_parser", "parse_param", "write_atomically", "is_pomdp_path"]
 
 COMMAND_GROUP = "beliefplan.commands"
+
+#: The suffix of Cassandra's POMDP files, compared without regard to case.
+POMDP_SUFFIX = ".pomdp"
+
+_BUILTIN_COMMANDS = ("domains", "plan", "simulate")
 
 
 class UsageError(BeliefPlanError):
@@ -92,6 +105,17 @@ def _check_plot_path(path: str | None) -> None:
         raise UsageError(f"--plot {path!r}: folder {folder!r} does not exist")
 
 
+def is_pomdp_path(target: str) -> bool:
+    """Whether the ``plan``/``simulate`` target names a Cassandra POMDP file (suffix in any case).
+
+    Examples
+    --------
+    >>> is_pomdp_path("tiger.95.pomdp"), is_pomdp_path("data/Hallway.POMDP"), is_pomdp_path("tiger")
+    (True, True, False)
+    """
+    return target.casefold().endswith(POMDP_SUFFIX)
+
+
 def _problem(args: argparse.Namespace) -> Problem:
     params: dict[str, Any] = {}
     for text in args.param or ():
@@ -100,9 +124,9 @@ def _problem(args: argparse.Namespace) -> Problem:
     if getattr(args, "scenario", None):
         params["scenario"] = args.scenario
     target = args.domain
-    if target.endswith(".pomdp"):
+    if is_pomdp_path(target):
         if not os.path.isfile(target):
-            raise UsageError(f"no such .pomdp file: {target!r}")
+            raise UsageError(f"no such {POMDP_SUFFIX} file: {target!r}")
         return make("pomdp-file", path=target, **params)
     return make(target, **params)
 
@@ -216,8 +240,74 @@ def _planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser, with the sub-commands of installed plug-ins."""
+def _command_entry_points() -> list[EntryPoint]:
+    from importlib import metadata
+
+    seen: set[str] = set()
+    out = []
+    for ep in metadata.entry_points(group=COMMAND_GROUP):
+        if ep.name in _BUILTIN_COMMANDS or ep.name in seen:
+            warnings.warn(f"command plug-in {ep.name!r} ({ep.value}) skipped: "
+                          "that command name is taken", stacklevel=2)
+            continue
+        seen.add(ep.name)
+        out.append(ep)
+    return out
+
+
+def _add_plugin(sub: Any, ep: EntryPoint) -> None:
+    """Import the plug-in ``ep`` and let it add its sub-command to ``sub``.
+
+    Raises
+    ------
+    BeliefPlanError
+        If it cannot be imported, fails, or adds no sub-command named as its entry point.
+    """
+    try:
+        ep.load()(sub)
+    except Exception as exc:
+        raise BeliefPlanError(
+            f"command plug-in {ep.name!r} ({ep.value}) could not be loaded: {type(exc).__name__}: {exc}"
+        ) from exc
+    if ep.name not in sub.choices:
+        raise BeliefPlanError(f"command plug-in {ep.name!r} ({ep.value}) added no sub-command of that name")
+
+
+def _stand_in(ep: EntryPoint) -> Any:
+    """The handler of a plug-in command not imported yet: import it, then parse the rest and run it."""
+
+    def handler(args: argparse.Namespace) -> int:
+        parser = _build_parser(load=(ep.name,), strict=True)
+        real = parser.parse_args([ep.name, *args.plugin_args])
+        return int(real.func(real) or 0)
+
+    return handler
+
+
+def build_parser(load: Collection[str] = ()) -> argparse.ArgumentParser:
+    """The argument parser, with the sub-commands of installed plug-ins.
+
+    A plug-in command is named in ``--help`` without being imported: its
+    stand-in parser takes the rest of the command line as it is, and its
+    handler imports the plug-in, parses the rest with the plug-in's own parser
+    and runs it.  So only the sub-command that is run is ever imported.
+
+    Parameters
+    ----------
+    load : collection of str, optional
+        Plug-in commands to import now and add with their own parsers
+        (default: none).  One that fails to load is skipped with a warning.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        Parses into a namespace whose ``func(args)`` runs the sub-command and
+        returns its exit code.
+    """
+    return _build_parser(load, strict=False)
+
+
+def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentParser:
     parser = _Parser(prog="beliefplan", description="Plan sensing and motion under uncertainty.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -239,11 +329,21 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--leaves", type=_positive_int, default=12, help="leaves to list (default 12)")
     s.set_defaults(func=_cmd_simulate)
 
-    for ep in metadata.entry_points(group=COMMAND_GROUP):
-        try:
-            ep.load()(sub)
-        except Exception as exc:  # a broken plug-in must not break the CLI
-            warnings.warn(f"could not load command plug-in {ep.name!r}: {exc}", stacklevel=1)
+    for ep in _command_entry_points():
+        if ep.name in load:
+            try:
+                _add_plugin(sub, ep)
+            except BeliefPlanError as exc:  # a broken plug-in must not break the other commands
+                if strict:
+                    raise
+                warnings.warn(str(exc), stacklevel=2)
+            continue
+        # NUL never occurs in a command-line word, so every word (--help included)
+        # is kept, unparsed, for the plug-in's own parser
+        stand_in = sub.add_parser(ep.name, help=f"plug-in command from {ep.module}",
+                                  add_help=False, prefix_chars="\0")
+        stand_in.add_argument("plugin_args", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
+        stand_in.set_defaults(func=_stand_in(ep))
     return parser
 
 

@@ -4,22 +4,33 @@ Domains register a factory under a name; ``make(name, **params)`` calls it and
 returns the :class:`~beliefplan.Problem`.  Besides explicit :func:`register`
 calls, factories are found through the entry-point group ``beliefplan.domains``
 (the built-in domains of this distribution are declared there too, so the
-core never imports them).  A broken plug-in is reported with a warning and
-skipped; it never stops the registry from loading.
+core never imports them).
+
+An entry point is imported only when its domain is used (:func:`make`,
+:meth:`DomainSpec.parameters`, :attr:`DomainSpec.factory`): listing the
+domains reads each factory's one-line description from its module's source
+without running it, so ``beliefplan domains`` does not pay for the imports of
+every domain (OpenCV, SciPy's statistics, ...).  A plug-in whose description
+cannot be read that way is imported to list it; one that fails to import is
+then reported with a warning and skipped, and :func:`make` names it with the
+error.
 """
 
 from __future__ import annotations
 
+import ast
+import importlib.util
 import inspect
 import re
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
-from importlib import metadata
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import InvalidProblem, UnknownDomain
 from .interfaces import Problem
+
+if TYPE_CHECKING:  # importlib.metadata is imported when the entry points are first read
+    from importlib.metadata import EntryPoint
 
 __all__ = ["DomainSpec", "register", "make", "registry", "domain_names", "ENTRY_POINT_GROUP"]
 
@@ -27,16 +38,73 @@ ENTRY_POINT_GROUP = "beliefplan.domains"
 _NAME = re.compile(r"^[a-z0-9][a-z0-9_.-]*$")
 
 
-@dataclass(frozen=True)
 class DomainSpec:
-    """A registered domain: its name, factory and one-line description."""
+    """A registered domain: its name, factory and one-line description.
 
-    name: str
-    factory: Callable[..., Problem]
-    description: str = ""
+    Parameters
+    ----------
+    name : str
+        The registered name.
+    factory : callable, optional
+        Called with keyword parameters; returns a :class:`~beliefplan.Problem`.
+        Omitted for a domain from an entry point, which is loaded at the first
+        access of :attr:`factory`.
+    description : str, optional
+        One line for ``beliefplan domains``.
+    entry_point : importlib.metadata.EntryPoint, optional
+        Where to load the factory from when ``factory`` is omitted.
+    """
+
+    __slots__ = ("name", "description", "_factory", "_entry_point")
+
+    def __init__(
+        self,
+        name: str,
+        factory: Callable[..., Problem] | None = None,
+        description: str = "",
+        *,
+        entry_point: EntryPoint | None = None,
+    ) -> None:
+        if factory is None and entry_point is None:
+            raise InvalidProblem(f"domain {name!r} needs a factory or an entry point to load it from")
+        self.name = name
+        self.description = description
+        self._factory = factory
+        self._entry_point = entry_point
+
+    @property
+    def factory(self) -> Callable[..., Problem]:
+        """The factory, imported from the entry point on first access.
+
+        Raises
+        ------
+        InvalidProblem
+            If the entry point cannot be imported or does not name a callable.
+        """
+        if self._factory is None:
+            ep = self._entry_point
+            assert ep is not None
+            try:
+                factory = ep.load()
+            except Exception as exc:
+                raise InvalidProblem(
+                    f"domain {self.name!r} could not be loaded from {ep.value!r}: "
+                    f"{type(exc).__name__}: {exc}"
+                ) from exc
+            if not callable(factory):
+                raise InvalidProblem(
+                    f"domain {self.name!r}: entry point {ep.value!r} is not callable, got {factory!r}"
+                )
+            self._factory = factory
+        return self._factory
+
+    @property
+    def loaded(self) -> bool:
+        """Whether the factory has been imported (always, for :func:`register`-ed domains)."""
+        return self._factory is not None
 
     def parameters(self) -> dict[str, Any]:
-        """The factory's keyword parameters and their defaults."""
+        """The factory's keyword parameters and their defaults (imports an entry point's factory)."""
         sig = inspect.signature(self.factory)
         return {
             k: (None if v.default is inspect.Parameter.empty else v.default)
@@ -44,14 +112,68 @@ class DomainSpec:
             if v.kind in (v.KEYWORD_ONLY, v.POSITIONAL_OR_KEYWORD)
         }
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, DomainSpec):
+            return NotImplemented
+        same_source = (
+            self._factory is other._factory
+            if self._factory is not None and other._factory is not None
+            else self._entry_point == other._entry_point
+        )
+        return self.name == other.name and self.description == other.description and same_source
+
+    def __hash__(self) -> int:
+        return hash((self.name, self.description))
+
+    def __repr__(self) -> str:
+        source = repr(self._factory) if self._factory is not None else f"entry point {self._entry_point!r}"
+        return f"DomainSpec(name={self.name!r}, factory={source}, description={self.description!r})"
+
 
 _REGISTRY: dict[str, DomainSpec] = {}
 _ENTRY_POINTS_LOADED = False
 
 
+def _first_line(doc: str | None) -> str:
+    return doc.strip().splitlines()[0] if doc and doc.strip() else ""
+
+
 def _describe(factory: Callable[..., Any]) -> str:
-    doc = inspect.getdoc(factory) or ""
-    return doc.strip().splitlines()[0] if doc.strip() else ""
+    return _first_line(inspect.getdoc(factory))
+
+
+def _loaded_or_none(spec: DomainSpec) -> Callable[..., Problem] | None:
+    """The spec's factory (importing it if need be), or ``None`` when it cannot be imported."""
+    try:
+        return spec.factory
+    except InvalidProblem:
+        return None
+
+
+def _describe_from_source(module: str, attr: str | None) -> str | None:
+    """First docstring line of ``module.attr`` read from the source without importing it.
+
+    ``None`` when the source cannot be found or parsed, or does not define
+    ``attr`` as a top-level function or class (a re-export, an assignment,
+    ``Class.method``, ...): the caller then imports the entry point instead.
+    """
+    if not attr or "." in attr:
+        return None
+    try:
+        spec = importlib.util.find_spec(module)  # imports the parent packages only
+    except (ImportError, ValueError):
+        return None
+    if spec is None or not spec.origin or not spec.origin.endswith(".py"):
+        return None
+    try:
+        with open(spec.origin, encoding="utf-8") as f:
+            tree = ast.parse(f.read(), filename=spec.origin)
+    except (OSError, SyntaxError, ValueError):
+        return None
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and node.name == attr:
+            return _first_line(ast.get_docstring(node))
+    return None
 
 
 def register(
@@ -74,20 +196,33 @@ def register(
         raise InvalidProblem(f"domain name must match {_NAME.pattern}, got {name!r}")
     if not callable(factory):
         raise InvalidProblem(f"factory for {name!r} must be callable, got {factory!r}")
-    if name in _REGISTRY and not override and _REGISTRY[name].factory is not factory:
+    if name in _REGISTRY and not override and _loaded_or_none(_REGISTRY[name]) is not factory:
         warnings.warn(f"domain {name!r} registered again; the new factory replaces the old", stacklevel=2)
     _REGISTRY[name] = DomainSpec(name, factory, description or _describe(factory))
 
 
 def _load_entry_points() -> None:
+    """Register every entry point of the group, lazily (see the module docstring)."""
     global _ENTRY_POINTS_LOADED
     if _ENTRY_POINTS_LOADED:
         return
     _ENTRY_POINTS_LOADED = True
+    from importlib import metadata
+
     for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
         if ep.name in _REGISTRY:
             continue
-        try:
+        if not _NAME.match(ep.name):
+            warnings.warn(
+                f"domain plug-in {ep.name!r} ({ep.value}) skipped: its name must match {_NAME.pattern}",
+                stacklevel=2,
+            )
+            continue
+        description = _describe_from_source(ep.module, ep.attr)
+        if description is not None:
+            _REGISTRY[ep.name] = DomainSpec(ep.name, description=description, entry_point=ep)
+            continue
+        try:  # the description is only known after importing the plug-in
             factory = ep.load()
             register(ep.name, factory)
         except Exception as exc:  # a broken plug-in must not break the registry
@@ -113,7 +248,7 @@ def make(name: str, **params: Any) -> Problem:
     UnknownDomain
         If ``name`` is not registered (the message lists the registered names).
     InvalidProblem
-        If a parameter is not one the factory takes.
+        If a parameter is not one the factory takes, or a plug-in domain cannot be imported.
 
     Examples
     --------

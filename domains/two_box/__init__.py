@@ -14,10 +14,38 @@ True
 
 from __future__ import annotations
 
-from typing import Any
+import importlib
+from typing import TYPE_CHECKING, Any
 
-from .model import Hypothesis, Roadmap, TwoBoxBelief, TwoBoxProblem
-from .scenario import DEFAULT_SCENARIO_PATH, TwoBoxScenario, load_scenario
+if TYPE_CHECKING:
+    from .model import Hypothesis, Roadmap, TwoBoxBelief, TwoBoxProblem
+    from .scenario import DEFAULT_SCENARIO_PATH, TwoBoxScenario, load_scenario
+
+# The model imports OpenCV and the stereo package: the names below are imported
+# at their first use (PEP 562), so that importing this package -- for the
+# ``two-box-calibrate`` command's parser, say -- stays cheap.
+_LAZY = {
+    "Hypothesis": ".model",
+    "Roadmap": ".model",
+    "TwoBoxBelief": ".model",
+    "TwoBoxProblem": ".model",
+    "DEFAULT_SCENARIO_PATH": ".scenario",
+    "TwoBoxScenario": ".scenario",
+    "load_scenario": ".scenario",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value  # once imported, an ordinary attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
     "make_two_box",
@@ -48,4 +76,7 @@ def make_two_box(*, scenario: str | None = None, **overrides: Any) -> TwoBoxProb
     InvalidProblem
         For an unknown parameter or a value out of range.
     """
+    from .model import TwoBoxProblem
+    from .scenario import load_scenario
+
     return TwoBoxProblem(load_scenario(scenario, **overrides))

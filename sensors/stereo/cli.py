@@ -12,14 +12,17 @@ import argparse
 import json
 import os
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import cv2
 import numpy as np
 
 from beliefplan.errors import ImageError, InvalidProblem
 
-from .ldh import MatchResult, match
+if TYPE_CHECKING:
+    from .ldh import MatchResult
+
+# OpenCV and the matcher are imported where they are used, so that building the
+# command's parser (``beliefplan stereo-match --help``) does not import them.
 
 __all__ = ["add_command", "handler", "read_gray"]
 
@@ -34,6 +37,8 @@ def read_gray(path: str) -> np.ndarray:
     """
     if not os.path.isfile(path):
         raise ImageError(f"cannot read image {path!r}: no such file")
+    import cv2
+
     img = cv2.imread(path, cv2.IMREAD_GRAYSCALE)
     if img is None or img.size == 0:
         raise ImageError(f"cannot read image {path!r}: not an image OpenCV can decode")
@@ -80,6 +85,8 @@ def handler(args: argparse.Namespace) -> int:
         directory = os.path.dirname(os.path.abspath(args.plot))
         if not os.path.isdir(directory):
             raise InvalidProblem(f"cannot write plot {args.plot!r}: no directory {directory!r}")
+    from .ldh import match
+
     left = read_gray(args.left)
     right = read_gray(args.right)
     kwargs: dict[str, Any] = {}
