@@ -57,7 +57,7 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
-from scipy import stats
+from scipy.special import ndtri
 
 from beliefplan import (
     Action,
@@ -109,6 +109,60 @@ class _Costs(CostModel):
 
     def decision_cost(self, belief: Belief, pose: Any, decision: Decision) -> float:
         return self.w.go_cost(belief, pose)
+
+
+class _Look:
+    """One look's prediction, shared by every belief with the same covariance.
+
+    ``cov`` is the posterior covariance (the same for every bin), ``means``
+    the bins' posterior mean offsets (row ``i * n + j``: bin ``(i, j)``), and
+    ``tails[h]`` caches :math:`\\sum_s P(s)\\, \\underline{V}(D^s, h - 1)`, the
+    probability-weighted :meth:`LightDark.lower_bound` of the outcomes with
+    ``h - 1`` steps left.  The outcomes themselves (one belief per bin) are
+    built only when the planner asks for them: the bounds need none.
+    """
+
+    __slots__ = ("target", "cov", "means", "tails", "_world", "_decimals", "_outcomes")
+
+    def __init__(self, world: LightDark, target: Any, cov: np.ndarray, means: np.ndarray,
+                 decimals: int) -> None:
+        self.target, self.cov, self.means = target, cov, means
+        self.tails: dict[int, float] = {}
+        self._world, self._decimals = world, decimals
+        self._outcomes: list[Outcome] | None = None
+
+    @property
+    def outcomes(self) -> list[Outcome]:
+        if self._outcomes is None:
+            w = self._world
+            cov = GaussianBelief(np.zeros(2), self.cov).cov  # validated once per look
+            self._outcomes = [
+                Outcome(p, GaussianBelief._trusted(m, cov, self._decimals), self.target, label)
+                for p, m, label in zip(w._bin_probs, self.means, w._bin_labels)
+            ]
+        return self._outcomes
+
+
+class _Node:
+    """What the bounds need of a belief at a pose, computed once.
+
+    ``go`` is the cost of "go-to-goal" now, ``decided`` the termination test,
+    ``bounds[h]`` :meth:`LightDark.lower_bound` with ``h`` steps left.
+    """
+
+    __slots__ = ("belief", "pose", "go", "decided", "bounds")
+
+    def __init__(self, world: LightDark, belief: GaussianBelief, pose: Any) -> None:
+        m0, m1 = belief.mean.tolist()
+        c = belief.cov
+        trace = float(c[0, 0] + c[1, 1])
+        g = world.goal
+        d = math.hypot(g[0] - pose[0] - m0, g[1] - pose[1] - m1)
+        q = 2.0 * world.motion_noise**2 * d
+        self.belief, self.pose = belief, pose
+        self.go = world.move_cost * d + world.miss_cost * (trace + q)
+        self.decided = trace <= world.decide_below
+        self.bounds: dict[int, float] = {}
 
 
 class LightDark(Problem):
@@ -216,9 +270,20 @@ class LightDark(Problem):
                     self._graph.add_edge(a, grid[nb])
         self._targets = np.array([a.target for a in self._actions])
         self._probs, self._means = discretize_normal(0.0, 1.0, n_outcomes)
-        self._edges = stats.norm.ppf(np.linspace(0.0, 1.0, n_outcomes + 1))[1:-1]
-        self._cache: dict[Any, list[Outcome]] = {}
+        self._edges = ndtri(np.linspace(0.0, 1.0, n_outcomes + 1))[1:-1]
+        # the n_outcomes**2 bins of a measurement, row i * n + j: bin (i, j)
+        ii, jj = np.divmod(np.arange(n_outcomes**2), n_outcomes)
+        self._bin_means = np.column_stack([self._means[ii], self._means[jj]])
+        self._bin_probs = [float(self._probs[i] * self._probs[j]) for i, j in zip(ii, jj)]
+        self._bin_labels = [f"bin{i}{j}" for i, j in zip(ii, jj)]
+        self._cache: dict[Any, _Look] = {}
+        self._bin_prob_array = np.array(self._bin_probs)
         self._lb_cache: dict[Any, float] = {}
+        self._nodes: dict[int, _Node] = {}
+        self._c_max = float(np.max(np.abs(self._means)))
+        self._precision = np.array([self.noise_sd(x) ** -2.0 for x in self._targets[:, 0]])
+        self._to_goal = np.hypot(self._targets[:, 0] - self.goal[0], self._targets[:, 1] - self.goal[1])
+        self._route_cache: dict[Any, tuple[np.ndarray, np.ndarray]] = {}
         b0 = GaussianBelief([0.0, 0.0], np.eye(2) * self.initial_std**2)
         super().__init__(
             initial_belief=b0,
@@ -256,10 +321,16 @@ class LightDark(Problem):
     def go_cost(self, belief: Belief, pose: Any) -> float:
         """Expected cost of "go-to-goal": the drive plus ``miss_cost`` times E|error|^2."""
         assert isinstance(belief, GaussianBelief)
-        d = self.command_distance(belief, pose, self.goal)
-        c = belief.cov
-        q = 2.0 * self.motion_noise**2 * d
-        return self.move_cost * d + self.miss_cost * (float(c[0, 0] + c[1, 1]) + q)
+        return self._node(belief, pose).go
+
+    def _node(self, belief: GaussianBelief, pose: Any) -> _Node:
+        """The cached :class:`_Node` of a belief at a pose (by identity: beliefs are immutable)."""
+        node = self._nodes.get(id(belief))
+        if node is None or node.belief is not belief or (node.pose is not pose and node.pose != pose):
+            if len(self._nodes) > _CACHE_LIMIT:
+                self._nodes.clear()
+            node = self._nodes[id(belief)] = _Node(self, belief, pose)
+        return node
 
     def _motion_cov(self, pose: Any, target: Any) -> np.ndarray:
         d = math.hypot(target[0] - pose[0], target[1] - pose[1])
@@ -274,35 +345,46 @@ class LightDark(Problem):
     def predict_outcomes(self, belief: Belief, pose: Any, action: Action) -> list[Outcome]:
         """The discretized measurement outcomes of ``action`` (see the module docstring)."""
         assert isinstance(belief, GaussianBelief)
-        target = action.target
+        return self._look(belief, pose, action.target).outcomes
+
+    def _look(self, belief: GaussianBelief, pose: Any, target: Any) -> _Look:
+        """The cached prediction of a look at ``target``.
+
+        It depends on the belief only through its covariance (the move resets
+        the mean offset to zero) and on the pose only through the motion noise,
+        so the planner's many beliefs that differ by their offsets share it.
+        """
         key = (belief.key[1], target, None if self.motion_noise == 0 else pose)
-        cached = self._cache.get(key)
-        if cached is None:
+        look = self._cache.get(key)
+        if look is None:
             if len(self._cache) > _CACHE_LIMIT:
                 self._cache.clear()
-            cached = self._cache[key] = self._compute_outcomes(belief, pose, target)
-        return cached
+            look = self._cache[key] = self._predict(belief, pose, target)
+        return look
 
     def _prior_cov(self, belief: GaussianBelief, pose: Any, target: Any) -> np.ndarray:
         if not self.motion_noise:
             return belief.cov
         return belief.cov + self._motion_cov(pose, target)
 
-    def _compute_outcomes(self, belief: GaussianBelief, pose: Any, target: Any) -> list[Outcome]:
-        # after the move the robot believes it is at the target: zero mean offset.
-        # (GaussianBelief.predict(Q=...) would add the motion noise, but it fails in
-        # filterpy when no control input is given, so the covariance is added here.)
-        prior = GaussianBelief(np.zeros(2), self._prior_cov(belief, pose, target))
-        r, u, sq = self._innovation(prior.cov, target)
-        n = self.n_outcomes
-        out = []
-        for i in range(n):
-            for j in range(n):
-                z = u @ (np.array([self._means[i], self._means[j]]) * sq)  # E[innovation | bin]
-                post = prior.update(z, r)  # filterpy's Kalman update at the bin's mean
-                p = float(self._probs[i] * self._probs[j])
-                out.append(Outcome(p, post, target, f"bin{i}{j}"))
-        return out
+    def _predict(self, belief: GaussianBelief, pose: Any, target: Any) -> _Look:
+        """Every bin's posterior at once, by one vectorized Kalman update (``H = I``).
+
+        After the move the robot believes it is at the target: zero mean offset
+        and the prior covariance :math:`P` (plus the motion noise).  With
+        :math:`S = P + R` and :math:`K = P S^{-1}` the posterior of bin ``(i, j)``
+        is :math:`N(K \\bar z_{ij}, (I - K) P (I - K)^T + K R K^T)` (the Joseph form
+        that filterpy uses), :math:`\\bar z_{ij}` the innovation's conditional
+        mean in the bin along the principal axes of ``S``.
+        """
+        p_cov = self._prior_cov(belief, pose, target)
+        r, u, sq = self._innovation(p_cov, target)
+        k = p_cov @ np.linalg.inv(p_cov + r)
+        i_k = np.eye(2) - k
+        post = i_k @ p_cov @ i_k.T + k @ r @ k.T
+        post = (post + post.T) / 2.0
+        means = ((self._bin_means * sq) @ u.T) @ k.T
+        return _Look(self, target, post, means, belief.key_decimals)
 
     # ------------------------------------------------------------------ hooks
     def actions(self, belief: Belief, pose: Any) -> Sequence[Action]:
@@ -312,8 +394,8 @@ class LightDark(Problem):
         return (GO,)
 
     def final_decision(self, belief: Belief, pose: Any) -> Decision | None:
-        c = belief.cov  # type: ignore[attr-defined]
-        return GO if float(c[0, 0] + c[1, 1]) <= self.decide_below else None
+        assert isinstance(belief, GaussianBelief)
+        return GO if self._node(belief, pose).decided else None
 
     def viewpoint_graph(self) -> nx.Graph:
         return self._graph
@@ -324,27 +406,110 @@ class LightDark(Problem):
         light = int(np.argmin(np.hypot(self._targets[:, 0] - self.light_x, self._targets[:, 1] - est[1])))
         return (self._actions[here], self._actions[light])
 
-    def _best_trace(self, belief: GaussianBelief, looks: int) -> float:
-        info = np.linalg.inv(belief.cov) + np.eye(2) * looks / self.sigma_min**2
-        return float(np.trace(np.linalg.inv(info)))
+    def _continuation(self, cov: np.ndarray, pose: Any, horizon: int) -> float:
+        """Lower bound on any plan from ``pose`` and covariance ``cov`` that looks again.
+
+        The least, over the viewpoints ``v``, of what such a plan costs if
+        ``v`` is the least noisy viewpoint it looks from.  It pays
+        ``look_cost`` at least once; it ends no sharper than ``horizon`` looks
+        at ``v`` leave it, :math:`\\mathrm{tr}\\,(P^{-1} + h\\,\\sigma(v)^{-2} I)^{-1}`
+        (each look adds at most :math:`\\sigma(v)^{-2} I` of information and
+        motion noise only removes some); and its motion, the nominal hops from
+        ``pose`` through ``v`` to the last viewpoint ``t`` and the final drive
+        from ``t`` plus the last mean offset ``m`` to the goal, is by the
+        triangle inequality at least ``|v - pose|`` and at least
+        ``|v - pose| + |goal - v| - |m|``, ``|m|`` bounded by :meth:`_max_offset`.
+        With one step left the look's outcomes all decide and their offsets
+        average to zero, so by Jensen's inequality the expected final drive is
+        at least ``|goal - v|``: no offset to subtract.
+        """
+        lam = np.maximum(np.linalg.eigvalsh(cov), 0.0)
+        rate = horizon * self._precision
+        trace = lam[0] / (1.0 + rate * lam[0]) + lam[1] / (1.0 + rate * lam[1])
+        there, via = self._routes(pose)
+        reach = 0.0 if horizon == 1 else self._max_offset(float(lam[1]))
+        motion = np.maximum(there, via - reach) if reach < math.inf else there
+        return self.look_cost + float(np.min(self.miss_cost * trace + self.move_cost * motion))
+
+    def _max_offset(self, lam_max: float) -> float:
+        """Largest mean offset a look can leave from a prior whose largest eigenvalue is ``lam_max``.
+
+        ``inf`` under motion noise.  A bin's posterior offset is
+        :math:`K \\bar z = P S^{-1/2} w` with :math:`|w| \\le \\sqrt 2\\, c`, ``c`` the
+        largest standard bin mean, and :math:`\\|P S^{-1/2}\\|^2 = \\lambda_{max}(P
+        S^{-1} P) \\le \\lambda_{max}(P)` because :math:`S \\succeq P`.  Without
+        motion noise the covariance never grows along a branch, so the current
+        one bounds every later look's.
+        """
+        if self.motion_noise:
+            return math.inf
+        return math.sqrt(2.0 * lam_max) * self._c_max
+
+    def _routes(self, pose: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Per viewpoint ``v``: ``|v - pose|`` and ``|v - pose| + |goal - v|`` (cached per pose)."""
+        routes = self._route_cache.get(pose)
+        if routes is None:
+            if len(self._route_cache) > _CACHE_LIMIT:
+                self._route_cache.clear()
+            there = np.hypot(self._targets[:, 0] - pose[0], self._targets[:, 1] - pose[1])
+            routes = self._route_cache[pose] = (there, there + self._to_goal)
+        return routes
 
     def lower_bound(self, belief: Belief, pose: Any, horizon: int) -> float:
-        """Deciding now, or at least one look and the sharpest belief ``horizon`` looks can give."""
+        """Admissible bound on the optimal cost with ``horizon`` steps left.
+
+        The cheaper of deciding now (exact) and looking again
+        (:meth:`_continuation`); the light-dark domain of Platt et al. (2010)
+        only ever ends by driving to the goal, so every plan is one of the two.
+        """
         assert isinstance(belief, GaussianBelief)
-        now = self.go_cost(belief, pose)
-        if horizon <= 0 or self.final_decision(belief, pose) is not None:
-            return now
-        key = (belief.key[1], horizon)
-        best = self._lb_cache.get(key)
-        if best is None:
-            if len(self._lb_cache) > _CACHE_LIMIT:
-                self._lb_cache.clear()
-            best = self._lb_cache[key] = self.look_cost + self.miss_cost * self._best_trace(belief, horizon)
-        return min(now, best)
+        return self._lower(self._node(belief, pose), horizon)
+
+    def _lower(self, node: _Node, horizon: int) -> float:
+        if horizon <= 0 or node.decided:
+            return node.go
+        lb = node.bounds.get(horizon)
+        if lb is None:
+            key = (node.belief.key[1], node.pose, horizon)
+            cont = self._lb_cache.get(key)
+            if cont is None:
+                if len(self._lb_cache) > _CACHE_LIMIT:
+                    self._lb_cache.clear()
+                cont = self._lb_cache[key] = self._continuation(node.belief.cov, node.pose, horizon)
+            lb = node.bounds[horizon] = min(node.go, cont)
+        return lb
+
+    def action_lower_bound(self, belief: Belief, pose: Any, action: Action, horizon: int) -> float:
+        """Admissible bound on the value of ``action``: its cost plus its outcomes' :meth:`lower_bound`.
+
+        :math:`C_m + C_v + \\sum_s P(s)\\, \\underline{V}(D^s, h - 1)`, eq. 3 of Miura
+        & Shirai with every child's value replaced by its lower bound.  It is
+        computed from the look's posterior covariance and mean offsets, shared
+        by every belief with the same covariance (:class:`_Look`), without
+        building the outcomes' beliefs.
+        """
+        assert isinstance(belief, GaussianBelief)
+        look = self._look(belief, pose, action.target)
+        tail = look.tails.get(horizon)
+        if tail is None:
+            tail = look.tails[horizon] = self._tail(look, horizon - 1)
+        return self.move_cost * self.hop(pose, action.target) + self.look_cost + tail
+
+    def _tail(self, look: _Look, horizon: int) -> float:
+        """:math:`\\sum_s P(s)\\, \\underline{V}(D^s, h)` over a look's outcomes, vectorized."""
+        t, m, c = look.target, look.means, look.cov
+        d = np.hypot(self.goal[0] - t[0] - m[:, 0], self.goal[1] - t[1] - m[:, 1])
+        trace = float(c[0, 0] + c[1, 1])
+        go = self.move_cost * d + self.miss_cost * (trace + 2.0 * self.motion_noise**2 * d)
+        if horizon > 0 and trace > self.decide_below:
+            go = np.minimum(go, self._continuation(c, t, horizon))
+        return float(self._bin_prob_array @ go)
 
     def value_bounds(self, belief: Belief, pose: Any, horizon: int) -> tuple[float, float]:
         """Deciding now is always allowed, so its cost bounds the optimum from above."""
-        return (self.lower_bound(belief, pose, horizon), self.go_cost(belief, pose))
+        assert isinstance(belief, GaussianBelief)
+        node = self._node(belief, pose)
+        return (self._lower(node, horizon), node.go)
 
     # ------------------------------------------------------------- simulation
     def sample_world(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
