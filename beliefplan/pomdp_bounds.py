@@ -85,7 +85,9 @@ Reuse beyond convergence
     :math:`\\min(Bu, u)` shifts constants by 1, not :math:`\\gamma`).  This holds for
     :math:`\\gamma = 1` too (where :math:`E_h` grows linearly in :math:`h`;
     it is zero when the fixed point is reached exactly, as on Tiger).
-    The iteration stops there and larger horizons reuse level :math:`L`
+    The iteration stops once the test holds within ``tol`` in *both* directions
+    (so that stopping loses no tightness: a one-sided test alone would stop
+    where values only grow with :math:`h`), and larger horizons reuse level :math:`L`
     shifted by :math:`E_h`.  Without convergence, levels are stored up to the
     horizon asked for and larger horizons are refused.
 
@@ -451,8 +453,8 @@ def informed_bounds(
             lows.append(gam)
             acts.append(alpha)
             if h >= 2:
-                d = _dominance_gap(gam, prev)
-                if d <= conv_tol:
+                d = _dominance_gap(gam, prev)  # what the tail needs
+                if max(d, _dominance_gap(prev, gam)) <= conv_tol:  # both ways: no lost tightness
                     low_delta, low_done = d, True
         if not up_done:
             prevu = ups[-1]
@@ -475,7 +477,7 @@ def informed_bounds(
             ups.append(ub)
             if h >= 2:
                 d = _dominance_gap(prevu, ub)  # every old vector >= some new one - d
-                if d <= conv_tol:
+                if max(d, _dominance_gap(ub, prevu)) <= conv_tol:
                     up_delta, up_done = d, True
         if low_done and up_done:
             break

@@ -128,6 +128,18 @@ def test_converged_tail_stays_admissible(spec: POMDPSpec, tol: float) -> None:
         assert math.isfinite(bb.lower(b, 10**6)) and math.isfinite(bb.upper(b, 10**6))
 
 
+@given(spec=pomdp_specs(states=(2, 4), discount=0.6))
+def test_early_stop_loses_no_tightness(spec: POMDPSpec) -> None:
+    """Stopping at convergence gives the same bounds (to round-off) as iterating every level."""
+    full = _bounds(spec, 80, tol=0.0)
+    fast = _bounds(spec, 80)
+    b = np.array(spec.start)
+    for h in (0, 1, 5, 20, 80):
+        assert fast.lower(b, h) == pytest.approx(full.lower(b, h), abs=_tol(spec, 3))
+        assert fast.upper(b, h) == pytest.approx(full.upper(b, h), abs=_tol(spec, 3))
+        assert fast.lower(b, h) <= full.lower(b, h) + 1e-12 * (1 + abs(full.lower(b, h)))
+
+
 @given(spec=pomdp_specs(states=(2, 4), decisions=True), h=st.integers(1, 6))
 def test_decisions_make_the_bounds_monotone(spec: POMDPSpec, h: int) -> None:
     """With decisions V_h <= V_{h-1}; the blind upper bound keeps old policies, so it never rises."""
