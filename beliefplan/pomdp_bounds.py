@@ -428,8 +428,9 @@ def informed_bounds(
     scale = max(1.0, float(np.abs(C).max(initial=0.0)), float(np.abs(dec).max(initial=0.0)))
     conv_tol = tol * scale
 
-    # M[a, o, s, s'] = T[a, s, s'] O[a, s', o], for the FIB backup
-    M = np.einsum("ast,ato->aost", T, O) if method == "fib" else None
+    # Ot[a, o, s', 1] = O[a, s', o], for the FIB backup (memory A Z S n, never A Z S^2)
+    Ot = np.transpose(O, (0, 2, 1))[..., None] if method == "fib" else None
+    Tb = T[:, None, :, :]
     has_d = D is not None
 
     lows: list[np.ndarray] = [base]
@@ -443,9 +444,9 @@ def informed_bounds(
             prev = lows[-1]
             if n_a == 0:
                 alpha = np.zeros((0, n_s))
-            elif M is not None:
-                # X[a, o, s, i] = sum_s' M[a, o, s, s'] prev[i, s']
-                X = M @ prev.T
+            elif Ot is not None:
+                # X[a, o, s, i] = sum_s' T[a, s, s'] O[a, s', o] prev[i, s']
+                X = Tb @ (Ot * prev.T[None, None])
                 alpha = C + g * X.min(axis=3).sum(axis=1)
             else:
                 alpha = C + g * T @ prev.min(axis=0)
