@@ -3,7 +3,7 @@
 ::
 
     beliefplan domains
-    beliefplan plan DOMAIN|FILE.pomdp [--horizon H] [--prune EPS] [--no-memo] [--no-hill-climb]
+    beliefplan plan DOMAIN|FILE.pomdp [--horizon H] [--prune EPS] [--no-memo] [--[no-]hill-climb]
                     [--no-bnb] [--time-budget S] [--node-budget N] [--param key=value ...]
                     [--scenario FILE.toml] [--json] [--plot FILE]
     beliefplan simulate DOMAIN|FILE.pomdp --episodes N --seed S [planner options] [--json]
@@ -138,7 +138,7 @@ def _plan(args: argparse.Namespace, problem: Problem) -> Any:
         horizon=horizon,
         prune_below=args.prune,
         memoize=not args.no_memo,
-        hill_climb=not args.no_hill_climb,
+        hill_climb=args.hill_climb,
         branch_and_bound=not args.no_bnb,
         time_budget=args.time_budget,
         node_budget=args.node_budget,
@@ -231,7 +231,11 @@ def _planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--prune", type=_probability, default=0.0, metavar="EPS",
                    help="do not expand outcomes with probability under EPS")
     p.add_argument("--no-memo", action="store_true", help="disable the transposition table")
-    p.add_argument("--no-hill-climb", action="store_true", help="try every viewpoint (exhaustive)")
+    climb = p.add_mutually_exclusive_group()
+    climb.add_argument("--hill-climb", dest="hill_climb", action="store_const", const=True, default=None,
+                       help="hill-climb over the viewpoint graph (default: the domain's choice)")
+    climb.add_argument("--no-hill-climb", dest="hill_climb", action="store_const", const=False,
+                       help="try every viewpoint (exhaustive, exact)")
     p.add_argument("--no-bnb", action="store_true", help="disable branch-and-bound")
     p.add_argument("--time-budget", type=_seconds, metavar="S", help="stop expanding after S seconds")
     p.add_argument("--node-budget", type=_positive_int, metavar="N", help="stop after N decision nodes")
