@@ -1,11 +1,19 @@
-"""Light-dark (Platt et al. 2010): conformance, moving to sense, simulation, bad parameters."""
+"""Light-dark (Platt et al. 2010): conformance, moving to sense, simulation, bad parameters,
+admissible bounds and the default plan against the exhaustive search."""
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import spd_covariances
 
 import beliefplan
+from beliefplan import GaussianBelief
 from beliefplan.errors import InvalidProblem
 from beliefplan.testing import check_domain
 from domains.light_dark import GO, LightDark
@@ -84,3 +92,101 @@ def test_plot(tmp_path) -> None:
 def test_bad_parameters_raise_invalid_problem(kw: dict) -> None:
     with pytest.raises(InvalidProblem):
         beliefplan.make("light-dark", **kw)
+
+
+# ------------------------------------------------------------ bounds
+def _coord(lo: float, hi: float) -> st.SearchStrategy[float]:
+    return st.floats(lo, hi).map(lambda v: round(v, 3))
+
+
+@st.composite
+def small_problems(draw: Any) -> tuple[LightDark, GaussianBelief, tuple[float, float], int]:
+    """A light-dark problem on a coarse grid, a belief, a pose and a horizon small enough to solve exactly."""
+    horizon = draw(st.integers(1, 3))
+    spacing = 3.0 if horizon == 3 else draw(st.sampled_from([2.0, 3.0]))  # 6 or 12 viewpoints
+    p = LightDark(
+        goal=(draw(_coord(-1.0, 7.0)), draw(_coord(-2.0, 4.0))),
+        light_x=draw(_coord(-1.0, 7.0)),
+        sigma_min=draw(_coord(0.05, 1.0)),
+        noise_gain=draw(_coord(0.0, 1.0)),
+        spacing=spacing,
+        move_cost=draw(_coord(0.0, 2.0)),
+        look_cost=draw(_coord(0.0, 1.0)),
+        miss_cost=draw(_coord(0.0, 20.0)),
+        motion_noise=draw(st.sampled_from([0.0, 0.0, 0.05, 0.3])),
+        n_outcomes=draw(st.integers(1, 2 if horizon == 3 else 3)),
+        decide_below=draw(st.sampled_from([0.0, 0.02, 0.5])),
+    )
+    cov = np.array(draw(spd_covariances(2, min_eig=0.01, max_eig=3.0)))
+    belief = GaussianBelief([draw(_coord(-2.0, 2.0)), draw(_coord(-2.0, 2.0))], cov)
+    on_grid = tuple(float(v) for v in p.viewpoints[draw(st.integers(0, len(p.viewpoints) - 1))])
+    pose = draw(st.one_of(st.just(on_grid), st.tuples(_coord(-1.0, 7.0), _coord(-2.0, 4.0))))
+    return p, belief, pose, horizon
+
+
+def _exact(p: LightDark, belief: GaussianBelief, pose: Any, horizon: int) -> float:
+    """The optimum of eq. 3: every action, no branch-and-bound, no pruning (no bound is used)."""
+    return beliefplan.plan(p, horizon=horizon, belief=belief, pose=pose,
+                           hill_climb=False, branch_and_bound=False).expected_cost
+
+
+def _tol(v: float) -> float:
+    return 1e-9 * (1.0 + abs(v))
+
+
+@settings(max_examples=40)
+@given(small_problems(), st.data())
+def test_bounds_are_admissible(case: Any, data: Any) -> None:
+    """lower_bound <= V <= value_bounds' upper end, and action_lower_bound <= Q, against the exact search."""
+    p, b, x, h = case
+    v = _exact(p, b, x, h)
+    lo, hi = p.value_bounds(b, x, h)
+    assert p.lower_bound(b, x, h) <= v + _tol(v)
+    assert lo <= v + _tol(v) and v <= hi + _tol(hi)
+    actions = p.actions(b, x)
+    a = actions[data.draw(st.integers(0, len(actions) - 1))]
+    q = p.action_cost(b, x, a) + sum(
+        o.probability * _exact(p, o.belief, o.pose, h - 1) for o in p.outcomes(b, x, a)
+    )
+    assert p.action_lower_bound(b, x, a, h) <= q + _tol(q)
+
+
+@settings(max_examples=25)
+@given(small_problems())
+def test_default_options_find_the_exhaustive_optimum(case: Any) -> None:
+    """Hill-climbing, branch-and-bound (with the domain's bounds) and memo keep the optimum."""
+    p, b, x, h = case
+    h = min(h, 2)
+    v = _exact(p, b, x, h)
+    default = beliefplan.plan(p, horizon=h, belief=b, pose=x).expected_cost
+    assert default == pytest.approx(v, rel=1e-9, abs=1e-9)
+    bnb = beliefplan.plan(p, horizon=h, belief=b, pose=x, hill_climb=False).expected_cost
+    assert bnb == pytest.approx(v, rel=1e-9, abs=1e-9)
+
+
+@given(spd_covariances(2, min_eig=0.01, max_eig=3.0), st.integers(1, 4), _coord(-1.0, 7.0))
+def test_outcome_offsets_within_max_offset(cov: Any, n: int, x: float) -> None:
+    """Every bin's posterior offset is within the bound the lower bound subtracts from the drive."""
+    p = LightDark(n_outcomes=n)
+    b = GaussianBelief([0.0, 0.0], np.array(cov))
+    a = min(p.actions(b, p.initial_pose), key=lambda a: abs(a.target[0] - x))
+    reach = p._max_offset(float(np.linalg.eigvalsh(b.cov)[-1]))
+    for o in p.outcomes(b, p.initial_pose, a):
+        assert math.hypot(*o.belief.mean) <= reach + 1e-12
+
+
+def test_default_plan_is_the_exhaustive_optimum() -> None:
+    """At the default grid and horizon the default options give the exhaustive plan (hill_climb=False),
+    and at horizon 2 the search without any bound (no branch-and-bound) agrees too."""
+    p = beliefplan.make("light-dark")
+    h = p.default_horizon
+    default = beliefplan.plan(p, horizon=h)
+    exhaustive = beliefplan.plan(p, horizon=h, hill_climb=False)
+    assert default.expected_cost == pytest.approx(exhaustive.expected_cost, rel=1e-12)
+    assert default.first_action == exhaustive.first_action == next(
+        a for a in p.actions(p.initial_belief, p.initial_pose) if a.target == (5.0, 1.0)
+    )
+    assert default.expected_cost == pytest.approx(9.0879745944938, rel=1e-9)
+    p2 = beliefplan.make("light-dark")
+    assert beliefplan.plan(p2, horizon=2).expected_cost == pytest.approx(_exact(
+        p2, p2.initial_belief, p2.initial_pose, 2), rel=1e-12)
