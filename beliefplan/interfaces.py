@@ -207,6 +207,10 @@ class Problem:
 
     #: Horizon the CLI uses when none is given.
     default_horizon: int = 3
+    #: Whether :func:`beliefplan.plan` hill-climbs when ``hill_climb`` is not given.
+    #: Off (exhaustive with branch-and-bound: exact); a domain turns it on where
+    #: it has measured that climbing is faster and still finds its optimum.
+    default_hill_climb: bool = False
 
     def __init__(
         self,

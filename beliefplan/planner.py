@@ -18,7 +18,10 @@ memoization
     independent of how such information has been acquired".
 hill-climbing
     Over the problem's viewpoint graph at each DP stage (the paper's ref. [8]),
-    from the problem's starts and evenly spread restarts.  Off means exhaustive.
+    from the action with the least cheap lower bound, the problem's starts and
+    evenly spread restarts; each climb compares neighbours against its own
+    current value, so branch-and-bound never changes where it goes.  Off
+    (exhaustive, exact) unless the problem sets ``default_hill_climb``.
 probability pruning
     Outcomes under ``prune_below`` are not expanded; they are valued by the
     best decision available there, clipped into the problem's value range, and
@@ -53,7 +56,7 @@ class PlannerOptions:
     horizon: int
     prune_below: float = 0.0
     memoize: bool = True
-    hill_climb: bool = True
+    hill_climb: bool = False
     restarts: int = 2
     branch_and_bound: bool = True
     time_budget: float | None = None
@@ -164,50 +167,66 @@ class _Search:
                 best_val, best = c, (d, None, 0.0, (), 0.0)
 
         actions = list(p.actions(b, x))
+        bnb = self.o.branch_and_bound
         outcome_cache: dict[int, Any] = {}
+        alb_cache: dict[int, float] = {}
 
         def outs(i: int) -> Any:
             if i not in outcome_cache:
                 outcome_cache[i] = p.outcomes(b, x, actions[i])
             return outcome_cache[i]
 
-        results: dict[int, tuple[float, float, float, tuple[Branch, ...]] | None] = {}
+        def alb(i: int) -> float:
+            """The problem's cheap bound on action i (no outcome enumeration)."""
+            if i not in alb_cache:
+                alb_cache[i] = p.action_lower_bound(b, x, actions[i], h)
+            return alb_cache[i]
 
-        def evaluate(i: int) -> float:
-            """Q-value of action i (inf when branch-and-bound abandons it)."""
+        exact: dict[int, float] = {}  # Q-values computed in full
+        known_lb: dict[int, float] = {}  # Q(i) >= this, where i was abandoned
+
+        def evaluate(i: int, threshold: float) -> float:
+            """Q-value of action i if it is below ``threshold``, else ``inf``.
+
+            With branch-and-bound off every call computes Q in full.  With it
+            on, an action is abandoned as soon as bounds show Q >= threshold;
+            the bound is remembered, and a later call with a higher threshold
+            computes it again (its children come from the memo).
+            """
             nonlocal best_val, best, worst_err
-            if i in results:
-                r = results[i]
-                return math.inf if r is None else r[0]
-            if self.o.branch_and_bound and self.has_alb and best_val < math.inf:
-                if p.action_lower_bound(b, x, actions[i], h) >= best_val:
-                    self.stats.bb_cutoffs += 1
-                    results[i] = None
-                    return math.inf
-            res = self.q_value(b, x, h, actions[i], outs(i), best_val, mass)
-            err = res[1]
-            worst_err = max(worst_err, err)
-            if res[0] == math.inf:
-                results[i] = None
+            if i in exact:
+                return exact[i]
+            if not bnb:
+                threshold = math.inf
+            if known_lb.get(i, -math.inf) >= threshold:
                 return math.inf
-            results[i] = res
+            if threshold < math.inf and self.has_alb and alb(i) >= threshold:
+                self.stats.bb_cutoffs += 1
+                known_lb[i] = alb(i)
+                return math.inf
+            res = self.q_value(b, x, h, actions[i], outs(i), threshold, mass)
+            worst_err = max(worst_err, res[1])
+            if res[0] == math.inf:
+                known_lb[i] = threshold
+                return math.inf
+            exact[i] = res[0]
             if res[0] < best_val:
-                best_val, best = res[0], (None, actions[i], res[2], res[3], err)
+                best_val, best = res[0], (None, actions[i], res[2], res[3], res[1])
             return res[0]
 
         if self.graph is not None and len(actions) > 1:
             self.stats.hill_climbed = True
-            self.hill_climb(b, x, actions, evaluate)
+            self.hill_climb(b, x, actions, evaluate, alb if self.has_alb else None)
         else:
             order: list[int] = list(range(len(actions)))
-            if self.o.branch_and_bound and len(actions) > 1:
+            if bnb and len(actions) > 1:
                 if self.has_alb:  # cheap: no outcome enumeration
-                    lbs = [p.action_lower_bound(b, x, a, h) for a in actions]
+                    lbs = [alb(i) for i in order]
                 else:
                     lbs = [self.action_lower_bound(b, x, h, a, outs(i)) for i, a in enumerate(actions)]
                 order = sorted(order, key=lambda i: (lbs[i], i))
             for i in order:
-                evaluate(i)
+                evaluate(i, best_val)
 
         decision, action, a_cost, branches, _ = best
         if action is None:
@@ -255,33 +274,53 @@ class _Search:
                     return (math.inf, g * err, c, ())
         return (c + g * total, g * err, c, tuple(branches))
 
-    def hill_climb(self, b: Belief, x: Pose, actions: list[Action], evaluate: Any) -> None:
-        """Hill-climbing over the viewpoint graph (actions outside it are always tried)."""
+    def hill_climb(
+        self, b: Belief, x: Pose, actions: list[Action], evaluate: Any, alb: Any
+    ) -> None:
+        """Hill-climbing over the viewpoint graph (actions outside it are always tried).
+
+        Each climb starts from a start action, valued in full, and moves to its
+        best neighbour (the first in action order among equals) while that
+        lowers the Q-value.  Neighbours are compared against the climb's own
+        current value, never against the incumbent of another climb or a
+        decision: a neighbour that branch-and-bound abandons is then certainly
+        no better than the current point, so the climb takes the same path and
+        ends at the same value as without branch-and-bound.
+
+        The starts are, in this order: the action with the least cheap lower
+        bound (where the problem supplies
+        :meth:`~beliefplan.Problem.action_lower_bound`), the problem's
+        :meth:`~beliefplan.Problem.hill_climb_starts`, and ``restarts + 1``
+        evenly spread actions.
+        """
         assert self.graph is not None
         graph = self.graph
         index = {a: i for i, a in enumerate(actions)}
         on_graph = [i for i, a in enumerate(actions) if a in graph]
         for i, a in enumerate(actions):
             if a not in graph:
-                evaluate(i)
+                evaluate(i, math.inf)
         if not on_graph:
             return
-        starts: list[int] = [index[a] for a in self.p.hill_climb_starts(b, x) if a in index]
+        starts: list[int] = []
+        if alb is not None:
+            starts.append(min(on_graph, key=lambda i: (alb(i), i)))
+        starts += [index[a] for a in self.p.hill_climb_starts(b, x) if a in index]
         n = len(on_graph)
         k = min(n, self.o.restarts + 1)
         starts += [on_graph[(j * n) // k] for j in range(k)]
         for s in dict.fromkeys(starts):
-            cur, cur_val = s, evaluate(s)
+            cur, cur_val = s, evaluate(s, math.inf)
             while True:
-                nbrs = [index[a] for a in graph.neighbors(actions[cur]) if a in index]
-                vals = [(evaluate(j), j) for j in nbrs]
-                if not vals:
+                nbrs = sorted(index[a] for a in graph.neighbors(actions[cur]) if a in index)
+                step, step_val = None, cur_val
+                for j in nbrs:
+                    v = evaluate(j, step_val)
+                    if v < step_val:
+                        step, step_val = j, v
+                if step is None:
                     break
-                v, j = min(vals)
-                if v < cur_val:
-                    cur, cur_val = j, v
-                else:
-                    break
+                cur, cur_val = step, step_val
 
 
 def plan(
@@ -290,7 +329,7 @@ def plan(
     horizon: int,
     prune_below: float = 0.0,
     memoize: bool = True,
-    hill_climb: bool = True,
+    hill_climb: bool | None = None,
     restarts: int = 2,
     branch_and_bound: bool = True,
     time_budget: float | None = None,
@@ -311,9 +350,13 @@ def plan(
         expanded (``0`` keeps all).  The plan's ``bound`` covers the loss.
     memoize : bool, optional
         Use the transposition table keyed by (pose, belief, steps left).
-    hill_climb : bool, optional
+    hill_climb : bool or None, optional
         Hill-climb over ``problem.viewpoint_graph()`` at each stage instead of
-        trying every action; no effect when the problem has no graph.
+        trying every action; no effect when the problem has no graph.  ``None``
+        (the default) takes ``problem.default_hill_climb``, which is ``False``
+        (exhaustive, exact) unless a domain has measured that climbing is
+        faster and keeps its optimum.  Branch-and-bound and memoization never
+        change what a climb returns; see the Notes for what it may miss.
     restarts : int, optional
         Extra evenly spread hill-climbing starts besides the problem's own.
     branch_and_bound : bool, optional
@@ -334,7 +377,20 @@ def plan(
     -----
     With ``hill_climb=False`` and ``prune_below=0`` (and no budget) the result
     is the exact optimum of the recurrence; memoization and branch-and-bound
-    never change it.
+    never change it (with hill-climbing on or off: a property test over
+    random viewpoint problems checks both).
+
+    What hill-climbing may miss: at each decision node it values only the
+    actions its climbs visit.  A climb starts at the action with the least
+    :meth:`~beliefplan.Problem.action_lower_bound` (where the problem has
+    one), at the problem's :meth:`~beliefplan.Problem.hill_climb_starts` and
+    at ``restarts + 1`` evenly spread actions, and moves to the best
+    neighbour in ``problem.viewpoint_graph()`` while that lowers the
+    Q-value.  An optimal action that no climb reaches (one behind a ridge of
+    worse neighbours, in a basin no start lies in) is missed, and
+    ``plan.bound`` does not cover that loss; ``plan.exact`` is then False.
+    Every climb values its start in full, so with deep trees climbing can
+    cost more than trying every action with branch-and-bound.
 
     Examples
     --------
@@ -343,11 +399,13 @@ def plan(
     >>> p.first_action.name
     'listen'
     """
+    if hill_climb is None:
+        hill_climb = bool(getattr(problem, "default_hill_climb", False))
     opts = PlannerOptions(
         horizon=horizon,
         prune_below=float(prune_below),
         memoize=memoize,
-        hill_climb=hill_climb,
+        hill_climb=bool(hill_climb),
         restarts=restarts,
         branch_and_bound=branch_and_bound,
         time_budget=time_budget,

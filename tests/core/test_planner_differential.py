@@ -110,6 +110,9 @@ def test_hill_climbing_is_never_better_than_exhaustive(spec: Any, h: int, restar
     exact = beliefplan.plan(problem, horizon=h, **EXACT).expected_cost
     climbed = beliefplan.plan(problem, horizon=h, hill_climb=True, restarts=restarts)
     assert climbed.expected_cost >= exact - 1e-9
+    # without branch-and-bound a climb values each action at most once (with it, an
+    # action abandoned against one climb's value may be valued again as another's start)
+    climbed = beliefplan.plan(problem, horizon=h, hill_climb=True, restarts=restarts, branch_and_bound=False)
     assert climbed.stats.actions_evaluated <= beliefplan.plan(
         problem, horizon=h, **EXACT, branch_and_bound=False
     ).stats.actions_evaluated

@@ -1,0 +1,93 @@
+"""The switches that promise never to change the result, tested against each other.
+
+The planner documents that memoization and branch-and-bound never change the
+expected cost, with hill-climbing on or off (issue 9: hill-climbing together
+with branch-and-bound used to stop a climb at an abandoned viewpoint and lose
+the optimum).  Each test plans one random problem several ways and compares.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from strategies import ViewpointProblem, pomdp_specs, viewpoint_specs
+
+import beliefplan
+
+TOL = 1e-9
+
+
+class BoundedViewpointProblem(ViewpointProblem):
+    """A viewpoint problem with a cheap admissible action bound, so that branch-and-bound cuts.
+
+    After looking from ``v`` every continuation ends in a decision, costs at
+    least ``right_cost`` plus the walk to the goal (triangle inequality), and
+    every look or move costs >= 0; with discounting a negative end cost can
+    only grow, so the bound takes ``min(end, 0)`` there.
+    """
+
+    def action_lower_bound(self, belief: Any, pose: Any, action: Any, horizon: int) -> float:
+        sp = self.spec
+        end = sp.right_cost + sp.move_cost * self.dist[action.target][self.goal]
+        future = end if sp.discount == 1.0 else min(end, 0.0)
+        return self.action_cost(belief, pose, action) + sp.discount * future - 1e-9
+
+
+def build(spec: Any, bounded: bool) -> Any:
+    return BoundedViewpointProblem(spec) if bounded else spec.build()
+
+
+def cost(problem: Any, h: int, **options: Any) -> float:
+    return beliefplan.plan(problem, horizon=h, **options).expected_cost
+
+
+@given(viewpoint_specs(), st.integers(1, 3), st.integers(0, 3), st.booleans())
+def test_branch_and_bound_never_changes_a_hill_climbing_result(
+    spec: Any, h: int, restarts: int, bounded: bool
+) -> None:
+    p = build(spec, bounded)
+    with_bb = cost(p, h, hill_climb=True, branch_and_bound=True, restarts=restarts)
+    without = cost(p, h, hill_climb=True, branch_and_bound=False, restarts=restarts)
+    assert with_bb == pytest.approx(without, abs=TOL)
+
+
+@given(viewpoint_specs(), st.integers(1, 2), st.booleans(), st.booleans(), st.booleans())
+def test_memoization_never_changes_the_result(
+    spec: Any, h: int, climb: bool, bnb: bool, bounded: bool
+) -> None:
+    p = build(spec, bounded)
+    on = cost(p, h, hill_climb=climb, branch_and_bound=bnb, memoize=True)
+    off = cost(p, h, hill_climb=climb, branch_and_bound=bnb, memoize=False)
+    assert on == pytest.approx(off, abs=TOL)
+
+
+@given(viewpoint_specs(), st.integers(1, 3), st.booleans())
+def test_hill_climbing_never_beats_the_exhaustive_optimum(spec: Any, h: int, bounded: bool) -> None:
+    p = build(spec, bounded)
+    exhaustive = cost(p, h, hill_climb=False, branch_and_bound=False)
+    assert cost(p, h, hill_climb=True) >= exhaustive - TOL
+    assert cost(p, h) == pytest.approx(exhaustive, abs=TOL)  # the default is exact here
+
+
+@given(pomdp_specs(), st.integers(0, 3), st.booleans())
+def test_branch_and_bound_never_changes_a_pomdp_result(spec: Any, h: int, memo: bool) -> None:
+    p = spec.build()
+    assert cost(p, h, branch_and_bound=True, memoize=memo) == pytest.approx(
+        cost(p, h, branch_and_bound=False, memoize=memo), abs=TOL
+    )
+
+
+@pytest.mark.parametrize("width", [0.615, 0.62])
+def test_two_box_defaults_find_the_exhaustive_optimum(width: float) -> None:
+    """The cases of issue 9: default options returned the detour (8.2439)."""
+    p = beliefplan.make("two-box", robot_width=width)
+    h = p.default_horizon
+    default = beliefplan.plan(p, horizon=h)
+    exhaustive = beliefplan.plan(p, horizon=h, hill_climb=False)
+    climb_no_bb = beliefplan.plan(p, horizon=h, hill_climb=True, branch_and_bound=False)
+    assert default.expected_cost == pytest.approx(exhaustive.expected_cost, abs=TOL)
+    assert climb_no_bb.expected_cost == pytest.approx(exhaustive.expected_cost, abs=TOL)
+    assert exhaustive.expected_cost < 8.2  # a look first, not the immediate detour
