@@ -142,9 +142,11 @@ def test_early_stop_loses_no_tightness(spec: POMDPSpec) -> None:
 
 @given(spec=pomdp_specs(states=(2, 4), decisions=True), h=st.integers(1, 6))
 def test_decisions_make_the_bounds_monotone(spec: POMDPSpec, h: int) -> None:
-    """With decisions V_h <= V_{h-1}; the blind upper bound keeps old policies, so it never rises."""
-    bb = _bounds(spec, 6)
-    for b in (np.array(spec.start), np.full(spec.n_states, 1.0 / spec.n_states)):
+    """With decisions V_h <= V_{h-1}; U_h picks from U_{h-1} too, so at the reference beliefs
+    (corners, uniform, the given points) the upper bound never rises (elsewhere it may)."""
+    bb = _bounds(spec, 6, points=[spec.start])
+    n = spec.n_states
+    for b in [np.array(spec.start), np.full(n, 1.0 / n), *np.eye(n)]:
         assert bb.upper(b, h) <= bb.upper(b, h - 1) + _tol(spec, h)
 
 
