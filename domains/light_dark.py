@@ -25,12 +25,14 @@ The model, as a beliefplan :class:`~beliefplan.Problem`:
   grid point, charged as the paper's :math:`C_m(x_i, x_{i+1})`: ``move_cost``
   times the nominal distance between the two viewpoints, plus ``look_cost``
   (:math:`C_v`); then it measures
-  the position ``z = x + v``, ``v ~ N(0, sigma(x,y)^2 I)``; the Kalman update
-  goes through :meth:`GaussianBelief.update` (filterpy);
+  the position ``z = x + v``, ``v ~ N(0, sigma(x,y)^2 I)``;
 * the predicted innovation ``z - target ~ N(0, S)`` is discretized into
   ``n_outcomes`` equally probable bins along each principal axis of ``S``
   (:func:`beliefplan.discretize_normal`); each bin's posterior is the Kalman
-  posterior at the bin's conditional mean;
+  posterior at the bin's conditional mean.  All bins share one posterior
+  covariance, so a look is predicted by one vectorized Kalman update (the
+  Joseph form filterpy uses) per prior covariance and target, shared by every
+  belief that differs only by its mean offset;
 * the final decision "go-to-goal" drives from the estimated position to the
   goal: ``move_cost * |goal - estimate| + miss_cost * E|error|^2``, the
   expected squared error being the trace of the covariance: the cost grows
@@ -46,6 +48,15 @@ divided by the distance to the goal.
 
 Motion noise (``motion_noise``, a standard deviation per square root of unit
 distance) is optional; it grows with the nominal distance.
+
+Branch-and-bound gets admissible bounds from the structure of the domain
+(:meth:`LightDark.lower_bound`, :meth:`LightDark.action_lower_bound`): every
+plan ends by driving to the goal, so it either decides now or looks again,
+and a plan that looks again pays a look, ends no sharper than its least
+noisy viewpoint allows, and travels through that viewpoint to the goal.
+Bounds that tight make the exhaustive search over every viewpoint, ordered
+by the action bound, exact and faster than hill-climbing on this domain
+(``docs/benchmarks.md``, section "light-dark").
 """
 
 from __future__ import annotations
