@@ -336,6 +336,7 @@ class DiscreteBelief(Belief):
     """
 
     __slots__ = ("probs", "labels", "key_decimals", "_key")
+    _key: tuple[tuple[str, ...], tuple[float, ...]]
 
     def __init__(
         self,
@@ -354,11 +355,32 @@ class DiscreteBelief(Belief):
         self.probs = p
         self.labels = labels
         self.key_decimals = key_decimals
-        self._key = (labels, _round_key(p, key_decimals))
+
+    @classmethod
+    def _trusted(cls, probs: np.ndarray, labels: tuple[str, ...], key_decimals: int) -> DiscreteBelief:
+        """A belief from a vector that the core computed itself, without validation.
+
+        For the planner's posteriors (:mod:`beliefplan.discrete_search`):
+        ``probs`` is a fresh float array, non-negative and summing to one up to
+        round-off, and ``labels`` has its length; the caller guarantees both.
+        Beliefs from users always go through the validating constructor.
+        """
+        b = object.__new__(cls)
+        probs.setflags(write=False)
+        object.__setattr__(b, "probs", probs)
+        object.__setattr__(b, "labels", labels)
+        object.__setattr__(b, "key_decimals", key_decimals)
+        return b
 
     @property
     def key(self) -> Hashable:
-        return self._key
+        """``(labels, probs rounded to key_decimals)``, computed on first use."""
+        try:
+            return self._key
+        except AttributeError:
+            k = (self.labels, _round_key(self.probs, self.key_decimals))
+            object.__setattr__(self, "_key", k)
+            return k
 
     def sample(self, rng: np.random.Generator) -> int:
         """Index of a hypothesis drawn with probability ``probs[i]``."""

@@ -42,11 +42,17 @@ import time
 from dataclasses import dataclass, replace
 from typing import Any
 
+from . import discrete_search
 from .errors import InvalidProblem
 from .interfaces import Action, Belief, Decision, Pose, Problem
 from .plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
 
-__all__ = ["PlannerOptions", "plan"]
+__all__ = ["PlannerOptions", "plan", "ENGINES"]
+
+#: ``"auto"``: the vectorized search of :mod:`beliefplan.discrete_search` where it
+#: applies (a plain :class:`~beliefplan.DiscretePOMDP` with memoization on), the
+#: generic one elsewhere; ``"generic"``: always the generic search.
+ENGINES = ("auto", "generic")
 
 
 @dataclass(frozen=True)
@@ -61,6 +67,7 @@ class PlannerOptions:
     branch_and_bound: bool = True
     time_budget: float | None = None
     node_budget: int | None = None
+    engine: str = "auto"
 
     def __post_init__(self) -> None:
         if not isinstance(self.horizon, int) or isinstance(self.horizon, bool) or self.horizon < 0:
@@ -73,6 +80,9 @@ class PlannerOptions:
             raise InvalidProblem(f"time_budget must be > 0 seconds, got {self.time_budget!r}")
         if self.node_budget is not None and self.node_budget < 1:
             raise InvalidProblem(f"node_budget must be >= 1, got {self.node_budget!r}")
+        if self.engine not in ENGINES:
+            names = ", ".join(map(repr, ENGINES))
+            raise InvalidProblem(f"engine must be one of {names}, got {self.engine!r}")
 
 
 class _Search:
@@ -108,6 +118,12 @@ class _Search:
             lo = max(lo, self.p.lower_bound(b, x, h))
         return lo
 
+    def past_deadline(self) -> bool:
+        if self.deadline is not None and time.perf_counter() >= self.deadline:
+            self.stats.budget_exhausted = True
+            return True
+        return False
+
     def out_of_budget(self) -> bool:
         if self.stats.budget_exhausted:
             return True
@@ -120,6 +136,14 @@ class _Search:
 
     def estimate_leaf(self, b: Belief, x: Pose, h: int, reason: str) -> LeafNode:
         """Value a node without expanding it, with the error that may cost."""
+        if h == 0:  # no step left: the value is exact
+            final = self.p.final_decision(b, x)
+            if final is not None:
+                cost, d = self.p.decision_cost(b, x, final), final
+            else:
+                cost, d = self.p.horizon_cost(b, x)
+            self.stats.leaves += 1
+            return LeafNode(b, x, 0, cost, d, reason, 0.0)
         cost, d = self.p.horizon_cost(b, x)
         lo, hi = self.value_bounds(b, x, h)
         if self.has_lb:
@@ -182,6 +206,7 @@ class _Search:
                 alb_cache[i] = p.action_lower_bound(b, x, actions[i], h)
             return alb_cache[i]
 
+        skipped = False  # actions left unvalued when the budget ran out
         exact: dict[int, float] = {}  # Q-values computed in full
         known_lb: dict[int, float] = {}  # Q(i) >= this, where i was abandoned
 
@@ -193,9 +218,12 @@ class _Search:
             the bound is remembered, and a later call with a higher threshold
             computes it again (its children come from the memo).
             """
-            nonlocal best_val, best, worst_err
+            nonlocal best_val, best, worst_err, skipped
             if i in exact:
                 return exact[i]
+            if self.past_deadline():  # the rest of this node is covered by its bound
+                skipped = True
+                return math.inf
             if not bnb:
                 threshold = math.inf
             if known_lb.get(i, -math.inf) >= threshold:
@@ -216,7 +244,7 @@ class _Search:
 
         if self.graph is not None and len(actions) > 1:
             self.stats.hill_climbed = True
-            self.hill_climb(b, x, actions, evaluate, alb if self.has_alb else None)
+            self.hill_climb(b, x, actions, evaluate, alb if self.has_alb else None, lambda: best_val)
         else:
             order: list[int] = list(range(len(actions)))
             if bnb and len(actions) > 1:
@@ -229,6 +257,12 @@ class _Search:
                 evaluate(i, best_val)
 
         decision, action, a_cost, branches, _ = best
+        if skipped:
+            if decision is None and action is None:
+                return self.estimate_leaf(b, x, h, "budget")
+            # the optimum lies in [lower bound, best_val + worst_err]
+            gap = best_val - self.lower(b, x, h)
+            worst_err = max(worst_err, gap if math.isfinite(gap) else math.inf)
         if action is None:
             self.stats.leaves += 1
             if decision is None:  # no decision and no action: nothing to do
@@ -275,17 +309,20 @@ class _Search:
         return (c + g * total, g * err, c, tuple(branches))
 
     def hill_climb(
-        self, b: Belief, x: Pose, actions: list[Action], evaluate: Any, alb: Any
+        self, b: Belief, x: Pose, actions: list[Action], evaluate: Any, alb: Any, best_so_far: Any
     ) -> None:
         """Hill-climbing over the viewpoint graph (actions outside it are always tried).
 
-        Each climb starts from a start action, valued in full, and moves to its
-        best neighbour (the first in action order among equals) while that
-        lowers the Q-value.  Neighbours are compared against the climb's own
-        current value, never against the incumbent of another climb or a
-        decision: a neighbour that branch-and-bound abandons is then certainly
-        no better than the current point, so the climb takes the same path and
-        ends at the same value as without branch-and-bound.
+        A climb moves from its start to the best neighbour (the first in
+        action order among equals) while that lowers the Q-value.  The first
+        climb's start is valued in full, whatever a decision costs; a later
+        climb runs only from a start better than everything found so far (the
+        decisions, the actions off the graph and the earlier climbs).
+        Neighbours are compared against the climb's own current value.  So
+        every comparison a climb makes is against a value that both settings
+        of branch-and-bound know exactly, and an action it abandons is
+        certainly no better than what it was compared with: the climbs take
+        the same paths and end at the same values with and without it.
 
         The starts are, in this order: the action with the least cheap lower
         bound (where the problem supplies
@@ -309,8 +346,14 @@ class _Search:
         n = len(on_graph)
         k = min(n, self.o.restarts + 1)
         starts += [on_graph[(j * n) // k] for j in range(k)]
-        for s in dict.fromkeys(starts):
-            cur, cur_val = s, evaluate(s, math.inf)
+        for n_start, s in enumerate(dict.fromkeys(starts)):
+            if n_start == 0:
+                cur, cur_val = s, evaluate(s, math.inf)
+            else:  # a later climb only from a start better than everything found so far
+                incumbent = best_so_far()
+                cur, cur_val = s, evaluate(s, incumbent)
+                if not cur_val < incumbent:
+                    continue
             while True:
                 nbrs = sorted(index[a] for a in graph.neighbors(actions[cur]) if a in index)
                 step, step_val = None, cur_val
@@ -336,6 +379,7 @@ def plan(
     node_budget: int | None = None,
     belief: Belief | None = None,
     pose: Pose = None,
+    engine: str = "auto",
 ) -> Plan:
     """Find the contingent plan that minimizes the expected total cost (eq. 3).
 
@@ -363,9 +407,17 @@ def plan(
         Abandon actions that admissible lower bounds show cannot win.
     time_budget, node_budget : optional
         Stop expanding after this many seconds or decision nodes; unexpanded
-        nodes are valued like pruned ones and the bound says what that may cost.
+        nodes are valued like pruned ones, once the time is up a node whose
+        actions were not all valued keeps the best found, and ``plan.bound`` says what that may cost
+        (finite wherever the problem's value bounds are).  The search returns
+        within one action evaluation of the time budget.
     belief, pose : optional
         Plan from here instead of the problem's initial belief and pose.
+    engine : {"auto", "generic"}, optional
+        ``"auto"`` runs finite POMDPs (:class:`~beliefplan.DiscretePOMDP`
+        overriding none of the search's hooks, with ``memoize=True``) through
+        the vectorized search of :mod:`beliefplan.discrete_search`, which
+        computes the same values; ``"generic"`` forces the generic search.
 
     Returns
     -------
@@ -381,16 +433,16 @@ def plan(
     random viewpoint problems checks both).
 
     What hill-climbing may miss: at each decision node it values only the
-    actions its climbs visit.  A climb starts at the action with the least
+    actions its climbs visit.  The starts are the action with the least
     :meth:`~beliefplan.Problem.action_lower_bound` (where the problem has
-    one), at the problem's :meth:`~beliefplan.Problem.hill_climb_starts` and
-    at ``restarts + 1`` evenly spread actions, and moves to the best
-    neighbour in ``problem.viewpoint_graph()`` while that lowers the
-    Q-value.  An optimal action that no climb reaches (one behind a ridge of
-    worse neighbours, in a basin no start lies in) is missed, and
-    ``plan.bound`` does not cover that loss; ``plan.exact`` is then False.
-    Every climb values its start in full, so with deep trees climbing can
-    cost more than trying every action with branch-and-bound.
+    one), the problem's :meth:`~beliefplan.Problem.hill_climb_starts` and
+    ``restarts + 1`` evenly spread actions.  The first climb always runs; a
+    later one runs only if its start is already better than the best found so
+    far.  A climb moves to the best neighbour in ``problem.viewpoint_graph()``
+    while that lowers the Q-value.  An optimal action is missed when no climb
+    reaches it: it lies behind a ridge of worse neighbours, or in a basin whose
+    only starts were no better than the incumbent.  ``plan.bound`` does not
+    cover that loss, and ``plan.exact`` is then False.
 
     Examples
     --------
@@ -410,23 +462,29 @@ def plan(
         branch_and_bound=branch_and_bound,
         time_budget=time_budget,
         node_budget=node_budget,
+        engine=engine,
     )
-    search = _Search(problem, opts)
     b0 = problem.initial_belief if belief is None else belief
     x0 = problem.initial_pose if pose is None else pose
     limit = sys.getrecursionlimit()
     sys.setrecursionlimit(max(limit, 6 * horizon + 2000))
     t0 = time.perf_counter()
+    stats = PlanStats()
     try:
-        root = search.solve(b0, x0, horizon, 1.0)
+        if engine == "auto" and memoize and x0 is None and discrete_search.applies(problem):
+            root = discrete_search.solve(problem, opts, b0, stats)  # type: ignore[arg-type]
+        else:
+            search = _Search(problem, opts)
+            search.stats = stats
+            root = search.solve(b0, x0, horizon, 1.0)
     finally:
         sys.setrecursionlimit(limit)
-    search.stats.seconds = time.perf_counter() - t0
+    stats.seconds = time.perf_counter() - t0
     return Plan(
         root=root,
         expected_cost=float(root.expected_cost),
         bound=float(root.bound),
-        stats=search.stats,
+        stats=stats,
         options=replace(opts),
         rewards=problem.rewards,
         problem_name=problem.name,

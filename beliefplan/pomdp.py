@@ -22,13 +22,16 @@ terminal decisions).  Rewards are negative costs.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .beliefs import DiscreteBelief
 from .errors import InvalidProblem
 from .interfaces import Action, Belief, CostModel, Decision, Outcome, Pose, Problem, SensorModel, Step
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .pomdp_bounds import AlphaBounds
 
 __all__ = ["DiscretePOMDP"]
 
@@ -167,6 +170,7 @@ class DiscretePOMDP(Problem):
         self._decisions = tuple(Decision(n) for n in dnames)
         self.decision_index = {d: i for i, d in enumerate(self._decisions)}
         b0 = DiscreteBelief(start, self.state_names, key_decimals=key_decimals)
+        self._alpha_bounds: AlphaBounds | None = None
         super().__init__(
             initial_belief=b0,
             sensor=_Sensor(self),
@@ -178,6 +182,48 @@ class DiscretePOMDP(Problem):
 
     def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
         return self._actions
+
+    # ---------------------------------------------------------------- bounds
+    def alpha_bounds(self, horizon: int) -> AlphaBounds:
+        """Informed admissible bounds for every ``h <= horizon`` (computed once, then cached).
+
+        The fast informed bound below and blind policies above
+        (:func:`beliefplan.pomdp_bounds.informed_bounds`); by value iteration
+        over states, so they cost :math:`O(h A Z S^2 (A + K))` once per problem.
+        """
+        cached = self._alpha_bounds
+        if cached is None or cached.max_horizon < horizon:
+            from .pomdp_bounds import informed_bounds
+
+            start = self.initial_belief.probs  # type: ignore[attr-defined]
+            cached = informed_bounds(self.T, self.O, self.C, self.D, self.discount, max(int(horizon), 1),
+                                     points=start[None, :])
+            self._alpha_bounds = cached
+        return cached
+
+    def _own_recurrence(self) -> bool:
+        cls = type(self)
+        hooks = ("actions", "decisions", "final_decision", "outcomes", "action_cost", "decision_cost",
+                 "horizon_cost")
+        return all(getattr(cls, n) is getattr(DiscretePOMDP, n) for n in hooks) and (
+            type(self.sensor) is _Sensor and type(self.costs) is _Costs
+        )
+
+    def range_bounds(self, horizon: int) -> tuple[float, float]:
+        """The value range that the cost ranges alone give (:meth:`Problem.value_bounds`)."""
+        return Problem.value_bounds(self, self.initial_belief, None, horizon)
+
+    def value_bounds(self, belief: Belief, pose: Pose, horizon: int) -> tuple[float, float]:
+        """Bounds on the optimal cost at ``belief``: informed alpha vectors, within the cost ranges.
+
+        The alpha vectors bound the recurrence of this class's own hooks; a
+        subclass that overrides one of them gets the cost ranges only.
+        """
+        lo_r, hi_r = self.range_bounds(horizon)
+        if not isinstance(belief, DiscreteBelief) or not self._own_recurrence():
+            return lo_r, hi_r
+        lo, hi = self.alpha_bounds(horizon).bounds(belief.probs, horizon)
+        return max(lo, lo_r), min(hi, hi_r)
 
     def decisions(self, belief: Belief, pose: Pose) -> Sequence[Decision]:
         return self._decisions

@@ -99,10 +99,6 @@ class _Costs(CostModel):
 class Corridor(Problem):
     """The corridor problem (see the module docstring for the model)."""
 
-    #: Climbing finds the exhaustive optimum here at half the cost (h = 3: 1370
-    #: nodes / 2.7 s against 2925 / 6.0 s; ``docs/benchmarks.md``), so it is the default.
-    default_hill_climb = True
-
     def __init__(
         self,
         *,

@@ -87,7 +87,18 @@ def test_two_box_defaults_find_the_exhaustive_optimum(width: float) -> None:
     h = p.default_horizon
     default = beliefplan.plan(p, horizon=h)
     exhaustive = beliefplan.plan(p, horizon=h, hill_climb=False)
-    climb_no_bb = beliefplan.plan(p, horizon=h, hill_climb=True, branch_and_bound=False)
+    climbed = beliefplan.plan(p, horizon=h, hill_climb=True)
     assert default.expected_cost == pytest.approx(exhaustive.expected_cost, abs=TOL)
-    assert climb_no_bb.expected_cost == pytest.approx(exhaustive.expected_cost, abs=TOL)
+    assert climbed.expected_cost == pytest.approx(exhaustive.expected_cost, abs=TOL)
     assert exhaustive.expected_cost < 8.2  # a look first, not the immediate detour
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("width", [0.615, 0.62])
+def test_two_box_climb_is_the_same_without_branch_and_bound(width: float) -> None:
+    """About 7 s each: without branch-and-bound every climb values every neighbour in full."""
+    p = beliefplan.make("two-box", robot_width=width)
+    h = p.default_horizon
+    with_bb = beliefplan.plan(p, horizon=h, hill_climb=True)
+    without = beliefplan.plan(p, horizon=h, hill_climb=True, branch_and_bound=False)
+    assert with_bb.expected_cost == pytest.approx(without.expected_cost, abs=TOL)
