@@ -138,8 +138,9 @@ class _Search:
         """Value a node without expanding it, with the error that may cost."""
         if h == 0:  # no step left: the value is exact
             final = self.p.final_decision(b, x)
+            d: Decision | None = final
             if final is not None:
-                cost, d = self.p.decision_cost(b, x, final), final
+                cost = self.p.decision_cost(b, x, final)
             else:
                 cost, d = self.p.horizon_cost(b, x)
             self.stats.leaves += 1
