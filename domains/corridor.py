@@ -31,14 +31,16 @@ to choose the cheaper way round.
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 from collections.abc import Sequence
+from statistics import NormalDist
 from typing import Any
 
 import networkx as nx
 import numpy as np
-from scipy import stats
+from scipy.special import erfc, erfcx
 
 from beliefplan import (
     Action,
@@ -59,22 +61,56 @@ __all__ = ["Corridor", "make_corridor"]
 PASS = Decision("pass")
 DETOUR = Decision("detour")
 
+_CACHE_LIMIT = 200_000
+_DEPTH = 1
+_P_MARGIN = 1e-12  # probability margin of the termination test inside the bounds
+
+
+def _slack(value: float) -> float:
+    """How much a bound is lowered so that summation order never puts it above the value."""
+    return 1e-9 * (1.0 + abs(value)) if math.isfinite(value) else 0.0
+
+
+@functools.lru_cache(maxsize=1)
+def _hardy_littlewood_table() -> tuple[np.ndarray, np.ndarray]:
+    """``(E[Z | Z >= a], P(Z >= a))`` for a standard normal ``Z`` on a grid of ``a``."""
+    a = np.arange(-12.0, 40.0, 1e-3)
+    barycentre = math.sqrt(2.0 / math.pi) / erfcx(a / math.sqrt(2.0))  # phi(a) / P(Z >= a)
+    tail = 0.5 * erfc(a / math.sqrt(2.0))
+    return np.maximum.accumulate(barycentre), tail
+
+
+def _pass_probability_bound(t: np.ndarray) -> np.ndarray:
+    """Upper bound on ``P(Y >= mu + t sqrt(V))`` over every ``Y`` dominated in convex order by ``N(mu, V)``.
+
+    The sharp bound is ``P(Z >= a)`` with ``E[Z | Z >= a] = t``: ``Y`` may
+    gather the upper tail of the normal into its barycentre, and no more.
+    From the table, the grid point at or below ``a`` (a larger probability);
+    ``1`` for ``t <= 0``.
+    """
+    bary, tail = _hardy_littlewood_table()
+    i = np.searchsorted(bary, t, side="right") - 1
+    return np.where(i < 0, 1.0, tail[np.maximum(i, 0)])
+
 
 class _Sensor(SensorModel):
+    """Discretized width measurement and Kalman fusion, one vectorized update per look."""
+
     def __init__(self, c: Corridor) -> None:
         self.c = c
 
     def outcomes(self, belief: Belief, pose: Any, action: Action) -> Sequence[Outcome]:
         c = self.c
         assert isinstance(belief, GaussianBelief)
-        x = float(action.target)
         mu, var = float(belief.mean[0]), float(belief.cov[0, 0])
-        r = c.noise_sd(x) ** 2
-        probs, zs = discretize_normal(mu, math.sqrt(var + r), c.bins)
-        posts = belief.update_batch(zs, [[r]])
+        i = c._index.get(action.target)
+        r = c.noise_sd(float(action.target)) ** 2 if i is None else float(c._r[i])
+        means, post_var = c._posterior(np.float64(mu), np.float64(var), np.float64(r))
+        cov = np.array([[float(post_var)]])
+        decimals = belief.key_decimals
         return [
-            Outcome(float(p), post, action.target, f"bin{k} w~{post.mean[0]:.4f}")
-            for k, (p, post) in enumerate(zip(probs, posts))
+            Outcome(p, GaussianBelief._trusted(m, cov, decimals), action.target, f"bin{k} w~{m:.4f}")
+            for k, (p, m) in enumerate(zip(c._bin_probs.tolist(), means.tolist()))
         ]
 
 
@@ -147,6 +183,14 @@ class Corridor(Problem):
         self.viewpoints = tuple(round(i * spacing, 9) for i in range(n + 1))
         self._actions = tuple(Action(f"look@{v:g}", target=v) for v in self.viewpoints)
         self._graph = nx.path_graph(self._actions)
+        # what outcome prediction and the bounds share (see _posterior, _values)
+        self._index = {v: i for i, v in enumerate(self.viewpoints)}
+        self._vp = np.array(self.viewpoints, dtype=float)
+        self._r = np.array([self.noise_sd(v) ** 2 for v in self.viewpoints])
+        self._r_min = float(self._r.min())  # the least noisy look: from the farthest viewpoint
+        self._bin_probs, self._cond = discretize_normal(0.0, 1.0, bins)  # standard bins
+        self._c_pass = NormalDist().inv_cdf(1.0 - self.delta)  # P(w >= W) >= 1 - delta <=> mean >= W + c sd
+        self._bound_cache: dict[tuple[float, float, float, int], np.ndarray] = {}
         super().__init__(
             initial_belief=GaussianBelief([gap_mean], [[gap_std**2]]),
             initial_pose=0.0,
@@ -198,14 +242,166 @@ class Corridor(Problem):
         return (acts[0], acts[-1]) if acts else ()
 
     def lower_bound(self, belief: Belief, pose: Any, horizon: int) -> float:
-        # Any plan ends by passing (>= the unobstructed pass from here) or by a
-        # detour from further on (>= the detour from here: triangle inequality).
-        x = float(pose)
-        return min(self.pass_time(x, 1.0), self.detour_time(x))
+        """Admissible bound on the optimal cost with ``horizon`` steps left.
+
+        A decided node (Fig. 2 a/c) and a node with no step left are valued
+        exactly.  Otherwise every plan detours now or looks first, so the
+        optimum is at least ``min(detour now, min over viewpoints v of
+        action_lower_bound(v))``, which is what this returns: it is the exact
+        optimum with one or two steps left (see :meth:`action_lower_bound`).
+        """
+        assert isinstance(belief, GaussianBelief)
+        mu, var, x = float(belief.mean[0]), float(belief.cov[0, 0]), float(pose)
+        q = self.p_wide(belief)
+        if q >= 1 - self.delta:
+            return self.pass_time(x, q)
+        if q <= self.delta or horizon <= 0:
+            return self.detour_time(x)
+        qs = self._action_bounds(mu, var, x, horizon)
+        best = float(qs.min()) if qs.size else math.inf
+        return min(self.detour_time(x), best - _slack(best))
 
     def action_lower_bound(self, belief: Belief, pose: Any, action: Action, horizon: int) -> float:
-        # get to the viewpoint and look, then at least the bound from there
-        return self.costs.action_cost(belief, pose, action) + self.lower_bound(belief, action.target, 0)
+        """Admissible bound on the value of ``action`` with ``horizon`` steps left, eq. 3 relaxed.
+
+        :math:`C_m + C_v + \\sum_s P(s)\\, \\underline{V}(v, D^s, h - 1)` over
+        the action's own outcomes :math:`D^s` (the same bins and Kalman
+        posteriors that :meth:`outcomes` gives, computed as arrays without
+        building beliefs), where :math:`\\underline{V}` is
+
+        * with no step left, or at a decided outcome: its exact value;
+        * otherwise one more step of eq. 3, exact in the action costs and the
+          outcomes, over every viewpoint ``v' >= v`` and "detour now", whose
+          outcomes are valued exactly where decided or out of steps and by
+          :meth:`_continuation` elsewhere.
+
+        With ``horizon <= 2`` every leaf of that expansion is decided or out
+        of steps, so the bound is the exact value of the action.  Bounds are
+        lowered by a relative ``1e-9`` so that the arithmetic of the planner
+        (which may sum in another order) never ends above them.  All viewpoints
+        of a node are bounded in one numpy expression and cached per
+        ``(mean, variance, pose, horizon)``.
+        """
+        assert isinstance(belief, GaussianBelief)
+        i = self._index.get(action.target)
+        if i is None:
+            return -math.inf
+        qs = self._action_bounds(float(belief.mean[0]), float(belief.cov[0, 0]), float(pose), horizon)
+        v = float(qs[i])
+        return v - _slack(v)
+
+    def _action_bounds(self, mu: float, var: float, x: float, horizon: int) -> np.ndarray:
+        """:meth:`action_lower_bound` of every viewpoint (``inf`` behind the robot), cached."""
+        key = (mu, var, x, horizon)
+        qs = self._bound_cache.get(key)
+        if qs is None:
+            if len(self._bound_cache) > _CACHE_LIMIT:
+                self._bound_cache.clear()
+            depth = min(horizon, _DEPTH)  # expansions of eq. 3 before the analytic bound
+            qs = self._expand(np.array(mu), np.array(var), np.array(x), horizon, depth)
+            qs.setflags(write=False)
+            self._bound_cache[key] = qs
+        return qs
+
+    # ------------------------------------------------- vectorized model
+    def _posterior(self, mu: Any, var: Any, r: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Bin means and variance of the Kalman posteriors of a look with noise variance ``r``.
+
+        Arrays broadcast; the bins are the last axis of the means.  The
+        operations are those of :func:`beliefplan.discretize_normal` and of
+        filterpy's update as :meth:`GaussianBelief.update_batch` applies it
+        (gain ``P (P + R)^-1``, Joseph-form covariance, the other bins shifted
+        by ``(z - z_0) P+ R^-1``), so the values are the same to the last bit.
+        """
+        zs = mu[..., None] + np.sqrt(var + r)[..., None] * self._cond
+        gain = var * (1.0 / (var + r))
+        z0 = zs[..., 0]
+        first = mu + gain * (z0 - mu)
+        post = ((1.0 - gain) * var) * (1.0 - gain) + (gain * r) * gain
+        means = first[..., None] + (zs - z0[..., None]) * (post * (1.0 / r))[..., None]
+        return means, post
+
+    def _p_wide_array(self, mu: np.ndarray, var: np.ndarray) -> np.ndarray:
+        return 0.5 * erfc(((self.robot_width - mu) / np.sqrt(var)) / math.sqrt(2.0))
+
+    def _values(self, mu: np.ndarray, var: np.ndarray, x: np.ndarray, horizon: int, depth: int) -> np.ndarray:
+        """Lower bounds on the optimal cost of the nodes ``(x, N(mu, var), horizon)`` (arrays).
+
+        Exact at decided nodes and with no step left.  An undecided node with
+        steps left takes the lesser of the detour from ``x`` and, if ``depth >
+        0``, :meth:`_expand` (``depth - 1`` further expansions), else
+        :meth:`_continuation`.  The termination test is applied with a margin
+        of ``1e-12`` in probability: a node that close to a threshold takes the
+        least of the values it might have, so rounding cannot make the bound
+        inadmissible.
+        """
+        q = self._p_wide_array(mu, var)
+        lo, hi = self.delta, 1.0 - self.delta
+        detour = self.move_cost * (np.hypot(self.gap_position - x, self.side) + self.detour_rest)
+        blocked = self.side + self.detour_rest
+        passed = self.move_cost * ((self.gap_position - x) + q * self.after_gap + (1 - q) * blocked)
+        value = np.where(q <= lo + _P_MARGIN, detour, np.inf)
+        value = np.where(q >= hi - _P_MARGIN, np.minimum(value, passed), value)
+        open_ = (q > lo - _P_MARGIN) & (q < hi + _P_MARGIN)
+        if horizon > 0 and open_.any():
+            if depth > 0:
+                cont = np.minimum(detour, self._expand(mu, var, x, horizon, depth - 1).min(axis=-1))
+            else:
+                cont = self._continuation(mu, var, x, horizon)
+            und = np.minimum(detour, cont)
+        else:
+            und = detour
+        return np.where(open_, np.minimum(value, und), value)
+
+    def _expand(self, mu: np.ndarray, var: np.ndarray, x: np.ndarray, horizon: int, depth: int) -> np.ndarray:
+        """Eq. 3 one step deep: the bound of looking from each viewpoint (last axis); see :meth:`_values`."""
+        vp, r = self._vp, self._r
+        mu_b, var_b = np.broadcast_arrays(mu, var)
+        means, post = self._posterior(mu_b[..., None], var_b[..., None], r)  # (..., V, bins), (..., V)
+        x_b = np.broadcast_to(x, mu_b.shape)[..., None]
+        at = np.broadcast_to(vp[:, None], means.shape)
+        child = self._values(means, post[..., None], at, horizon - 1, depth)
+        q = self.move_cost * np.abs(vp - x_b) + self.observe_cost + child @ self._bin_probs
+        return np.where(vp >= x_b - 1e-9, q, np.inf)
+
+    def _continuation(self, mu: np.ndarray, var: np.ndarray, x: np.ndarray, horizon: int) -> np.ndarray:
+        """Analytic lower bound for undecided nodes with ``horizon >= 1`` steps left that look again.
+
+        A plan that looks pays ``observe_cost`` at least once and ends either
+        by a detour or by the pass.  A detour from any viewpoint ``y >= x``
+        costs at least the detour from ``x`` (triangle inequality); the pass
+        costs ``move_cost * ((gap - x) + after_gap + (1 - p)(side + detour_rest
+        - after_gap))`` with ``p >= 1 - delta``, at least ``P0`` =
+        ``move_cost * (gap - x + after_gap + delta * min(0, side + detour_rest
+        - after_gap))``.  So the cost is at least ``observe_cost + D - pi (D -
+        P0)``, with ``pi`` any upper bound on the probability of ending by
+        the pass.
+
+        The pass needs ``mean >= W + c sd`` (``c`` the standard normal
+        ``1 - delta`` quantile) with ``sd^2 >= s^2 = (1/var + horizon /
+        r_min)^-1``, ``r_min`` the noise variance of the farthest viewpoint:
+        precisions add up, and no look is sharper.  The posterior mean is a
+        martingale whose final value is dominated in convex order by
+        ``N(mu, var - s^2)``: each bin's mean is the conditional mean of the
+        continuous Kalman mean over the bin (Jensen), the continuous one
+        moves by ``N(0, var - var')``, and by induction over the steps the
+        remaining spread is at most ``var' - s'^2`` with ``s'^2 >= s^2``.  For
+        any distribution dominated in convex order by ``N(mu, V)`` the
+        probability of reaching ``T`` is at most ``P(Z >= x*)``, where
+        ``E[Z | Z >= x*] = (T - mu) / sqrt(V)`` (the Hardy-Littlewood bound,
+        :func:`_pass_probability_bound`); that is ``pi``.
+        """
+        detour = self.move_cost * (np.hypot(self.gap_position - x, self.side) + self.detour_rest)
+        blocked = self.side + self.detour_rest
+        p0 = self.move_cost * ((self.gap_position - x) + self.after_gap
+                               + self.delta * min(0.0, blocked - self.after_gap))
+        sharpest = 1.0 / (1.0 / var + horizon / self._r_min)
+        spread = np.sqrt(np.maximum(var - sharpest, 0.0))
+        need = self.robot_width + self._c_pass * np.sqrt(sharpest) - mu
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(need <= 0, -np.inf, need / spread)
+        pi = _pass_probability_bound(np.nan_to_num(t, nan=-np.inf) - 1e-7)
+        return np.minimum(detour, self.observe_cost + detour - pi * np.maximum(detour - p0, 0.0))
 
     # --------------------------------------------------------- simulation
     def sample_world(self, rng: np.random.Generator) -> float:
@@ -217,6 +413,8 @@ class Corridor(Problem):
         z = float(world) + rng.normal(0.0, self.noise_sd(x))
         mu, var = float(belief.mean[0]), float(belief.cov[0, 0])
         sd = math.sqrt(var + self.noise_sd(x) ** 2)
+        from scipy import stats
+
         k = min(int(stats.norm.cdf(z, mu, sd) * self.bins), self.bins - 1)
         label = self.sensor.outcomes(belief, pose, action)[k].label
         cost = self.move_cost * abs(x - float(pose)) + self.observe_cost
