@@ -365,43 +365,53 @@ class Corridor(Problem):
         return np.where(vp >= x_b - 1e-9, q, np.inf)
 
     def _continuation(self, mu: np.ndarray, var: np.ndarray, x: np.ndarray, horizon: int) -> np.ndarray:
-        """Analytic lower bound for undecided nodes with ``horizon >= 1`` steps left that look again.
+        """Analytic lower bound on the plans that look again from ``(x, N(mu, var))``, ``horizon >= 1``.
 
-        A plan that looks pays ``observe_cost`` at least once and ends either
-        by a detour or by the pass.  A detour from any viewpoint ``y >= x``
-        costs at least the detour from ``x`` (triangle inequality); the pass
-        costs ``move_cost * ((gap - x) + after_gap + (1 - p)(side + detour_rest
-        - after_gap))`` with ``p >= 1 - delta``, at least ``P0`` =
-        ``move_cost * (gap - x + after_gap + delta * min(0, side + detour_rest
-        - after_gap))``.  So the cost is at least ``observe_cost + D - pi (D -
-        P0)``, with ``pi`` any upper bound on the probability of ending by
-        the pass.
-
-        The pass needs ``mean >= W + c sd`` (``c`` the standard normal
-        ``1 - delta`` quantile) with ``sd^2 >= s^2 = (1/var + horizon /
-        r_min)^-1``, ``r_min`` the noise variance of the farthest viewpoint:
-        precisions add up, and no look is sharper.  The posterior mean is a
-        martingale whose final value is dominated in convex order by
-        ``N(mu, var - s^2)``: each bin's mean is the conditional mean of the
-        continuous Kalman mean over the bin (Jensen), the continuous one
-        moves by ``N(0, var - var')``, and by induction over the steps the
-        remaining spread is at most ``var' - s'^2`` with ``s'^2 >= s^2``.  For
-        any distribution dominated in convex order by ``N(mu, V)`` the
-        probability of reaching ``T`` is at most ``P(Z >= x*)``, where
-        ``E[Z | Z >= x*] = (T - mu) / sqrt(V)`` (the Hardy-Littlewood bound,
-        :func:`_pass_probability_bound`); that is ``pi``.
+        Such a plan pays ``observe_cost`` at least once and ends either by a
+        detour or by the pass.  A detour from any viewpoint ``y >= x`` costs at
+        least the detour ``D`` from ``x`` (triangle inequality: the robot only
+        moves forward along the approach line).  The pass costs ``move_cost *
+        ((gap - x) + after_gap + (1 - p)(side + detour_rest - after_gap))``
+        with ``p >= 1 - delta`` (Fig. 2 a), so at least ``P0 = move_cost *
+        (gap - x + after_gap + delta * min(0, side + detour_rest -
+        after_gap))``.  Hence the cost is at least ``observe_cost + D - pi (D -
+        P0)`` (if ``P0 < D``; ``observe_cost + D`` otherwise), with ``pi`` the
+        bound of :meth:`_pass_probability` on the probability of ending by the
+        pass.
         """
         detour = self.move_cost * (np.hypot(self.gap_position - x, self.side) + self.detour_rest)
         blocked = self.side + self.detour_rest
         p0 = self.move_cost * ((self.gap_position - x) + self.after_gap
                                + self.delta * min(0.0, blocked - self.after_gap))
+        pi = self._pass_probability(mu, var, horizon)
+        return self.observe_cost + detour - pi * np.maximum(detour - p0, 0.0)
+
+    def _pass_probability(self, mu: np.ndarray, var: np.ndarray, horizon: int) -> np.ndarray:
+        """Upper bound on the probability that a plan of ``horizon`` looks from ``N(mu, var)`` passes.
+
+        The pass needs ``mean >= W + c sd`` at the end (``c`` the standard
+        normal ``1 - delta`` quantile), with ``sd^2 >= s^2 = (1/var + horizon /
+        r_min)^-1``, ``r_min`` the noise variance of the farthest viewpoint:
+        precisions add up, and no look is sharper.  The posterior mean is a
+        martingale (the bins' conditional means average to the predicted
+        measurement, and the Kalman mean is linear in it), and its final value
+        is dominated in convex order by ``N(mu, var - s^2)``.  By induction
+        over the steps: a look with noise ``r`` moves the mean of the
+        continuous model by ``N(0, var - var')``, and each bin's mean is the
+        conditional mean of that move over the bin, so for a convex ``f``
+        (by Jensen's inequality, and as a normal's convex expectations grow
+        with its variance) ``E f(final mean) <= E f(N(mu, var - var' + var' -
+        s'^2))`` with ``s'^2 = (1/var' + (horizon - 1)/r_min)^-1 >= s^2``.
+        For any distribution dominated in convex order by ``N(mu, V)``, the
+        probability of reaching ``mu + t sqrt(V)`` is at most ``P(Z >= a)``
+        where ``E[Z | Z >= a] = t`` (:func:`_pass_probability_bound`).
+        """
         sharpest = 1.0 / (1.0 / var + horizon / self._r_min)
         spread = np.sqrt(np.maximum(var - sharpest, 0.0))
         need = self.robot_width + self._c_pass * np.sqrt(sharpest) - mu
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.where(need <= 0, -np.inf, need / spread)
-        pi = _pass_probability_bound(np.nan_to_num(t, nan=-np.inf) - 1e-7)
-        return np.minimum(detour, self.observe_cost + detour - pi * np.maximum(detour - p0, 0.0))
+        return _pass_probability_bound(np.nan_to_num(t, nan=-np.inf) - 1e-7)
 
     # --------------------------------------------------------- simulation
     def sample_world(self, rng: np.random.Generator) -> float:

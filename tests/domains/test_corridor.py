@@ -118,3 +118,166 @@ def test_cheap_action_bounds_never_change_the_optimum():
             for o in counted.outcomes(b, x, a)
         )
         assert counted.action_lower_bound(b, x, a, 1) <= q + 1e-9
+
+
+# --------------------------------------------------------------------------
+# The bounds and the vectorized prediction (issue 9: corridor's default plan)
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from beliefplan import GaussianBelief  # noqa: E402
+from domains.corridor import Corridor  # noqa: E402
+
+EXHAUSTIVE = dict(hill_climb=False, branch_and_bound=False)
+
+
+@st.composite
+def small_corridors(draw, max_viewpoints=7, max_bins=3):
+    """A random small corridor, a random belief over the width and a pose on the grid."""
+    u = lambda lo, hi: draw(st.floats(lo, hi, allow_nan=False))  # noqa: E731
+    gap = u(2.0, 4.0)
+    n = draw(st.integers(2, max_viewpoints - 1))
+    prob = Corridor(
+        gap_position=gap, spacing=gap / n * 0.99, robot_width=u(0.6, 1.2), delta=u(0.02, 0.3),
+        sigma0=u(0.005, 0.05), sigma_per_m=u(0.0, 0.1), move_cost=u(0.5, 2.0),
+        observe_cost=u(0.0, 0.6), after_gap=u(0.0, 12.0), side=u(1.0, 8.0),
+        detour_rest=u(0.0, 10.0), bins=draw(st.integers(1, max_bins)),
+    )
+    sd = u(0.03, 0.3)  # mostly undecided beliefs: the mean within 2.5 sd of the robot's width
+    belief = GaussianBelief([prob.robot_width + sd * u(-2.5, 2.5)], [[sd**2]])
+    pose = draw(st.sampled_from(prob.viewpoints[:-1]))
+    return prob, belief, pose
+
+
+def _exact_q(prob, belief, pose, action, horizon):
+    """Q of an action from the exhaustive search of its outcomes."""
+    return prob.action_cost(belief, pose, action) + sum(
+        o.probability
+        * beliefplan.plan(prob, horizon=horizon - 1, belief=o.belief, pose=o.pose, **EXHAUSTIVE).expected_cost
+        for o in prob.outcomes(belief, pose, action)
+    )
+
+
+def _check_bounds(prob, belief, pose, horizon, exact_to):
+    v = beliefplan.plan(prob, horizon=horizon, belief=belief, pose=pose, **EXHAUSTIVE).expected_cost
+    tol = 1e-9 * (1 + abs(v))
+    lb = prob.lower_bound(belief, pose, horizon)
+    assert lb <= v + tol
+    if horizon <= exact_to:
+        assert lb == pytest.approx(v, abs=1e-6)
+    looks = []
+    for a in prob.actions(belief, pose):
+        q = _exact_q(prob, belief, pose, a, horizon)
+        looks.append(q)
+        alb = prob.action_lower_bound(belief, pose, a, horizon)
+        assert alb <= q + 1e-9 * (1 + abs(q))
+        if horizon <= exact_to:
+            assert alb == pytest.approx(q, abs=1e-6)
+    q_wide = prob.p_wide(belief)
+    if prob.delta < q_wide < 1 - prob.delta:  # the analytic bound of the plans that look first
+        mu, var = np.array(belief.mean[0]), np.array(belief.cov[0, 0])
+        cont = float(prob._continuation(mu, var, np.array(float(pose)), horizon))
+        assert cont <= min(looks) + 1e-9 * (1 + abs(cont))
+
+
+@settings(max_examples=40)
+@given(small_corridors(), st.integers(1, 2))
+def test_bounds_are_admissible_and_exact_up_to_two_steps(case, horizon):
+    prob, belief, pose = case
+    _check_bounds(prob, belief, pose, horizon, exact_to=2)
+
+
+@settings(max_examples=8)
+@given(small_corridors(max_viewpoints=4, max_bins=2))
+def test_bounds_are_admissible_with_three_steps(case):
+    # the first horizon where the analytic pass-probability bound enters the action bound
+    prob, belief, pose = case
+    _check_bounds(prob, belief, pose, 3, exact_to=2)
+
+
+@settings(max_examples=40)
+@given(small_corridors(), st.integers(1, 2), st.booleans())
+def test_default_plan_equals_the_exhaustive_one(case, horizon, hill_climb):
+    prob, belief, pose = case
+    exact = beliefplan.plan(prob, horizon=horizon, belief=belief, pose=pose, **EXHAUSTIVE)
+    opts = {} if not hill_climb else {"hill_climb": True}
+    fast = beliefplan.plan(prob, horizon=horizon, belief=belief, pose=pose, **opts)
+    assert fast.expected_cost == pytest.approx(exact.expected_cost, abs=1e-9)
+    if fast.first_action != exact.first_action:  # only a tie may choose otherwise
+        a = fast.first_action
+        if isinstance(a, beliefplan.Decision):
+            q = prob.decision_cost(belief, pose, a)
+        else:
+            q = _exact_q(prob, belief, pose, a, horizon)
+        assert q == pytest.approx(exact.expected_cost, abs=1e-9)
+
+
+@settings(max_examples=50)
+@given(st.floats(0.3, 1.7), st.floats(1e-4, 0.2), st.integers(0, 19), st.integers(1, 7))
+def test_outcomes_are_filterpys_update_to_the_bit(mu, sd, i, bins):
+    # the vectorized prediction against the validated path it replaced
+    prob = Corridor(bins=bins)
+    b = GaussianBelief([mu], [[sd**2]])
+    a = prob.actions(b, 0.0)[i]
+    r = prob.noise_sd(a.target) ** 2
+    probs, zs = beliefplan.discretize_normal(mu, math.sqrt(sd**2 + r), bins)
+    reference = b.update_batch(zs, [[r]])
+    outs = prob.outcomes(b, 0.0, a)
+    assert [o.probability for o in outs] == probs.tolist()
+    assert [o.belief.mean.tolist() for o in outs] == [p.mean.tolist() for p in reference]
+    assert [o.belief.cov.tolist() for o in outs] == [p.cov.tolist() for p in reference]
+    assert [o.belief for o in outs] == reference
+    assert all(o.pose == a.target for o in outs)
+
+
+class _PassIsFree(Corridor):
+    """Passing costs 0, detouring 1, looking nothing: the optimum is 1 - the most probable pass."""
+
+    def pass_time(self, x, p_wide):
+        return 0.0
+
+    def detour_time(self, x):
+        return 1.0
+
+
+@settings(max_examples=30)
+@given(small_corridors(max_viewpoints=5, max_bins=3), st.integers(1, 3))
+def test_pass_probability_bound_holds_for_the_plan_that_maximizes_it(case, horizon):
+    prob, belief, pose = case
+    params = {k: getattr(prob, k) for k in (
+        "gap_position", "robot_width", "delta", "sigma0", "sigma_per_m", "spacing", "bins")}
+    free = _PassIsFree(**params, move_cost=1e-12, observe_cost=0.0)
+    if not free.delta < free.p_wide(belief) < 1 - free.delta:
+        return
+    best = 1.0 - beliefplan.plan(free, horizon=horizon, belief=belief, pose=pose, **EXHAUSTIVE).expected_cost
+    mu, var = np.array(belief.mean[0]), np.array(belief.cov[0, 0])
+    assert best <= float(free._pass_probability(mu, var, horizon)) + 1e-9
+
+
+def test_pass_probability_bound_covers_the_normal_and_its_contractions():
+    from domains.corridor import _pass_probability_bound
+
+    t = np.linspace(-1.0, 8.0, 200)
+    bound = _pass_probability_bound(t)
+    assert np.all(bound[t <= 0] == 1.0)
+    # N(0, 1) is dominated by itself
+    assert np.all(bound >= stats.norm.sf(t))
+    # so is the two-point contraction at E[Z | Z >= a], E[Z | Z < a]: it reaches E[Z | Z >= a]
+    for a in (-1.0004, 0.0005, 0.5003, 2.0007, 4.0005):  # off the table's grid
+        top = stats.norm.pdf(a) / stats.norm.sf(a)
+        assert _pass_probability_bound(np.array([top]))[0] >= stats.norm.sf(a)
+    assert np.all(np.diff(bound) <= 0)
+
+
+@pytest.mark.parametrize(
+    "width, cost, first",
+    [(0.8, 16.685893644526725, "look@7.5"), (0.9, 18.212741334533817, "look@8.5"),
+     (0.95, 19.29777472168897, "look@8"), (1.0, 19.6619037896906, "detour")],
+)
+def test_default_plan_at_horizon_3_is_the_one_measured_before_the_bounds(width, cost, first):
+    # values of the exhaustive search at commit 85b1192 (before the tight bounds)
+    p = beliefplan.plan(beliefplan.make("corridor", robot_width=width), horizon=3)
+    assert p.expected_cost == pytest.approx(cost, abs=1e-9)
+    assert p.first_action.name == first
+    assert p.stats.nodes_expanded <= 100  # 1440-3361 before: the bounds cut nearly everything
