@@ -47,6 +47,11 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["applies", "solve"]
 
+#: What the search keeps per node: (value, error bound, kind, choice, belief vector, steps left);
+#: ``choice`` is (decision, reason) for a leaf, and for an action node (action index, its
+#: outcomes as (probability, posterior, label, key), or None with one step left).
+Record = tuple[float, float, int, Any, np.ndarray, int]
+_LEAF, _ACT = 0, 1
 #: Observations with a smaller predicted probability are dropped (as in the generic sensor).
 _P_MIN = 1e-15
 #: The hooks the vectorized search computes itself; a subclass overriding one goes the generic way.
@@ -76,41 +81,51 @@ class _Search:
         self.g = m.discount
         n_a, n_s, _ = m.T.shape
         self.n_a, self.n_s, self.n_z = n_a, n_s, m.O.shape[2]
-        # b @ Tcat is (b T_0, b T_1, ...): the predicted state distribution of every action
-        self.Tcat = np.ascontiguousarray(m.T.transpose(1, 0, 2).reshape(n_s, n_a * n_s))
         self.O = m.O
         self.C = m.C
         self.D = m.D if m.D is not None and m.D.size else None
+        # Two matrices whose products with a belief b give everything a node needs:
+        # b @ TO is joint[a, s', o] = sum_s b(s) T(a, s, s') O(a, s', o), and b @ small holds the
+        # action costs b . C_a, the decision costs b . D_k, for one step left
+        # sum_s' joint[a, s', o] D_k(s'), and P(o | b, a).  A node with one step left needs
+        # only the small one.
+        self.TO, self.TO_a, self.small = _matrices(m)
+
         self.dec = m.key_decimals
         self.labels = m.state_names
         self.obs_names = m.observation_names
         self.actions = m.actions(m.initial_belief, None)
         self.decisions = m.decisions(m.initial_belief, None)
-        self.memo: dict[tuple[int, bytes], PlanNode] = {}
+        self.memo: dict[tuple[int, bytes], Record] = {}
+        self.built: dict[tuple[int, bytes], PlanNode] = {}
         self.deadline = None if opts.time_budget is None else time.perf_counter() + opts.time_budget
         self.bnb = opts.branch_and_bound
         self.bounds = m.alpha_bounds(opts.horizon) if (self.bnb or opts.prune_below > 0
                                                         or opts.time_budget or opts.node_budget) else None
-        self.ranges = {h: m.range_bounds(h) for h in range(opts.horizon + 1)} if self.bounds else {}
-        self.bnb_nodes = self.bnb_cut_nodes = 0
+        self.ranges = m.range_bounds_upto(opts.horizon) if self.bounds else []
+
 
     # ------------------------------------------------------------ helpers
     def bounds_pay(self) -> bool:
-        """Whether branch-and-bound still pays: it cut at 1 node in 20 of the first 256 or more.
+        """Whether branch-and-bound still pays: while the memo shares few subtrees.
 
-        Where the bounds cannot cut (no decisions, weak bounds), computing them
-        at every node only costs time; they never change the result, so the
-        search stops computing them.
+        Where the memo already shares subtrees (long horizons over few
+        beliefs: more memo hits than half the nodes expanded), the outcomes of
+        an abandoned action mostly come up through other actions anyway, and
+        computing bounds at every node costs more than the cuts save (the
+        ``dp`` benchmark: tiger.95 and 1d).  Where it does not (a tree of
+        distinct beliefs), cuts save whole subtrees.  The bounds never change
+        the result, so the search stops computing them once they stop paying.
         """
-        n = self.bnb_nodes
-        return n < 256 or 20 * self.bnb_cut_nodes >= n
+        st = self.stats
+        return st.nodes_expanded < 64 or 2 * st.memo_hits < st.nodes_expanded
 
     def key(self, probs: np.ndarray) -> bytes:
         return (np.round(probs, self.dec) + 0.0).tobytes()
 
     def belief(self, probs: np.ndarray) -> DiscreteBelief:
-        # a copy: ``probs`` may be a row of a node's array of every posterior
-        return DiscreteBelief._trusted(np.array(probs), self.labels, self.dec)
+        """The belief of a record (whose vector nobody else writes to)."""
+        return DiscreteBelief._trusted(probs, self.labels, self.dec)
 
     def horizon_cost(self, probs: np.ndarray) -> tuple[float, Any]:
         if self.D is None:
@@ -126,16 +141,17 @@ class _Search:
         lo, hi = self.bounds.bounds(probs, h)
         return max(lo, lo_r), min(hi, hi_r)
 
-    def estimate_leaf(self, probs: np.ndarray, h: int, reason: str) -> LeafNode:
+    def estimate_leaf(self, probs: np.ndarray, h: int, reason: str) -> Record:
         """Value a node without expanding it, as the generic search does."""
+        probs = probs.copy()
         cost, d = self.horizon_cost(probs)
         self.stats.leaves += 1
         if h == 0:
-            return LeafNode(self.belief(probs), None, 0, cost, d, reason, 0.0)
+            return (cost, 0.0, _LEAF, (d, reason), probs, 0)
         lo, hi = self.value_bounds(probs, h)
         est = min(max(cost, lo), hi) if lo <= hi else cost
         err = max(est - lo, hi - est) if math.isfinite(lo) and math.isfinite(hi) else math.inf
-        return LeafNode(self.belief(probs), None, h, est, d, reason, err)
+        return (est, err, _LEAF, (d, reason), probs, h)
 
     def past_deadline(self) -> bool:
         if self.deadline is not None and time.perf_counter() >= self.deadline:
@@ -154,90 +170,104 @@ class _Search:
         return st.budget_exhausted
 
     def all_outcomes(self, joint: np.ndarray, p_obs: np.ndarray) -> list[list[tuple[Any, ...]]]:
-        """Every action's outcomes: (probability, posterior, label, key, first observation).
+        """Every action's outcomes: (probability, posterior, label, key, observation index).
 
         All posteriors of a node and their memo keys (rounded bytes) come from
-        one numpy expression; observations with equal posteriors are merged, as
-        in the generic sensor.
+        one numpy expression.  Observations under probability ``1e-15`` are
+        dropped and observations with equal posteriors merged, as in the
+        generic sensor; the probabilities are :math:`P(o \\mid b, a)` as
+        computed, which sum to one up to round-off.
         """
-        kept = p_obs > _P_MIN
-        posts = np.ascontiguousarray((joint / np.where(kept, p_obs, 1.0)[:, None, :]).transpose(0, 2, 1))
-        buf = (np.round(posts, self.dec) + 0.0).tobytes()
+        posts = (joint / np.maximum(p_obs, 1e-300)[:, None, :]).transpose(0, 2, 1)  # (a, o, s')
+        buf = (posts.round(self.dec) + 0.0).tobytes()  # C order: (a, o) rows of n_s floats
         w = self.n_s * 8
         n_z = self.n_z
+        keys = [buf[i:i + w] for i in range(0, len(buf), w)]
         names = self.obs_names
+        every = range(n_z)
         result = []
-        for a, (pa, ka) in enumerate(zip(p_obs.tolist(), kept.tolist())):
-            total = sum(p for p, k in zip(pa, ka) if k)
+        for a, pa in enumerate(p_obs.tolist()):
+            ks = keys[a * n_z:(a + 1) * n_z]
+            if min(pa) > _P_MIN:
+                if len(set(ks)) == n_z:  # the common case: nothing dropped or merged
+                    result.append(list(zip(pa, posts[a], names, ks, every)))
+                    continue
+                obs: list[int] = list(every)
+            else:
+                obs = [o for o in every if pa[o] > _P_MIN]
+                if len({ks[o] for o in obs}) == len(obs):  # observations dropped, none merged
+                    pa_posts = posts[a]
+                    result.append([(pa[o], pa_posts[o], names[o], ks[o], o) for o in obs])
+                    continue
             out: list[list[Any]] = []
             seen: dict[bytes, int] = {}
-            for o in range(n_z):
-                if not ka[o]:
-                    continue
-                start = (a * n_z + o) * w
-                key = buf[start:start + w]
-                i = seen.get(key)
+            for o in obs:
+                i = seen.get(ks[o])
                 if i is None:
-                    seen[key] = len(out)
-                    out.append([pa[o] / total, posts[a, o], names[o], key, o])
+                    seen[ks[o]] = len(out)
+                    out.append([pa[o], posts[a, o], names[o], ks[o], o])
                 else:
-                    out[i][0] += pa[o] / total
+                    out[i][0] += pa[o]
                     out[i][2] += "|" + names[o]
             result.append([tuple(v) for v in out])
         return result
 
     # ------------------------------------------------------------ search
-    def solve(self, probs: np.ndarray, key: bytes, h: int, mass: float) -> PlanNode:
+    def solve(self, probs: np.ndarray, key: bytes, h: int, mass: float) -> Record:
         mk = (h, key)
         hit = self.memo.get(mk)
         if hit is not None:
             self.stats.memo_hits += 1
             return hit
-        node = self.expand(probs, h, mass)
-        self.memo[mk] = node
-        return node
+        rec = self.expand(probs.copy(), h, mass)  # its own copy: ``probs`` may view a parent's array
+        self.memo[mk] = rec
+        return rec
 
-    def expand(self, probs: np.ndarray, h: int, mass: float) -> PlanNode:
+    def expand(self, probs: np.ndarray, h: int, mass: float) -> Record:
         st = self.stats
         if h == 0:
             cost, d = self.horizon_cost(probs)
             st.leaves += 1
-            return LeafNode(self.belief(probs), None, 0, cost, d, "horizon")
+            return (cost, 0.0, _LEAF, (d, "horizon"), probs, 0)
         if self.out_of_budget():
             return self.estimate_leaf(probs, h, "budget")
         st.nodes_expanded += 1
         g = self.g
         best_val = math.inf
         best_dec = None
+        n_a, n_z = self.n_a, self.n_z
+        small = probs @ self.small
+        costs = small[:n_a]
+        tod = None
         if self.D is not None:
-            dc = self.D @ probs
+            n_k = self.D.shape[0]
+            dc = small[n_a:n_a + n_k]
             k = int(np.argmin(dc))
             best_val, best_dec = float(dc[k]), self.decisions[k]
-        pred = (probs @ self.Tcat).reshape(self.n_a, self.n_s)
-        joint = pred[:, :, None] * self.O  # (a, s', o)
-        p_obs = joint.sum(axis=1)  # (a, o)
-        costs = self.C @ probs
+            tod = small[n_a + n_k:n_a + n_k + n_a * n_z * n_k]
+        p_obs = small[-n_a * n_z:].reshape(n_a, n_z)  # P(o | b, a)
         if h == 1:
-            return self.expand_last(probs, joint, p_obs, costs, best_val, best_dec, mass)
+            return self.expand_last(probs, tod, p_obs, costs, best_val, best_dec, mass)
+        joint = (probs @ self.TO).reshape(n_a, self.n_s, n_z)  # (a, s', o)
 
         outs = self.all_outcomes(joint, p_obs)
         order: list[int] = list(range(self.n_a))
-        lbs = lower_ao = None
+        lbs: list[float] | None = None
+        lower_ao: list[list[float]] | None = None
         if self.bnb and self.bounds is not None and self.bounds_pay():
-            self.bnb_nodes += 1
             vecs, shift = self.bounds.lower_set(h - 1)
-            kept = p_obs > _P_MIN
-            safe_p = np.where(kept, p_obs, 1.0)
-            # lower(b_ao) for every action and observation: min over vectors of b_ao . alpha
-            lower_ao = np.einsum("aso,ns->aon", joint, vecs).min(axis=2) / safe_p - shift
-            lower_ao = np.maximum(lower_ao, self.ranges[h - 1][0])
-            tot = np.where(kept, p_obs, 0.0).sum(axis=1)
-            lbs = costs + g * np.where(kept, p_obs * lower_ao, 0.0).sum(axis=1) / np.where(tot > 0, tot, 1.0)
-            order = sorted(order, key=lambda i: (lbs[i], i))
+            # P(o) lower(b_ao) for every action and observation: min over vectors of joint . alpha
+            weighted = (joint.transpose(0, 2, 1) @ vecs.T).min(axis=2) - shift * p_obs
+            lo_r = self.ranges[h - 1][0]
+            if lo_r > -math.inf:
+                weighted = np.maximum(weighted, lo_r * p_obs)
+            lbs = (costs + g * weighted.sum(axis=1)).tolist()  # sum_o P(o) = 1 up to round-off
+            lower_ao = (weighted / np.where(p_obs > _P_MIN, p_obs, 1.0)).tolist()
+            order.sort(key=lambda i: (lbs[i], i))
 
-        best: tuple[int, float, tuple[Branch, ...], float] | None = None
+        best_a = -1
         worst_err = 0.0
-        cuts = st.bb_cutoffs
+        cl = costs.tolist()
         skipped = False
         for a in order:
             if self.past_deadline():  # the rest of this node is covered by its bound
@@ -246,94 +276,169 @@ class _Search:
             if lbs is not None and best_val < math.inf and lbs[a] >= best_val:
                 st.bb_cutoffs += 1
                 continue
-            res = self.q_value(outs[a], float(costs[a]), a, h, best_val, mass, lower_ao)
+            res = self.q_value(outs[a], cl[a], a, h, best_val, mass, lower_ao)
             if res is None:
                 continue
-            q, branches, err = res
+            q, err = res
             worst_err = max(worst_err, err)
             if q < best_val:
-                best_val, best = q, (a, float(costs[a]), branches, err)
-        if st.bb_cutoffs > cuts:
-            self.bnb_cut_nodes += 1
+                best_val, best_a = q, a
         if skipped:
-            if best is None and best_dec is None:
+            if best_a < 0 and best_dec is None:
                 return self.estimate_leaf(probs, h, "budget")
             gap = best_val - self.value_bounds(probs, h)[0]
             worst_err = max(worst_err, gap if math.isfinite(gap) else math.inf)
-        if best is None:
+        if best_a < 0:
             st.leaves += 1
             if best_dec is None:
-                return LeafNode(self.belief(probs), None, h, 0.0, None, "horizon", worst_err)
-            return LeafNode(self.belief(probs), None, h, best_val, best_dec, "best-decision", worst_err)
-        a, c, branches, _ = best
-        return DecisionNode(self.belief(probs), None, h, best_val, self.actions[a], c, branches, worst_err)
+                return (0.0, worst_err, _LEAF, (None, "horizon"), probs, h)
+            return (best_val, worst_err, _LEAF, (best_dec, "best-decision"), probs, h)
+        own = outs[best_a]
+        rows = np.array([o[1] for o in own])  # one copy of the chosen posteriors
+        chosen = [(p, rows[i], label, k) for i, (p, _, label, k, _) in enumerate(own)]
+        return (best_val, worst_err, _ACT, (best_a, chosen), probs, h)
 
     def q_value(
         self, outs: list[tuple[Any, ...]], c: float, a: int, h: int, incumbent: float,
-        mass: float, lower_ao: np.ndarray | None,
-    ) -> tuple[float, tuple[Branch, ...], float] | None:
-        """(Q, branches, error bound) of action ``a``, or None once branch-and-bound abandons it."""
-        st, g, prune = self.stats, self.g, self.o.prune_below
+        mass: float, lower_ao: list[list[float]] | None,
+    ) -> tuple[float, float] | None:
+        """(Q, error bound) of action ``a``, or None once branch-and-bound abandons it."""
+        st, g, prune, memo = self.stats, self.g, self.o.prune_below, self.memo
         st.actions_evaluated += 1
         cut = lower_ao is not None and incumbent < math.inf
         if cut:
             assert lower_ao is not None
-            lbs = [float(lower_ao[a, o]) for _, _, _, _, o in outs]
+            row = lower_ao[a]
+            lbs = [row[o] for _, _, _, _, o in outs]
             rest = sum(out[0] * lb for out, lb in zip(outs, lbs))
         total = err = 0.0
-        branches = []
-        for j, (p, post, label, k, _) in enumerate(outs):
+        last = len(outs) - 1
+        for j, (p, post, _, k, _) in enumerate(outs):
             if p < prune:
                 st.pruned += 1
                 st.pruned_mass += mass * p
-                child: PlanNode = self.estimate_leaf(post, h - 1, "pruned")
+                child = self.estimate_leaf(post, h - 1, "pruned")
             else:
-                child = self.solve(post, k, h - 1, mass * p)
-            total += p * child.expected_cost
-            err += p * child.bound
-            branches.append(Branch(p, label, child))
+                hit = memo.get((h - 1, k))  # the memo lookup of solve(), inlined: most children are hits
+                if hit is None:
+                    child = self.solve(post, k, h - 1, mass * p)
+                else:
+                    child = hit
+                    st.memo_hits += 1
+            total += p * child[0]
+            err += p * child[1]
             if cut:
                 rest -= p * lbs[j]
-                if j + 1 < len(outs) and c + g * (total + rest) >= incumbent:
+                if j < last and c + g * (total + rest) >= incumbent:
                     st.bb_cutoffs += 1
                     return None
-        return c + g * total, tuple(branches), g * err
+        return c + g * total, g * err
 
     def expand_last(
-        self, probs: np.ndarray, joint: np.ndarray, p_obs: np.ndarray, costs: np.ndarray,
+        self, probs: np.ndarray, tod: np.ndarray | None, p_obs: np.ndarray, costs: np.ndarray,
         best_val: float, best_dec: Any, mass: float,
-    ) -> PlanNode:
+    ) -> Record:
         """A node with one step left: every action valued at once, zero-step children not built."""
         st, g = self.stats, self.g
+        if self.D is None and not self.o.prune_below > 0:  # nothing after the last step
+            a = int(np.argmin(costs))
+            st.actions_evaluated += self.n_a
+            st.leaves += self.n_z
+            return (float(costs[a]), 0.0, _ACT, (a, None), probs, 1)
         kept = p_obs > _P_MIN
         tot = np.where(kept, p_obs, 0.0).sum(axis=1)
-        if self.D is not None:
-            # sum_o P(o) min_k b_ao . D_k = sum_o min_k joint[:, :, o] . D_k
-            end = np.einsum("aso,ks->aok", joint, self.D).min(axis=2)
+        if tod is not None:
+            # sum_o P(o) min_k b_ao . D_k = sum_o min_k sum_s' joint[a, s', o] D_k(s')
+            end = tod.reshape(self.n_a, self.n_z, -1).min(axis=2)
             q = costs + g * np.where(kept, end, 0.0).sum(axis=1) / np.where(tot > 0, tot, 1.0)
         else:
-            q = costs.copy()
+            q = costs
         st.actions_evaluated += self.n_a
         a = int(np.argmin(q))
         if not q[a] < best_val:
             st.leaves += 1
             if best_dec is None:
-                return LeafNode(self.belief(probs), None, 1, 0.0, None, "horizon")
-            return LeafNode(self.belief(probs), None, 1, best_val, best_dec, "best-decision")
+                return (0.0, 0.0, _LEAF, (None, "horizon"), probs, 1)
+            return (best_val, 0.0, _LEAF, (best_dec, "best-decision"), probs, 1)
+        if self.o.prune_below > 0:  # pruned zero-step outcomes are valued exactly all the same
+            pruned = kept[a] & (p_obs[a] < self.o.prune_below * tot[a])
+            st.pruned += int(pruned.sum())
+            st.pruned_mass += mass * float(p_obs[a][pruned].sum() / tot[a])
+        st.leaves += int(kept[a].sum())
+        return (float(q[a]), 0.0, _ACT, (a, None), probs, 1)
+
+    # ------------------------------------------------------------ the plan
+    def materialize(self, rec: Record) -> PlanNode:
+        """The plan tree below a record: the chosen actions' outcomes, shared like the memo."""
+        value, err, kind, choice, probs, h = rec
+        if kind == _LEAF:
+            d, reason = choice
+            return LeafNode(self.belief(probs), None, h, value, d, reason, err)
+        a, outs = choice
+        c = float(self.C[a] @ probs)
+        if outs is None:  # one step left: the outcomes were not built during the search
+            last = self.last_branches(probs, a)
+            return DecisionNode(self.belief(probs), None, h, value, self.actions[a], c, last, err)
         prune = self.o.prune_below
         branches = []
-        total = 0.0
-        for p, post, label, _, _ in self.all_outcomes(joint[a:a + 1], p_obs[a:a + 1])[0]:
-            cost, d = self.horizon_cost(post)
-            st.leaves += 1
-            if p < prune:  # valued exactly all the same: no step is left
-                st.pruned += 1
-                st.pruned_mass += mass * p
-            leaf = LeafNode(self.belief(post), None, 0, cost, d, "pruned" if p < prune else "horizon")
-            total += p * cost
-            branches.append(Branch(p, label, leaf))
-        c = float(costs[a])
-        return DecisionNode(self.belief(probs), None, 1, c + g * total, self.actions[a], c, tuple(branches))
+        for p, post, label, k in outs:
+            child: PlanNode
+            if p < prune:
+                c_rec = self.estimate_leaf(post, h - 1, "pruned")
+                self.stats.leaves -= 1  # counted when the search made it
+                child = self.materialize(c_rec)
+            else:
+                mk = (h - 1, k)
+                node = self.built.get(mk)
+                if node is None:
+                    node = self.built[mk] = self.materialize(self.memo[mk])
+                child = node
+            branches.append(Branch(p, label, child))
+        return DecisionNode(self.belief(probs), None, h, value, self.actions[a], c, tuple(branches), err)
+
+    def last_branches(self, probs: np.ndarray, a: int) -> tuple[Branch, ...]:
+        """The zero-step leaves after action ``a`` (not built during the search), all at once."""
+        joint = (probs @ self.TO_a[a]).reshape(1, self.n_s, self.n_z)
+        outs = self.all_outcomes(joint, joint.sum(axis=1))[0]
+        rows = np.array([o[1] for o in outs])  # (outcomes, s'): one array for every leaf belief
+        n = len(outs)
+        if self.D is not None:
+            dcs = rows @ self.D.T
+            best = dcs.argmin(axis=1).tolist()
+            costs = dcs.min(axis=1).tolist()
+            decs = [self.decisions[k] for k in best]
+        else:
+            costs, decs = [0.0] * n, [None] * n
+        prune, labels, dec = self.o.prune_below, self.labels, self.dec
+        return tuple(
+            Branch(p, label, LeafNode(DiscreteBelief._trusted(rows[i], labels, dec), None, 0, costs[i],
+                                      decs[i], "pruned" if p < prune else "horizon"))
+            for i, (p, _, label, _, _) in enumerate(outs)
+        )
+
+
+def _matrices(m: DiscretePOMDP) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
+    """The problem's constant matrices, computed once per problem (cached on it).
+
+    ``b @ TO`` is joint[a, s', o] = sum_s b(s) T(a, s, s') O(a, s', o) (``TO_a[a]``: one
+    action's columns), and ``b @ small`` holds the action costs b . C_a, the decision
+    costs b . D_k, for one step left sum_s' joint[a, s', o] D_k(s'), and P(o | b, a):
+    a node with one step left needs only the small one.
+    """
+    cached = m.__dict__.get("_search_matrices")
+    if cached is not None:
+        return cached
+    n_a, n_s, _ = m.T.shape
+    TO = np.einsum("ast,ato->sato", m.T, m.O)  # (s, a, s', o)
+    parts = [m.C.T]
+    if m.D is not None and m.D.size:
+        parts += [m.D.T, np.einsum("sato,kt->saok", TO, m.D).reshape(n_s, -1)]
+    parts.append(TO.sum(axis=2).reshape(n_s, -1))
+    out = (np.ascontiguousarray(TO.reshape(n_s, -1)),
+           [np.ascontiguousarray(TO[:, a].reshape(n_s, -1)) for a in range(n_a)],
+           np.ascontiguousarray(np.concatenate(parts, axis=1)))
+    m.__dict__["_search_matrices"] = out
+    return out
 
 
 def solve(problem: DiscretePOMDP, opts: PlannerOptions, belief: Any, stats: PlanStats) -> PlanNode:
@@ -344,4 +449,9 @@ def solve(problem: DiscretePOMDP, opts: PlannerOptions, belief: Any, stats: Plan
         from .errors import InvalidBelief
 
         raise InvalidBelief(f"belief has {probs.size} probabilities, the problem {s.n_s} states")
-    return s.solve(probs, s.key(probs), opts.horizon, 1.0)
+    key = s.key(probs)
+    rec = s.solve(probs, key, opts.horizon, 1.0)
+    root = s.materialize(rec)
+    if opts.horizon > 0 and rec[2] == _ACT:
+        s.built[(opts.horizon, key)] = root
+    return root

@@ -21,6 +21,7 @@ terminal decisions).  Rewards are negative costs.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -134,9 +135,10 @@ class DiscretePOMDP(Problem):
         name: str = "pomdp",
         key_decimals: int = 10,
     ) -> None:
-        T = np.asarray(T, dtype=float)
-        O = np.asarray(O, dtype=float)  # noqa: E741
-        C = np.asarray(C, dtype=float)
+        # private read-only copies: the search caches what it derives from them on the problem
+        T = np.array(T, dtype=float)
+        O = np.array(O, dtype=float)  # noqa: E741
+        C = np.array(C, dtype=float)
         if T.ndim != 3 or T.shape[1] != T.shape[2]:
             raise InvalidProblem(f"T must have shape (A, S, S), got {T.shape}")
         n_a, n_s = T.shape[0], T.shape[1]
@@ -149,11 +151,13 @@ class DiscretePOMDP(Problem):
         _stochastic("T", T, 2)
         _stochastic("O", O, 2)
         if D is not None:
-            D = np.asarray(D, dtype=float)
+            D = np.array(D, dtype=float)
             if D.ndim != 2 or D.shape[1] != n_s:
                 raise InvalidProblem(f"D must have shape (K, {n_s}), got {D.shape}")
             if not np.all(np.isfinite(D)):
                 raise InvalidProblem("D must be finite")
+        for arr in (T, O, C) if D is None else (T, O, C, D):
+            arr.setflags(write=False)
         self.T, self.O, self.C, self.D = T, O, C, D
         self.key_decimals = key_decimals
         self.state_names = tuple(state_names or (f"s{i}" for i in range(n_s)))
@@ -212,6 +216,25 @@ class DiscretePOMDP(Problem):
     def range_bounds(self, horizon: int) -> tuple[float, float]:
         """The value range that the cost ranges alone give (:meth:`Problem.value_bounds`)."""
         return Problem.value_bounds(self, self.initial_belief, None, horizon)
+
+    def range_bounds_upto(self, horizon: int) -> list[tuple[float, float]]:
+        """:meth:`range_bounds` for ``h = 0 .. horizon`` in one pass (the same numbers)."""
+        a_lo, a_hi = self.costs.action_cost_range  # type: ignore[misc]
+        d = self.costs.decision_cost_range
+        if d is None:  # Problem.value_bounds knows no range where decisions() is overridden
+            return [(-math.inf, math.inf)] * (horizon + 1)
+        g = self.discount
+        out = []
+        lo, hi = math.inf, -math.inf
+        acc_lo = acc_hi = 0.0
+        for k in range(horizon + 1):
+            gk = g**k
+            lo = min(lo, acc_lo + gk * d[0])
+            hi = max(hi, acc_hi + gk * d[1])
+            out.append((lo, hi))
+            acc_lo += gk * a_lo
+            acc_hi += gk * a_hi
+        return out
 
     def value_bounds(self, belief: Belief, pose: Pose, horizon: int) -> tuple[float, float]:
         """Bounds on the optimal cost at ``belief``: informed alpha vectors, within the cost ranges.

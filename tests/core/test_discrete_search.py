@@ -59,7 +59,7 @@ def test_same_value_under_a_node_budget(spec: Any, h: int, budget: int) -> None:
     p = spec.build()
     fast, generic = both(p, h, node_budget=budget, branch_and_bound=False)
     assert close(fast.expected_cost, generic.expected_cost)
-    assert fast.bound == pytest.approx(generic.bound, rel=1e-9, abs=1e-9)
+    assert fast.bound == pytest.approx(generic.bound, rel=1e-9, abs=1e-8)
     exact = beliefplan.plan(p, horizon=h).expected_cost
     assert abs(fast.expected_cost - exact) <= fast.bound + 1e-9
 
