@@ -78,7 +78,10 @@ def test_values_agree_with_beliefplan_on_files(name: str, horizons: tuple[int, .
         plan = beliefplan.plan(bp, horizon=h)
         r = plain_dp.solve(pp, h)
         assert _agree(r.cost, plan.expected_cost), (name, h, r.cost, plan.expected_cost)
-        assert r.nodes == plan.stats.nodes_expanded
+        # the same distinct beliefs where branch-and-bound skips none
+        full = beliefplan.plan(bp, horizon=h, branch_and_bound=False)
+        assert r.nodes == full.stats.nodes_expanded
+        assert plan.stats.nodes_expanded <= full.stats.nodes_expanded
 
 
 def test_values_agree_with_beliefplan_on_a_random_problem() -> None:
