@@ -27,6 +27,15 @@ and fused by the Kalman update (eq. 2 for normals).
 It is the smallest domain where both hill-climbing over viewpoints and
 Gaussian fusion matter: looking from close by is precise but leaves less room
 to choose the cheaper way round.
+
+Branch-and-bound gets admissible bounds from the structure of the domain
+(:meth:`Corridor.action_lower_bound`, :meth:`Corridor.lower_bound`): eq. 3 is
+expanded one step further in numpy over every viewpoint, which makes the
+bounds exact with up to two steps left, and beyond that a plan that looks
+again is bounded by its least detour and a convex-order bound on its chance
+of passing (:meth:`Corridor._continuation`).  A look's outcomes are predicted
+by one array update with the arithmetic of filterpy's update.  The exhaustive
+default is then exact and fast (``docs/benchmarks.md``, section "corridor").
 """
 
 from __future__ import annotations
