@@ -127,8 +127,11 @@ class _Costs(CostModel):
     def __init__(self, c: Corridor) -> None:
         self.c = c
         self.action_cost_range = (c.observe_cost, c.observe_cost + c.move_cost * c.gap_position)
-        lo = min(c.pass_time(c.gap_position - c.spacing, 1.0), c.detour_time(c.gap_position))
-        hi = max(c.pass_time(0.0, 0.0), c.detour_time(0.0))
+        # the pass and the detour are cheapest from the farthest viewpoint, dearest from the start
+        last = c.viewpoints[-1]
+        cheapest = c.move_cost * ((c.gap_position - last) + min(c.after_gap, c.side + c.detour_rest))
+        lo = min(cheapest, c.detour_time(last))
+        hi = max(c.pass_time(0.0, 0.0), c.pass_time(0.0, 1.0), c.detour_time(0.0))
         self.decision_cost_range = (lo, hi)
 
     def action_cost(self, belief: Belief, pose: Any, action: Action) -> float:

@@ -281,3 +281,18 @@ def test_default_plan_at_horizon_3_is_the_one_measured_before_the_bounds(width, 
     assert p.expected_cost == pytest.approx(cost, abs=1e-9)
     assert p.first_action.name == first
     assert p.stats.nodes_expanded <= 100  # 1440-3361 before: the bounds cut nearly everything
+
+
+def test_decision_cost_range_covers_a_grid_that_ends_short_of_the_gap():
+    # a 2 m gap, 0.99 m spacing: the last viewpoint is 1.98, not gap - spacing = 1.01; the lower
+    # end of the range once assumed the latter, and branch-and-bound (value_bounds) lost the optimum
+    prob = Corridor(gap_position=2.0, spacing=0.99, robot_width=1.0, delta=0.125, sigma0=0.03125,
+                    sigma_per_m=0.0625, observe_cost=0.0, after_gap=0.0, side=1.0, detour_rest=0.0,
+                    bins=1)
+    b = GaussianBelief([1.25], [[0.0625]])
+    lo, hi = prob.costs.decision_cost_range
+    assert lo <= prob.pass_time(prob.viewpoints[-1], 1.0)
+    fast = beliefplan.plan(prob, horizon=1, belief=b, pose=0.0)
+    exact = beliefplan.plan(prob, horizon=1, belief=b, pose=0.0, **EXHAUSTIVE)
+    assert fast.expected_cost == pytest.approx(exact.expected_cost, abs=1e-9)  # 2.0, look@1.98
+    assert fast.first_action.name == "look@1.98"
