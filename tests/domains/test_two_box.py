@@ -154,10 +154,22 @@ def test_full_planner_matches_exhaustive_on_coarse_grid():
     assert full.stats.actions_evaluated < exact.stats.actions_evaluated
 
 
-def test_simulate_agrees_with_plan(problem, default_plan):
-    """Rendered second views, matched by LDH, followed through the plan (a few hundred episodes)."""
-    res = beliefplan.simulate(problem, default_plan, episodes=200, seed=7)
+def _check_simulation(problem, plan, episodes: int) -> None:
+    problem.sim_counts.clear()
+    res = beliefplan.simulate(problem, plan, episodes=episodes, seed=7)
     assert abs(res.z_score) < 4.0, res.to_dict()
     # the second look resolves the correspondences in nearly every episode
     c = problem.sim_counts
-    assert c.get("resolved-true", 0) >= 0.9 * 2 * 200 / 2
+    assert c.get("resolved-true", 0) >= 0.9 * episodes
+
+
+def test_simulate_agrees_with_plan(problem, default_plan):
+    """Rendered second views, matched by LDH, followed through the plan (50 episodes, about 2 s;
+    the 200-episode run is marked slow)."""
+    _check_simulation(problem, default_plan, 50)
+
+
+@pytest.mark.slow
+def test_simulate_agrees_with_plan_over_200_episodes(problem, default_plan):
+    """As above over 200 episodes (about 8 s)."""
+    _check_simulation(problem, default_plan, 200)
