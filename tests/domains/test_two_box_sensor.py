@@ -121,10 +121,10 @@ def test_ideal_sensor_reports_the_truth():
         assert o.belief.hypotheses[0].label == o.label.split(" ")[0]
 
 
-def test_bounds_are_admissible_on_the_exact_plan():
+def _check_bounds_on_the_exact_plan(p, horizon: int) -> None:
     """Every node of the exhaustive DP's plan is at least the problem's lower bounds."""
-    p = make_two_box(search_spacing=0.5)
-    exact = beliefplan.plan(p, horizon=3, hill_climb=False, memoize=False, branch_and_bound=False)
+    exact = beliefplan.plan(p, horizon=horizon, hill_climb=False, memoize=False,
+                            branch_and_bound=False)
     checked = 0
     stack = [exact.root]
     while stack:
@@ -136,9 +136,22 @@ def test_bounds_are_admissible_on_the_exact_plan():
             checked += 1
             stack.extend(b.node for b in node.branches)
     assert checked >= 1
-    full = beliefplan.plan(p, horizon=3)
+    full = beliefplan.plan(p, horizon=horizon)
     assert full.expected_cost == pytest.approx(exact.expected_cost, abs=1e-9)
     assert full.stats.actions_evaluated < exact.stats.actions_evaluated
+
+
+def test_bounds_are_admissible_on_the_exact_plan():
+    """Horizon 3 over the five coarse viewpoints with x <= 0, z <= 1 (they hold the coarse grid's
+    best look); the whole coarse grid (about 8 s) is marked slow."""
+    _check_bounds_on_the_exact_plan(
+        make_two_box(search_spacing=0.5, search_x_min=-1.0, search_x_max=0.0,
+                     search_z_min=0.0, search_z_max=1.0), 3)
+
+
+@pytest.mark.slow
+def test_bounds_are_admissible_on_the_exact_plan_over_the_coarse_grid():
+    _check_bounds_on_the_exact_plan(make_two_box(search_spacing=0.5), 3)
 
 
 def test_calibrate_is_deterministic_and_round_trips(tmp_path):
@@ -251,8 +264,7 @@ def test_simulate_agrees_with_plan_over_1000_episodes(problem):
     assert wrong < 0.053 + 3 * math.sqrt(0.053 * 0.947 / 1000), "the calibrated rate is not low"
 
 
-def test_a_calibration_serves_its_area_and_missing_viewpoints_are_added(problem, tmp_path,
-                                                                          monkeypatch):
+def _check_missing_viewpoints_are_added(problem, tmp_path, monkeypatch, **area) -> None:
     from domains.two_box.model import TwoBoxProblem
 
     cal = problem.calibration
@@ -260,7 +272,7 @@ def test_a_calibration_serves_its_area_and_missing_viewpoints_are_added(problem,
     assert not cal.covers(np.array([[3.0, 0.0]]))
     # a finer grid: only the viewpoints more than one spacing from the shipped ones are run
     monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path))
-    s = load_scenario(search_spacing=0.125)
+    s = load_scenario(search_spacing=0.125, **area)
     ideal = TwoBoxProblem(s, calibration=False)
     missing = cal.uncovered(ideal.points)
     assert 0 < len(missing) < 10
@@ -272,3 +284,16 @@ def test_a_calibration_serves_its_area_and_missing_viewpoints_are_added(problem,
     # ... and cached: the next problem computes nothing
     again = TwoBoxProblem(s, view=ideal.view, progress=lambda d, n: pytest.fail("recomputed"))
     assert np.array_equal(again.calibration.counts[1], finer.calibration.counts[1])
+
+
+def test_a_calibration_serves_its_area_and_missing_viewpoints_are_added(problem, tmp_path,
+                                                                          monkeypatch):
+    """On one row of the finer grid (seven viewpoints, one of them uncovered: about 2 s); the whole
+    finer grid (three uncovered, calibrated in worker processes) is marked slow."""
+    _check_missing_viewpoints_are_added(problem, tmp_path, monkeypatch, search_x_min=-1.0,
+                                        search_x_max=0.0, search_z_min=0.25, search_z_max=0.25)
+
+
+@pytest.mark.slow
+def test_a_calibration_serves_the_whole_finer_grid(problem, tmp_path, monkeypatch):
+    _check_missing_viewpoints_are_added(problem, tmp_path, monkeypatch)
