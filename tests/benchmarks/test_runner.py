@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import json
 import subprocess
 import sys
@@ -12,7 +13,18 @@ from benchmarks import runner
 from benchmarks.suite_peers import reference_values
 
 
-def test_tiny_run_writes_json_markdown_and_plots(tmp_path) -> None:
+@pytest.fixture
+def frozen_gc():
+    """The runner calls ``gc.collect()`` before every timed call; inside the whole test session
+    each of those walks every object the earlier tests left alive (about half of this file's CPU).
+    ``gc.freeze()`` sets those aside for the test, so that a collection sees only the run's own."""
+    gc.collect()
+    gc.freeze()
+    yield
+    gc.unfreeze()
+
+
+def test_tiny_run_writes_json_markdown_and_plots(tmp_path, frozen_gc) -> None:
     code = runner.main(["--suite", "tiny", "--only", "core,variants,scaling", "--out", str(tmp_path),
                         "--quiet"])
     assert code == 0
@@ -27,7 +39,7 @@ def test_tiny_run_writes_json_markdown_and_plots(tmp_path) -> None:
     assert list((tmp_path / "plots").glob("*.png"))
 
 
-def test_measure_interleaves_and_reports_spread() -> None:
+def test_measure_interleaves_and_reports_spread(frozen_gc) -> None:
     calls: list[str] = []
     t = runner.measure({"a": lambda: calls.append("a"), "b": lambda: calls.append("b")},
                        repeats=3, memory=False)
