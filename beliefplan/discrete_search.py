@@ -98,10 +98,16 @@ class _Search:
         self.decisions = m.decisions(m.initial_belief, None)
         self.memo: dict[tuple[int, bytes], Record] = {}
         self.built: dict[tuple[int, bytes], PlanNode] = {}
-        self.deadline = None if opts.time_budget is None else time.perf_counter() + opts.time_budget
+        # stop expanding at 80 % of the budget: building the plan tree afterwards takes the rest
+        self.deadline = None if opts.time_budget is None else time.perf_counter() + 0.8 * opts.time_budget
         self.bnb = opts.branch_and_bound
-        self.bounds = m.alpha_bounds(opts.horizon) if (self.bnb or opts.prune_below > 0
-                                                        or opts.time_budget or opts.node_budget) else None
+        self.floor = 0  # nodes with this many steps left or fewer are estimated (iterative deepening)
+        self.anytime = False  # past the deadline: raise _OutOfTime instead of estimating
+        # under a time budget, at most a quarter of it goes to the bounds
+        bounds_deadline = None if opts.time_budget is None else time.perf_counter() + opts.time_budget / 4
+        self.bounds = m.alpha_bounds(opts.horizon, deadline=bounds_deadline) if (
+            self.bnb or opts.prune_below > 0 or opts.time_budget or opts.node_budget) else None
+        self.reach = -1 if self.bounds is None else self.bounds.max_horizon  # the bounds answer h <= reach
         self.ranges = m.range_bounds_upto(opts.horizon) if self.bounds else []
 
 
@@ -138,6 +144,8 @@ class _Search:
         """What :meth:`DiscretePOMDP.value_bounds` returns, without building a belief."""
         assert self.bounds is not None
         lo_r, hi_r = self.ranges[h]
+        if h > self.reach:
+            return lo_r, hi_r
         lo, hi = self.bounds.bounds(probs, h)
         return max(lo, lo_r), min(hi, hi_r)
 
@@ -156,6 +164,8 @@ class _Search:
     def past_deadline(self) -> bool:
         if self.deadline is not None and time.perf_counter() >= self.deadline:
             self.stats.budget_exhausted = True
+            if self.anytime:
+                raise _OutOfTime
             return True
         return False
 
@@ -163,11 +173,9 @@ class _Search:
         st, o = self.stats, self.o
         if st.budget_exhausted:
             return True
-        if (o.node_budget is not None and st.nodes_expanded >= o.node_budget) or (
-            self.deadline is not None and time.perf_counter() >= self.deadline
-        ):
+        if o.node_budget is not None and st.nodes_expanded >= o.node_budget:
             st.budget_exhausted = True
-        return st.budget_exhausted
+        return st.budget_exhausted or self.past_deadline()
 
     def all_outcomes(self, joint: np.ndarray, p_obs: np.ndarray) -> list[list[tuple[Any, ...]]]:
         """Every action's outcomes: (probability, posterior, label, key, observation index).
@@ -229,7 +237,7 @@ class _Search:
             cost, d = self.horizon_cost(probs)
             st.leaves += 1
             return (cost, 0.0, _LEAF, (d, "horizon"), probs, 0)
-        if self.out_of_budget():
+        if h <= self.floor or self.out_of_budget():  # below the depth limit, or out of budget
             return self.estimate_leaf(probs, h, "budget")
         st.nodes_expanded += 1
         g = self.g
@@ -254,7 +262,7 @@ class _Search:
         order: list[int] = list(range(self.n_a))
         lbs: list[float] | None = None
         lower_ao: list[list[float]] | None = None
-        if self.bnb and self.bounds is not None and self.bounds_pay():
+        if self.bnb and self.bounds is not None and h - 1 <= self.reach and self.bounds_pay():
             vecs, shift = self.bounds.lower_set(h - 1)
             # P(o) lower(b_ao) for every action and observation: min over vectors of joint . alpha
             weighted = (joint.transpose(0, 2, 1) @ vecs.T).min(axis=2) - shift * p_obs
@@ -441,8 +449,20 @@ def _matrices(m: DiscretePOMDP) -> tuple[np.ndarray, list[np.ndarray], np.ndarra
     return out
 
 
+class _OutOfTime(Exception):
+    """The time budget ran out during an iteration of the anytime search."""
+
+
 def solve(problem: DiscretePOMDP, opts: PlannerOptions, belief: Any, stats: PlanStats) -> PlanNode:
-    """Run the vectorized search from ``belief`` (a :class:`DiscreteBelief` of the problem)."""
+    """Run the vectorized search from ``belief`` (a :class:`DiscreteBelief` of the problem).
+
+    Under a time budget the search deepens iteratively: it solves the first
+    1, 2, 4, ... steps exactly, with the nodes below valued by the bounds
+    (reason ``"budget"``), until the whole horizon is solved or the time runs
+    out; it then returns the last depth it finished, whose ``bound`` covers
+    the estimates.  An iteration cut short by the deadline is dropped at once,
+    so the answer comes within the budget however deep the horizon.
+    """
     s = _Search(problem, opts, stats)
     probs = np.array(belief.probs, dtype=float)
     if probs.shape != (s.n_s,):
@@ -450,8 +470,25 @@ def solve(problem: DiscretePOMDP, opts: PlannerOptions, belief: Any, stats: Plan
 
         raise InvalidBelief(f"belief has {probs.size} probabilities, the problem {s.n_s} states")
     key = s.key(probs)
-    rec = s.solve(probs, key, opts.horizon, 1.0)
+    h = opts.horizon
+    if opts.time_budget is None or h == 0:
+        rec = s.solve(probs, key, h, 1.0)
+    else:
+        s.anytime = True
+        rec = s.estimate_leaf(probs, h, "budget")  # if not even one step can be solved in time
+        memo = s.memo
+        depth, complete = 1, False
+        while not complete:
+            s.memo, s.floor = {}, max(0, h - depth)
+            try:
+                rec = s.solve(probs, key, h, 1.0)
+            except _OutOfTime:
+                break
+            memo, complete = s.memo, s.floor == 0
+            depth *= 2
+        s.memo, s.anytime = memo, False
+        stats.budget_exhausted = not complete or stats.budget_exhausted
     root = s.materialize(rec)
-    if opts.horizon > 0 and rec[2] == _ACT:
-        s.built[(opts.horizon, key)] = root
+    if h > 0 and rec[2] == _ACT:
+        s.built[(h, key)] = root
     return root

@@ -94,7 +94,8 @@ class _Search:
         self.g = problem.discount
         self.stats = PlanStats()
         self.memo: dict[tuple[Any, Belief, int], PlanNode] = {}
-        self.deadline = None if opts.time_budget is None else time.perf_counter() + opts.time_budget
+        # stop expanding at 90 % of the budget: what is in flight then still has to finish
+        self.deadline = None if opts.time_budget is None else time.perf_counter() + 0.9 * opts.time_budget
         graph = problem.viewpoint_graph() if opts.hill_climb else None
         self.graph = graph if graph is not None and graph.number_of_nodes() > 0 else None
         cls = type(problem)

@@ -175,6 +175,7 @@ class DiscretePOMDP(Problem):
         self.decision_index = {d: i for i, d in enumerate(self._decisions)}
         b0 = DiscreteBelief(start, self.state_names, key_decimals=key_decimals)
         self._alpha_bounds: AlphaBounds | None = None
+        self._ranges: list[tuple[float, float]] = []
         super().__init__(
             initial_belief=b0,
             sensor=_Sensor(self),
@@ -188,20 +189,23 @@ class DiscretePOMDP(Problem):
         return self._actions
 
     # ---------------------------------------------------------------- bounds
-    def alpha_bounds(self, horizon: int) -> AlphaBounds:
+    def alpha_bounds(self, horizon: int, *, deadline: float | None = None) -> AlphaBounds:
         """Informed admissible bounds for every ``h <= horizon`` (computed once, then cached).
 
         The fast informed bound below and blind policies above
         (:func:`beliefplan.pomdp_bounds.informed_bounds`); by value iteration
         over states, so they cost :math:`O(h A Z S^2 (A + K))` once per problem.
+        With a ``deadline`` (:func:`time.perf_counter`) they may stop short of
+        ``horizon``; ``max_horizon`` says how far they reach.
         """
         cached = self._alpha_bounds
-        if cached is None or cached.max_horizon < horizon:
+        # under a deadline, bounds that reach less far are used rather than computed again
+        if cached is None or (cached.max_horizon < horizon and deadline is None):
             from .pomdp_bounds import informed_bounds
 
             start = self.initial_belief.probs  # type: ignore[attr-defined]
             cached = informed_bounds(self.T, self.O, self.C, self.D, self.discount, max(int(horizon), 1),
-                                     points=start[None, :])
+                                     points=start[None, :], deadline=deadline)
             self._alpha_bounds = cached
         return cached
 
@@ -214,26 +218,42 @@ class DiscretePOMDP(Problem):
         )
 
     def range_bounds(self, horizon: int) -> tuple[float, float]:
-        """The value range that the cost ranges alone give (:meth:`Problem.value_bounds`)."""
+        """The value range that the cost ranges alone give, ``h = horizon`` steps left.
+
+        With this class's own recurrence and no decisions, every plan takes
+        exactly ``h`` actions, so the range is :math:`\\sum_{j<h} \\gamma^j [c_{lo}, c_{hi}]`;
+        otherwise :meth:`Problem.value_bounds`.
+        """
+        if self.D is None and self._own_recurrence():
+            return self.range_bounds_upto(horizon)[horizon]
         return Problem.value_bounds(self, self.initial_belief, None, horizon)
 
     def range_bounds_upto(self, horizon: int) -> list[tuple[float, float]]:
-        """:meth:`range_bounds` for ``h = 0 .. horizon`` in one pass (the same numbers)."""
+        """:meth:`range_bounds` for ``h = 0 .. horizon`` in one pass (cached; the same numbers)."""
+        cached = self._ranges
+        if len(cached) > horizon:
+            return cached
+        if not self._own_recurrence():
+            out = [Problem.value_bounds(self, self.initial_belief, None, h) for h in range(horizon + 1)]
+            self._ranges = out
+            return out
         a_lo, a_hi = self.costs.action_cost_range  # type: ignore[misc]
         d = self.costs.decision_cost_range
-        if d is None:  # Problem.value_bounds knows no range where decisions() is overridden
-            return [(-math.inf, math.inf)] * (horizon + 1)
         g = self.discount
         out = []
         lo, hi = math.inf, -math.inf
         acc_lo = acc_hi = 0.0
         for k in range(horizon + 1):
             gk = g**k
-            lo = min(lo, acc_lo + gk * d[0])
-            hi = max(hi, acc_hi + gk * d[1])
-            out.append((lo, hi))
+            if d is not None:
+                lo = min(lo, acc_lo + gk * d[0])
+                hi = max(hi, acc_hi + gk * d[1])
+                out.append((lo, hi))
+            else:  # no decisions: exactly k actions, then the end (cost 0)
+                out.append((acc_lo, acc_hi))
             acc_lo += gk * a_lo
             acc_hi += gk * a_hi
+        self._ranges = out
         return out
 
     def value_bounds(self, belief: Belief, pose: Pose, horizon: int) -> tuple[float, float]:
@@ -245,7 +265,10 @@ class DiscretePOMDP(Problem):
         lo_r, hi_r = self.range_bounds(horizon)
         if not isinstance(belief, DiscreteBelief) or not self._own_recurrence():
             return lo_r, hi_r
-        lo, hi = self.alpha_bounds(horizon).bounds(belief.probs, horizon)
+        ab = self.alpha_bounds(horizon)
+        if horizon > ab.max_horizon:
+            return lo_r, hi_r
+        lo, hi = ab.bounds(belief.probs, horizon)
         return max(lo, lo_r), min(hi, hi_r)
 
     def decisions(self, belief: Belief, pose: Pose) -> Sequence[Decision]:

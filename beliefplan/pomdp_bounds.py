@@ -101,6 +101,7 @@ Round-off
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -344,6 +345,7 @@ def informed_bounds(
     points: Any = None,
     tol: float = 1e-12,
     rel_slack: float = 1e-9,
+    deadline: float | None = None,
 ) -> AlphaBounds:
     """Admissible lower and upper alpha-vector bounds for horizons ``0..horizon``.
 
@@ -376,6 +378,10 @@ def informed_bounds(
     rel_slack : float, optional
         Round-off slack, relative to the largest magnitude of a value with
         ``h`` steps left.
+    deadline : float, optional
+        A :func:`time.perf_counter` time after which no further level is
+        computed (for planning under a time budget): the bounds then answer
+        fewer horizons (``max_horizon``), still admissibly.
 
     Returns
     -------
@@ -440,6 +446,8 @@ def informed_bounds(
     up_delta: float | None = None
     low_done = up_done = False
     for h in range(1, horizon + 1):
+        if deadline is not None and time.perf_counter() >= deadline:
+            break
         if not low_done:
             prev = lows[-1]
             if n_a == 0:
