@@ -2,7 +2,7 @@
 
 For two-box, corridor and light-dark at their default horizons, and at a few
 parameter values each, this plans three ways in one process, interleaved
-(A B C A B C ...), after a warm-up: exhaustive with branch-and-bound (the
+(A B C A B C ...), after a warm-up, each call on a freshly built problem: exhaustive with branch-and-bound (the
 default), hill-climbing with branch-and-bound, and hill-climbing without it
 (optional: ``--no-bnb-climb``, slow on two-box).  It prints nodes, actions
 evaluated, median seconds, the ratio of medians, and whether each option found
@@ -48,15 +48,16 @@ def main(argv: list[str] | None = None) -> None:
     print("| domain | params | h | option | E[cost] | optimum? | nodes | actions | s (median) | x default |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name, params in CASES:
-        problem = beliefplan.make(name, **params)
-        h = problem.default_horizon
+        # every timed call plans a fresh problem (built untimed), so that no call
+        # profits from the caches a domain fills while planning
+        h = beliefplan.make(name, **params).default_horizon
         times: dict[str, list[float]] = {c: [] for c in configs}
         plans: dict[str, Any] = {}
-        for c, o in configs.items():  # warm-up (caches, first imports)
-            run(problem, h, o)
+        for c, o in configs.items():  # warm-up (first imports, module-level caches)
+            run(beliefplan.make(name, **params), h, o)
         for _ in range(args.repeats):
             for c, o in configs.items():
-                t, plans[c] = run(problem, h, o)
+                t, plans[c] = run(beliefplan.make(name, **params), h, o)
                 times[c].append(t)
         base = statistics.median(times["exhaustive+B&B (default)"])
         opt = plans["exhaustive+B&B (default)"].expected_cost
