@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -42,8 +42,17 @@ from .beliefs import DiscreteBelief
 from .plan import Branch, DecisionNode, LeafNode, PlanNode, PlanStats
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .planner import PlannerOptions
     from .pomdp import DiscretePOMDP
+
+
+class PlannerOptions(Protocol):
+    """What the search reads of :class:`beliefplan.planner.PlannerOptions` (which calls it)."""
+
+    horizon: int
+    prune_below: float
+    branch_and_bound: bool
+    time_budget: float | None
+    node_budget: int | None
 
 __all__ = ["applies", "solve"]
 
