@@ -61,6 +61,8 @@ __all__ = ["applies", "solve"]
 #: outcomes as (probability, posterior, label, key), or None with one step left).
 Record = tuple[float, float, int, Any, np.ndarray, int]
 _LEAF, _ACT = 0, 1
+#: Most numbers the per-belief prediction store holds (8 bytes each: 128 MiB).
+_PREDICTION_FLOATS = 1 << 24
 #: Observations with a smaller predicted probability are dropped (as in the generic sensor).
 _P_MIN = 1e-15
 #: The hooks the vectorized search computes itself; a subclass overriding one goes the generic way.
@@ -106,6 +108,8 @@ class _Search:
         self.actions = m.actions(m.initial_belief, None)
         self.decisions = m.decisions(m.initial_belief, None)
         self.memo: dict[tuple[int, bytes], Record] = {}
+        self.predictions: dict[bytes, list[Any]] = {}
+        self.room = _PREDICTION_FLOATS
         self.built: dict[tuple[int, bytes], PlanNode] = {}
         # stop expanding at 80 % of the budget: building the plan tree afterwards takes the rest
         self.deadline = None if opts.time_budget is None else time.perf_counter() + 0.8 * opts.time_budget
@@ -236,11 +240,32 @@ class _Search:
         if hit is not None:
             self.stats.memo_hits += 1
             return hit
-        rec = self.expand(probs.copy(), h, mass)  # its own copy: ``probs`` may view a parent's array
+        rec = self.expand(probs.copy(), h, mass, key)  # its own copy: ``probs`` may view a parent's array
         self.memo[mk] = rec
         return rec
 
-    def expand(self, probs: np.ndarray, h: int, mass: float) -> Record:
+    def prediction(self, probs: np.ndarray, key: bytes, full: bool) -> list[Any]:
+        """``[b @ small, joint, outcomes]`` of a belief, kept per belief (whatever the steps left).
+
+        Long horizons meet the same belief at many depths (tiger.95 at h = 63:
+        1612 nodes over far fewer beliefs); its prediction is computed once.
+        The store holds at most ``_PREDICTION_FLOATS`` numbers and stops
+        growing then (a tree of distinct beliefs gains nothing from it).
+        """
+        ent = self.predictions.get(key)
+        if ent is None:
+            ent = [probs @ self.small, None, None]
+            if self.room > 0:
+                self.predictions[key] = ent
+                self.room -= ent[0].size
+        if full and ent[1] is None:
+            p_obs = ent[0][-self.n_a * self.n_z:].reshape(self.n_a, self.n_z)
+            joint = (probs @ self.TO).reshape(self.n_a, self.n_s, self.n_z)  # (a, s', o)
+            ent[1], ent[2] = joint, self.all_outcomes(joint, p_obs)
+            self.room -= 2 * joint.size
+        return ent
+
+    def expand(self, probs: np.ndarray, h: int, mass: float, key: bytes) -> Record:
         st = self.stats
         if h == 0:
             cost, d = self.horizon_cost(probs)
@@ -253,7 +278,8 @@ class _Search:
         best_val = math.inf
         best_dec = None
         n_a, n_z = self.n_a, self.n_z
-        small = probs @ self.small
+        pred = self.prediction(probs, key, h > 1)
+        small = pred[0]
         costs = small[:n_a]
         tod = None
         if self.D is not None:
@@ -265,9 +291,7 @@ class _Search:
         p_obs = small[-n_a * n_z:].reshape(n_a, n_z)  # P(o | b, a)
         if h == 1:
             return self.expand_last(probs, tod, p_obs, costs, best_val, best_dec, mass)
-        joint = (probs @ self.TO).reshape(n_a, self.n_s, n_z)  # (a, s', o)
-
-        outs = self.all_outcomes(joint, p_obs)
+        joint, outs = pred[1], pred[2]
         order: list[int] = list(range(self.n_a))
         lbs: list[float] | None = None
         lower_ao: list[list[float]] | None = None
