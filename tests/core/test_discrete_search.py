@@ -114,3 +114,10 @@ def test_a_time_budget_gives_a_finite_bound_that_covers_the_optimum(engine: str,
     cut = beliefplan.plan(problem, horizon=60, time_budget=budget, engine=engine)
     assert math.isfinite(cut.bound)
     assert abs(cut.expected_cost - exact) <= cut.bound + 1e-9
+
+
+@pytest.mark.parametrize(("name", "h"), [("tiger-reset", 40), ("tiger", 30)])
+def test_long_horizons_that_revisit_beliefs_agree(name: str, h: int) -> None:
+    """Beliefs recur at many depths here: the per-belief prediction store is used."""
+    fast, generic = both(beliefplan.make(name), h)
+    assert close(fast.expected_cost, generic.expected_cost)
