@@ -32,6 +32,11 @@ branch-and-bound
     problem supplies :meth:`~beliefplan.Problem.action_lower_bound`, before
     its outcomes are enumerated at all).  Child values are
     always computed in full, so this never changes the result or the memo.
+
+Finite POMDPs go through :mod:`beliefplan.discrete_search`, the same
+recurrence vectorized per node (``engine="generic"`` keeps them here).
+Budgets: a node or time budget stops expanding; unexpanded nodes are valued
+like pruned ones and the bound covers them.
 """
 
 from __future__ import annotations
