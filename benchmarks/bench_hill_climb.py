@@ -2,7 +2,8 @@
 
 For two-box, corridor and light-dark at their default horizons, and at a few
 parameter values each, this plans three ways in one process, interleaved
-(A B C A B C ...), after a warm-up, each call on a freshly built problem: exhaustive with branch-and-bound (the
+(A B C A B C ...), after a warm-up, each call on a freshly built problem:
+exhaustive with branch-and-bound (the
 default), hill-climbing with branch-and-bound, and hill-climbing without it
 (optional: ``--no-bnb-climb``, slow on two-box).  It prints nodes, actions
 evaluated, median seconds, the ratio of medians, and whether each option found
@@ -53,7 +54,7 @@ def main(argv: list[str] | None = None) -> None:
         h = beliefplan.make(name, **params).default_horizon
         times: dict[str, list[float]] = {c: [] for c in configs}
         plans: dict[str, Any] = {}
-        for c, o in configs.items():  # warm-up (first imports, module-level caches)
+        for o in configs.values():  # warm-up (first imports, module-level caches)
             run(beliefplan.make(name, **params), h, o)
         for _ in range(args.repeats):
             for c, o in configs.items():

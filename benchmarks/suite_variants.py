@@ -7,7 +7,10 @@ Variants, cumulative in the order of the paper's section IV:
 * ``+memo`` -- the transposition table;
 * ``+memo+hill`` -- hill-climbing over the viewpoint graph at each DP stage;
 * ``+memo+hill+prune p`` -- outcome branches under probability ``p`` not expanded;
-* ``full`` -- ``+memo+hill`` and branch-and-bound: the library's defaults.
+* ``+memo+hill+B&B`` -- ``+memo+hill`` and branch-and-bound;
+* ``full`` -- the library's defaults: memoization and branch-and-bound, and
+  hill-climbing only where the domain turns it on (``Problem.default_hill_climb``;
+  none of the shipped domains does).
 
 Each domain is planned at the largest horizon (up to the profile's cap) whose
 exhaustive search finishes within the profile's budget, so that the ratios
@@ -34,7 +37,8 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "+memo+hill+prune 0.01": dict(EXHAUSTIVE, memoize=True, hill_climb=True, prune_below=0.01),
     "+memo+hill+prune 0.05": dict(EXHAUSTIVE, memoize=True, hill_climb=True, prune_below=0.05),
     "+memo+hill+prune 0.2": dict(EXHAUSTIVE, memoize=True, hill_climb=True, prune_below=0.2),
-    "full": dict(memoize=True, hill_climb=True, branch_and_bound=True, prune_below=0.0),
+    "+memo+hill+B&B": dict(memoize=True, hill_climb=True, branch_and_bound=True, prune_below=0.0),
+    "full": dict(memoize=True, branch_and_bound=True, prune_below=0.0),
 }
 
 
