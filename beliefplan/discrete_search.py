@@ -45,8 +45,11 @@ if TYPE_CHECKING:  # pragma: no cover
     from .pomdp import DiscretePOMDP
 
 
-class PlannerOptions(Protocol):
-    """What the search reads of :class:`beliefplan.planner.PlannerOptions` (which calls it)."""
+__all__ = ["applies", "solve"]
+
+
+class _Options(Protocol):
+    """What the search reads of :class:`beliefplan.planner.PlannerOptions` (whose module calls it)."""
 
     horizon: int
     prune_below: float
@@ -54,7 +57,6 @@ class PlannerOptions(Protocol):
     time_budget: float | None
     node_budget: int | None
 
-__all__ = ["applies", "solve"]
 
 #: What the search keeps per node: (value, error bound, kind, choice, belief vector, steps left);
 #: ``choice`` is (decision, reason) for a leaf, and for an action node (action index, its
@@ -65,43 +67,32 @@ _LEAF, _ACT = 0, 1
 _PREDICTION_FLOATS = 1 << 24
 #: Observations with a smaller predicted probability are dropped (as in the generic sensor).
 _P_MIN = 1e-15
-#: The hooks the vectorized search computes itself; a subclass overriding one goes the generic way.
-_HOOKS = (
-    "actions", "decisions", "final_decision", "outcomes", "action_cost", "decision_cost",
-    "horizon_cost", "value_bounds", "lower_bound", "action_lower_bound", "viewpoint_graph",
-)
+#: The bound hooks the vectorized search computes itself (besides the recurrence's own hooks,
+#: which :meth:`DiscretePOMDP._own_recurrence` checks); a subclass overriding one goes the
+#: generic way.
+_BOUND_HOOKS = ("value_bounds", "lower_bound", "action_lower_bound", "viewpoint_graph")
 
 
 def applies(problem: Any) -> bool:
     """Whether :func:`solve` computes exactly what the generic search would for ``problem``."""
-    from .pomdp import DiscretePOMDP, _Costs, _Sensor
+    from .pomdp import DiscretePOMDP
 
-    if not isinstance(problem, DiscretePOMDP):
+    if not isinstance(problem, DiscretePOMDP) or not problem._own_recurrence():
         return False
     cls = type(problem)
-    if any(getattr(cls, n) is not getattr(DiscretePOMDP, n) for n in _HOOKS):
-        return False
-    return type(problem.sensor) is _Sensor and type(problem.costs) is _Costs
+    return all(getattr(cls, n) is getattr(DiscretePOMDP, n) for n in _BOUND_HOOKS)
 
 
 class _Search:
-    def __init__(self, m: DiscretePOMDP, opts: PlannerOptions, stats: PlanStats) -> None:
-        self.m = m
+    def __init__(self, m: DiscretePOMDP, opts: _Options, stats: PlanStats) -> None:
         self.o = opts
         self.stats = stats
         self.g = m.discount
         n_a, n_s, _ = m.T.shape
         self.n_a, self.n_s, self.n_z = n_a, n_s, m.O.shape[2]
-        self.O = m.O
         self.C = m.C
         self.D = m.D if m.D is not None and m.D.size else None
-        # Two matrices whose products with a belief b give everything a node needs:
-        # b @ TO is joint[a, s', o] = sum_s b(s) T(a, s, s') O(a, s', o), and b @ small holds the
-        # action costs b . C_a, the decision costs b . D_k, for one step left
-        # sum_s' joint[a, s', o] D_k(s'), and P(o | b, a).  A node with one step left needs
-        # only the small one.
-        self.TO, self.TO_a, self.small = _matrices(m)
-
+        self.TO, self.TO_a, self.small = _matrices(m)  # see there
         self.dec = m.key_decimals
         self.labels = m.state_names
         self.obs_names = m.observation_names
@@ -122,7 +113,6 @@ class _Search:
             self.bnb or opts.prune_below > 0 or opts.time_budget or opts.node_budget) else None
         self.reach = -1 if self.bounds is None else self.bounds.max_horizon  # the bounds answer h <= reach
         self.ranges = m.range_bounds_upto(opts.horizon) if self.bounds else []
-
 
     # ------------------------------------------------------------ helpers
     def bounds_pay(self) -> bool:
@@ -156,17 +146,17 @@ class _Search:
     def value_bounds(self, probs: np.ndarray, h: int) -> tuple[float, float]:
         """What :meth:`DiscretePOMDP.value_bounds` returns, without building a belief."""
         assert self.bounds is not None
-        lo_r, hi_r = self.ranges[h]
-        if h > self.reach:
-            return lo_r, hi_r
-        lo, hi = self.bounds.bounds(probs, h)
-        return max(lo, lo_r), min(hi, hi_r)
+        return self.bounds.within(probs, h, *self.ranges[h])
 
     def estimate_leaf(self, probs: np.ndarray, h: int, reason: str) -> Record:
-        """Value a node without expanding it, as the generic search does."""
+        """Value a node without expanding it, as the generic search does (counted as a leaf)."""
+        self.stats.leaves += 1
+        return self.estimate(probs, h, reason)
+
+    def estimate(self, probs: np.ndarray, h: int, reason: str) -> Record:
+        """The record of :meth:`estimate_leaf`."""
         probs = probs.copy()
         cost, d = self.horizon_cost(probs)
-        self.stats.leaves += 1
         if h == 0:
             return (cost, 0.0, _LEAF, (d, reason), probs, 0)
         lo, hi = self.value_bounds(probs, h)
@@ -425,9 +415,7 @@ class _Search:
         for p, post, label, k in outs:
             child: PlanNode
             if p < prune:
-                c_rec = self.estimate_leaf(post, h - 1, "pruned")
-                self.stats.leaves -= 1  # counted when the search made it
-                child = self.materialize(c_rec)
+                child = self.materialize(self.estimate(post, h - 1, "pruned"))
             else:
                 mk = (h - 1, k)
                 node = self.built.get(mk)
@@ -486,7 +474,7 @@ class _OutOfTime(Exception):
     """The time budget ran out during an iteration of the anytime search."""
 
 
-def solve(problem: DiscretePOMDP, opts: PlannerOptions, belief: Any, stats: PlanStats) -> PlanNode:
+def solve(problem: DiscretePOMDP, opts: _Options, belief: Any, stats: PlanStats) -> PlanNode:
     """Run the vectorized search from ``belief`` (a :class:`DiscreteBelief` of the problem).
 
     Under a time budget the search deepens iteratively: it solves the first
@@ -521,7 +509,4 @@ def solve(problem: DiscretePOMDP, opts: PlannerOptions, belief: Any, stats: Plan
             depth *= 2
         s.memo, s.anytime = memo, False
         stats.budget_exhausted = not complete or stats.budget_exhausted
-    root = s.materialize(rec)
-    if h > 0 and rec[2] == _ACT:
-        s.built[(h, key)] = root
-    return root
+    return s.materialize(rec)

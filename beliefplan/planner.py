@@ -142,15 +142,10 @@ class _Search:
 
     def estimate_leaf(self, b: Belief, x: Pose, h: int, reason: str) -> LeafNode:
         """Value a node without expanding it, with the error that may cost."""
-        if h == 0:  # no step left: the value is exact
-            final = self.p.final_decision(b, x)
-            d: Decision | None = final
-            if final is not None:
-                cost = self.p.decision_cost(b, x, final)
-            else:
-                cost, d = self.p.horizon_cost(b, x)
-            self.stats.leaves += 1
-            return LeafNode(b, x, 0, cost, d, reason, 0.0)
+        if h == 0:  # no step left: the value is exact, the leaf that expand() makes
+            leaf = self.expand(b, x, 0, 0.0)
+            assert isinstance(leaf, LeafNode)
+            return replace(leaf, reason=reason)
         cost, d = self.p.horizon_cost(b, x)
         lo, hi = self.value_bounds(b, x, h)
         if self.has_lb:

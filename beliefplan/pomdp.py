@@ -210,6 +210,7 @@ class DiscretePOMDP(Problem):
         return cached
 
     def _own_recurrence(self) -> bool:
+        """Whether this problem computes the recurrence of this class's own hooks (not a subclass's)."""
         cls = type(self)
         hooks = ("actions", "decisions", "final_decision", "outcomes", "action_cost", "decision_cost",
                  "horizon_cost")
@@ -265,11 +266,7 @@ class DiscretePOMDP(Problem):
         lo_r, hi_r = self.range_bounds(horizon)
         if not isinstance(belief, DiscreteBelief) or not self._own_recurrence():
             return lo_r, hi_r
-        ab = self.alpha_bounds(horizon)
-        if horizon > ab.max_horizon:
-            return lo_r, hi_r
-        lo, hi = ab.bounds(belief.probs, horizon)
-        return max(lo, lo_r), min(hi, hi_r)
+        return self.alpha_bounds(horizon).within(belief.probs, horizon, lo_r, hi_r)
 
     def decisions(self, belief: Belief, pose: Pose) -> Sequence[Decision]:
         return self._decisions

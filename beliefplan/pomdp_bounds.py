@@ -260,6 +260,13 @@ class AlphaBounds:
         """``(lower(probs, h), upper(probs, h))``."""
         return self.lower(probs, h), self.upper(probs, h)
 
+    def within(self, probs: Any, h: int, lo: float, hi: float) -> tuple[float, float]:
+        """:meth:`bounds` intersected with ``[lo, hi]``; ``(lo, hi)`` where ``h`` is beyond reach."""
+        if h > self.max_horizon:
+            return lo, hi
+        low, up = self.bounds(probs, h)
+        return max(low, lo), min(up, hi)
+
     def action_lower(self, probs: Any, h: int) -> np.ndarray:
         """Lower bounds, shape ``(A,)``, on each action's Q-value with ``h >= 1`` steps left."""
         vecs, shift = self.action_set(h)
