@@ -271,50 +271,35 @@ def parse(text: str, name: str = "pomdp") -> PlainPOMDP:
             out.append(_index(tk.next(), names, what))
         return out
 
+    def assign(arr: np.ndarray, sp: list[list[int]], n_cols: int, kind: str) -> None:
+        """One T: or O: statement: an entry, a row or a whole matrix per action."""
+        a = sp[0]
+        if len(sp) == 3:
+            p = tk.numbers(1, f"{kind}: entry")[0]
+            for i in a:
+                arr[np.ix_([i], sp[1], sp[2])] = p
+        elif len(sp) == 2:
+            row = tk.row(n_cols, f"{kind}: row")
+            for i in a:
+                arr[np.ix_([i], sp[1])] = row
+        elif kind == "T" and tk.peek() == "identity":
+            tk.next()
+            arr[a] = np.eye(n_s)
+        elif tk.peek() == "uniform":
+            tk.next()
+            arr[a] = np.full((n_s, n_cols), 1.0 / n_cols)
+        else:
+            arr[a] = np.array(tk.numbers(n_s * n_cols, f"{kind}: matrix")).reshape(n_s, n_cols)
+
     while tk.peek() is not None:
         kind = tk.next()
         if kind not in ("T", "O", "R"):
             raise ValueError(f"line {tk.line()}: expected T:, O: or R:, found {kind!r}")
         tk.expect(":")
         if kind == "T":
-            sp = spec("action", actions, [("state", states), ("state", states)])
-            a = sp[0]
-            if len(sp) == 3:
-                p = tk.numbers(1, "T: entry")[0]
-                for i in a:
-                    T[np.ix_([i], sp[1], sp[2])] = p
-            elif len(sp) == 2:
-                row = tk.row(n_s, "T: row")
-                for i in a:
-                    T[np.ix_([i], sp[1])] = row
-            else:
-                if tk.peek() == "identity":
-                    tk.next()
-                    mat = np.eye(n_s)
-                elif tk.peek() == "uniform":
-                    tk.next()
-                    mat = np.full((n_s, n_s), 1.0 / n_s)
-                else:
-                    mat = np.array(tk.numbers(n_s * n_s, "T: matrix")).reshape(n_s, n_s)
-                T[a] = mat
+            assign(T, spec("action", actions, [("state", states), ("state", states)]), n_s, "T")
         elif kind == "O":
-            sp = spec("action", actions, [("state", states), ("observation", observations)])
-            a = sp[0]
-            if len(sp) == 3:
-                p = tk.numbers(1, "O: entry")[0]
-                for i in a:
-                    O[np.ix_([i], sp[1], sp[2])] = p
-            elif len(sp) == 2:
-                row = tk.row(n_z, "O: row")
-                for i in a:
-                    O[np.ix_([i], sp[1])] = row
-            else:
-                if tk.peek() == "uniform":
-                    tk.next()
-                    mat = np.full((n_s, n_z), 1.0 / n_z)
-                else:
-                    mat = np.array(tk.numbers(n_s * n_z, "O: matrix")).reshape(n_s, n_z)
-                O[a] = mat
+            assign(O, spec("action", actions, [("state", states), ("observation", observations)]), n_z, "O")
         else:
             sp = spec("action", actions, [("state", states), ("state", states),
                                           ("observation", observations)])
