@@ -20,7 +20,7 @@ from .errors import InvalidProblem, SimulationError
 from .interfaces import Problem
 from .plan import Branch, DecisionNode, LeafNode, Plan
 
-__all__ = ["SimulationResult", "simulate", "as_generator"]
+__all__ = ["SimulationResult", "simulate", "as_generator", "match_branch"]
 
 
 def as_generator(seed: Any) -> np.random.Generator:
@@ -79,7 +79,26 @@ class SimulationResult:
         }
 
 
-def _match(node: DecisionNode, label: str) -> Branch:
+def match_branch(node: DecisionNode, label: str) -> Branch:
+    """The branch of ``node`` that an observation ``label`` from :meth:`Problem.step` selects.
+
+    Parameters
+    ----------
+    node : DecisionNode
+        The decision node whose action produced the observation.
+    label : str
+        The label the step reported; a branch merging several outcomes is
+        labelled ``"a|b|..."`` and matches each of them.
+
+    Returns
+    -------
+    Branch
+
+    Raises
+    ------
+    SimulationError
+        If no branch of ``node`` carries ``label``.
+    """
     for b in node.branches:
         if b.label == label or label in b.label.split("|"):
             return b
@@ -135,7 +154,7 @@ def simulate(
             total += disc * st.cost
             disc *= g
             world = st.world
-            br = _match(node, st.label)
+            br = match_branch(node, st.label)
             path.append(f"{node.action.name}:{br.label}")
             node = br.node
         assert isinstance(node, LeafNode)

@@ -26,7 +26,8 @@ from typing import Any
 import numpy as np
 
 import beliefplan
-from beliefplan.plan import DecisionNode, LeafNode
+from beliefplan.plan import LeafNode
+from beliefplan.simulate import match_branch
 from benchmarks.runner import Context
 from benchmarks.suite_variants import make_domain
 
@@ -35,13 +36,6 @@ TITLE = "Plan quality against simpler policies (simulation)"
 
 #: Planning horizon per domain (others: chosen like the variants suite, capped).
 HORIZONS = {"tiger": 10, "tiger-reset": 30, "corridor": 3, "light-dark": 2, "two-box": 2}
-
-
-def _match(node: DecisionNode, label: str) -> Any:
-    for b in node.branches:
-        if b.label == label or label in b.label.split("|"):
-            return b
-    raise beliefplan.SimulationError(f"label {label!r} not among {[b.label for b in node.branches]}")
 
 
 def myopic_costs(problem: beliefplan.Problem, horizon: int, episodes: int, seed: int) -> np.ndarray:
@@ -68,7 +62,7 @@ def myopic_costs(problem: beliefplan.Problem, horizon: int, episodes: int, seed:
             total += disc * st.cost
             disc *= g
             world = st.world
-            nxt = _match(root, st.label).node
+            nxt = match_branch(root, st.label).node
             b, x = nxt.belief, nxt.pose
         costs[e] = total
     return costs
