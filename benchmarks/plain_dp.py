@@ -36,12 +36,14 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PlainPOMDP", "DPResult", "parse", "read", "solve"]
+__all__ = ["PlainPOMDP", "DPResult", "parse", "read", "solve", "solve_horizons"]
 
 _KEYWORDS = ("discount", "values", "states", "actions", "observations", "start", "T", "O", "R")
 
@@ -355,27 +357,17 @@ def read(path: str | Path) -> PlainPOMDP:
 
 
 # ------------------------------------------------------------------ solver
-def solve(problem: PlainPOMDP, horizon: int, belief: np.ndarray | None = None) -> DPResult:
-    """Exact finite-horizon optimum by memoized expectimin over the belief tree.
+def _bellman(problem: PlainPOMDP, memo: dict[tuple[int, bytes], float],
+             factors: Sequence[float]) -> Callable[[np.ndarray, int], float]:
+    """The memoized ``V_h(b)`` in cost form.
 
-    Parameters
-    ----------
-    problem : PlainPOMDP
-    horizon : int
-        Decision steps; ``V_0 = 0``.
-    belief : numpy.ndarray, optional
-        Start here instead of ``problem.start``.
-
-    Returns
-    -------
-    DPResult
+    ``factors[h]`` discounts the future of a node with ``h`` steps left; ``memo``
+    maps ``(h, rounded belief bytes)`` to the value.
     """
-    t0 = time.perf_counter()
-    T, O, C, g = problem.T, problem.O, problem.C, problem.discount  # noqa: E741
+    T, O, C = problem.T, problem.O, problem.C  # noqa: E741
     n_a = T.shape[0]
     n_z = O.shape[2]
     obs_cols = [[np.ascontiguousarray(O[a][:, o]) for o in range(n_z)] for a in range(n_a)]
-    memo: dict[tuple[int, bytes], float] = {}
 
     def value(b: np.ndarray, h: int) -> float:
         key = (h, (np.round(b, 12) + 0.0).tobytes())
@@ -383,6 +375,7 @@ def solve(problem: PlainPOMDP, horizon: int, belief: np.ndarray | None = None) -
         if hit is not None:
             return hit
         best = math.inf
+        g = factors[h]
         for a in range(n_a):
             q = float(C[a] @ b)
             if h > 1:  # with one step left the future is V_0 = 0: no posteriors are built
@@ -399,13 +392,73 @@ def solve(problem: PlainPOMDP, horizon: int, belief: np.ndarray | None = None) -
         memo[key] = best
         return best
 
-    b0 = problem.start if belief is None else np.asarray(belief, dtype=float)
+    return value
+
+
+@contextmanager
+def _deep_enough(horizon: int) -> Iterator[None]:
+    """Raise the recursion limit for the duration of a ``horizon``-deep recursion."""
     limit = sys.getrecursionlimit()
     if horizon + 100 > limit:
         sys.setrecursionlimit(horizon + 100)
     try:
-        cost = value(b0, horizon) if horizon > 0 else 0.0
+        yield
     finally:
         sys.setrecursionlimit(limit)
+
+
+def solve(problem: PlainPOMDP, horizon: int, belief: np.ndarray | None = None, *,
+          discounts: Sequence[float] | None = None) -> DPResult:
+    """Exact finite-horizon optimum by memoized expectimin over the belief tree.
+
+    Parameters
+    ----------
+    problem : PlainPOMDP
+    horizon : int
+        Decision steps; ``V_0 = 0``.
+    belief : numpy.ndarray, optional
+        Start here instead of ``problem.start``.
+    discounts : sequence of float, optional
+        ``discounts[d - 1]`` discounts the future of the decision at depth ``d``
+        (the root is depth 1) instead of ``problem.discount``; ``horizon`` of them.
+
+    Returns
+    -------
+    DPResult
+    """
+    t0 = time.perf_counter()
+    if discounts is not None and len(discounts) != horizon:
+        raise ValueError(f"discounts: expected {horizon} factors, got {len(discounts)}")
+
+    # a node with h steps left is at depth horizon - h + 1
+    factors = [problem.discount] * (horizon + 1) if discounts is None else [0.0, *reversed(discounts)]
+    memo: dict[tuple[int, bytes], float] = {}
+    value = _bellman(problem, memo, factors)
+    b0 = problem.start if belief is None else np.asarray(belief, dtype=float)
+    with _deep_enough(horizon):
+        cost = value(b0, horizon) if horizon > 0 else 0.0
     return DPResult(cost=cost, value=-cost if problem.rewards else cost, nodes=len(memo),
                     seconds=time.perf_counter() - t0)
+
+
+def solve_horizons(problem: PlainPOMDP, horizon: int) -> list[float]:
+    """The optimal values from ``problem.start`` for every horizon ``0..horizon``, in the file's terms.
+
+    One memo serves every horizon (a node's value depends only on its belief and
+    the steps left), so this costs about one :func:`solve` at ``horizon``.
+
+    Parameters
+    ----------
+    problem : PlainPOMDP
+    horizon : int
+
+    Returns
+    -------
+    list of float
+        ``horizon + 1`` values, ``V_0 = 0`` first; rewards for a reward problem, like
+        :attr:`DPResult.value`.
+    """
+    value = _bellman(problem, {}, [problem.discount] * (horizon + 1))
+    sign = -1.0 if problem.rewards else 1.0
+    with _deep_enough(horizon):
+        return [0.0, *(sign * value(problem.start, h) for h in range(1, horizon + 1))]

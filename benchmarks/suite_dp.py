@@ -50,12 +50,15 @@ import numpy as np
 
 import beliefplan
 from benchmarks import plain_dp
+from benchmarks.pomdp_py_tiger import tiger_model
 from benchmarks.runner import Context, Timing, paired_ratio
 
 NAME = "dp"
 TITLE = "beliefplan vs a plain numpy belief-tree DP (Cassandra files, random POMDPs) and pomdp-py"
 
 DATA = Path(__file__).resolve().parent / "data" / "cassandra"
+#: Tiger with resets as a Cassandra file (the problem of ``make("tiger-reset")``).
+TIGER_FILE = DATA / "tiger.95.POMDP"
 #: Cassandra files of the suite, in the order of the table (see data/cassandra/README.md).
 FILES = ("tiger.95.POMDP", "1d.pomdp", "ejs2.POMDP", "cheese.95.POMDP", "bridge-repair.POMDP")
 #: Random problems: (states, actions, observations, seed).
@@ -295,20 +298,15 @@ def pomdp_py_part(st: Settings, log: Callable[[str], None] = print) -> dict[str,
         ``{"skipped": reason}`` when pomdp-py is not installed.
     """
     try:
-        from benchmarks.suite_peers import GAMMA, _pomdp_py_tiger
-
-        pp_tiger = _pomdp_py_tiger()
+        pp_tiger = tiger_model()
     except ImportError as exc:
         return {"skipped": f"pomdp-py is not installed ({exc}); `pip install -e .[peers]`"}
-    pomdp_py = pp_tiger["pomdp_py"]
     h = st.pomdp_py_horizon
     problem = beliefplan.make("tiger-reset")
-    plain = plain_dp.read(DATA / "tiger.95.POMDP")
+    plain = plain_dp.read(TIGER_FILE)
 
     def pp_value() -> float:
-        b0 = pp_tiger["belief"]()
-        return float(pomdp_py.value(b0, pp_tiger["S"], pp_tiger["A"], pp_tiger["Z"], pp_tiger["T"],
-                                    pp_tiger["O"], pp_tiger["R"], GAMMA, horizon=h))
+        return float(pp_tiger.value(pp_tiger.belief(), h))
 
     t = interleaved({"pomdp-py": pp_value, "beliefplan": lambda: beliefplan.plan(problem, horizon=h),
                      "plain": lambda: plain_dp.solve(plain, h)}, repeats=st.pomdp_py_repeats)
