@@ -3,18 +3,28 @@
 A generalization of Miura & Shirai, "Vision-Motion Planning with Uncertainty"
 (ICRA 1992): find the plan of where to look from and what to do after each
 possible result that minimizes the expected total cost (their eq. 3).
+
+Everything a domain author or a user needs is importable from here; the
+modules behind the names are listed in ``docs/api.md``.  ``beliefplan.testing``
+(the conformance checks) is imported on first use.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 from .beliefs import (
     DiscreteBelief,
     GaussianBelief,
+    GaussianLikelihood,
     GaussianMixtureBelief,
     GridBelief,
+    bivariate_normal_cdf,
     chi2_gate,
+    discretize_fused_mean,
     discretize_normal,
     mahalanobis2,
+    normal_bin_edges,
 )
 from .errors import (
     BeliefPlanError,
@@ -32,54 +42,80 @@ from .interfaces import (
     CostModel,
     Decision,
     Outcome,
+    Pose,
     Problem,
     SensorModel,
     Step,
 )
+from .measurement import LinearGaussianMeasurement, MeasurementBins
 from .plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
 from .planner import PlannerOptions, plan
 from .pomdp import DiscretePOMDP
 from .registry import domain_names, make, register, registry
 from .simulate import SimulationResult, simulate
+from .termination import DETOUR, PASS, ThresholdRule
+from .validation import check_number, check_params
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Action",
-    "Branch",
-    "DecisionNode",
-    "DiscretePOMDP",
-    "LeafNode",
-    "Plan",
-    "PlanStats",
-    "PlannerOptions",
-    "SimulationResult",
-    "domain_names",
-    "make",
-    "plan",
-    "register",
-    "registry",
-    "simulate",
     "Belief",
     "BeliefPlanError",
+    "Branch",
     "CostModel",
+    "DETOUR",
     "Decision",
+    "DecisionNode",
     "DiscreteBelief",
+    "DiscretePOMDP",
     "FusionError",
     "GaussianBelief",
+    "GaussianLikelihood",
     "GaussianMixtureBelief",
     "GridBelief",
     "ImageError",
     "InvalidBelief",
     "InvalidProblem",
+    "LeafNode",
+    "LinearGaussianMeasurement",
+    "MeasurementBins",
     "Outcome",
+    "PASS",
     "ParseError",
+    "Plan",
+    "PlanStats",
+    "PlannerOptions",
+    "Pose",
     "Problem",
     "SensorModel",
     "SimulationError",
+    "SimulationResult",
     "Step",
+    "ThresholdRule",
     "UnknownDomain",
+    "bivariate_normal_cdf",
+    "check_number",
+    "check_params",
     "chi2_gate",
+    "discretize_fused_mean",
     "discretize_normal",
+    "domain_names",
     "mahalanobis2",
+    "make",
+    "normal_bin_edges",
+    "plan",
+    "register",
+    "registry",
+    "simulate",
+    "testing",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    # beliefplan.testing imports the planner's whole conformance machinery; load it on first use
+    if name == "testing":
+        import importlib
+
+        return importlib.import_module(".testing", __name__)
+    raise AttributeError(f"module 'beliefplan' has no attribute {name!r}")

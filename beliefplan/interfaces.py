@@ -80,6 +80,30 @@ class Belief(ABC):
     def sample(self, rng: np.random.Generator) -> Any:
         """Draw one true world from the belief (used by :func:`beliefplan.simulate`)."""
 
+    def update(self, likelihood: Any) -> tuple[Belief, float]:
+        """Bayes rule (eq. 1-2): the posterior after an observation, and the observation's probability.
+
+        Every belief type has this signature and return; what ``likelihood``
+        is depends on the type (a vector :math:`P(Y \\mid s)` for a
+        :class:`~beliefplan.DiscreteBelief`, an array on the grid for a
+        :class:`~beliefplan.GridBelief`, a
+        :class:`~beliefplan.GaussianLikelihood` for the Gaussian types).  A
+        type may take keyword options (the mixture's gate ``confidence``).
+
+        Returns
+        -------
+        posterior : Belief
+            Of the same type.
+        evidence : float
+            :math:`P(Y)` (a density for continuous measurements): the weight
+            of this outcome in eq. 3.
+        """
+        raise NotImplementedError(f"{type(self).__name__} does not define update()")
+
+    def fuse(self, likelihood: Any, **options: Any) -> tuple[Belief, float]:
+        """The paper's name for :meth:`update`: the same arguments and the same ``(posterior, evidence)``."""
+        return self.update(likelihood, **options)
+
     def __setattr__(self, name: str, value: Any) -> None:
         if hasattr(self, name):
             raise AttributeError(f"{type(self).__name__} is immutable: cannot set {name!r}")

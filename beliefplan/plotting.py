@@ -38,6 +38,12 @@ def save_figure(fig: Any, path: str | os.PathLike[str], **savefig_kwargs: Any) -
     write_atomically(path, lambda tmp: fig.savefig(tmp, **savefig_kwargs))
 
 
+def _is_decision_node(node: Any) -> bool:
+    # a plan node that branches on outcomes (plan.DecisionNode); duck-typed, so that this module
+    # imports nothing of the core and interfaces -> plotting -> plan -> interfaces is no cycle
+    return hasattr(node, "branches")
+
+
 def plot_plan_tree(plan: Any, path: str | None = None, *, max_depth: int = 4) -> Any:
     """Draw the contingent tree of ``plan`` to ``max_depth`` decisions (matplotlib, Agg).
 
@@ -50,7 +56,6 @@ def plot_plan_tree(plan: Any, path: str | None = None, *, max_depth: int = 4) ->
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plan import DecisionNode
 
     rows: list[tuple[float, int, str, str]] = []  # x, depth, text, kind
     edges: list[tuple[int, int, str]] = []
@@ -59,7 +64,7 @@ def plot_plan_tree(plan: Any, path: str | None = None, *, max_depth: int = 4) ->
     def place(n: Any, depth: int) -> int:
         idx = len(rows)
         rows.append((0.0, depth, "", ""))
-        if isinstance(n, DecisionNode) and depth < max_depth:
+        if _is_decision_node(n) and depth < max_depth:
             kids = []
             for b in n.branches:
                 j = place(b.node, depth + 1)
@@ -70,7 +75,7 @@ def plot_plan_tree(plan: Any, path: str | None = None, *, max_depth: int = 4) ->
         else:
             x = float(leaves[0])
             leaves[0] += 1
-            if isinstance(n, DecisionNode):
+            if _is_decision_node(n):
                 text, kind = f"{n.action.name} ...\nE={n.expected_cost:.4g}", "decision"
             else:
                 what = n.decision.name if n.decision is not None else "stop"

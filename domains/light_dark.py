@@ -76,6 +76,7 @@ from beliefplan import (
     CostModel,
     Decision,
     GaussianBelief,
+    GaussianLikelihood,
     Outcome,
     Problem,
     SensorModel,
@@ -547,7 +548,7 @@ class LightDark(Problem):
         z = x + rng.normal(0.0, self.noise_sd(target[0]), size=2)
         xi = (u.T @ (z - target)) / np.where(sq > 0, sq, 1.0)
         i, j = (int(np.searchsorted(self._edges, v)) for v in xi)
-        post = GaussianBelief(np.zeros(2), prior_cov).update(z - target, r)
+        post, _ = GaussianBelief(np.zeros(2), prior_cov).update(GaussianLikelihood(z - target, r))
         cost = self.move_cost * self.hop(pose, action.target) + self.look_cost
         return Step(f"bin{i}{j}", cost, (x, target + post.mean))
 

@@ -206,7 +206,7 @@ def test_discretize_fused_mean_equals_scipy_stats(n: int) -> None:
 def test_beliefs_scipy_stats_is_deferred_not_lost() -> None:
     from scipy import stats
 
-    from beliefplan import beliefs
+    from beliefplan.beliefs import gaussian
 
-    assert beliefs.stats.norm is stats.norm
+    assert gaussian.stats.norm is stats.norm
     assert beliefplan.GaussianBelief([0.0], [[1.0]]).pdf([0.0]) == pytest.approx(stats.norm.pdf(0.0))

@@ -266,6 +266,6 @@ def measure_view(
         return None, pair
     obs = GaussianMixtureBelief(np.array(weights) / np.sum(weights), comps)
     try:
-        return prior.fuse(obs, confidence=s.confidence), pair
+        return prior.update(obs, confidence=s.confidence)[0], pair
     except FusionError:
         return None, pair

@@ -390,7 +390,7 @@ def point_covariances(point: Any, poses: Any, rig: StereoRig | None = None) -> n
 def fuse_views(beliefs: Sequence[GaussianBelief]) -> GaussianBelief:
     """Gaussian product of the measurements of one point from several views (eq. 2).
 
-    Fusion goes through the core :meth:`GaussianBelief.fuse` (a Kalman update).
+    Fusion goes through the core :meth:`GaussianBelief.update` (a Kalman update).
 
     Raises
     ------
@@ -402,7 +402,7 @@ def fuse_views(beliefs: Sequence[GaussianBelief]) -> GaussianBelief:
         raise InvalidProblem("fuse_views needs at least one belief, got none")
     out = items[0]
     for b in items[1:]:
-        out = out.fuse(b)
+        out = out.update(b)[0]
     return out
 
 

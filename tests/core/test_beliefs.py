@@ -16,6 +16,7 @@ from beliefplan import (
     DiscreteBelief,
     FusionError,
     GaussianBelief,
+    GaussianLikelihood,
     GaussianMixtureBelief,
     GridBelief,
     InvalidBelief,
@@ -62,8 +63,8 @@ def test_grid_fuse_normalizes_and_is_order_independent(data: Any) -> None:
     l1 = np.array(data.draw(st.lists(st.floats(0.01, 1), min_size=n, max_size=n))).reshape(shape)
     l2 = np.array(data.draw(st.lists(st.floats(0.01, 1), min_size=n, max_size=n))).reshape(shape)
     g = GridBelief([np.arange(k, dtype=float) for k in shape], p)
-    a = g.fuse(l1)[0].fuse(l2)[0]
-    b = g.fuse(l2)[0].fuse(l1)[0]
+    a = g.update(l1)[0].update(l2)[0]
+    b = g.fuse(l2)[0].fuse(l1)[0]  # fuse is update under the paper's name
     assert a.probs.sum() == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(a.probs, b.probs, atol=1e-12)
     assert a == b
@@ -73,17 +74,18 @@ def test_grid_fuse_normalizes_and_is_order_independent(data: Any) -> None:
 def _grid_posterior(axes: list[np.ndarray], m0: Any, P0: Any, y0: Any, R: Any) -> GridBelief:
     grid = GridBelief.from_gaussian(axes, m0, P0)
     noise = stats.multivariate_normal(np.zeros(len(axes)), np.asarray(R))
-    return grid.fuse_observation(y0, lambda u: noise.pdf(np.moveaxis(u, 0, -1)))
+    return grid.fuse_observation(y0, lambda u: noise.pdf(np.moveaxis(u, 0, -1)))[0]
 
 
 @given(coords, st.floats(0.3, 1.5), coords, st.floats(0.3, 1.5))
 def test_kalman_equals_grid_bayes_1d(m0: float, v0: float, y0: float, r: float) -> None:
-    kalman = GaussianBelief([m0], [[v0]]).update([y0], [[r]])
+    kalman, evidence = GaussianBelief([m0], [[v0]]).update(GaussianLikelihood([y0], [[r]]))
+    assert evidence == pytest.approx(stats.norm.pdf(y0, m0, math.sqrt(v0 + r)), rel=1e-9)
     grid = _grid_posterior([np.linspace(-10, 10, 2001)], [m0], [[v0]], [y0], [[r]])
     np.testing.assert_allclose(grid.mean(), kalman.mean, atol=1e-6)
     np.testing.assert_allclose(grid.cov(), kalman.cov, atol=1e-5)
-    fused = GaussianBelief([m0], [[v0]]).fuse(GaussianBelief([y0], [[r]]))
-    assert fused == kalman
+    fused, same = GaussianBelief([m0], [[v0]]).fuse(GaussianBelief([y0], [[r]]))
+    assert fused == kalman and same == pytest.approx(evidence, rel=1e-12)
 
 
 @settings(max_examples=max(10, settings.default.max_examples // 3))
@@ -94,7 +96,8 @@ def test_kalman_equals_grid_bayes_1d(m0: float, v0: float, y0: float, r: float) 
     spd_covariances(2, 0.3, 1.2),
 )
 def test_kalman_equals_grid_bayes_2d(m0: Any, P0: Any, y0: Any, R: Any) -> None:
-    kalman = GaussianBelief(m0, P0).update(y0, R)
+    kalman, evidence = GaussianBelief(m0, P0).update(GaussianLikelihood(y0, R))
+    assert evidence == pytest.approx(stats.multivariate_normal(m0, np.add(P0, R)).pdf(y0), rel=1e-9)
     axis = np.linspace(-7, 7, 221)
     grid = _grid_posterior([axis, axis], m0, P0, y0, R)
     np.testing.assert_allclose(grid.mean(), kalman.mean, atol=1e-4)
@@ -106,10 +109,10 @@ def test_gaussian_fuse_equals_information_form(m1: Any, P1: Any, m2: Any, P2: An
     i1, i2 = np.linalg.inv(P1), np.linalg.inv(P2)
     P = np.linalg.inv(i1 + i2)
     m = P @ (i1 @ np.asarray(m1) + i2 @ np.asarray(m2))
-    fused = GaussianBelief(m1, P1).fuse(GaussianBelief(m2, P2))
+    fused, _ = GaussianBelief(m1, P1).fuse(GaussianBelief(m2, P2))
     np.testing.assert_allclose(fused.mean, m, atol=1e-9)
     np.testing.assert_allclose(fused.cov, P, atol=1e-9)
-    other = GaussianBelief(m2, P2).fuse(GaussianBelief(m1, P1))
+    other, _ = GaussianBelief(m2, P2).fuse(GaussianBelief(m1, P1))
     np.testing.assert_allclose(other.mean, fused.mean, atol=1e-9)
     np.testing.assert_allclose(other.cov, fused.cov, atol=1e-9)
 
@@ -117,11 +120,11 @@ def test_gaussian_fuse_equals_information_form(m1: Any, P1: Any, m2: Any, P2: An
 @given(st.tuples(coords, coords), spd_covariances(2), spd_covariances(2), st.data())
 def test_update_batch_equals_update_per_row(m: Any, P: Any, R: Any, data: Any) -> None:
     b = GaussianBelief(m, P)
-    if not hasattr(b, "update_batch"):
-        pytest.skip("GaussianBelief.update_batch not present")
     zs = np.array(data.draw(st.lists(st.tuples(coords, coords), min_size=1, max_size=4)))
-    for got, z in zip(b.update_batch(zs, R), zs, strict=True):
-        want = b.update(z, R)
+    posts, evidences = b.update_batch(zs, R)
+    for got, ev, z in zip(posts, evidences, zs, strict=True):
+        want, want_ev = b.update(GaussianLikelihood(z, R))
+        assert ev == pytest.approx(want_ev, rel=1e-9)
         np.testing.assert_allclose(got.mean, want.mean, atol=1e-9)
         np.testing.assert_allclose(got.cov, want.cov, atol=1e-9)
 
@@ -132,7 +135,7 @@ def test_mixture_gating_drops_far_components_and_keeps_near_ones() -> None:
     near2 = GaussianBelief([0.3, 0.0], np.eye(2) * 0.1)
     far = GaussianBelief([50.0, 50.0], np.eye(2) * 0.1)
     mix = GaussianMixtureBelief([0.2, 0.3, 0.5], [near, near2, far], labels=("L1", "L2", "L3"))
-    fused = mix.fuse(GaussianBelief([0.1, 0.0], np.eye(2) * 0.1))
+    fused, evidence = mix.update(GaussianBelief([0.1, 0.0], np.eye(2) * 0.1))
     assert fused.labels == ("L1", "L2")
     assert fused.weights.sum() == pytest.approx(1.0, abs=1e-12)
     # Bayes weights w_i N(mu_i - z; 0, C_i + C_z) among the survivors
@@ -140,6 +143,7 @@ def test_mixture_gating_drops_far_components_and_keeps_near_ones() -> None:
            for c in ([0.0, 0.0], [0.3, 0.0])]  # fmt: skip
     w = np.array([0.2, 0.3]) * lik
     np.testing.assert_allclose(fused.weights, w / w.sum(), atol=1e-12)
+    assert evidence == pytest.approx(w.sum(), rel=1e-9)
     with pytest.raises(FusionError):
         mix.fuse(GaussianBelief([-40.0, 20.0], np.eye(2) * 0.1))
 
@@ -157,7 +161,7 @@ def test_mixture_gate_is_eq5_against_the_chi2_quantile(data: Any) -> None:
         with pytest.raises(FusionError):
             mix.fuse(z)
         return
-    fused = mix.fuse(z)
+    fused, _ = mix.fuse(z)
     assert list(fused.labels) == keep
     assert fused.weights.sum() == pytest.approx(1.0, abs=1e-9)
     assert np.all(fused.weights >= 0)

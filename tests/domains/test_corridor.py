@@ -222,7 +222,7 @@ def test_outcomes_are_filterpys_update_to_the_bit(mu, sd, i, bins):
     a = prob.actions(b, 0.0)[i]
     r = prob.noise_sd(a.target) ** 2
     probs, zs = beliefplan.discretize_normal(mu, math.sqrt(sd**2 + r), bins)
-    reference = b.update_batch(zs, [[r]])
+    reference, _ = b.update_batch(zs, [[r]])
     outs = prob.outcomes(b, 0.0, a)
     assert [o.probability for o in outs] == probs.tolist()
     assert [o.belief.mean.tolist() for o in outs] == [p.mean.tolist() for p in reference]

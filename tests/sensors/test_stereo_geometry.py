@@ -173,8 +173,8 @@ def test_uncertainty_map_equals_a_loop_over_viewpoints():
                     continue
                 m1, m2 = rig.measure(f1), rig.measure(f2)
                 if pr is not None:
-                    m1 = GaussianBelief(f1, m1.fuse(pr[0]).cov)
-                    m2 = GaussianBelief(f2, m2.fuse(pr[1]).cov)
+                    m1 = GaussianBelief(f1, m1.fuse(pr[0])[0].cov)
+                    m2 = GaussianBelief(f2, m2.fuse(pr[1])[0].cov)
                 w = distance_support_width(m1, m2, k_sigma=3.0, n_angles=3600)
                 _, var = distance_distribution_linear(m1, m2)
                 assert math.isclose(um.width[i, j], w, rel_tol=1e-3)
