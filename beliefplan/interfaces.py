@@ -168,11 +168,26 @@ class Outcome(NamedTuple):
 
 
 class Step(NamedTuple):
-    """What executing an action in a true world returns (for simulation)."""
+    """What executing an action in a true world returns (for simulation).
+
+    Attributes
+    ----------
+    label : str
+        The observation, as the label of one of the action's outcomes.
+    cost : float
+        The realized cost of the action.
+    world : object
+        The true world afterwards.
+    events : tuple of str
+        Named things that happened, for the domain's own statistics (e.g. the
+        two-box look's ``"left wrong"``); :func:`beliefplan.simulate` counts
+        them in :attr:`SimulationResult.events`.
+    """
 
     label: str
     cost: float
     world: Any
+    events: tuple[str, ...] = ()
 
 
 class SensorModel(ABC):

@@ -50,6 +50,8 @@ class SimulationResult:
         (``"action:label > ... > decision"``).
     costs : numpy.ndarray
         Every episode's realized cost.
+    events : dict
+        How often each of the domain's named events (:attr:`Step.events`) happened.
     """
 
     episodes: int
@@ -59,6 +61,7 @@ class SimulationResult:
     ci95: tuple[float, float]
     leaf_counts: dict[str, int]
     costs: np.ndarray = field(repr=False)
+    events: dict[str, int] = field(default_factory=dict)
 
     @property
     def z_score(self) -> float:
@@ -76,6 +79,7 @@ class SimulationResult:
             "ci95": list(self.ci95),
             "z_score": self.z_score if math.isfinite(self.z_score) else None,
             "leaf_counts": dict(self.leaf_counts),
+            "events": dict(self.events),
         }
 
 
@@ -143,6 +147,7 @@ def simulate(
     g = problem.discount
     costs = np.empty(int(episodes))
     counts: Counter[str] = Counter()
+    events: Counter[str] = Counter()
     step_every = max(1, episodes // 20)
     for e in range(int(episodes)):
         world = problem.sample_world(rng)
@@ -154,6 +159,7 @@ def simulate(
             total += disc * st.cost
             disc *= g
             world = st.world
+            events.update(st.events)
             br = match_branch(node, st.label)
             path.append(f"{node.action.name}:{br.label}")
             node = br.node
@@ -177,4 +183,5 @@ def simulate(
         ci95=(mean - 1.96 * se, mean + 1.96 * se),
         leaf_counts=dict(counts.most_common()),
         costs=costs,
+        events=dict(sorted(events.items())),
     )
