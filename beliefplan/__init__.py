@@ -47,7 +47,7 @@ from .interfaces import (
     SensorModel,
     Step,
 )
-from .measurement import LinearGaussianMeasurement, MeasurementBins
+from .measurement import LinearGaussianMeasurement, MeasurementBins, bin_index
 from .plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
 from .planner import PlannerOptions, plan
 from .pomdp import DiscretePOMDP
@@ -94,6 +94,7 @@ __all__ = [
     "Step",
     "ThresholdRule",
     "UnknownDomain",
+    "bin_index",
     "bivariate_normal_cdf",
     "check_number",
     "check_params",

@@ -39,10 +39,27 @@ from .errors import InvalidBelief
 from .interfaces import Outcome
 from .validation import check_number
 
-__all__ = ["LinearGaussianMeasurement", "MeasurementBins"]
+__all__ = ["LinearGaussianMeasurement", "MeasurementBins", "bin_index"]
 
 #: A look whose variance reduction along ``direction`` is below this share is uninformative.
 _INFORMATIVE = 1e-12
+
+
+def bin_index(edges: Any, value: Any) -> Any:
+    """The bin that ``value`` falls in, for bins ``(-inf, e_0), [e_0, e_1), ..., [e_last, inf)``.
+
+    The one rule every sensor uses to map a real measurement to its outcome
+    (the bins of :func:`~beliefplan.discretize_normal` and
+    :func:`~beliefplan.discretize_fused_mean` are closed below).  ``value``
+    may be an array; ``edges`` must be increasing.
+
+    Examples
+    --------
+    >>> bin_index([0.0, 1.0], -3.0), bin_index([0.0, 1.0], 0.0), bin_index([0.0, 1.0], 7.0)
+    (0, 1, 2)
+    """
+    idx = np.searchsorted(np.asarray(edges, dtype=float), value, side="right")
+    return int(idx) if np.ndim(idx) == 0 else idx
 
 
 def _default_label(name: str) -> Callable[[int, float], str]:
@@ -87,7 +104,7 @@ class MeasurementBins:
 
     def classify(self, z: Any) -> int:
         """Index of the outcome that the real measurement ``z`` falls in (bins are ``[lo, hi)``)."""
-        return int(np.searchsorted(self.edges, self.value_of(z), side="right"))
+        return int(bin_index(self.edges, self.value_of(z)))
 
     def outcomes(self, pose: Hashable) -> list[Outcome]:
         """The planner's :class:`~beliefplan.Outcome` list, every outcome at ``pose``."""
