@@ -17,10 +17,16 @@ runner suite ``core``.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Any
 
-import beliefplan
-from benchmarks.runner import PROFILES, Context, measure, paired_ratio
+if __name__ == "__main__":  # a script of the checkout: `benchmarks` is not installed, its parent is the root
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import beliefplan  # noqa: E402
+from benchmarks.profiles import PROFILES  # noqa: E402
+from benchmarks.suites import Context  # noqa: E402
+from benchmarks.timing import measure, paired_ratio  # noqa: E402
 
 NAME = "core"
 TITLE = "Core speed: memoization on tiger-reset"
@@ -135,9 +141,7 @@ def run(ctx: Context) -> dict[str, Any]:
 
 
 if __name__ == "__main__":  # python benchmarks/bench_core.py [quick|full]
-    from pathlib import Path
-
-    from benchmarks.runner import markdown_table
+    from benchmarks.report import markdown_table
 
     prof = PROFILES[sys.argv[1] if len(sys.argv) > 1 else "full"]
     res = run(Context(profile=prof, out=Path("."), log=lambda m: print(m, file=sys.stderr)))

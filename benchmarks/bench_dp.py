@@ -11,8 +11,14 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from benchmarks.runner import PROFILES, Context, machine_info, markdown_table
-from benchmarks.suite_dp import run
+if __name__ == "__main__":  # a script of the checkout: `benchmarks` is not installed, its parent is the root
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks.machine import machine_info  # noqa: E402
+from benchmarks.profiles import PROFILES  # noqa: E402
+from benchmarks.report import markdown_table  # noqa: E402
+from benchmarks.suite_dp import run  # noqa: E402
+from benchmarks.suites import Context  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -28,8 +28,8 @@ import numpy as np
 import beliefplan
 from beliefplan.plan import LeafNode
 from beliefplan.simulate import match_branch
-from benchmarks.runner import Context
 from benchmarks.suite_variants import make_domain
+from benchmarks.suites import Context
 
 NAME = "baselines"
 TITLE = "Plan quality against simpler policies (simulation)"

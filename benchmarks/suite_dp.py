@@ -51,7 +51,8 @@ import numpy as np
 import beliefplan
 from benchmarks import plain_dp
 from benchmarks.pomdp_py_tiger import tiger_model
-from benchmarks.runner import Context, Timing, paired_ratio
+from benchmarks.suites import Context
+from benchmarks.timing import Timing, paired_ratio
 
 NAME = "dp"
 TITLE = "beliefplan vs a plain numpy belief-tree DP (Cassandra files, random POMDPs) and pomdp-py"

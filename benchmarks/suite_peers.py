@@ -36,8 +36,9 @@ import numpy as np
 import beliefplan
 from benchmarks import plain_dp
 from benchmarks.pomdp_py_tiger import GAMMA, PomdpPyTiger, tiger_model
-from benchmarks.runner import Context, Timing, measure, paired_ratio
 from benchmarks.suite_dp import TIGER_FILE
+from benchmarks.suites import Context
+from benchmarks.timing import Timing, measure, paired_ratio
 
 NAME = "peers"
 TITLE = "Peers: pomdp-py on the classic Tiger (tiger-reset)"

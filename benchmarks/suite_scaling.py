@@ -13,8 +13,10 @@ from __future__ import annotations
 from typing import Any
 
 import beliefplan
-from benchmarks.runner import Context, fit_exponential, fit_power, measure
+from benchmarks.fitting import fit_exponential, fit_power
 from benchmarks.suite_variants import EXHAUSTIVE, make_domain
+from benchmarks.suites import Context
+from benchmarks.timing import measure
 
 NAME = "scaling"
 TITLE = "Scaling with the horizon and the number of viewpoints"

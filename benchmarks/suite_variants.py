@@ -24,7 +24,8 @@ from typing import Any
 
 import beliefplan
 from beliefplan.errors import UnknownDomain
-from benchmarks.runner import Context, measure, paired_ratio
+from benchmarks.suites import Context
+from benchmarks.timing import measure, paired_ratio
 
 NAME = "variants"
 TITLE = "Planner variants on every registered domain"

@@ -10,7 +10,10 @@ import sys
 import pytest
 
 from benchmarks import runner
+from benchmarks.fitting import fit_exponential, fit_power
+from benchmarks.profiles import PROFILES
 from benchmarks.suite_peers import reference_values
+from benchmarks.timing import measure, paired_ratio
 
 
 @pytest.fixture
@@ -41,18 +44,17 @@ def test_tiny_run_writes_json_markdown_and_plots(tmp_path, frozen_gc) -> None:
 
 def test_measure_interleaves_and_reports_spread(frozen_gc) -> None:
     calls: list[str] = []
-    t = runner.measure({"a": lambda: calls.append("a"), "b": lambda: calls.append("b")},
-                       repeats=3, memory=False)
+    t = measure({"a": lambda: calls.append("a"), "b": lambda: calls.append("b")}, repeats=3, memory=False)
     assert calls[2:8] == ["a", "b"] * 3  # after the warm-up: A B A B A B
     assert len(t["a"].samples) == 3 and t["a"].spread[0] <= t["a"].median <= t["a"].spread[1]
-    r, lo, hi = runner.paired_ratio(t["a"], t["b"])
+    r, lo, hi = paired_ratio(t["a"], t["b"])
     assert lo <= r <= hi
 
 
 def test_fits() -> None:
     xs = [1, 2, 4, 8]
-    assert runner.fit_power(xs, [3 * x**2 for x in xs])["exponent"] == pytest.approx(2.0)
-    assert runner.fit_exponential(xs, [2.0**x for x in xs])["growth"] == pytest.approx(2.0)
+    assert fit_power(xs, [3 * x**2 for x in xs])["exponent"] == pytest.approx(2.0)
+    assert fit_exponential(xs, [2.0**x for x in xs])["growth"] == pytest.approx(2.0)
 
 
 def test_independent_tiger_reference() -> None:
@@ -82,6 +84,6 @@ def test_peers_skip_cleanly_without_pomdp_py(tmp_path, monkeypatch) -> None:
         return real_import(name, *a, **k)
 
     monkeypatch.setattr(builtins, "__import__", fake)
-    rep = runner.run_suites(["peers"], runner.PROFILES["tiny"], tmp_path)
+    rep = runner.run_suites(["peers"], PROFILES["tiny"], tmp_path)
     assert "pomdp-py is not installed" in rep["suites"][0]["skipped"]
     assert "Skipped" in (tmp_path / "results.md").read_text()

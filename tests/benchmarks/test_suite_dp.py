@@ -7,7 +7,8 @@ import pytest
 
 import beliefplan
 from benchmarks import plain_dp, suite_dp
-from benchmarks.runner import PROFILES, Context
+from benchmarks.profiles import PROFILES
+from benchmarks.suites import Context
 
 DATA = suite_dp.DATA
 
