@@ -1,10 +1,11 @@
 """beliefplan against a plain numpy belief-tree DP, on Cassandra files and random POMDPs; pomdp-py at h = 8.
 
-The reference is :mod:`benchmarks.plain_dp`: its own ``.pomdp`` reader and a
-plain memoized belief-tree DP (per node a Python loop over actions and
-observations, posteriors by numpy, memo keys from beliefs rounded to 12
-decimals, one-step nodes valued without building posteriors).  It shares no
-code with beliefplan, so the values cross-check the core as well as time it.
+The reference is :mod:`benchmarks.plain_dp` with its own ``.pomdp`` reader
+(:mod:`benchmarks.plain_reader`): a plain memoized belief-tree DP (per node a
+Python loop over actions and observations, posteriors by numpy, memo keys from
+beliefs rounded to 12 decimals, one-step nodes valued without building
+posteriors).  It shares no code with beliefplan, so the values cross-check the
+core as well as time it.
 
 Problems:
 
@@ -49,7 +50,7 @@ from typing import Any
 import numpy as np
 
 import beliefplan
-from benchmarks import plain_dp
+from benchmarks import plain_dp, plain_reader
 from benchmarks.pomdp_py_tiger import tiger_model
 from benchmarks.suites import Context
 from benchmarks.timing import Timing, paired_ratio
@@ -133,7 +134,7 @@ def file_problem(name: str) -> tuple[Any, plain_dp.PlainPOMDP]:
     (beliefplan problem, plain_dp.PlainPOMDP)
     """
     path = DATA / name
-    return beliefplan.make("pomdp-file", path=str(path)), plain_dp.read(path)
+    return beliefplan.make("pomdp-file", path=str(path)), plain_reader.read(path)
 
 
 # ------------------------------------------------------------------ timing
@@ -304,7 +305,7 @@ def pomdp_py_part(st: Settings, log: Callable[[str], None] = print) -> dict[str,
         return {"skipped": f"pomdp-py is not installed ({exc}); `pip install -e .[peers]`"}
     h = st.pomdp_py_horizon
     problem = beliefplan.make("tiger-reset")
-    plain = plain_dp.read(TIGER_FILE)
+    plain = plain_reader.read(TIGER_FILE)
 
     def pp_value() -> float:
         return float(pp_tiger.value(pp_tiger.belief(), h))

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 import beliefplan
-from benchmarks import plain_dp
+from benchmarks import plain_dp, plain_reader
 from benchmarks.pomdp_py_tiger import GAMMA, PomdpPyTiger, tiger_model
 from benchmarks.suite_dp import TIGER_FILE
 from benchmarks.suites import Context
@@ -53,11 +53,11 @@ def reference_values(horizon: int, discounts: Any = None) -> list[float]:
 
     An independent computation sharing no code with beliefplan or pomdp-py: the
     plain belief-tree DP of :mod:`benchmarks.plain_dp` on ``tiger.95.POMDP``,
-    read by its own reader.  ``discounts(d)`` is the factor applied to the
+    read by its own reader (:mod:`benchmarks.plain_reader`).  ``discounts(d)`` is the factor applied to the
     future at depth ``d`` (the root is depth 1); the default is the file's
     constant 0.95, and then every horizon comes out of one memo.
     """
-    tiger = plain_dp.read(TIGER_FILE)
+    tiger = plain_reader.read(TIGER_FILE)
     if discounts is None:
         return plain_dp.solve_horizons(tiger, horizon)
     return [0.0, *(plain_dp.solve(tiger, h, discounts=[discounts(d) for d in range(1, h + 1)]).value

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import beliefplan
-from benchmarks import plain_dp, suite_dp
+from benchmarks import plain_dp, plain_reader, suite_dp
 from benchmarks.profiles import PROFILES
 from benchmarks.suites import Context
 
@@ -18,7 +18,7 @@ def _agree(a: float, b: float) -> bool:
 
 
 def test_reader_on_tiger() -> None:
-    p = plain_dp.read(DATA / "tiger.95.POMDP")
+    p = plain_reader.read(DATA / "tiger.95.POMDP")
     assert p.name == "tiger.95" and p.shape == (2, 3, 2) and p.rewards and p.discount == 0.95
     np.testing.assert_allclose(p.start, [0.5, 0.5])
     np.testing.assert_allclose(p.T[2], np.eye(2))  # listen: identity
@@ -51,7 +51,7 @@ def test_reader_forms_wildcards_and_overrides() -> None:
     1 1
     3 5
     """
-    p = plain_dp.parse(text)
+    p = plain_reader.parse(text)
     np.testing.assert_allclose(p.start, [0.5, 0.5, 0.0])
     np.testing.assert_allclose(p.T[1], [[0.0, 0.5, 0.5], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
     np.testing.assert_allclose(p.O[0, 2], [1.0, 0.0])
@@ -65,7 +65,7 @@ def test_reader_forms_wildcards_and_overrides() -> None:
 
 def test_reader_rejects_a_missing_row() -> None:
     with pytest.raises(ValueError, match="expected a number"):
-        plain_dp.parse("discount: 1\nstates: 2\nactions: 1\nobservations: 1\nT: * : 1\n"
+        plain_reader.parse("discount: 1\nstates: 2\nactions: 1\nobservations: 1\nT: * : 1\n"
                        "O: * uniform\n")
 
 
@@ -92,7 +92,7 @@ def test_values_agree_with_beliefplan_on_a_random_problem() -> None:
 
 
 def test_tiger_file_is_tiger_reset() -> None:
-    pp = plain_dp.read(DATA / "tiger.95.POMDP")
+    pp = plain_reader.read(DATA / "tiger.95.POMDP")
     v = beliefplan.plan(beliefplan.make("tiger-reset"), horizon=5).expected_reward
     assert plain_dp.solve(pp, 5).value == pytest.approx(v, rel=1e-12)
 
