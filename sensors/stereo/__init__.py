@@ -1,8 +1,15 @@
 """Stereo vision with quantization error and ambiguous correspondences (Miura & Shirai, section V).
 
-* :mod:`.geometry` -- the rig, triangulation and its linearized covariance
-  (V.A), fusion of views, the distance distribution of eq. 4 and the
-  uncertainty map of Fig. 4;
+One concept per module, each importing only the ones above it in this list:
+
+* :mod:`.covariance` -- the quantization error of a measured point as a 2-D
+  normal: the linearized covariance of triangulation in the rig frame, and
+  the Gaussian product of several views (V.A, eq. 2);
+* :mod:`.rig` -- the rig: frames, projection, triangulation, visibility and
+  the world covariance of a triangulated point from one or many poses (V.A);
+* :mod:`.distance` -- the distance between two features, eq. 4: its normal by
+  linearization, its grid form, its support width, ``P(d >= W)``;
+* :mod:`.viewpoint_map` -- the uncertainty map of Fig. 4 over a grid of viewpoints;
 * :mod:`.render` -- synthetic pairs of textured boxes with ground truth;
 * :mod:`.ldh` -- the local-disparity-histogram matcher with multiple
   hypotheses and their Gaussian mixtures (V.B, Figs. 5-8);
@@ -10,7 +17,10 @@
 * :mod:`.plots` -- the paper's figures; :mod:`.cli` -- ``beliefplan stereo-match``;
 * :mod:`.validate` -- accuracy on the Middlebury motorcycle pair.
 
-Plotting is imported lazily (``from sensors.stereo import plots``).
+Every public name of the first seven is importable from this package
+(``from sensors.stereo import StereoRig``).  Plotting is imported lazily
+(``from sensors.stereo import plots``).  :mod:`.geometry` only re-exports the
+names of the former single module, for callers not yet moved to the package.
 """
 
 from __future__ import annotations
@@ -22,30 +32,31 @@ from .ambiguity import (
     occludes,
     worst_case_resolves,
 )
-from .geometry import (
-    StereoRig,
-    UncertaintyMap,
+from .covariance import QUANTIZATION_SIGMA, fuse_views, fused_covariance, inverse_2x2, local_covariance
+from .distance import (
     distance_distribution_grid,
     distance_distribution_linear,
+    distance_extremes,
     distance_support_width,
-    fuse_views,
-    heading_towards,
-    point_covariances,
     prob_distance_at_least,
-    uncertainty_map,
 )
 from .ldh import (
     Cluster,
     Feature,
     MatchOptions,
     MatchResult,
+    check_pair,
     feature_hypotheses,
     feature_mixture,
     match,
 )
-from .render import Box, StereoPair, render_pair
+from .render import TEXTURES, Box, StereoPair, render_pair
+from .rig import StereoRig, heading_towards, point_covariances, rotation, world_to_local
+from .viewpoint_map import UncertaintyMap, uncertainty_map
 
 __all__ = [
+    "QUANTIZATION_SIGMA",
+    "TEXTURES",
     "AmbiguityResult",
     "Box",
     "Cluster",
@@ -55,20 +66,27 @@ __all__ = [
     "StereoPair",
     "StereoRig",
     "UncertaintyMap",
+    "check_pair",
     "distance_distribution_grid",
     "distance_distribution_linear",
+    "distance_extremes",
     "distance_support_width",
     "false_positions",
     "feature_hypotheses",
     "feature_mixture",
     "fuse_views",
+    "fused_covariance",
     "heading_towards",
+    "inverse_2x2",
+    "local_covariance",
     "mahalanobis_test",
     "match",
     "occludes",
     "point_covariances",
     "prob_distance_at_least",
     "render_pair",
+    "rotation",
     "uncertainty_map",
+    "world_to_local",
     "worst_case_resolves",
 ]

@@ -25,8 +25,9 @@ import numpy as np
 from beliefplan.beliefs import GaussianBelief, chi2_gate, mahalanobis2
 from beliefplan.errors import InvalidProblem
 
-from .geometry import StereoRig, _rotation, _sym_inv2, heading_towards, local_covariance
+from .covariance import inverse_2x2, local_covariance
 from .render import Box
+from .rig import StereoRig, heading_towards, rotation, world_to_local
 
 __all__ = [
     "mahalanobis_test",
@@ -108,15 +109,9 @@ def false_positions(
     dp = np.asarray(disparities, dtype=float)
     p = np.asarray(true_point, dtype=float)
     f, b, cx = rig.focal_px, rig.baseline, float(rig.cx)
-    c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
-    dx, dz = p[0] - q[:, 0], p[1] - q[:, 1]
-    xp, zp = c * dx - s * dz, s * dx + c * dz
-    front = zp > 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        zs = np.where(front, zp, np.nan)
-        xl = cx + f * (xp + b / 2) / zs
-        xr = cx + f * (xp - b / 2) / zs
-    seen = front & rig.in_image(xl) & rig.in_image(xr)
+    xp, zp = world_to_local(p, q)
+    xl, xr = rig.local_columns(xp, zp)
+    seen = (zp > 0) & rig.in_image(xl) & rig.in_image(xr)
     if lens == "left":
         ul = (xl - cx)[:, None] + 0.0 * dp
         ur = ul - dp
@@ -131,7 +126,7 @@ def false_positions(
     zl = f * b / dp
     xloc = b * (ul + ur) / (2 * dp)
     zl = np.broadcast_to(zl, xloc.shape)
-    rot = _rotation(q[:, 2])[:, None]  # (N, 1, 2, 2)
+    rot = rotation(q[:, 2])[:, None]  # (N, 1, 2, 2)
     loc = np.stack([xloc, zl], -1)
     pts = q[:, None, :2] + np.einsum("nsij,nsj->nsi", np.broadcast_to(rot, loc.shape + (2,)), loc)
     cov_l = local_covariance(
@@ -153,7 +148,7 @@ def _min_d2(
     for lens in ("left", "right"):
         pts, covs, valid = false_positions(true_point, poses, rig, dp, lens)
         diff = other - pts
-        inv, _ = _sym_inv2(covs + cov_other)
+        inv, _ = inverse_2x2(covs + cov_other)
         d2 = np.einsum("nsi,nsij,nsj->ns", diff, inv, diff)
         d2 = np.where(valid, d2, np.inf)
         best = np.minimum(best, d2.min(axis=1))

@@ -39,7 +39,7 @@ import numpy as np
 from beliefplan.beliefs import GaussianBelief, GaussianMixtureBelief
 from beliefplan.errors import ImageError, InvalidProblem
 
-from .geometry import StereoRig
+from .rig import StereoRig
 
 __all__ = [
     "MatchOptions",

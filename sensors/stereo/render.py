@@ -20,7 +20,7 @@ import numpy as np
 
 from beliefplan.errors import InvalidProblem
 
-from .geometry import StereoRig
+from .rig import StereoRig
 
 __all__ = ["Box", "StereoPair", "render_pair", "TEXTURES"]
 
