@@ -51,7 +51,9 @@ def _plot(result: MatchResult, left: np.ndarray, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plots import save_figure
+    from beliefplan.plotting import save_figure
+
+    from .plots import picture_format
 
     fig, ax = plt.subplots(figsize=(8, 6))
     ax.imshow(left, cmap="gray")
@@ -64,7 +66,7 @@ def _plot(result: MatchResult, left: np.ndarray, path: str) -> None:
     ax.set_axis_off()
     fig.tight_layout()
     try:
-        save_figure(fig, path)
+        save_figure(fig, path, format=picture_format(path))
     except OSError as exc:
         raise InvalidProblem(f"cannot write plot {path!r}: {exc}") from exc
     finally:

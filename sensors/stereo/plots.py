@@ -1,7 +1,9 @@
 """Figures of section V: uncertainty map (Fig. 4), LDHs (Fig. 7), mixtures (Fig. 8), ambiguity.
 
 Every function draws with matplotlib's Agg backend, returns the Figure and,
-given ``path``, saves it atomically (temporary file, then rename).
+given ``path``, saves it atomically through the core
+:func:`beliefplan.plotting.save_figure` (temporary file, then rename), in the
+format :func:`picture_format` reads from the path.
 """
 
 from __future__ import annotations
@@ -17,25 +19,35 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from beliefplan.beliefs import GaussianMixtureBelief  # noqa: E402
-from beliefplan.plotting import write_atomically  # noqa: E402
+from beliefplan.plotting import save_figure  # noqa: E402
 
-from .geometry import UncertaintyMap  # noqa: E402
 from .ldh import Feature  # noqa: E402
 from .render import Box  # noqa: E402
+from .viewpoint_map import UncertaintyMap  # noqa: E402
 
-__all__ = ["save_figure", "plot_uncertainty_map", "plot_ldh", "plot_mixture", "plot_ambiguity_map"]
+__all__ = ["picture_format", "plot_uncertainty_map", "plot_ldh", "plot_mixture", "plot_ambiguity_map"]
 
 
-def save_figure(fig: Any, path: str | os.PathLike[str], **kwargs: Any) -> None:
-    """Save ``fig`` to ``path`` without ever leaving a half-written file."""
-    ext = os.path.splitext(os.fspath(path))[1].lstrip(".") or "png"
-    write_atomically(path, lambda tmp: fig.savefig(tmp, format=ext, **kwargs))
+def picture_format(path: str | os.PathLike[str]) -> str:
+    """The matplotlib format of a picture saved to ``path``: its extension, PNG without one.
+
+    Passed as ``format=`` to :func:`beliefplan.plotting.save_figure`, so that a
+    path without an extension still gets a whole PNG file (matplotlib would
+    otherwise append ``.png`` to the temporary file's name, and the rename
+    would leave an empty file behind).
+
+    Examples
+    --------
+    >>> picture_format("fig4.svg"), picture_format("out/fig4")
+    ('svg', 'png')
+    """
+    return os.path.splitext(os.fspath(path))[1].lstrip(".") or "png"
 
 
 def _finish(fig: Any, path: str | os.PathLike[str] | None) -> Any:
     fig.tight_layout()
     if path is not None:
-        save_figure(fig, path)
+        save_figure(fig, path, format=picture_format(path))
     return fig
 
 

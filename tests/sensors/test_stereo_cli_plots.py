@@ -73,6 +73,16 @@ def test_text_output_and_plot(pair_files, capsys, tmp_path):
     assert os.listdir(tmp_path) == ["features.png"]  # no temporary file left behind
 
 
+def test_plot_without_an_extension_is_a_whole_png(pair_files, capsys, tmp_path):
+    _, left, right = pair_files
+    out = tmp_path / "features"
+    args = _parser().parse_args(["stereo-match", left, right, "--json", "--plot", str(out)])
+    assert args.func(args) == 0
+    capsys.readouterr()
+    assert out.read_bytes().startswith(b"\x89PNG")
+    assert os.listdir(tmp_path) == ["features"]  # no temporary file left behind
+
+
 def test_unreadable_and_mismatched_images(pair_files, tmp_path):
     _, left, _ = pair_files
     missing = str(tmp_path / "nope.png")
