@@ -11,8 +11,6 @@ modules behind the names are listed in ``docs/api.md``.  ``beliefplan.testing``
 
 from __future__ import annotations
 
-from typing import Any
-
 from .beliefs import (
     DiscreteBelief,
     GaussianBelief,
@@ -113,7 +111,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> object:
     # beliefplan.testing imports the planner's whole conformance machinery; load it on first use
     if name == "testing":
         import importlib

@@ -213,7 +213,10 @@ class CostModel(ABC):
 
     def decision_cost(self, belief: Belief, pose: Pose, decision: Decision) -> float:
         """Expected cost of the final ``decision`` under ``belief`` (default: none exist)."""
-        raise NotImplementedError(f"{type(self).__name__} defines no final decisions")
+        raise NotImplementedError(
+            f"{type(self).__name__} has no decision_cost: a problem with decisions needs a cost model "
+            "that overrides CostModel.decision_cost"
+        )
 
     #: ``(low, high)`` of every action cost, or ``None`` if unknown (used for the pruning bound).
     action_cost_range: tuple[float, float] | None = None
@@ -242,6 +245,7 @@ class Problem:
         True when the domain states rewards; costs are then negated rewards and
         plans also report ``expected_reward``.
     name : str, optional
+        Used in plans and messages; the class name when not given.
     """
 
     #: Horizon the CLI uses when none is given.
@@ -272,7 +276,7 @@ class Problem:
         self.costs = costs
         self.discount = float(discount)
         self.rewards = bool(rewards)
-        self.name = name
+        self.name = name or type(self).__name__
 
     # ----------------------------------------------------------- domain hooks
     def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
@@ -348,6 +352,18 @@ class Problem:
             acc_hi += gk * a[1]
         return (lo, hi)
 
+    def predicted_belief(self, belief: Belief, pose: Pose, action: Action) -> Belief | None:
+        """The belief after ``action``'s motion and before its observation: the prior of eq. 1-2.
+
+        Bayes' rule makes the outcomes' posteriors, weighted by their
+        probabilities, average back to it; :func:`beliefplan.testing.check_domain`
+        checks that.  Default: ``belief`` itself (the paper's static world,
+        where only the pose changes).  A domain whose world or belief moves
+        returns its prediction, or ``None`` when it has none to give (the
+        check is then skipped for that action).
+        """
+        return belief
+
     # ------------------------------------------------------- simulation hooks
     def sample_world(self, rng: np.random.Generator) -> Any:
         """Draw a true world from the initial belief."""
@@ -393,4 +409,5 @@ class Problem:
         plot_plan_tree(plan, path)
 
     def __repr__(self) -> str:
-        return f"<{type(self).__name__} {self.name!r}>"
+        cls = type(self).__name__
+        return f"<{cls}>" if self.name == cls else f"<{cls} {self.name!r}>"

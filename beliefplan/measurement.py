@@ -41,6 +41,7 @@ from .validation import check_number
 
 __all__ = ["LinearGaussianMeasurement", "MeasurementBins", "bin_index"]
 
+_CACHE_LIMIT = 4096
 #: A look whose variance reduction along ``direction`` is below this share is uninformative.
 _INFORMATIVE = 1e-12
 
@@ -95,16 +96,27 @@ class MeasurementBins:
     _gain: np.ndarray  # a = K^T c: y moves by a . (z - H mu)
     _offset: float  # c . mu - a . H mu
 
-    def value_of(self, z: Any) -> float:
-        """:math:`y` of the posterior after the real measurement ``z``: :math:`c^T \\mu + a^T (z - H\\mu)`."""
-        zz = np.atleast_1d(np.asarray(z, dtype=float))
-        if zz.shape != self._gain.shape or not np.all(np.isfinite(zz)):
-            raise InvalidBelief(f"measurement must be {self._gain.size} finite numbers, got {z!r}")
-        return float(self._offset + self._gain @ zz)
+    def value_of(self, z: Any) -> Any:
+        """:math:`y` of the posterior after the real measurement ``z``: :math:`c^T \\mu + a^T (z - H\\mu)`.
 
-    def classify(self, z: Any) -> int:
-        """Index of the outcome that the real measurement ``z`` falls in (bins are ``[lo, hi)``)."""
-        return int(bin_index(self.edges, self.value_of(z)))
+        ``z`` has shape ``(m,)`` (a float is returned) or ``(k, m)`` for ``k``
+        measurements (an array).
+        """
+        zz = np.asarray(z, dtype=float)
+        m = self._gain.size
+        if zz.ndim == 0 and m == 1:
+            zz = zz.reshape(1)
+        if zz.shape[-1:] != (m,) or zz.ndim > 2 or not np.all(np.isfinite(zz)):
+            raise InvalidBelief(f"measurement must be {m} finite numbers (or rows of them), got {z!r}")
+        y = self._offset + zz @ self._gain
+        return float(y) if zz.ndim == 1 else y
+
+    def classify(self, z: Any) -> Any:
+        """Index of the outcome that the real measurement ``z`` falls in (bins are ``[lo, hi)``).
+
+        An int for one measurement, an array for rows of them (as :meth:`value_of`).
+        """
+        return bin_index(self.edges, self.value_of(z))
 
     def outcomes(self, pose: Hashable) -> list[Outcome]:
         """The planner's :class:`~beliefplan.Outcome` list, every outcome at ``pose``."""
@@ -165,6 +177,7 @@ class LinearGaussianMeasurement:
         # standard bins: the representatives of a N(0, 1) (conditional means) and the edges
         self._cond = discretize_normal(0.0, 1.0, self.bins)[1]
         self._std_edges = normal_bin_edges(self.bins)[1:-1]
+        self._cache: dict[Hashable, MeasurementBins] = {}
 
     def _direction(self, dim: int) -> np.ndarray:
         if self.direction is None:
@@ -176,10 +189,22 @@ class LinearGaussianMeasurement:
         return self.direction
 
     def predict(self, belief: GaussianBelief) -> MeasurementBins:
-        """The outcomes of a look at ``belief``: probabilities, posteriors and bins."""
+        """The outcomes of a look at ``belief``: probabilities, posteriors and bins.
+
+        Results are kept per belief (beliefs are immutable), so a simulator
+        that classifies many measurements at one plan node predicts once.
+        """
         if not isinstance(belief, GaussianBelief):
             raise InvalidBelief(
                 f"LinearGaussianMeasurement needs a GaussianBelief, got {type(belief).__name__}")
+        hit = self._cache.get(belief)
+        if hit is None:
+            if len(self._cache) >= _CACHE_LIMIT:
+                self._cache.clear()
+            hit = self._cache[belief] = self._predict(belief)
+        return hit
+
+    def _predict(self, belief: GaussianBelief) -> MeasurementBins:
         c = self._direction(belief.dim)
         mu = belief.mean
         lik = GaussianLikelihood.coerce(GaussianLikelihood(np.zeros(self.R.shape[0]), self.R, self.H),

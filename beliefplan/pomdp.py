@@ -188,6 +188,12 @@ class DiscretePOMDP(Problem):
     def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
         return self._actions
 
+    def predicted_belief(self, belief: Belief, pose: Pose, action: Action) -> Belief | None:
+        """:math:`b T_a`: the belief after the transition, before the observation (the prior of eq. 1)."""
+        assert isinstance(belief, DiscreteBelief)
+        pred = belief.probs @ self.T[self.action_index[action]]
+        return DiscreteBelief._trusted(pred / pred.sum(), belief.labels, belief.key_decimals)
+
     # ---------------------------------------------------------------- bounds
     def alpha_bounds(self, horizon: int, *, deadline: float | None = None) -> AlphaBounds:
         """Informed admissible bounds for every ``h <= horizon`` (computed once, then cached).

@@ -135,7 +135,10 @@ def discretize_fused_mean(
     exact for the binned plan, and a bound linear in it is admissible.  The
     conditional-mean representatives of :func:`discretize_normal` keep the
     mean instead and misstate that probability (by up to a few per cent near
-    the threshold).  Each :math:`m_k` lies inside its bin.
+    the threshold).  Each :math:`m_k` lies inside its bin: where the bin's
+    probability of :math:`X \\ge t` is 0 or 1 to double precision, the
+    quantile would leave it, and a point just inside the bin's nearest edge
+    stands for it.
 
     Parameters
     ----------
@@ -187,6 +190,11 @@ def discretize_fused_mean(
     z = np.where(q < 0.5, -ndtri(q_lo), ndtri(p_hi))
     reps = threshold + s1[..., None] * z
     edges = mean + spread[..., None] * e[1:-1]
-    return probs, reps, edges
+    # far in a tail, 1 - q rounds to 0 or 1 and the quantile leaves the bin; the probability there
+    # is 0 or 1 to rounding, which the bin's nearest edge keeps as well
+    lo = np.concatenate([np.full(edges.shape[:-1] + (1,), -np.inf), edges], axis=-1)
+    hi = np.concatenate([edges, np.full(edges.shape[:-1] + (1,), np.inf)], axis=-1)
+    inside = 1e-9 * spread[..., None]  # a hair inside, so that a round trip through z stays in the bin
+    return probs, np.clip(reps, lo + inside, hi - inside), edges
 
 
