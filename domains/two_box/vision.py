@@ -20,11 +20,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from beliefplan.beliefs import GaussianBelief, GaussianMixtureBelief
-from beliefplan.errors import FusionError, InvalidProblem
-from sensors.stereo.geometry import StereoRig
-from sensors.stereo.ldh import Feature, feature_hypotheses, match
-from sensors.stereo.render import Box, StereoPair, render_pair
+from beliefplan import FusionError, GaussianBelief, GaussianMixtureBelief, InvalidProblem
+from sensors.stereo import Box, Feature, StereoPair, StereoRig, feature_hypotheses, match, render_pair
 
 from .scenario import TwoBoxScenario
 
