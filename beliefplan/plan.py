@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .errors import InvalidProblem
 from .interfaces import Action, Belief, Decision, Pose
 
 if TYPE_CHECKING:  # networkx is imported by Plan.to_networkx only (start-up time)
@@ -209,7 +210,7 @@ class Plan:
         def walk(n: PlanNode, p: float, labels: list[str]) -> None:
             if isinstance(n, LeafNode):
                 if len(out) >= max_paths:
-                    raise ValueError(f"the plan has more than {max_paths} paths")
+                    raise InvalidProblem(f"the plan has more than {max_paths} paths (max_paths={max_paths})")
                 out.append((p, labels, n))
                 return
             for b in n.branches:

@@ -34,7 +34,13 @@ def write_atomically(path: str | os.PathLike[str], write: Callable[[str], Any]) 
 
 
 def save_figure(fig: Any, path: str | os.PathLike[str], **savefig_kwargs: Any) -> None:
-    """``fig.savefig(path, **savefig_kwargs)`` through :func:`write_atomically`."""
+    """``fig.savefig(path, **savefig_kwargs)`` through :func:`write_atomically`.
+
+    A path without an extension is written as PNG (matplotlib would otherwise
+    add ``.png`` to the temporary file's name and leave it behind).
+    """
+    if not os.path.splitext(os.fspath(path))[1] and "format" not in savefig_kwargs:
+        savefig_kwargs = {**savefig_kwargs, "format": "png"}
     write_atomically(path, lambda tmp: fig.savefig(tmp, **savefig_kwargs))
 
 

@@ -164,3 +164,18 @@ def test_paths_refuses_too_many() -> None:
     plan = beliefplan.plan(beliefplan.make("tiger"), horizon=6)
     with pytest.raises(ValueError, match="paths"):
         plan.paths(max_paths=3)
+
+
+def test_save_figure_without_an_extension_writes_png_and_leaves_nothing_else(tmp_path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from beliefplan.plotting import save_figure
+
+    fig = plt.figure()
+    save_figure(fig, tmp_path / "picture")
+    plt.close(fig)
+    assert [p.name for p in tmp_path.iterdir()] == ["picture"]
+    assert (tmp_path / "picture").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
