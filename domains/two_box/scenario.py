@@ -21,7 +21,7 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-from beliefplan.errors import InvalidProblem, ParseError
+from beliefplan import InvalidProblem, ParseError, check_number
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -34,6 +34,22 @@ DEFAULT_SCENARIO_PATH = Path(__file__).with_name("data") / "default.toml"
 
 #: Tables whose keys map to fields without a prefix.
 _UNPREFIXED = ("planning",)
+
+_POSITIVE = {"gt": 0.0}
+#: The range of every field that has one, as keywords of :func:`beliefplan.check_number`
+#: (every field must be a finite number; ``int`` fields a whole one).
+_RANGES: dict[str, dict[str, float]] = {
+    **dict.fromkeys(("robot_width", "rig_baseline", "rig_focal_px", "rig_pixel_sigma",
+                     "search_spacing", "time_per_meter", "stripe_period_px", "stripe_count",
+                     "texel", "disparity_min"), _POSITIVE),
+    **dict.fromkeys(("observation_time", "image_noise", "horizon", "calibration_worlds"),
+                    {"ge": 0.0}),
+    **dict.fromkeys(("rig_image_width", "rig_image_height", "outcome_bins", "match_rows"),
+                    {"ge": 1.0}),
+    **dict.fromkeys(("stripe_low", "stripe_high"), {"ge": 0.0, "le": 255.0}),
+    "delta": {"gt": 0.0, "lt": 0.5},
+    "confidence": {"gt": 0.0, "lt": 1.0},
+}
 
 
 @dataclass(frozen=True)
@@ -161,39 +177,17 @@ class TwoBoxScenario:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            v = getattr(self, f.name)
-            if f.type in ("int",):
-                if isinstance(v, bool) or not isinstance(v, int):
-                    if isinstance(v, float) and v.is_integer():
-                        object.__setattr__(self, f.name, int(v))
-                        continue
-                    raise InvalidProblem(f"{f.name} must be an integer, got {v!r}")
-            else:
-                if isinstance(v, bool) or not isinstance(v, (int, float)):
-                    raise InvalidProblem(f"{f.name} must be a number, got {v!r}")
-                if not math.isfinite(v):
-                    raise InvalidProblem(f"{f.name} must be finite, got {v!r}")
-                object.__setattr__(self, f.name, float(v))
-        self._check()
+            value = check_number(f.name, getattr(self, f.name), integer=f.type == "int",
+                                 owner="two-box", **_RANGES.get(f.name, {}))
+            object.__setattr__(self, f.name, value)
+        self._check_geometry()
 
-    def _check(self) -> None:
+    def _check_geometry(self) -> None:
+        """The conditions between fields: boxes, search area, passageway, disparity range, grid."""
         def need(cond: bool, msg: str) -> None:
             if not cond:
-                raise InvalidProblem(msg)
+                raise InvalidProblem(f"two-box: {msg}")
 
-        for name in ("robot_width", "rig_baseline", "rig_focal_px", "rig_pixel_sigma",
-                     "search_spacing", "time_per_meter", "stripe_period_px", "stripe_count",
-                     "texel"):
-            need(getattr(self, name) > 0, f"{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("observation_time", "image_noise"):
-            need(getattr(self, name) >= 0, f"{name} must be >= 0, got {getattr(self, name)!r}")
-        for name in ("rig_image_width", "rig_image_height", "outcome_bins", "match_rows"):
-            need(getattr(self, name) >= 1, f"{name} must be >= 1, got {getattr(self, name)!r}")
-        need(self.horizon >= 0, f"horizon must be >= 0, got {self.horizon!r}")
-        need(self.calibration_worlds >= 0,
-             f"calibration_worlds must be >= 0 (0: ideal sensor), got {self.calibration_worlds!r}")
-        need(0.0 < self.delta < 0.5, f"delta must be in (0, 0.5), got {self.delta!r}")
-        need(0.0 < self.confidence < 1.0, f"confidence must be in (0, 1), got {self.confidence!r}")
         for box in ("left_box", "right_box"):
             x0, x1 = getattr(self, f"{box}_x_min"), getattr(self, f"{box}_x_max")
             z0, z1 = getattr(self, f"{box}_z_min"), getattr(self, f"{box}_z_max")
@@ -217,12 +211,9 @@ class TwoBoxScenario:
         need(not (self.left_box_x_min - 1e-9 <= self.passage_x <= self.right_box_x_max + 1e-9),
              f"passage_x must lie outside the boxes' x range [{self.left_box_x_min!r}, "
              f"{self.right_box_x_max!r}], got {self.passage_x!r}")
-        need(0 < self.disparity_min < self.disparity_max,
-             f"need 0 < disparity_min < disparity_max, got {self.disparity_min!r}, "
+        need(self.disparity_min < self.disparity_max,
+             f"disparity_min must be < disparity_max, got {self.disparity_min!r}, "
              f"{self.disparity_max!r}")
-        need(0 <= self.stripe_low <= 255 and 0 <= self.stripe_high <= 255,
-             f"stripe levels must be gray levels in [0, 255], got {self.stripe_low!r}, "
-             f"{self.stripe_high!r}")
         n = self.grid_shape
         need(n[0] * n[1] <= 200_000, f"search grid has {n[0] * n[1]} points; raise search_spacing")
 
