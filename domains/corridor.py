@@ -7,7 +7,8 @@ viewpoint of a grid and measure the width there, with a noise whose standard
 deviation grows with the distance to the gap:
 ``sigma(x) = sigma0 + sigma_per_m * (gap_position - x)``.
 
-Final decisions follow Fig. 2 of the paper, with robot width ``W``:
+Final decisions follow Fig. 2 of the paper (the core's :class:`beliefplan.ThresholdRule`,
+:attr:`Corridor.rule`), with robot width ``W``:
 
 (a) ``P(w >= W) >= 1 - delta``: the robot takes the pass;
 (c) ``P(w >= W) <= delta``: it takes the detour;
@@ -22,7 +23,10 @@ gap, so the expected cost of "pass" is
 passageway entrance ``side`` metres to the side at the gap's depth, then runs
 ``detour_rest`` metres.  Measurements are discretized into ``bins`` equally
 probable outcomes at their conditional means (:func:`beliefplan.discretize_normal`)
-and fused by the Kalman update (eq. 2 for normals).
+and fused by the Kalman update (eq. 2 for normals): the outcomes of the core's
+:class:`beliefplan.LinearGaussianMeasurement` with ``threshold=None`` (conditional-mean
+bins), computed here by one array update for the bounds' sake (:meth:`Corridor._posterior`).
+In simulation a real measurement falls in its bin by :func:`beliefplan.bin_index`.
 
 It is the smallest domain where both hill-climbing over viewpoints and
 Gaussian fusion matter: looking from close by is precise but leaves less room
@@ -52,6 +56,8 @@ import numpy as np
 from scipy.special import erfc, erfcx
 
 from beliefplan import (
+    DETOUR,
+    PASS,
     Action,
     Belief,
     CostModel,
@@ -61,14 +67,18 @@ from beliefplan import (
     Problem,
     SensorModel,
     Step,
+    ThresholdRule,
+    bin_index,
+    check_number,
+    check_params,
     discretize_normal,
+    normal_bin_edges,
 )
 from beliefplan.errors import InvalidProblem
 
 __all__ = ["Corridor", "make_corridor"]
 
-PASS = Decision("pass")
-DETOUR = Decision("detour")
+# PASS and DETOUR, imported above, are the core's final motions (beliefplan.PASS, beliefplan.DETOUR)
 
 _CACHE_LIMIT = 200_000
 _DEPTH = 1
@@ -103,7 +113,13 @@ def _pass_probability_bound(t: np.ndarray) -> np.ndarray:
 
 
 class _Sensor(SensorModel):
-    """Discretized width measurement and Kalman fusion, one vectorized update per look."""
+    """Discretized width measurement and Kalman fusion, one vectorized update per look.
+
+    The outcomes are those of ``LinearGaussianMeasurement(noise_sd(x)**2, bins=bins)``
+    (conditional-mean bins), equal to the bit; computing them by :meth:`Corridor._posterior`
+    instead is 5x faster per look and does not import filterpy, and the bounds need
+    the same arithmetic over arrays of beliefs and viewpoints anyway.
+    """
 
     def __init__(self, c: Corridor) -> None:
         self.c = c
@@ -165,27 +181,22 @@ class Corridor(Problem):
         detour_rest: float = 8.0,
         bins: int = 5,
     ) -> None:
-        positive = dict(gap_position=gap_position, gap_std=gap_std, robot_width=robot_width,
-                        spacing=spacing, move_cost=move_cost, side=side)
-        for k, v in positive.items():
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise InvalidProblem(f"{k} must be a finite number > 0, got {v!r}")
-        nonneg = dict(sigma0=sigma0, sigma_per_m=sigma_per_m, observe_cost=observe_cost,
-                      after_gap=after_gap, detour_rest=detour_rest)
-        for k, v in nonneg.items():
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise InvalidProblem(f"{k} must be a finite number >= 0, got {v!r}")
-        if sigma0 + sigma_per_m * gap_position <= 0 or sigma0 <= 0:
-            raise InvalidProblem(f"sigma0 must be > 0, got {sigma0!r}")
-        if not 0.0 < delta < 0.5:
-            raise InvalidProblem(f"delta must be in (0, 0.5), got {delta!r}")
-        if not isinstance(bins, int) or bins < 1:
-            raise InvalidProblem(f"bins must be a whole number >= 1, got {bins!r}")
+        owner = "corridor"
+        check_params(owner, dict(gap_position=gap_position, gap_std=gap_std, robot_width=robot_width,
+                                 sigma0=sigma0, spacing=spacing, move_cost=move_cost, side=side), gt=0)
+        check_params(owner, dict(sigma_per_m=sigma_per_m, observe_cost=observe_cost,
+                                 after_gap=after_gap, detour_rest=detour_rest), ge=0)
+        check_number("gap_mean", gap_mean, owner=owner)
+        check_number("delta", delta, gt=0, lt=0.5, owner=owner)
+        bins = check_number("bins", bins, ge=1, integer=True, owner=owner)
         if spacing >= gap_position:
-            raise InvalidProblem(f"spacing {spacing!r} must be smaller than gap_position {gap_position!r}")
+            raise InvalidProblem(
+                f"{owner}: spacing {spacing!r} must be smaller than gap_position {gap_position!r}")
         self.gap_position = float(gap_position)
         self.robot_width = float(robot_width)
         self.delta = float(delta)
+        #: Fig. 2's termination rule on ``P(w >= W)``; :meth:`decisions` and :meth:`final_decision` apply it.
+        self.rule = ThresholdRule(self.delta, accept=PASS, reject=DETOUR)
         self.sigma0, self.sigma_per_m = float(sigma0), float(sigma_per_m)
         self.spacing = float(spacing)
         self.move_cost, self.observe_cost = float(move_cost), float(observe_cost)
@@ -201,6 +212,7 @@ class Corridor(Problem):
         self._r = np.array([self.noise_sd(v) ** 2 for v in self.viewpoints])
         self._r_min = float(self._r.min())  # the least noisy look: from the farthest viewpoint
         self._bin_probs, self._cond = discretize_normal(0.0, 1.0, bins)  # standard bins
+        self._edges = normal_bin_edges(bins)[1:-1]  # their inner edges, for bin_index in step()
         self._c_pass = NormalDist().inv_cdf(1.0 - self.delta)  # P(w >= W) >= 1 - delta <=> mean >= W + c sd
         self._bound_cache: dict[tuple[float, float, float, int], np.ndarray] = {}
         super().__init__(
@@ -235,15 +247,12 @@ class Corridor(Problem):
         return tuple(a for a in self._actions if a.target >= float(pose) - 1e-9)
 
     def decisions(self, belief: Belief, pose: Any) -> Sequence[Decision]:
-        return (PASS, DETOUR) if self.p_wide(belief) >= 1 - self.delta else (DETOUR,)
+        """Fig. 2 by :attr:`rule`: the pass needs ``P(w >= W) >= 1 - delta``; the detour is always allowed."""
+        return self.rule.decisions(self.p_wide(belief))
 
     def final_decision(self, belief: Belief, pose: Any) -> Decision | None:
-        p = self.p_wide(belief)
-        if p >= 1 - self.delta:
-            return PASS
-        if p <= self.delta:
-            return DETOUR
-        return None
+        """Fig. 2 (a) and (c) by :attr:`rule`; ``None`` in case (b), where looking again may pay."""
+        return self.rule.final_decision(self.p_wide(belief))
 
     def viewpoint_graph(self) -> nx.Graph:
         return self._graph
@@ -265,9 +274,10 @@ class Corridor(Problem):
         assert isinstance(belief, GaussianBelief)
         mu, var, x = float(belief.mean[0]), float(belief.cov[0, 0]), float(pose)
         q = self.p_wide(belief)
-        if q >= 1 - self.delta:
+        final = self.rule.final_decision(q)
+        if final == PASS:
             return self.pass_time(x, q)
-        if q <= self.delta or horizon <= 0:
+        if final == DETOUR or horizon <= 0:
             return self.detour_time(x)
         qs = self._action_bounds(mu, var, x, horizon)
         best = float(qs.min()) if qs.size else math.inf
@@ -323,7 +333,9 @@ class Corridor(Problem):
         operations are those of :func:`beliefplan.discretize_normal` and of
         filterpy's update as :meth:`GaussianBelief.update_batch` applies it
         (gain ``P (P + R)^-1``, Joseph-form covariance, the other bins shifted
-        by ``(z - z_0) P+ R^-1``), so the values are the same to the last bit.
+        by ``(z - z_0) P+ R^-1``), so the values are the same to the last bit
+        as those of :meth:`beliefplan.LinearGaussianMeasurement.predict` with
+        ``threshold=None``.
         """
         zs = mu[..., None] + np.sqrt(var + r)[..., None] * self._cond
         gain = var * (1.0 / (var + r))
@@ -435,9 +447,7 @@ class Corridor(Problem):
         z = float(world) + rng.normal(0.0, self.noise_sd(x))
         mu, var = float(belief.mean[0]), float(belief.cov[0, 0])
         sd = math.sqrt(var + self.noise_sd(x) ** 2)
-        from scipy import stats
-
-        k = min(int(stats.norm.cdf(z, mu, sd) * self.bins), self.bins - 1)
+        k = bin_index(self._edges, (z - mu) / sd)  # the bin of the standardized predicted measurement
         label = self.sensor.outcomes(belief, pose, action)[k].label
         cost = self.move_cost * abs(x - float(pose)) + self.observe_cost
         return Step(label, cost, world)

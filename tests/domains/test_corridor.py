@@ -69,21 +69,10 @@ def test_simulation_agrees_with_the_plan():
     assert abs(res.z_score) < 4
 
 
-@pytest.mark.parametrize(
-    "params",
-    [
-        {"gap_std": 0.0},
-        {"gap_std": -1.0},
-        {"delta": 0.7},
-        {"bins": 0},
-        {"spacing": 20.0},
-        {"move_cost": float("nan")},
-        {"wheels": 3},
-    ],
-)
-def test_bad_parameters(params):
+def test_unknown_parameter_is_refused():
+    # bad values of known parameters: test_bad_parameters_are_named
     with pytest.raises(InvalidProblem):
-        beliefplan.make("corridor", **params)
+        beliefplan.make("corridor", wheels=3)
 
 
 def test_cheap_action_bounds_never_change_the_optimum():
@@ -229,6 +218,13 @@ def test_outcomes_are_filterpys_update_to_the_bit(mu, sd, i, bins):
     assert [o.belief.cov.tolist() for o in outs] == [p.cov.tolist() for p in reference]
     assert [o.belief for o in outs] == reference
     assert all(o.pose == a.target for o in outs)
+    # and those of the core's sensor part, which the fast path stands for
+    core = beliefplan.LinearGaussianMeasurement(r, bins=bins, name="w").predict(b)
+    assert [o.probability for o in outs] == core.probabilities.tolist()
+    assert [o.belief.mean.tolist() for o in outs] == [p.mean.tolist() for p in core.beliefs]
+    assert [o.belief.cov.tolist() for o in outs] == [p.cov.tolist() for p in core.beliefs]
+    # labels name the bin and its posterior mean, as they always have
+    assert [o.label for o in outs] == [f"bin{k} w~{o.belief.mean[0]:.4f}" for k, o in enumerate(outs)]
 
 
 class _PassIsFree(Corridor):
@@ -296,3 +292,84 @@ def test_decision_cost_range_covers_a_grid_that_ends_short_of_the_gap():
     exact = beliefplan.plan(prob, horizon=1, belief=b, pose=0.0, **EXHAUSTIVE)
     assert fast.expected_cost == pytest.approx(exact.expected_cost, abs=1e-9)  # 2.0, look@1.98
     assert fast.first_action.name == "look@1.98"
+
+
+# --------------------------------------------------------------------------
+# The core's shared parts: Fig. 2's rule, bin_index, parameter validation
+
+
+@settings(max_examples=60)
+@given(st.floats(1e-3, 0.499), st.floats(0.3, 1.7), st.floats(1e-3, 0.5), st.integers(1, 3))
+def test_termination_is_the_core_threshold_rule(delta, mu, sd, horizon):
+    import domains.corridor as corridor
+
+    prob = Corridor(delta=delta)
+    rule = beliefplan.ThresholdRule(delta)
+    b = GaussianBelief([mu], [[sd**2]])
+    p = prob.p_wide(b)
+    assert prob.rule == rule
+    assert tuple(prob.decisions(b, 0.0)) == rule.decisions(p)
+    assert prob.final_decision(b, 0.0) == rule.final_decision(p)
+    assert corridor.PASS is beliefplan.PASS and corridor.DETOUR is beliefplan.DETOUR
+    # a node the rule decides is valued by its decision in the bound too
+    final = rule.final_decision(p)
+    if final is not None:
+        assert prob.lower_bound(b, 0.0, horizon) == prob.decision_cost(b, 0.0, final)
+
+
+def test_step_bins_a_measurement_as_the_standardized_predictive_did():
+    # the rule step() used before bin_index: floor(n * Phi((z - mu) / sd)), the last bin closed
+    rng = np.random.default_rng(2024)
+    probs = {n: Corridor(bins=n) for n in range(1, 8)}
+    for _ in range(400):
+        n = int(rng.integers(1, 8))
+        prob = probs[n]
+        b = GaussianBelief([rng.uniform(0.5, 1.5)], [[rng.uniform(0.01, 0.3) ** 2]])
+        x = float(rng.choice(prob.viewpoints))
+        a = prob.actions(b, 0.0)[prob.viewpoints.index(x)]
+        world = float(b.sample(rng)[0])
+        seed = int(rng.integers(2**32))
+        z = world + np.random.default_rng(seed).normal(0.0, prob.noise_sd(x))  # what step draws
+        mu, var = float(b.mean[0]), float(b.cov[0, 0])
+        sd = math.sqrt(var + prob.noise_sd(x) ** 2)
+        k = min(int(stats.norm.cdf(z, mu, sd) * n), n - 1)
+        step = prob.step(world, b, 0.0, a, np.random.default_rng(seed))
+        assert step.label == prob.outcomes(b, 0.0, a)[k].label
+        # the core's sensor part classifies the same measurement alike
+        look = beliefplan.LinearGaussianMeasurement(prob.noise_sd(x) ** 2, bins=n, name="w")
+        assert look.classify(b, [z]) == k
+
+
+@pytest.mark.parametrize(
+    "params, name",
+    [
+        ({"bins": "many"}, "bins"),
+        ({"bins": 2.5}, "bins"),
+        ({"bins": True}, "bins"),
+        ({"bins": 0}, "bins"),
+        ({"gap_std": -1}, "gap_std"),
+        ({"gap_std": 0.0}, "gap_std"),
+        ({"delta": 0.7}, "delta"),
+        ({"delta": 0.5}, "delta"),
+        ({"delta": 0.0}, "delta"),
+        ({"sigma0": 0.0}, "sigma0"),
+        ({"sigma_per_m": -0.1}, "sigma_per_m"),
+        ({"observe_cost": -1.0}, "observe_cost"),
+        ({"detour_rest": float("inf")}, "detour_rest"),
+        ({"move_cost": float("nan")}, "move_cost"),
+        ({"robot_width": "wide"}, "robot_width"),
+        ({"gap_mean": float("nan")}, "gap_mean"),
+        ({"spacing": 10.0}, "spacing"),
+        ({"spacing": 20.0}, "spacing"),
+    ],
+)
+def test_bad_parameters_are_named(params, name):
+    with pytest.raises(InvalidProblem, match=rf"^corridor: {name} "):
+        beliefplan.make("corridor", **params)
+
+
+def test_edge_parameters_are_accepted():
+    assert Corridor(bins=1).bins == 1
+    assert Corridor(bins=4.0).bins == 4 and isinstance(Corridor(bins=4.0).bins, int)
+    assert Corridor(observe_cost=0, sigma_per_m=0, after_gap=0, detour_rest=0).observe_cost == 0.0
+    assert Corridor(delta=0.499).rule.delta == 0.499
