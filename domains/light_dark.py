@@ -68,7 +68,6 @@ from typing import Any
 
 import networkx as nx
 import numpy as np
-from scipy.special import ndtri
 
 from beliefplan import (
     Action,
@@ -81,7 +80,11 @@ from beliefplan import (
     Problem,
     SensorModel,
     Step,
+    bin_index,
+    check_number,
+    check_params,
     discretize_normal,
+    normal_bin_edges,
 )
 from beliefplan.errors import InvalidProblem
 
@@ -91,15 +94,16 @@ __all__ = ["LightDark", "make_light_dark", "GO"]
 GO = Decision("go-to-goal")
 
 _CACHE_LIMIT = 200_000
+_OWNER = "light-dark"  # the prefix of the messages of bad parameters
 
 
 def _point(name: str, value: Any) -> tuple[float, float]:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InvalidProblem(f"{name} must be a pair of numbers, got {value!r}") from None
+        raise InvalidProblem(f"{_OWNER}: {name} must be a pair of numbers, got {value!r}") from None
     if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise InvalidProblem(f"{name} must be a pair of finite numbers, got {value!r}")
+        raise InvalidProblem(f"{_OWNER}: {name} must be a pair of finite numbers, got {value!r}")
     return (float(arr[0]), float(arr[1]))
 
 
@@ -233,32 +237,24 @@ class LightDark(Problem):
     ) -> None:
         self.start = _point("start", start)
         self.goal = _point("goal", goal)
-        for k, v in dict(light_x=light_x, sigma_min=sigma_min, noise_gain=noise_gain,
-                         initial_std=initial_std, spacing=spacing, move_cost=move_cost,
-                         look_cost=look_cost, miss_cost=miss_cost, motion_noise=motion_noise,
-                         decide_below=decide_below).items():
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise InvalidProblem(f"{k} must be a finite number, got {v!r}")
-        for k, v in dict(sigma_min=sigma_min, initial_std=initial_std, spacing=spacing).items():
-            if v <= 0:
-                raise InvalidProblem(f"{k} must be > 0, got {v!r}")
-        for k, v in dict(noise_gain=noise_gain, move_cost=move_cost, look_cost=look_cost,
-                         miss_cost=miss_cost, motion_noise=motion_noise,
-                         decide_below=decide_below).items():
-            if v < 0:
-                raise InvalidProblem(f"{k} must be >= 0, got {v!r}")
-        if isinstance(n_outcomes, bool) or not isinstance(n_outcomes, int) or n_outcomes < 1:
-            raise InvalidProblem(f"n_outcomes must be a whole number >= 1, got {n_outcomes!r}")
+        check_number("light_x", light_x, owner=_OWNER)
+        check_params(_OWNER, dict(sigma_min=sigma_min, initial_std=initial_std, spacing=spacing), gt=0)
+        check_params(_OWNER, dict(noise_gain=noise_gain, move_cost=move_cost, look_cost=look_cost,
+                                  miss_cost=miss_cost, motion_noise=motion_noise,
+                                  decide_below=decide_below), ge=0)
+        n_outcomes = check_number("n_outcomes", n_outcomes, ge=1, integer=True, owner=_OWNER)
         try:
             xmin, xmax, ymin, ymax = (float(b) for b in bounds)
         except (TypeError, ValueError):
-            raise InvalidProblem(f"bounds must be (xmin, xmax, ymin, ymax), got {bounds!r}") from None
+            raise InvalidProblem(
+                f"{_OWNER}: bounds must be (xmin, xmax, ymin, ymax), got {bounds!r}") from None
         if not all(map(math.isfinite, (xmin, xmax, ymin, ymax))) or xmin > xmax or ymin > ymax:
-            raise InvalidProblem(f"bounds must be finite with xmin <= xmax, ymin <= ymax, got {bounds!r}")
+            raise InvalidProblem(
+                f"{_OWNER}: bounds must be finite with xmin <= xmax, ymin <= ymax, got {bounds!r}")
         nx_, ny_ = (int(math.floor((hi - lo) / spacing + 1e-9)) + 1
                     for lo, hi in ((xmin, xmax), (ymin, ymax)))
         if nx_ * ny_ > 20_000:
-            raise InvalidProblem(f"spacing {spacing!r} gives {nx_ * ny_} viewpoints; at most 20000")
+            raise InvalidProblem(f"{_OWNER}: spacing {spacing!r} gives {nx_ * ny_} viewpoints; at most 20000")
         self.light_x = float(light_x)
         self.sigma_min, self.noise_gain = float(sigma_min), float(noise_gain)
         self.initial_std = float(initial_std)
@@ -282,7 +278,7 @@ class LightDark(Problem):
                     self._graph.add_edge(a, grid[nb])
         self._targets = np.array([a.target for a in self._actions])
         self._probs, self._means = discretize_normal(0.0, 1.0, n_outcomes)
-        self._edges = ndtri(np.linspace(0.0, 1.0, n_outcomes + 1))[1:-1]
+        self._edges = normal_bin_edges(n_outcomes)[1:-1]  # inner edges of the standard bins
         # the n_outcomes**2 bins of a measurement, row i * n + j: bin (i, j)
         ii, jj = np.divmod(np.arange(n_outcomes**2), n_outcomes)
         self._bin_means = np.column_stack([self._means[ii], self._means[jj]])
@@ -302,7 +298,7 @@ class LightDark(Problem):
             initial_pose=self.start,
             sensor=_Sensor(self),
             costs=_Costs(self),
-            name="light-dark",
+            name=_OWNER,
         )
 
     # ------------------------------------------------------------------ model
@@ -547,7 +543,7 @@ class LightDark(Problem):
         r, u, sq = self._innovation(prior_cov, target)
         z = x + rng.normal(0.0, self.noise_sd(target[0]), size=2)
         xi = (u.T @ (z - target)) / np.where(sq > 0, sq, 1.0)
-        i, j = (int(np.searchsorted(self._edges, v)) for v in xi)
+        i, j = bin_index(self._edges, xi).tolist()
         post, _ = GaussianBelief(np.zeros(2), prior_cov).update(GaussianLikelihood(z - target, r))
         cost = self.move_cost * self.hop(pose, action.target) + self.look_cost
         return Step(f"bin{i}{j}", cost, (x, target + post.mean))

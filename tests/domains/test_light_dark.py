@@ -72,28 +72,6 @@ def test_plot(tmp_path) -> None:
     assert out.stat().st_size > 1000
 
 
-@pytest.mark.parametrize(
-    "kw",
-    [
-        {"spacing": 0.0},
-        {"spacing": -1.0},
-        {"sigma_min": 0.0},
-        {"initial_std": float("nan")},
-        {"miss_cost": -1.0},
-        {"n_outcomes": 0},
-        {"n_outcomes": 2.5},
-        {"start": (1.0,)},
-        {"goal": ("a", "b")},
-        {"bounds": (3.0, 1.0, 0.0, 1.0)},
-        {"bounds": (0.0, 1.0)},
-        {"spacing": 0.001},
-    ],
-)
-def test_bad_parameters_raise_invalid_problem(kw: dict) -> None:
-    with pytest.raises(InvalidProblem):
-        beliefplan.make("light-dark", **kw)
-
-
 # ------------------------------------------------------------ bounds
 def _coord(lo: float, hi: float) -> st.SearchStrategy[float]:
     return st.floats(lo, hi).map(lambda v: round(v, 3))
@@ -190,3 +168,68 @@ def test_default_plan_is_the_exhaustive_optimum() -> None:
     p2 = beliefplan.make("light-dark")
     assert beliefplan.plan(p2, horizon=2).expected_cost == pytest.approx(_exact(
         p2, p2.initial_belief, p2.initial_pose, 2), rel=1e-12)
+
+
+# ------------------------------------------------------------ the core's shared parts
+@pytest.mark.parametrize(
+    "kw, name",
+    [
+        ({"spacing": 0.0}, "spacing"),
+        ({"spacing": -1.0}, "spacing"),
+        ({"sigma_min": 0.0}, "sigma_min"),
+        ({"sigma_min": -1.0}, "sigma_min"),
+        ({"initial_std": float("nan")}, "initial_std"),
+        ({"miss_cost": -1.0}, "miss_cost"),
+        ({"light_x": "left"}, "light_x"),
+        ({"light_x": float("inf")}, "light_x"),
+        ({"noise_gain": -0.5}, "noise_gain"),
+        ({"look_cost": -1.0}, "look_cost"),
+        ({"motion_noise": True}, "motion_noise"),
+        ({"decide_below": -0.1}, "decide_below"),
+        ({"n_outcomes": "many"}, "n_outcomes"),
+        ({"n_outcomes": 2.5}, "n_outcomes"),
+        ({"n_outcomes": 0}, "n_outcomes"),
+        ({"start": (1.0,)}, "start"),
+        ({"goal": ("a", "b")}, "goal"),
+        ({"bounds": (3.0, 1.0, 0.0, 1.0)}, "bounds"),
+        ({"bounds": (0.0, 1.0)}, "bounds"),
+        ({"spacing": 0.001}, "spacing"),
+    ],
+)
+def test_bad_parameters_are_named(kw: dict, name: str) -> None:
+    """Every bad parameter is refused by an InvalidProblem whose message names it."""
+    with pytest.raises(InvalidProblem, match=rf"^light-dark: {name} "):
+        beliefplan.make("light-dark", **kw)
+
+
+def test_whole_float_n_outcomes_is_accepted() -> None:
+    p = LightDark(n_outcomes=2.0)
+    assert p.n_outcomes == 2 and isinstance(p.n_outcomes, int)
+
+
+@pytest.mark.parametrize("n, motion_noise", [(1, 0.0), (2, 0.0), (3, 0.0), (4, 0.1)])
+def test_step_bins_the_innovation_by_its_quantiles(n: int, motion_noise: float) -> None:
+    """step's bin of a real measurement is floor(n * Phi(xi)) along each principal axis of S,
+    computed here with scipy.stats (the rule before bin_index took np.searchsorted on the edges)."""
+    from scipy import stats
+
+    p = LightDark(n_outcomes=n, motion_noise=motion_noise)
+    rng = np.random.default_rng(5)
+    b = p.initial_belief
+    for _ in range(200):
+        a = p.actions(b, p.start)[int(rng.integers(len(p.viewpoints)))]
+        world = (np.asarray(p.start) + b.sample(rng), np.asarray(p.start, float))
+        seed = int(rng.integers(2**32))
+        step = p.step(world, b, p.start, a, np.random.default_rng(seed))
+        # the same draws as step: the motion noise (if any), then the measurement noise
+        draw = np.random.default_rng(seed)
+        target = np.asarray(a.target, float)
+        x = world[0] + (target - world[1])
+        prior = p._prior_cov(b, p.start, a.target)
+        if motion_noise:
+            x = x + draw.multivariate_normal(np.zeros(2), prior - b.cov)
+        z = x + draw.normal(0.0, p.noise_sd(target[0]), size=2)
+        lam, u = np.linalg.eigh(prior + np.eye(2) * p.noise_sd(target[0]) ** 2)
+        xi = u.T @ (z - target) / np.sqrt(lam)
+        i, j = (min(int(stats.norm.cdf(v) * n), n - 1) for v in xi)
+        assert step.label == f"bin{i}{j}"
