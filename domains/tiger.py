@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from beliefplan.errors import InvalidProblem
+from beliefplan import check_number, check_params
 from beliefplan.pomdp import DiscretePOMDP
 
 __all__ = ["make_tiger", "make_tiger_reset"]
@@ -26,11 +26,11 @@ STATES = ("tiger-left", "tiger-right")
 OBSERVATIONS = ("hear-left", "hear-right")
 
 
-def _check(accuracy: float, discount: float) -> None:
-    if not 0.0 <= accuracy <= 1.0:
-        raise InvalidProblem(f"accuracy must be in [0, 1], got {accuracy!r}")
-    if not 0.0 < discount <= 1.0:
-        raise InvalidProblem(f"discount must be in (0, 1], got {discount!r}")
+def _check(owner: str, accuracy: float, discount: float, **payoffs: float) -> None:
+    """Refuse bad parameters with :class:`~beliefplan.errors.InvalidProblem` naming the parameter."""
+    check_number("accuracy", accuracy, ge=0, le=1, owner=owner)
+    check_number("discount", discount, gt=0, le=1, owner=owner)
+    check_params(owner, payoffs)  # costs and rewards: any finite number
 
 
 def _hearing(accuracy: float) -> np.ndarray:
@@ -47,9 +47,9 @@ def make_tiger(
     prior_left: float = 0.5,
 ) -> DiscretePOMDP:
     """Tiger with terminal doors: listen (cost 1) or open a door (100 tiger, -10 treasure)."""
-    _check(accuracy, discount)
-    if not 0.0 <= prior_left <= 1.0:
-        raise InvalidProblem(f"prior_left must be in [0, 1], got {prior_left!r}")
+    _check("tiger", accuracy, discount, listen_cost=listen_cost, tiger_cost=tiger_cost,
+           treasure_cost=treasure_cost)
+    check_number("prior_left", prior_left, ge=0, le=1, owner="tiger")
     problem = DiscretePOMDP(
         T=[np.eye(2)],
         O=[_hearing(accuracy)],
@@ -76,7 +76,8 @@ def make_tiger_reset(
     discount: float = 0.95,
 ) -> DiscretePOMDP:
     """Classic discounted Tiger (Kaelbling et al. 1998): rewards, reset after opening, gamma 0.95."""
-    _check(accuracy, discount)
+    _check("tiger-reset", accuracy, discount, listen_reward=listen_reward,
+           treasure_reward=treasure_reward, tiger_reward=tiger_reward)
     uniform = np.full((2, 2), 0.5)
     reward = np.array(
         [
