@@ -10,6 +10,21 @@ false correspondence), so it plans where, if anywhere, to look again.
 >>> plan = beliefplan.plan(problem, horizon=problem.scenario.horizon)
 >>> plan.first_action.name.startswith("look@")
 True
+
+The modules, one concept each, from the bottom up:
+
+* :mod:`.scenario` -- every number of the world (Fig. 11), validated, from TOML;
+* :mod:`.vision` -- the scene, the rendered pairs and the LDH matcher (Figs. 6-8);
+* :mod:`.belief` -- the joint hypotheses about the two corners (eq. 4);
+* :mod:`.roadmap` -- the final motions on a :mod:`networkx` graph;
+* :mod:`.costs` -- the times of eq. 3 and the final-motion bound;
+* :mod:`.viewpoints` -- the observation grid and its excluded areas (Figs. 9-10);
+* :mod:`.simulation` -- the real second look: render, match, fuse;
+* :mod:`.calibration` -- that look's reports against the truth, as counts and a file;
+* :mod:`.calibrate` -- measuring them on the real look, and the cache;
+* :mod:`.sensor` -- the predicted second look (eq. 1-3) from the calibration;
+* :mod:`.problem` -- :class:`TwoBoxProblem`, built by :meth:`TwoBoxProblem.from_scenario`;
+* :mod:`.plots` (the paper's figures) and :mod:`.cli` (``beliefplan two-box-calibrate``).
 """
 
 from __future__ import annotations
@@ -18,20 +33,35 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .model import Hypothesis, Roadmap, TwoBoxBelief, TwoBoxProblem
+    from .belief import Hypothesis, TwoBoxBelief, belief_from_mixtures
+    from .calibration import Calibration
+    from .costs import TwoBoxCosts
+    from .problem import TwoBoxProblem
+    from .roadmap import Roadmap
     from .scenario import DEFAULT_SCENARIO_PATH, TwoBoxScenario, load_scenario
+    from .sensor import TwoBoxSensor
+    from .simulation import Look
+    from .viewpoints import Viewpoints
+    from .vision import FirstView
 
-# The model imports OpenCV and the stereo package: the names below are imported
+# The models import OpenCV and the stereo package: the names below are imported
 # at their first use (PEP 562), so that importing this package -- for the
 # ``two-box-calibrate`` command's parser, say -- stays cheap.
 _LAZY = {
-    "Hypothesis": ".model",
-    "Roadmap": ".model",
-    "TwoBoxBelief": ".model",
-    "TwoBoxProblem": ".model",
+    "Hypothesis": ".belief",
+    "TwoBoxBelief": ".belief",
+    "belief_from_mixtures": ".belief",
+    "Calibration": ".calibration",
+    "TwoBoxCosts": ".costs",
+    "TwoBoxProblem": ".problem",
+    "Roadmap": ".roadmap",
     "DEFAULT_SCENARIO_PATH": ".scenario",
     "TwoBoxScenario": ".scenario",
     "load_scenario": ".scenario",
+    "TwoBoxSensor": ".sensor",
+    "Look": ".simulation",
+    "Viewpoints": ".viewpoints",
+    "FirstView": ".vision",
 }
 
 
@@ -47,15 +77,23 @@ def __getattr__(name: str) -> Any:
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY))
 
+
 __all__ = [
     "make_two_box",
-    "TwoBoxScenario",
     "TwoBoxProblem",
-    "TwoBoxBelief",
-    "Hypothesis",
-    "Roadmap",
+    "TwoBoxScenario",
     "load_scenario",
     "DEFAULT_SCENARIO_PATH",
+    "Hypothesis",
+    "TwoBoxBelief",
+    "belief_from_mixtures",
+    "Roadmap",
+    "TwoBoxCosts",
+    "Viewpoints",
+    "TwoBoxSensor",
+    "Calibration",
+    "FirstView",
+    "Look",
 ]
 
 
@@ -76,7 +114,7 @@ def make_two_box(*, scenario: str | None = None, **overrides: Any) -> TwoBoxProb
     InvalidProblem
         For an unknown parameter or a value out of range.
     """
-    from .model import TwoBoxProblem
+    from .problem import TwoBoxProblem
     from .scenario import load_scenario
 
-    return TwoBoxProblem(load_scenario(scenario, **overrides))
+    return TwoBoxProblem.from_scenario(load_scenario(scenario, **overrides))

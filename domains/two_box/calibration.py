@@ -1,4 +1,4 @@
-"""Calibrating the second look on the real matcher: :math:`P(\\text{reported} \\mid \\text{true})`.
+"""The calibration of the second look on the real matcher: :math:`P(\\text{reported} \\mid \\text{true})`.
 
 The worst-case test of Figs. 9-10 decides where a second look *can* tell the
 true correspondence from the false one under the quantization model.  The real
@@ -9,14 +9,16 @@ the projection of the wrong hypothesis, so the look sometimes reports the wrong
 hypothesis or loses the feature.  Planning must predict that (eq. 1-3 weigh
 *every* observation by its probability), so we measure it.
 
-:func:`calibrate` runs the real look (:meth:`TwoBoxProblem.look`) from every
-allowed viewpoint on ``worlds_per_combination`` worlds per correspondence
-combination drawn from the initial belief (the same worlds at every viewpoint:
-common random numbers, so that neighbouring viewpoints differ by the view and
-not by the draw), and counts, per feature, which hypothesis the look reported
-against which was true.  :meth:`Calibration.confusion` turns the counts into
-probabilities with a Jeffreys prior (0.5 per cell), so that no error rate is
-estimated as exactly zero from a finite sample.
+:func:`domains.two_box.calibrate.calibrate` runs the real look
+(:func:`domains.two_box.simulation.look`) from every allowed viewpoint on
+``worlds_per_combination`` worlds per correspondence combination drawn from
+the initial belief (the same worlds at every viewpoint: common random numbers,
+so that neighbouring viewpoints differ by the view and not by the draw), and
+counts, per feature, which hypothesis the look reported against which was
+true.  :meth:`Calibration.confusion` turns the counts into probabilities with a
+Jeffreys prior (0.5 per cell), so that no error rate is
+estimated as exactly zero from a finite sample.  This module holds that record
+and its file format; :mod:`domains.two_box.calibrate` measures and caches it.
 
 Assumptions (stated, not measured): the two features' reports are independent
 given the true combination, and a wrong report tells nothing about the true
@@ -28,33 +30,24 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from beliefplan.errors import InvalidProblem, ParseError
-from beliefplan.interfaces import Action
+from beliefplan import InvalidProblem, ParseError
 from beliefplan.plotting import write_atomically
 
 from .scenario import TwoBoxScenario
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .model import TwoBoxProblem
-
 __all__ = [
     "Calibration",
-    "calibrate",
     "scenario_fingerprint",
-    "load_calibration",
-    "cache_path",
+    "describe",
     "DEFAULT_CALIBRATION_PATH",
     "CALIBRATION_VERSION",
-    "describe",
 ]
 
 #: Bumped whenever the look (render, matcher, fusion, report rule) changes.
@@ -219,174 +212,6 @@ class Calibration:
         except json.JSONDecodeError as exc:
             raise ParseError(f"{path}: line {exc.lineno}: {exc.msg}") from None
         return cls.from_dict(d, source=str(path))
-
-
-# ------------------------------------------------------------------ computing
-def _worlds(problem: TwoBoxProblem, n: int, seed: int) -> list[dict[str, Any]]:
-    """``n`` worlds per combination of the initial belief (stratified), each with its noise seed."""
-    rng = np.random.default_rng([seed, 0])
-    out = []
-    for h in problem.initial_belief.hypotheses:  # type: ignore[attr-defined]
-        out.extend(h.sample(rng) for _ in range(n))
-    return out
-
-
-_WORKER: dict[str, Any] = {}
-
-
-def _calibrate_point(i: int) -> tuple[int, np.ndarray, np.ndarray, dict[str, int]]:
-    problem, worlds, seed, labels = (_WORKER[k] for k in ("problem", "worlds", "seed", "labels"))
-    action = Action(name="calibrate", target=problem.targets[i])
-    belief = problem.initial_belief
-    kl, kr = len(labels[0]), len(labels[1])
-    cl, cr = np.zeros((kl, kl)), np.zeros((kr, kr))
-    status: dict[str, int] = {}
-    for j, w in enumerate(worlds):
-        rng = np.random.default_rng([seed, 1, i, j])
-        res = problem.look(w, belief, action, rng)
-        tl, tr = w["combo"].split("-")
-        cl[labels[0].index(tl), labels[0].index(res.reported[0])] += 1
-        cr[labels[1].index(tr), labels[1].index(res.reported[1])] += 1
-        for st in res.status:
-            status[st] = status.get(st, 0) + 1
-    return i, cl, cr, status
-
-
-def calibrate(
-    problem: TwoBoxProblem,
-    *,
-    worlds_per_combination: int = 16,
-    seed: int = 0,
-    processes: int | None = None,
-    progress: Callable[[int, int], None] | None = None,
-    indices: Sequence[int] | None = None,
-) -> Calibration:
-    """Run the real look from every allowed viewpoint and count what it reports.
-
-    Parameters
-    ----------
-    problem : TwoBoxProblem
-        Its allowed viewpoints are calibrated; its initial belief gives the worlds.
-    worlds_per_combination : int
-        Worlds drawn per correspondence combination (the same at every viewpoint).
-    seed : int
-        Seed of the worlds and of the image noise (results do not depend on
-        ``processes``).
-    processes : int, optional
-        Worker processes (default: the machine's cores, at most 8).
-    progress : callable, optional
-        Called as ``progress(done, total)`` after each viewpoint.
-    indices : sequence of int, optional
-        Calibrate only these of ``problem.points`` (default: all).
-
-    Returns
-    -------
-    Calibration
-    """
-    if isinstance(worlds_per_combination, bool) or not isinstance(worlds_per_combination, int) \
-            or worlds_per_combination < 1:
-        raise InvalidProblem(f"worlds_per_combination must be an int >= 1, "
-                             f"got {worlds_per_combination!r}")
-    b = problem.initial_belief
-    labels = (tuple(dict.fromkeys(h.left for h in b.hypotheses)),  # type: ignore[attr-defined]
-              tuple(dict.fromkeys(h.right for h in b.hypotheses)))  # type: ignore[attr-defined]
-    todo = list(range(len(problem.targets))) if indices is None else [int(i) for i in indices]
-    if any(not 0 <= i < len(problem.targets) for i in todo):
-        raise InvalidProblem(f"indices must lie in [0, {len(problem.targets)}), got {indices!r}")
-    n = len(todo)
-    slot = {i: k for k, i in enumerate(todo)}
-    worlds = _worlds(problem, worlds_per_combination, seed)
-    _WORKER.update(problem=problem, worlds=worlds, seed=seed, labels=labels)
-    counts_l = np.zeros((n, len(labels[0]), len(labels[0])))
-    counts_r = np.zeros((n, len(labels[1]), len(labels[1])))
-    status: dict[str, int] = {}
-    nproc = min(os.cpu_count() or 1, 8) if processes is None else int(processes)
-    if nproc < 1:
-        raise InvalidProblem(f"processes must be >= 1, got {processes!r}")
-
-    def collect(res: tuple[int, np.ndarray, np.ndarray, dict[str, int]], done: int) -> None:
-        i, cl, cr, st = res
-        counts_l[slot[i]], counts_r[slot[i]] = cl, cr
-        for k, v in st.items():
-            status[k] = status.get(k, 0) + v
-        if progress is not None:
-            progress(done, n)
-
-    try:
-        if nproc == 1 or n < 2 or sys.platform == "win32":
-            for done, i in enumerate(todo, 1):
-                collect(_calibrate_point(i), done)
-        else:
-            import multiprocessing as mp
-
-            with mp.get_context("fork").Pool(nproc) as pool:
-                for done, res in enumerate(pool.imap_unordered(_calibrate_point, todo), 1):
-                    collect(res, done)
-    finally:
-        _WORKER.clear()
-    return Calibration(problem.points[todo].copy(), labels, (counts_l, counts_r),
-                       worlds_per_combination, seed, scenario_fingerprint(problem.scenario),
-                       status, float(problem.scenario.search_spacing))
-
-
-def _cache_dir() -> Path:
-    base = os.environ.get("BELIEFPLAN_CACHE") or os.environ.get("XDG_CACHE_HOME")
-    return Path(base) / "beliefplan" if base else Path.home() / ".cache" / "beliefplan"
-
-
-def cache_path(problem: TwoBoxProblem, worlds_per_combination: int, seed: int) -> Path:
-    """Where :func:`load_calibration` caches the calibration of ``problem`` (scenario, viewpoints)."""
-    fp = scenario_fingerprint(problem.scenario)
-    area = hashlib.sha256(np.round(problem.points, 6).tobytes()).hexdigest()[:8]
-    return _cache_dir() / f"two-box-{fp}-{worlds_per_combination}-{seed}-{area}.json"
-
-
-def load_calibration(
-    problem: TwoBoxProblem, *, progress: Callable[[int, int], None] | None = None
-) -> Calibration:
-    """The calibration of ``problem``'s scenario: shipped, cached, or computed now and cached.
-
-    The shipped file (``data/default-calibration.json``) serves every scenario
-    whose looks are those of the default (costs, robot width, delta, a finer
-    grid: viewpoints off the calibrated grid take the nearest calibrated point,
-    as long as :meth:`Calibration.covers` them).
-    Viewpoints it does not cover are calibrated now and merged in; other
-    scenarios are calibrated whole (a few minutes).  The result is cached under
-    ``$BELIEFPLAN_CACHE`` (default ``~/.cache/beliefplan``).
-    """
-    s = problem.scenario
-    fp = scenario_fingerprint(s)
-    want = (s.calibration_worlds, s.calibration_seed)
-    cached = cache_path(problem, *want)
-    base: Calibration | None = None
-    for path in (cached, DEFAULT_CALIBRATION_PATH):
-        if path.is_file():
-            cal = Calibration.load(path)
-            if cal.fingerprint == fp and (cal.worlds_per_combination, cal.seed) == want:
-                missing = cal.uncovered(problem.points)
-                if len(missing) == 0:
-                    return cal
-                if base is None or len(missing) < len(base.uncovered(problem.points)):
-                    base = cal
-    todo = np.arange(len(problem.points)) if base is None else base.uncovered(problem.points)
-    if progress is None:
-        progress = _stderr_progress
-    new = calibrate(problem, worlds_per_combination=want[0], seed=want[1], progress=progress,
-                    indices=todo.tolist())
-    cal = new if base is None else base.merge(new)
-    try:
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        cal.save(cached)
-    except OSError as exc:  # e.g. a read-only home: use it uncached
-        print(f"could not cache the calibration at {cached}: {exc}", file=sys.stderr)
-    return cal
-
-
-def _stderr_progress(done: int, total: int) -> None:
-    """One line per tenth of the viewpoints (a calibration takes minutes)."""
-    if done == 1 or done == total or done * 10 // total != (done - 1) * 10 // total:
-        print(f"calibrating the second look on the real matcher: {done}/{total} viewpoints",
-              file=sys.stderr, flush=True)
 
 
 def _fmt_rate(x: float) -> str:

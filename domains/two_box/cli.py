@@ -3,7 +3,7 @@
 ``beliefplan two-box-calibrate [--scenario FILE.toml] [--param key=value ...]
 [--worlds N] [--seed S] [--processes P] [--out FILE.json] [--plot FILE.png]``
 runs the real second look (render, LDH matcher, eq.-5 gate) from every
-allowed viewpoint (:func:`domains.two_box.calibration.calibrate`), prints a
+allowed viewpoint (:func:`domains.two_box.calibrate.calibrate`), prints a
 summary and writes the calibration where ``beliefplan plan two-box`` finds it
 (the cache, or ``--out``).  Loaded through the entry-point group
 ``beliefplan.commands``.
@@ -32,9 +32,9 @@ def _writable(path: str | None, what: str) -> None:
 
 def handler(args: argparse.Namespace) -> int:
     """Run ``two-box-calibrate``; return the exit code (0)."""
-    from .calibration import _stderr_progress as progress
-    from .calibration import cache_path, calibrate, describe
-    from .model import TwoBoxProblem
+    from .calibrate import cache_path, calibrate, print_progress
+    from .calibration import describe
+    from .problem import TwoBoxProblem
     from .scenario import load_scenario
 
     _writable(args.out, "calibration")
@@ -47,10 +47,11 @@ def handler(args: argparse.Namespace) -> int:
     s = load_scenario(args.scenario, **params)
     if s.calibration_worlds < 1:
         raise UsageError("calibration_worlds must be >= 1 to calibrate")
-    problem = TwoBoxProblem(s, calibration=False)
-    cal = calibrate(problem, worlds_per_combination=s.calibration_worlds, seed=s.calibration_seed,
-                    processes=args.processes, progress=None if args.quiet else progress)
-    out = args.out or str(cache_path(problem, cal.worlds_per_combination, cal.seed))
+    ideal = TwoBoxProblem.from_scenario(s, calibration=False)
+    cal = calibrate(s, ideal.initial_belief, ideal.viewpoints,
+                    worlds_per_combination=s.calibration_worlds, seed=s.calibration_seed,
+                    processes=args.processes, progress=None if args.quiet else print_progress)
+    out = args.out or str(cache_path(s, ideal.viewpoints, cal.worlds_per_combination, cal.seed))
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     cal.save(out)
     stdout = getattr(args, "stdout", None) or sys.stdout
@@ -58,7 +59,7 @@ def handler(args: argparse.Namespace) -> int:
     if args.plot:
         from .plots import plot_calibration
 
-        plot_calibration(TwoBoxProblem(s, view=problem.view, calibration=cal), args.plot)
+        plot_calibration(TwoBoxProblem(s, ideal.view, ideal.viewpoints, calibration=cal), args.plot)
     return 0
 
 

@@ -16,8 +16,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from beliefplan.plan import DecisionNode, LeafNode  # noqa: E402
+from beliefplan import DecisionNode, GaussianBelief, LeafNode  # noqa: E402
 from beliefplan.plotting import save_figure  # noqa: E402
+
+from .belief import cov_matrix  # noqa: E402
 
 __all__ = ["plot_plan", "plot_uncertainty_map", "plot_distributions", "plot_calibration",
            "plan_paths", "wrong_report_probability"]
@@ -72,12 +74,13 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
     """Fig. 12: boxes, destination, passageway, search area, excluded areas, observation points, paths."""
     fig, ax = plt.subplots(figsize=(7.5, 8.5))
     _world(ax, problem)
-    g = problem.grid_points
-    amb, occ = problem.ambiguous, problem.occluded | problem.invisible
+    vp = problem.viewpoints
+    g = vp.grid_points
+    amb, occ = vp.ambiguous, vp.occluded | vp.invisible
     ax.scatter(*g[amb].T, marker="x", c="tab:red", s=28, label="excluded: may not resolve")
     ax.scatter(*g[occ & ~amb].T, marker="x", c="tab:purple", s=28,
                label="excluded: occlusion / out of view or disparity range")
-    ax.scatter(*g[problem.allowed].T, marker=".", c="tab:blue", s=10, label="observation grid")
+    ax.scatter(*g[vp.allowed].T, marker=".", c="tab:blue", s=10, label="observation grid")
     for mix in (problem.view.left_mixture, problem.view.right_mixture):
         for lab, c in zip(mix.labels, mix.components):
             ax.plot(*c.mean, "o", mfc="none", mec="k", ms=6, zorder=6)
@@ -115,17 +118,15 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
 
 def plot_uncertainty_map(problem: Any, path: str, *, hypothesis: str = "L1-R1") -> None:
     """Fig. 4 for this scenario: spread of the distance after one more look from each viewpoint."""
-    from sensors.stereo.geometry import GaussianBelief, uncertainty_map
+    from sensors.stereo import uncertainty_map
 
     h = next(x for x in problem.initial_belief.hypotheses if x.label == hypothesis)
     s = problem.scenario
     xs = np.linspace(s.search_x_min - 0.5, s.search_x_max + 0.5, 81)
     zs = np.linspace(max(0.05, s.search_z_min - 0.5), s.search_z_max + 0.5, 61)
-    prior = (GaussianBelief(h.left_mean, np.array([[h.left_cov[0], h.left_cov[1]],
-                                                   [h.left_cov[1], h.left_cov[2]]])),
-             GaussianBelief(h.right_mean, np.array([[h.right_cov[0], h.right_cov[1]],
-                                                    [h.right_cov[1], h.right_cov[2]]])))
-    um = uncertainty_map(h.left_mean, h.right_mean, xs, zs, problem.rig, prior=prior)
+    prior = (GaussianBelief(h.left_mean, cov_matrix(h.left_cov)),
+             GaussianBelief(h.right_mean, cov_matrix(h.right_cov)))
+    um = uncertainty_map(h.left_mean, h.right_mean, xs, zs, problem.viewpoints.rig, prior=prior)
     fig, ax = plt.subplots(figsize=(7, 5.5))
     im = ax.imshow(um.width95 * 1000, origin="lower", cmap="gray_r",
                    extent=(xs[0], xs[-1], zs[0], zs[-1]), aspect="equal")
@@ -162,8 +163,8 @@ def wrong_report_probability(problem: Any) -> np.ndarray:
     """
     b = problem.initial_belief
     w = np.array([h.weight for h in b.hypotheses])
-    out = np.empty(len(problem.points))
-    for i in range(len(problem.points)):
+    out = np.empty(len(problem.viewpoints.points))
+    for i in range(len(out)):
         labels, q = problem.sensor.report_probs(b, i)
         out[i] = 1.0 - float(sum(w[k] * q[k, labels.index(h.label)]
                                  for k, h in enumerate(b.hypotheses)))
@@ -181,13 +182,13 @@ def plot_calibration(problem: Any, path: str, *, plan: Any = None) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 5.2))
     s = problem.scenario
     err = wrong_report_probability(problem)
-    g = problem.grid_points
-    ax.scatter(*g[~problem.allowed].T, marker="x", c="0.6", s=22, label="excluded")
-    sc = ax.scatter(*problem.points.T, c=100 * err, cmap="magma_r", vmin=0,
+    vp = problem.viewpoints
+    ax.scatter(*vp.grid_points[~vp.allowed].T, marker="x", c="0.6", s=22, label="excluded")
+    sc = ax.scatter(*vp.points.T, c=100 * err, cmap="magma_r", vmin=0,
                     vmax=max(10.0, float(np.ceil(100 * err.max()))), s=150, marker="s",
                     edgecolors="k", linewidths=0.3, zorder=4)
     fig.colorbar(sc, ax=ax, label="P(wrong combination reported) (%)")
-    for x, z, e in zip(*problem.points.T, err):
+    for x, z, e in zip(*vp.points.T, err):
         ax.text(x, z, f"{100 * e:.0f}", ha="center", va="center", fontsize=6,
                 color="white" if e > 0.3 else "black", zorder=5)
     _world(ax, problem)

@@ -12,7 +12,7 @@ import pytest
 import beliefplan
 from beliefplan.errors import InvalidProblem, ParseError
 from beliefplan.plan import DecisionNode, LeafNode
-from domains.two_box import load_scenario, make_two_box
+from domains.two_box import TwoBoxBelief, TwoBoxProblem, load_scenario, make_two_box
 from domains.two_box.plots import plan_paths
 
 
@@ -60,11 +60,51 @@ def test_decisions_follow_fig2(problem, default_plan):
     assert delta < p0 < 1 - delta, "the first look alone must not decide"
 
 
+def test_decisions_are_the_threshold_rule_of_fig2(problem, default_plan):
+    """The problem's decisions are beliefplan.ThresholdRule's, with the scenario's delta."""
+    w = problem.scenario.robot_width
+    rule = beliefplan.ThresholdRule(problem.scenario.delta)
+    assert problem.rule == rule
+    h = problem.initial_belief.hypotheses[0]
+    narrow = TwoBoxBelief([h._replace(weight=1.0, gap_mean=w - 0.1)])  # case (c): detour
+    beliefs = [problem.initial_belief, narrow] + [b.node.belief for b in default_plan.root.branches]
+    assert {rule.final_decision(b.p_pass(w)) for b in beliefs} == {None, beliefplan.PASS,
+                                                                   beliefplan.DETOUR}
+    for b in beliefs:
+        p = b.p_pass(w)
+        assert tuple(problem.decisions(b, problem.initial_pose)) == rule.decisions(p)
+        assert problem.final_decision(b, problem.initial_pose) == rule.final_decision(p)
+
+
+def test_the_constructor_takes_pieces_and_renders_nothing(problem, default_plan, monkeypatch):
+    """from_scenario renders, matches and calibrates; the constructor only ties the pieces."""
+    import domains.two_box.problem as module
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the constructor must not render, match or calibrate")
+
+    monkeypatch.setattr(module, "first_view", refuse)
+    monkeypatch.setattr(module, "load_calibration", refuse)
+    again = TwoBoxProblem(problem.scenario, problem.view, problem.viewpoints,
+                          calibration=problem.calibration)
+    plan = beliefplan.plan(again, horizon=again.default_horizon)
+    assert plan.expected_cost == default_plan.expected_cost
+    assert plan.first_action == default_plan.first_action
+    ideal = TwoBoxProblem(problem.scenario, problem.view, problem.viewpoints)
+    assert ideal.calibration is None and ideal.sensor.calibration is None
+    # a given view is not rendered again, and False is the ideal sensor
+    assert TwoBoxProblem.from_scenario(problem.scenario, view=problem.view,
+                                       calibration=False).calibration is None
+    with pytest.raises(InvalidProblem, match="calibration must be a Calibration"):
+        TwoBoxProblem.from_scenario(problem.scenario, view=problem.view, calibration="shipped")
+
+
 def test_exclusion_areas(problem, default_plan):
-    assert problem.ambiguous.any() and problem.allowed.any()
+    vp = problem.viewpoints
+    assert vp.ambiguous.any() and vp.allowed.any()
     chosen = default_plan.root.action.target
-    i = int(np.argmin(np.linalg.norm(problem.grid_points - np.array(chosen), axis=1)))
-    assert problem.allowed[i]
+    i = int(np.argmin(np.linalg.norm(vp.grid_points - np.array(chosen), axis=1)))
+    assert vp.allowed[i]
     # the line of sight through L1 and L2 (it passes the start's left lens): from a view
     # with a lens on it the false match may fall where the first one did, so it is excluded
     sc = problem.scenario
@@ -77,16 +117,16 @@ def test_exclusion_areas(problem, default_plan):
         return abs(rel[0] * u[1] - rel[1] * u[0])
 
     on_line = []
-    for i, q in enumerate(problem.grid_points):
-        rig = problem.rig.looking_at(q, problem.look_at)
+    for i, q in enumerate(vp.grid_points):
+        rig = vp.rig.looking_at(q, vp.look_at)
         in_range = sc.disparity_min < rig.disparity(b) < sc.disparity_max  # F' can be matched
         if in_range and min(off_line(c) for c in rig.lens_centers()) < 0.03:
             on_line.append(i)
     assert on_line
-    assert problem.ambiguous[on_line].all()
+    assert vp.ambiguous[on_line].all()
     # the observation points offered to the planner are exactly the allowed ones
     offered = {a.target for a in problem.actions(problem.initial_belief, (-9.0, -9.0))}
-    allowed = {(round(float(x), 6), round(float(z), 6)) for x, z in problem.grid_points[problem.allowed]}
+    allowed = {(round(float(x), 6), round(float(z), 6)) for x, z in vp.grid_points[vp.allowed]}
     assert offered == allowed
 
 
@@ -162,12 +202,18 @@ def test_full_planner_matches_exhaustive_on_coarse_grid():
 
 
 def _check_simulation(problem, plan, episodes: int) -> None:
-    problem.sim_counts.clear()
     res = beliefplan.simulate(problem, plan, episodes=episodes, seed=7)
     assert abs(res.z_score) < 4.0, res.to_dict()
     # the second look resolves the correspondences in nearly every episode
-    c = problem.sim_counts
+    c = res.events
     assert c.get("resolved-true", 0) >= 0.9 * episodes
+    # one count per look of each kind: status and correctness per feature, the combination
+    looks = c.get("resolved-true", 0) + c.get("resolved-wrong", 0)
+    assert looks >= episodes  # the default plan looks once in every episode
+    for side in ("left", "right"):
+        assert sum(c.get(f"{side} {st}", 0) for st in ("clean", "split", "lost")) == looks
+        assert c.get(f"{side} right", 0) + c.get(f"{side} wrong", 0) == looks
+    assert res.to_dict()["events"] == c
 
 
 def test_simulate_agrees_with_plan(problem, default_plan):

@@ -11,17 +11,15 @@ import numpy as np
 import pytest
 
 import beliefplan
-from beliefplan.errors import InvalidProblem, ParseError
-from beliefplan.plan import DecisionNode
-from domains.two_box import make_two_box
+from beliefplan import DETOUR, PASS, DecisionNode, InvalidProblem, ParseError
+from domains.two_box import TwoBoxProblem, make_two_box
+from domains.two_box.calibrate import calibrate
 from domains.two_box.calibration import (
     DEFAULT_CALIBRATION_PATH,
     Calibration,
-    calibrate,
     describe,
     scenario_fingerprint,
 )
-from domains.two_box.model import DETOUR, PASS
 from domains.two_box.scenario import load_scenario
 
 
@@ -43,7 +41,7 @@ def test_default_scenario_uses_the_shipped_calibration(problem):
     assert cal.fingerprint == shipped.fingerprint
     assert cal.worlds_per_combination == problem.scenario.calibration_worlds
     # every allowed viewpoint was calibrated on 16 worlds per combination
-    assert len(cal.points) == len(problem.points)
+    assert len(cal.points) == len(problem.viewpoints.points)
     for side in (0, 1):
         assert np.all(cal.counts[side].sum(axis=(1, 2)) == 4 * cal.worlds_per_combination)
     text = describe(cal)
@@ -113,6 +111,40 @@ def test_pass_probability_is_a_martingale_over_every_look(problem):
             assert lhs == pytest.approx(b.p_pass(w), abs=1e-12)
 
 
+def test_a_real_distance_falls_in_its_bin_closed_below(problem):
+    """The simulation maps a fused distance to its outcome with beliefplan.bin_index."""
+    b = problem.initial_belief
+    action = beliefplan.plan(problem, horizon=problem.scenario.horizon).first_action
+    preds = problem.sensor.predict(b, action)
+    split = [pr for pr in preds if pr.edges]
+    assert split, "the reported L1-R1 is split into bins"
+    for pr in split:
+        for k, e in enumerate(pr.edges):
+            assert pr.classify(e) == k + 1 == beliefplan.bin_index(pr.edges, e)
+            assert pr.classify(np.nextafter(e, -np.inf)) == k
+        assert pr.classify(-np.inf) == 0 and pr.classify(np.inf) == len(pr.labels) - 1
+    for pr in preds:
+        assert problem.sensor.prediction_for(b, action, pr.label) is not None
+        assert problem.sensor.prediction_for(b, action, pr.label).label == pr.label
+    likeliest = max(preds, key=lambda pr: sum(pr.probs)).label
+    assert problem.sensor.prediction_for(b, action, "L9-R9").label == likeliest
+
+
+def test_a_step_returns_its_events_and_keeps_nothing_on_the_problem(problem):
+    rng = np.random.default_rng(3)
+    world = problem.sample_world(rng)
+    action = problem.all_actions[0]
+    before = dict(vars(problem))
+    st = problem.step(world, problem.initial_belief, problem.initial_pose, action, rng)
+    assert st.world is world and st.cost == problem.action_cost(
+        problem.initial_belief, problem.initial_pose, action)
+    assert {e.split(" ")[0] for e in st.events} >= {"left", "right"}
+    assert sum(e.startswith("resolved-") for e in st.events) == 1
+    assert st.label in {o.label for o in problem.sensor.outcomes(
+        problem.initial_belief, problem.initial_pose, action)}
+    assert not hasattr(problem, "sim_counts") and vars(problem).keys() == before.keys()
+
+
 def test_ideal_sensor_reports_the_truth():
     p = make_two_box(calibration_worlds=0)
     assert p.calibration is None
@@ -157,25 +189,30 @@ def test_bounds_are_admissible_on_the_exact_plan_over_the_coarse_grid():
 def test_calibrate_is_deterministic_and_round_trips(tmp_path):
     p = make_two_box(search_x_min=-1.0, search_x_max=0.0, search_z_min=0.25, search_z_max=0.5,
                      search_spacing=0.5, calibration_worlds=0)
-    assert 1 <= len(p.points) <= 6
+    pieces = (p.scenario, p.initial_belief, p.viewpoints)
+    n = len(p.viewpoints.points)
+    assert 1 <= n <= 6
     seen = []
-    a = calibrate(p, worlds_per_combination=2, seed=3, processes=1,
+    a = calibrate(*pieces, worlds_per_combination=2, seed=3, processes=1,
                   progress=lambda d, n: seen.append((d, n)))
-    b = calibrate(p, worlds_per_combination=2, seed=3, processes=2)
-    assert seen[-1] == (len(p.points), len(p.points))
+    b = calibrate(*pieces, worlds_per_combination=2, seed=3, processes=2)
+    assert seen[-1] == (n, n)
     for side in (0, 1):
         assert np.array_equal(a.counts[side], b.counts[side])
-        assert a.counts[side].sum() == len(p.points) * 4 * 2
+        assert a.counts[side].sum() == n * 4 * 2
     f = tmp_path / "cal.json"
     a.save(f)
     c = Calibration.load(f)
     assert c.fingerprint == a.fingerprint and np.array_equal(c.counts[1], a.counts[1])
     q = make_two_box(search_x_min=-1.0, search_x_max=0.0, search_z_min=0.25, search_z_max=0.5,
                      search_spacing=0.5, calibration_worlds=0)
-    q2 = type(q)(q.scenario, view=q.view, calibration=c)
-    assert q2.calibration is c
-    with pytest.raises(InvalidProblem, match="worlds_per_combination"):
-        calibrate(p, worlds_per_combination=0)
+    q2 = TwoBoxProblem(q.scenario, q.view, q.viewpoints, calibration=c)
+    assert q2.calibration is c and q2.sensor.calibration is c
+    assert TwoBoxProblem.from_scenario(q.scenario, view=q.view, calibration=c).calibration is c
+    with pytest.raises(InvalidProblem, match="worlds_per_combination must be a whole number >= 1"):
+        calibrate(*pieces, worlds_per_combination=0)
+    with pytest.raises(InvalidProblem, match="processes must be a whole number >= 1, got 0"):
+        calibrate(*pieces, worlds_per_combination=1, processes=0)
 
 
 def test_bad_calibration_files_are_named(tmp_path):
@@ -195,9 +232,9 @@ def test_bad_calibration_files_are_named(tmp_path):
 
 
 def test_views_out_of_the_matchers_disparity_range_are_excluded(problem):
-    s = problem.scenario
-    for q in problem.points:
-        rig = problem.rig.looking_at(q, problem.look_at)
+    s, vp = problem.scenario, problem.viewpoints
+    for q in vp.points:
+        rig = vp.rig.looking_at(q, vp.look_at)
         for mix in (problem.view.left_mixture, problem.view.right_mixture):
             for comp in mix.components:
                 assert s.disparity_min <= rig.disparity(comp.mean) <= s.disparity_max
@@ -245,7 +282,7 @@ def test_plot_calibration(problem, tmp_path):
     from domains.two_box.plots import plot_calibration, wrong_report_probability
 
     e = wrong_report_probability(problem)
-    assert e.shape == (len(problem.points),) and np.all((0 < e) & (e < 1))
+    assert e.shape == (len(problem.viewpoints.points),) and np.all((0 < e) & (e < 1))
     f = tmp_path / "c.png"
     plot_calibration(problem, str(f))
     assert f.stat().st_size > 10_000
@@ -257,32 +294,31 @@ def test_plot_calibration(problem, tmp_path):
 def test_simulate_agrees_with_plan_over_1000_episodes(problem):
     """The calibrated model against rendered and matched second looks (about 50 s)."""
     plan = beliefplan.plan(problem, horizon=problem.scenario.horizon)
-    problem.sim_counts.clear()
     res = beliefplan.simulate(problem, plan, episodes=1000, seed=201)
     assert abs(res.z_score) < 3.0, res.to_dict()
-    wrong = problem.sim_counts.get("resolved-wrong", 0) / 1000
+    wrong = res.events.get("resolved-wrong", 0) / 1000
     assert wrong < 0.053 + 3 * math.sqrt(0.053 * 0.947 / 1000), "the calibrated rate is not low"
 
 
 def _check_missing_viewpoints_are_added(problem, tmp_path, monkeypatch, **area) -> None:
-    from domains.two_box.model import TwoBoxProblem
-
     cal = problem.calibration
-    assert cal.covers(problem.points) and cal.spacing == 0.25
+    assert cal.covers(problem.viewpoints.points) and cal.spacing == 0.25
     assert not cal.covers(np.array([[3.0, 0.0]]))
     # a finer grid: only the viewpoints more than one spacing from the shipped ones are run
     monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path))
     s = load_scenario(search_spacing=0.125, **area)
-    ideal = TwoBoxProblem(s, calibration=False)
-    missing = cal.uncovered(ideal.points)
+    ideal = TwoBoxProblem.from_scenario(s, calibration=False)
+    missing = cal.uncovered(ideal.viewpoints.points)
     assert 0 < len(missing) < 10
     seen = []
-    finer = TwoBoxProblem(s, view=ideal.view, progress=lambda d, n: seen.append((d, n)))
+    finer = TwoBoxProblem.from_scenario(s, view=ideal.view,
+                                        progress=lambda d, n: seen.append((d, n)))
     assert seen[-1] == (len(missing), len(missing))
-    assert finer.calibration.covers(finer.points)
+    assert finer.calibration.covers(finer.viewpoints.points)
     assert len(finer.calibration.points) == len(cal.points) + len(missing)
     # ... and cached: the next problem computes nothing
-    again = TwoBoxProblem(s, view=ideal.view, progress=lambda d, n: pytest.fail("recomputed"))
+    again = TwoBoxProblem.from_scenario(s, view=ideal.view,
+                                        progress=lambda d, n: pytest.fail("recomputed"))
     assert np.array_equal(again.calibration.counts[1], finer.calibration.counts[1])
 
 

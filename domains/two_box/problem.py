@@ -1,0 +1,256 @@
+"""The two-box Problem (section VI): the pieces tied together, Fig. 2's decisions and the bounds.
+
+:meth:`TwoBoxProblem.from_scenario` does the work: it renders and matches the
+first stereo pair (:func:`domains.two_box.vision.first_view`), lays out the
+viewpoints and their excluded areas (:class:`~domains.two_box.viewpoints.Viewpoints`)
+and loads the calibration of the second look (:mod:`domains.two_box.calibrate`).
+The constructor only ties those pieces to the belief, sensor, cost and roadmap
+models, so tests can build a problem from pieces they already have.
+
+Decisions (Fig. 2)
+    Pass when :math:`P(gap \\ge W) \\ge 1 - \\delta`, detour when it is
+    :math:`\\le \\delta` (:class:`beliefplan.ThresholdRule`); in between,
+    observe again or detour, whichever costs less in expectation (the planner
+    decides).
+Bounds
+    Admissible lower bounds for branch-and-bound, from the final-motion bound
+    :math:`F(b, x)` (:meth:`~domains.two_box.costs.TwoBoxCosts.final_motion_bound`)
+    and the martingale property of the sensor model.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from functools import cached_property
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from beliefplan import (
+    Action,
+    Belief,
+    Decision,
+    InvalidProblem,
+    Pose,
+    Problem,
+    Step,
+    ThresholdRule,
+)
+
+from .belief import TwoBoxBelief, belief_from_mixtures
+from .calibrate import load_calibration
+from .calibration import Calibration
+from .costs import TwoBoxCosts
+from .roadmap import Roadmap
+from .scenario import TwoBoxScenario
+from .sensor import TwoBoxSensor
+from .simulation import look
+from .viewpoints import Viewpoints
+from .vision import FirstView, first_view
+
+__all__ = ["TwoBoxProblem"]
+
+#: Subtracted from the admissible bounds: the martingale holds to rounding, not exactly.
+_BOUND_SLACK = 1e-9
+
+
+class TwoBoxProblem(Problem):
+    """Section VI of Miura & Shirai: where, if anywhere, to look again before passing or detouring.
+
+    Build it with :meth:`from_scenario`; the constructor takes pieces already computed.
+
+    Parameters
+    ----------
+    scenario : TwoBoxScenario
+    view : FirstView
+        The first stereo pair and its matches: the initial belief.
+    viewpoints : Viewpoints
+        The allowed observation points (``Viewpoints.from_view(scenario, view)``).
+    calibration : Calibration, optional
+        What a second look reports against the truth; ``None`` (the default)
+        is the paper's ideal sensor.
+
+    Examples
+    --------
+    >>> from domains.two_box.scenario import load_scenario
+    >>> p = TwoBoxProblem.from_scenario(load_scenario(search_spacing=0.5), calibration=False)
+    >>> p.calibration is None, len(p.all_actions) == len(p.viewpoints.points)
+    (True, True)
+    """
+
+    initial_belief: TwoBoxBelief
+    sensor: TwoBoxSensor
+    costs: TwoBoxCosts
+
+    def __init__(self, scenario: TwoBoxScenario, view: FirstView, viewpoints: Viewpoints, *,
+                 calibration: Calibration | None = None) -> None:
+        s = scenario
+        self.scenario = s
+        self.view = view
+        self.viewpoints = viewpoints
+        #: The calibrated reports of a second look (None: the ideal sensor).
+        self.calibration = calibration
+        self.roadmap = Roadmap(s)
+        #: Fig. 2's termination rule with the scenario's delta.
+        self.rule = ThresholdRule(s.delta)
+        self.all_actions = [Action(name=f"look@({x:.2f},{z:.2f})", target=t)
+                            for t, (x, z) in zip(viewpoints.targets, viewpoints.points)]
+        super().__init__(
+            initial_belief=belief_from_mixtures(view.left_mixture, view.right_mixture),
+            initial_pose=(round(s.start_x, 6), round(s.start_z, 6)),
+            sensor=TwoBoxSensor(s, viewpoints, view, calibration),
+            costs=TwoBoxCosts(s, self.roadmap, viewpoints.points),
+            name="two-box",
+        )
+        #: Planning horizon the CLI uses by default (the scenario's ``horizon``).
+        self.default_horizon = s.horizon
+
+    @classmethod
+    def from_scenario(cls, scenario: TwoBoxScenario, *, view: FirstView | None = None,
+                      calibration: Calibration | bool = True,
+                      progress: Callable[[int, int], None] | None = None) -> TwoBoxProblem:
+        """Render and match the first look, exclude viewpoints, load the calibration: the problem.
+
+        Parameters
+        ----------
+        scenario : TwoBoxScenario
+        view : FirstView, optional
+            The first stereo pair and its matches (default: rendered and matched now).
+        calibration : Calibration or bool
+            ``True`` (the default): the scenario's (``calibration_worlds`` > 0:
+            the shipped or cached one, computed now for the viewpoints it does
+            not cover; 0: the ideal sensor).  ``False``: the ideal sensor.  A
+            :class:`Calibration`: that one.
+        progress : callable, optional
+            ``progress(done, total)`` while a calibration is computed.
+
+        Raises
+        ------
+        InvalidProblem
+            If the matcher finds no hypothesis for a feature, or ``calibration``
+            is of another type.
+        """
+        s = scenario
+        if not isinstance(calibration, (Calibration, bool)):
+            raise InvalidProblem(f"calibration must be a Calibration, True or False, "
+                                 f"got {calibration!r}")
+        view = first_view(s) if view is None else view
+        viewpoints = Viewpoints.from_view(s, view)
+        cal = calibration if isinstance(calibration, Calibration) else None
+        if calibration is True and s.calibration_worlds > 0 and len(viewpoints.points):
+            belief = belief_from_mixtures(view.left_mixture, view.right_mixture)
+            cal = load_calibration(s, belief, viewpoints, progress=progress)
+        return cls(s, view, viewpoints, calibration=cal)
+
+    # ------------------------------------------------------------ hooks
+    def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
+        """Allowed grid points not behind the current pose (and not the pose itself)."""
+        z0 = pose[1] - 1e-9
+        return [a for a in self.all_actions if a.target[1] >= z0 and a.target != pose]
+
+    def decisions(self, belief: Belief, pose: Pose) -> Sequence[Decision]:
+        """Fig. 2: "pass" only when :math:`P(gap \\ge W) \\ge 1 - \\delta`; "detour" always."""
+        return self.rule.decisions(belief.p_pass(self.scenario.robot_width))  # type: ignore
+
+    def final_decision(self, belief: Belief, pose: Pose) -> Decision | None:
+        """Fig. 2 a/c: pass or detour without looking again; ``None`` in case b."""
+        return self.rule.final_decision(belief.p_pass(self.scenario.robot_width))  # type: ignore
+
+    @cached_property
+    def _graph(self) -> nx.Graph:
+        g = nx.Graph()
+        g.add_nodes_from(self.all_actions)
+        step = self.scenario.search_spacing * 1.5
+        for i, a in enumerate(self.all_actions):
+            for j in range(i + 1, len(self.all_actions)):
+                if math.dist(a.target, self.all_actions[j].target) <= step:
+                    g.add_edge(a, self.all_actions[j])
+        return g
+
+    def viewpoint_graph(self) -> nx.Graph:
+        """8-neighbour grid graph over the allowed observation points."""
+        return self._graph
+
+    def hill_climb_starts(self, belief: Belief, pose: Pose) -> Sequence[Action]:
+        """The allowed point nearest the pose and the one that best measures the heaviest gap."""
+        acts = self.actions(belief, pose)
+        if not acts:
+            return ()
+        vp = self.viewpoints
+        idx = np.array([vp.index[a.target] for a in acts])
+        near = acts[int(np.argmin(np.linalg.norm(vp.points[idx] - np.asarray(pose), axis=1)))]
+        hyps = belief.hypotheses  # type: ignore[attr-defined]
+        k = max(range(len(hyps)), key=lambda k: hyps[k].weight)
+        var = self.sensor.grid_stats(belief)[k].var1[idx]  # type: ignore[arg-type]
+        best = acts[int(np.argmin(var))]
+        return (near, best)
+
+    def lower_bound(self, belief: Belief, pose: Pose, horizon: int) -> float:
+        """Admissible: decide now, or look and then at least :math:`F(b, x)`.
+
+        Why a look cannot beat ``observation_time + F(b, x)``
+        (:meth:`~domains.two_box.costs.TwoBoxCosts.final_motion_bound`): moving
+        to ``y`` and then making a final motion from ``y`` costs at least the
+        final motion from ``x`` (triangle inequality), :math:`F` is linear in
+        :math:`p`, and the sensor model keeps :math:`p` a martingale (the
+        expected posterior :math:`p` over a look's outcomes equals the prior
+        :math:`p` exactly: :func:`beliefplan.discretize_fused_mean`, and a
+        wrong report leaves the other hypotheses' normals unchanged).
+        The costs are undiscounted times (the problem's discount is 1).
+        """
+        final = self.final_decision(belief, pose)
+        if final is not None:
+            return self.decision_cost(belief, pose, final)
+        if horizon == 0:
+            return self.horizon_cost(belief, pose)[0]
+        decide = min(self.decision_cost(belief, pose, d) for d in self.decisions(belief, pose))
+        look_ = self.scenario.observation_time + self.costs.final_motion_bound(belief, pose)
+        return min(decide, look_) - _BOUND_SLACK
+
+    def action_lower_bound(self, belief: Belief, pose: Pose, action: Action, horizon: int) -> float:
+        """Admissible without predicting the look: get there, look, then at least :math:`F(b, y)`.
+
+        After the look at ``y`` every continuation costs at least
+        :math:`F(b_o, y)`, and :math:`\\sum_o P(o) F(b_o, y) = F(b, y)` by the
+        martingale property (see :meth:`lower_bound`).
+        """
+        cost = self.costs.action_cost(belief, pose, action)
+        return cost + self.costs.final_motion_bound(belief, action.target) - _BOUND_SLACK
+
+    # ------------------------------------------------------------ simulation
+    def sample_world(self, rng: np.random.Generator) -> dict[str, Any]:
+        """Which combination is true and the true corners, drawn from the initial belief."""
+        return self.initial_belief.sample(rng)
+
+    def step(self, world: Any, belief: Belief, pose: Pose, action: Action,
+             rng: np.random.Generator) -> Step:
+        """Look for real (:func:`~domains.two_box.simulation.look`); report the planned outcome.
+
+        The reported combination's predicted bins (:meth:`TwoBoxSensor.prediction_for`)
+        are matched by the fused distance.  The step's events are the look's
+        (:meth:`~domains.two_box.simulation.Look.events`), and ``"fallback"``
+        when the model gave the report no probability.
+        """
+        vp = self.viewpoints
+        seen = look(self.scenario, vp.rig_at(vp.index[action.target]), world,
+                    belief, rng)  # type: ignore[arg-type]
+        pr = self.sensor.prediction_for(belief, action, seen.combination)  # type: ignore[arg-type]
+        events = seen.events(world)
+        if pr.label != seen.combination:
+            events += ("fallback",)
+        cost = self.action_cost(belief, pose, action)
+        return Step(pr.labels[pr.classify(seen.distance)], cost, world, events)
+
+    def realized_decision_cost(self, world: Any, pose: Pose, decision: Decision) -> float:
+        """Pass: through the gap if it is truly wide enough, else to the gap and then the detour."""
+        return self.costs.realized_decision_cost(world, pose, decision)
+
+    # ------------------------------------------------------------ pictures
+    def plot_plan(self, plan: Any, path: str) -> None:
+        """Draw the plan as the paper's Fig. 12 (boxes, areas, observation point, paths)."""
+        from .plots import plot_plan
+
+        plot_plan(self, plan, path)
+
