@@ -45,7 +45,7 @@ import math
 import sys
 import time
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 from . import discrete_search
 from .errors import InvalidProblem
@@ -88,6 +88,87 @@ class PlannerOptions:
         if self.engine not in ENGINES:
             names = ", ".join(map(repr, ENGINES))
             raise InvalidProblem(f"engine must be one of {names}, got {self.engine!r}")
+
+
+class _QValue(NamedTuple):
+    """What valuing one action by eq. 3 gives (:meth:`_Search.q_value`)."""
+
+    value: float  # inf when branch-and-bound abandoned the action
+    error: float  # bound on |value - optimum| from pruning and budgets below
+    action_cost: float
+    branches: tuple[Branch, ...]
+
+
+class _Choice(NamedTuple):
+    """The best way found so far to end or continue at a node: a decision or an action."""
+
+    value: float = math.inf
+    decision: Decision | None = None
+    action: Action | None = None
+    action_cost: float = 0.0
+    branches: tuple[Branch, ...] = ()
+
+
+class _NodeActions:
+    """One node's actions, valued lazily: outcomes, cheap bounds and Q-values are kept per action.
+
+    :meth:`evaluate` is what exhaustive search and hill-climbing call; it
+    updates :attr:`best` (which starts at the best final decision).
+    """
+
+    def __init__(self, search: _Search, b: Belief, x: Pose, h: int, mass: float, best: _Choice) -> None:
+        self.search, self.b, self.x, self.h, self.mass = search, b, x, h, mass
+        self.actions = list(search.p.actions(b, x))
+        self.best = best
+        self.worst_err = 0.0
+        self.skipped = False  # actions left unvalued when the budget ran out
+        self.exact: dict[int, float] = {}  # Q-values computed in full
+        self.known_lb: dict[int, float] = {}  # Q(i) >= this, where i was abandoned
+        self._outcomes: dict[int, Any] = {}
+        self._bounds: dict[int, float] = {}
+
+    def outcomes(self, i: int) -> Any:
+        if i not in self._outcomes:
+            self._outcomes[i] = self.search.p.outcomes(self.b, self.x, self.actions[i])
+        return self._outcomes[i]
+
+    def bound(self, i: int) -> float:
+        """The problem's cheap bound on action ``i`` (no outcome enumeration)."""
+        if i not in self._bounds:
+            self._bounds[i] = self.search.p.action_lower_bound(self.b, self.x, self.actions[i], self.h)
+        return self._bounds[i]
+
+    def evaluate(self, i: int, threshold: float) -> float:
+        """Q-value of action ``i`` if it is below ``threshold``, else ``inf``.
+
+        With branch-and-bound off every call computes Q in full.  With it
+        on, an action is abandoned as soon as bounds show Q >= threshold;
+        the bound is remembered, and a later call with a higher threshold
+        computes it again (its children come from the memo).
+        """
+        s = self.search
+        if i in self.exact:
+            return self.exact[i]
+        if s.past_deadline():  # the rest of this node is covered by its bound
+            self.skipped = True
+            return math.inf
+        if not s.o.branch_and_bound:
+            threshold = math.inf
+        if self.known_lb.get(i, -math.inf) >= threshold:
+            return math.inf
+        if threshold < math.inf and s.has_alb and self.bound(i) >= threshold:
+            s.stats.bb_cutoffs += 1
+            self.known_lb[i] = self.bound(i)
+            return math.inf
+        q = s.q_value(self.b, self.x, self.h, self.actions[i], self.outcomes(i), threshold, self.mass)
+        self.worst_err = max(self.worst_err, q.error)
+        if q.value == math.inf:
+            self.known_lb[i] = threshold
+            return math.inf
+        self.exact[i] = q.value
+        if q.value < self.best.value:
+            self.best = _Choice(q.value, None, self.actions[i], q.action_cost, q.branches)
+        return q.value
 
 
 class _Search:
@@ -182,96 +263,46 @@ class _Search:
             return self.estimate_leaf(b, x, h, "budget")
         self.stats.nodes_expanded += 1
 
-        best_val = math.inf
-        best: tuple[Decision | None, Action | None, float, tuple[Branch, ...], float] = (
-            None, None, 0.0, (), 0.0
-        )
-        worst_err = 0.0
+        choice = _Choice()
         for d in p.decisions(b, x):
             c = p.decision_cost(b, x, d)
-            if c < best_val:
-                best_val, best = c, (d, None, 0.0, (), 0.0)
-
-        actions = list(p.actions(b, x))
-        bnb = self.o.branch_and_bound
-        outcome_cache: dict[int, Any] = {}
-        alb_cache: dict[int, float] = {}
-
-        def outs(i: int) -> Any:
-            if i not in outcome_cache:
-                outcome_cache[i] = p.outcomes(b, x, actions[i])
-            return outcome_cache[i]
-
-        def alb(i: int) -> float:
-            """The problem's cheap bound on action i (no outcome enumeration)."""
-            if i not in alb_cache:
-                alb_cache[i] = p.action_lower_bound(b, x, actions[i], h)
-            return alb_cache[i]
-
-        skipped = False  # actions left unvalued when the budget ran out
-        exact: dict[int, float] = {}  # Q-values computed in full
-        known_lb: dict[int, float] = {}  # Q(i) >= this, where i was abandoned
-
-        def evaluate(i: int, threshold: float) -> float:
-            """Q-value of action i if it is below ``threshold``, else ``inf``.
-
-            With branch-and-bound off every call computes Q in full.  With it
-            on, an action is abandoned as soon as bounds show Q >= threshold;
-            the bound is remembered, and a later call with a higher threshold
-            computes it again (its children come from the memo).
-            """
-            nonlocal best_val, best, worst_err, skipped
-            if i in exact:
-                return exact[i]
-            if self.past_deadline():  # the rest of this node is covered by its bound
-                skipped = True
-                return math.inf
-            if not bnb:
-                threshold = math.inf
-            if known_lb.get(i, -math.inf) >= threshold:
-                return math.inf
-            if threshold < math.inf and self.has_alb and alb(i) >= threshold:
-                self.stats.bb_cutoffs += 1
-                known_lb[i] = alb(i)
-                return math.inf
-            res = self.q_value(b, x, h, actions[i], outs(i), threshold, mass)
-            worst_err = max(worst_err, res[1])
-            if res[0] == math.inf:
-                known_lb[i] = threshold
-                return math.inf
-            exact[i] = res[0]
-            if res[0] < best_val:
-                best_val, best = res[0], (None, actions[i], res[2], res[3], res[1])
-            return res[0]
-
+            if c < choice.value:
+                choice = _Choice(c, decision=d)
+        node = _NodeActions(self, b, x, h, mass, choice)
+        actions = node.actions
         if self.graph is not None and len(actions) > 1:
             self.stats.hill_climbed = True
-            self.hill_climb(b, x, actions, evaluate, alb if self.has_alb else None, lambda: best_val)
+            self.hill_climb(b, x, actions, node.evaluate, node.bound if self.has_alb else None,
+                            lambda: node.best.value)
         else:
             order: list[int] = list(range(len(actions)))
-            if bnb and len(actions) > 1:
+            if self.o.branch_and_bound and len(actions) > 1:
                 if self.has_alb:  # cheap: no outcome enumeration
-                    lbs = [alb(i) for i in order]
+                    lbs = [node.bound(i) for i in order]
                 else:
-                    lbs = [self.action_lower_bound(b, x, h, a, outs(i)) for i, a in enumerate(actions)]
+                    lbs = [self.action_lower_bound(b, x, h, a, node.outcomes(i))
+                           for i, a in enumerate(actions)]
                 order = sorted(order, key=lambda i: (lbs[i], i))
             for i in order:
-                evaluate(i, best_val)
+                node.evaluate(i, node.best.value)
+        return self.finish(b, x, h, node)
 
-        decision, action, a_cost, branches, _ = best
-        if skipped:
-            if decision is None and action is None:
+    def finish(self, b: Belief, x: Pose, h: int, node: _NodeActions) -> PlanNode:
+        """The plan node for the best choice at ``(x, b, h)``, with its error bound."""
+        best, worst_err = node.best, node.worst_err
+        if node.skipped:
+            if best.decision is None and best.action is None:
                 return self.estimate_leaf(b, x, h, "budget")
-            # the optimum lies in [lower bound, best_val + worst_err]
-            gap = best_val - self.lower(b, x, h)
+            # the optimum lies in [lower bound, best value + worst_err]
+            gap = best.value - self.lower(b, x, h)
             worst_err = max(worst_err, gap if math.isfinite(gap) else math.inf)
-        if action is None:
+        if best.action is None:
             self.stats.leaves += 1
-            if decision is None:  # no decision and no action: nothing to do
-                cost, decision = p.horizon_cost(b, x)
+            if best.decision is None:  # no decision and no action: nothing to do
+                cost, decision = self.p.horizon_cost(b, x)
                 return LeafNode(b, x, h, cost, decision, "horizon", worst_err)
-            return LeafNode(b, x, h, best_val, decision, "best-decision", worst_err)
-        return DecisionNode(b, x, h, best_val, action, a_cost, branches, worst_err)
+            return LeafNode(b, x, h, best.value, best.decision, "best-decision", worst_err)
+        return DecisionNode(b, x, h, best.value, best.action, best.action_cost, best.branches, worst_err)
 
     def action_lower_bound(self, b: Belief, x: Pose, h: int, a: Action, outs: Any) -> float:
         c = self.p.action_cost(b, x, a)
@@ -279,8 +310,8 @@ class _Search:
 
     def q_value(
         self, b: Belief, x: Pose, h: int, a: Action, outs: Any, incumbent: float, mass: float
-    ) -> tuple[float, float, float, tuple[Branch, ...]]:
-        """(Q, error bound, action cost, branches); Q is inf if abandoned."""
+    ) -> _QValue:
+        """Eq. 3 for action ``a``: its Q-value (``inf`` if abandoned above ``incumbent``) and branches."""
         p, g, st = self.p, self.g, self.stats
         st.actions_evaluated += 1
         c = p.action_cost(b, x, a)
@@ -289,7 +320,7 @@ class _Search:
         rest_lb = sum(o.probability * lb for o, lb in zip(outs, lbs)) if lbs is not None else 0.0
         if bnb and c + g * rest_lb >= incumbent:
             st.bb_cutoffs += 1
-            return (math.inf, 0.0, c, ())
+            return _QValue(math.inf, 0.0, c, ())
         total = 0.0
         err = 0.0
         branches = []
@@ -307,8 +338,8 @@ class _Search:
                 rest_lb -= o.probability * lbs[j]
                 if j + 1 < len(outs) and c + g * (total + rest_lb) >= incumbent:
                     st.bb_cutoffs += 1
-                    return (math.inf, g * err, c, ())
-        return (c + g * total, g * err, c, tuple(branches))
+                    return _QValue(math.inf, g * err, c, ())
+        return _QValue(c + g * total, g * err, c, tuple(branches))
 
     def hill_climb(
         self, b: Belief, x: Pose, actions: list[Action], evaluate: Any, alb: Any, best_so_far: Any
