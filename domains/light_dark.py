@@ -398,6 +398,17 @@ class LightDark(Problem):
     def actions(self, belief: Belief, pose: Any) -> Sequence[Action]:
         return self._actions
 
+    def predicted_belief(self, belief: Belief, pose: Any, action: Action) -> Belief:
+        """The belief after the move to ``action.target`` and before the look: the prior of the look.
+
+        The robot drives from its estimate to the target, so the mean offset
+        is zero; the covariance is the prior's plus the motion noise.  The
+        outcomes' posterior means average back to it.
+        """
+        assert isinstance(belief, GaussianBelief)
+        cov = self._prior_cov(belief, pose, action.target)
+        return GaussianBelief(np.zeros(2), cov, key_decimals=belief.key_decimals)
+
     def decisions(self, belief: Belief, pose: Any) -> Sequence[Decision]:
         return (GO,)
 

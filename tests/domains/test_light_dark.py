@@ -233,3 +233,17 @@ def test_step_bins_the_innovation_by_its_quantiles(n: int, motion_noise: float) 
         xi = u.T @ (z - target) / np.sqrt(lam)
         i, j = (min(int(stats.norm.cdf(v) * n), n - 1) for v in xi)
         assert step.label == f"bin{i}{j}"
+
+
+@pytest.mark.parametrize("motion_noise", [0.0, 0.2])
+def test_predicted_belief_is_the_prior_of_the_look(motion_noise: float) -> None:
+    """After the move: zero offset, the covariance grown by the motion noise; the outcomes average back."""
+    p = LightDark(motion_noise=motion_noise)
+    b = GaussianBelief([0.3, -0.2], [[0.5, 0.1], [0.1, 0.4]])
+    a = next(a for a in p.actions(b, p.start) if a.target == (5.0, 1.0))
+    prior = p.predicted_belief(b, p.start, a)
+    d = math.hypot(5.0 - p.start[0], 1.0 - p.start[1])
+    np.testing.assert_array_equal(prior.mean, [0.0, 0.0])
+    np.testing.assert_allclose(prior.cov, b.cov + np.eye(2) * motion_noise**2 * d, rtol=1e-12)
+    outs = p.outcomes(b, p.start, a)
+    np.testing.assert_allclose(sum(o.probability * o.belief.mean for o in outs), prior.mean, atol=1e-12)
