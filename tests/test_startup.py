@@ -25,7 +25,7 @@ from beliefplan.registry import DomainSpec, _describe_from_source
 #: Modules that the core and its light commands must not import.
 HEAVY = ("cv2", "matplotlib", "skimage", "scipy.stats")
 #: The domains that import them (or the stereo package).
-HEAVY_DOMAINS = ("domains.two_box.model", "domains.corridor", "domains.light_dark", "sensors.stereo")
+HEAVY_DOMAINS = ("domains.two_box.problem", "domains.corridor", "domains.light_dark", "sensors.stereo")
 
 TIGER = Path(__file__).resolve().parents[1] / "domains" / "data" / "tiger.95.pomdp"
 
