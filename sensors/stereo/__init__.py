@@ -19,8 +19,7 @@ One concept per module, each importing only the ones above it in this list:
 
 Every public name of the first seven is importable from this package
 (``from sensors.stereo import StereoRig``).  Plotting is imported lazily
-(``from sensors.stereo import plots``).  :mod:`.geometry` only re-exports the
-names of the former single module, for callers not yet moved to the package.
+(``from sensors.stereo import plots``).
 """
 
 from __future__ import annotations

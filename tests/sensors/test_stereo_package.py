@@ -23,15 +23,6 @@ def test_every_public_name_is_importable_from_the_package(name):
         assert public in stereo.__all__, public
 
 
-def test_the_geometry_module_re_exports_the_same_objects():
-    from beliefplan import beliefs
-    from sensors.stereo import geometry
-
-    for public in geometry.__all__:
-        home = beliefs if public.startswith("Gaussian") else stereo
-        assert getattr(geometry, public) is getattr(home, public), public
-
-
 @pytest.mark.parametrize("path", sorted(PACKAGE.glob("*.py")), ids=lambda p: p.name)
 def test_no_module_imports_a_private_name_of_another(path):
     tree = ast.parse(path.read_text(encoding="utf-8"))
