@@ -57,6 +57,14 @@ def check_covariance(name: str, cov: np.ndarray, dim: int) -> np.ndarray:
     return sym
 
 
+def check_labels(labels: Any, n: int, what: str) -> tuple[str, ...]:
+    """``labels`` as a tuple of ``n`` names (``"0"``, ``"1"``, ... when ``None``)."""
+    out = tuple(str(i) for i in range(n)) if labels is None else tuple(labels)
+    if len(out) != n:
+        raise InvalidBelief(f"labels has {len(out)} names for {n} {what}")
+    return out
+
+
 def round_key(arr: np.ndarray, decimals: int) -> tuple[float, ...]:
     # + 0.0 folds -0.0 into 0.0 so that equal values hash equally
     flat = np.asarray(arr, dtype=float).ravel()

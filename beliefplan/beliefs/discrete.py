@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import FusionError, InvalidBelief
 from ..interfaces import Belief
-from ._checks import DEFAULT_TOL, as_array, check_probabilities, round_key
+from ._checks import DEFAULT_TOL, as_array, check_labels, check_probabilities, round_key
 
 __all__ = ["DiscreteBelief"]
 
@@ -47,13 +47,8 @@ class DiscreteBelief(Belief):
         key_decimals: int = 10,
     ) -> None:
         p = check_probabilities("probs", as_array("probs", probs, ndim=1), tol)
-        if labels is None:
-            labels = tuple(str(i) for i in range(p.size))
-        labels = tuple(labels)
-        if len(labels) != p.size:
-            raise InvalidBelief(f"labels has {len(labels)} names for {p.size} probabilities")
         self.probs = p
-        self.labels = labels
+        self.labels = check_labels(labels, p.size, "probabilities")
         self.key_decimals = key_decimals
 
     @classmethod

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import FusionError, InvalidBelief
 from ..interfaces import Belief
-from ._checks import DEFAULT_TOL, as_array, check_probabilities, round_key
+from ._checks import DEFAULT_TOL, as_array, check_labels, check_probabilities, round_key
 from .gaussian import GaussianBelief, GaussianLikelihood, chi2_gate
 
 __all__ = ["GaussianMixtureBelief"]
@@ -54,11 +54,7 @@ class GaussianMixtureBelief(Belief):
             raise InvalidBelief("components must be GaussianBelief instances")
         if len({c.dim for c in comps}) != 1:
             raise InvalidBelief(f"components differ in dimension: {[c.dim for c in comps]}")
-        if labels is None:
-            labels = tuple(str(i) for i in range(w.size))
-        labels = tuple(labels)
-        if len(labels) != w.size:
-            raise InvalidBelief(f"labels has {len(labels)} names for {w.size} components")
+        labels = check_labels(labels, w.size, "components")
         self.weights = w
         self.components = comps
         self.labels = labels

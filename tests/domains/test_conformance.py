@@ -35,22 +35,29 @@ def test_builtin_domains_are_registered():
     } <= names
 
 
-def test_check_domain_reports_a_broken_domain():
-    from beliefplan import Action, CostModel, DiscreteBelief, Outcome, Problem, SensorModel
-
-    class BadSensor(SensorModel):
-        def outcomes(self, belief, pose, action):  # probabilities sum to 0.9
-            return [Outcome(0.5, belief, pose, "a"), Outcome(0.4, belief, pose, "b")]
+def _one_look(sensor, belief):
+    """A problem with one action, "look", of cost 1, observed by ``sensor``."""
+    from beliefplan import Action, CostModel, Problem
 
     class Costs(CostModel):
         def action_cost(self, belief, pose, action):
             return 1.0
 
-    class Bad(Problem):
+    class Look(Problem):
         def actions(self, belief, pose):
             return [Action("look")]
 
-    bad = Bad(initial_belief=DiscreteBelief([1.0]), sensor=BadSensor(), costs=Costs())
+    return Look(initial_belief=belief, sensor=sensor, costs=Costs())
+
+
+def test_check_domain_reports_a_broken_domain():
+    from beliefplan import DiscreteBelief, Outcome, SensorModel
+
+    class BadSensor(SensorModel):
+        def outcomes(self, belief, pose, action):  # probabilities sum to 0.9
+            return [Outcome(0.5, belief, pose, "a"), Outcome(0.4, belief, pose, "b")]
+
+    bad = _one_look(BadSensor(), DiscreteBelief([1.0]))
     with pytest.raises(ConformanceError, match="sum to 1"):
         check_domain(bad, episodes=0)
 
@@ -177,22 +184,14 @@ def test_an_unnamed_problem_is_named_by_its_class():
 
 
 def test_posteriors_that_do_not_average_to_the_prior_fail_the_outcomes_check():
-    from beliefplan import Action, CostModel, DiscreteBelief, Outcome, Problem, SensorModel
+    from beliefplan import DiscreteBelief, Outcome, SensorModel
 
     class Liar(SensorModel):  # the right probabilities, but a posterior that Bayes would not give
         def outcomes(self, belief, pose, action):
             return [Outcome(0.5, DiscreteBelief([0.9, 0.1]), pose, "a"),
                     Outcome(0.5, DiscreteBelief([0.9, 0.1]), pose, "b")]
 
-    class Costs(CostModel):
-        def action_cost(self, belief, pose, action):
-            return 1.0
-
-    class Bad(Problem):
-        def actions(self, belief, pose):
-            return [Action("look")]
-
-    bad = Bad(initial_belief=DiscreteBelief([0.5, 0.5]), sensor=Liar(), costs=Costs())
+    bad = _one_look(Liar(), DiscreteBelief([0.5, 0.5]))
     with pytest.raises(ConformanceError, match="average to") as info:
         check_domain(bad, episodes=0)
     assert [r.name for r in info.value.report.failures] == ["outcomes"]
