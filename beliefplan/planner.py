@@ -48,9 +48,10 @@ from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
 from . import discrete_search
-from .errors import InvalidProblem
+from .errors import InvalidBelief, InvalidProblem
 from .interfaces import Action, Belief, Decision, Pose, Problem
 from .plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
+from .validation import check_number
 
 __all__ = ["PlannerOptions", "plan", "ENGINES"]
 
@@ -58,6 +59,11 @@ __all__ = ["PlannerOptions", "plan", "ENGINES"]
 #: applies (a plain :class:`~beliefplan.DiscretePOMDP` with memoization on), the
 #: generic one elsewhere; ``"generic"``: always the generic search.
 ENGINES = ("auto", "generic")
+#: The longest horizon :func:`plan` accepts: the search recurses once per step, and a
+#: plan's JSON nests no deeper than its nodes (docs/limits.md).
+MAX_HORIZON = 10_000
+#: How far outcome probabilities may sum from one before the planner refuses them.
+PROBABILITY_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -73,21 +79,57 @@ class PlannerOptions:
     time_budget: float | None = None
     node_budget: int | None = None
     engine: str = "auto"
+    check_model: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.horizon, int) or isinstance(self.horizon, bool) or self.horizon < 0:
             raise InvalidProblem(f"horizon must be an integer >= 0, got {self.horizon!r}")
-        if not (0.0 <= self.prune_below < 1.0):
-            raise InvalidProblem(f"prune_below must be in [0, 1), got {self.prune_below!r}")
-        if self.restarts < 0:
-            raise InvalidProblem(f"restarts must be >= 0, got {self.restarts!r}")
-        if self.time_budget is not None and not self.time_budget > 0:
-            raise InvalidProblem(f"time_budget must be > 0 seconds, got {self.time_budget!r}")
-        if self.node_budget is not None and self.node_budget < 1:
-            raise InvalidProblem(f"node_budget must be >= 1, got {self.node_budget!r}")
+        if self.horizon > MAX_HORIZON:
+            raise InvalidProblem(f"horizon must be at most {MAX_HORIZON} (the deepest plan the search "
+                                 f"can recurse into and write), got {self.horizon!r}")
+        check_number("prune_below", self.prune_below, ge=0.0, lt=1.0)
+        check_number("restarts", self.restarts, ge=0, integer=True)
+        if self.time_budget is not None:
+            check_number("time_budget", self.time_budget, gt=0.0)
+        if self.node_budget is not None:
+            check_number("node_budget", self.node_budget, ge=1, integer=True)
         if self.engine not in ENGINES:
             names = ", ".join(map(repr, ENGINES))
             raise InvalidProblem(f"engine must be one of {names}, got {self.engine!r}")
+
+
+def _check_outcomes(problem: Problem, pose: Pose, action: Action, outs: Any) -> None:
+    """Refuse outcome probabilities that are not finite, negative, or do not sum to one."""
+    total = 0.0
+    for o in outs:
+        p = o.probability
+        if not 0.0 <= p < math.inf:  # also NaN
+            raise InvalidProblem(f"{problem.name}: outcome {o.label!r} of {action.name} at pose {pose!r} has "
+                                 f"probability {p!r}; expected a finite number >= 0")
+        total += p
+    if not abs(total - 1.0) <= PROBABILITY_TOL:
+        raise InvalidProblem(f"{problem.name}: the outcome probabilities of {action.name} at pose {pose!r} "
+                             f"sum to {total!r}; expected 1 (within {PROBABILITY_TOL:g})")
+
+
+def _check_cost(problem: Problem, what: str, pose: Pose, cost: float) -> float:
+    if not -math.inf < cost < math.inf:
+        raise InvalidProblem(f"{problem.name}: {what} at pose {pose!r} is {cost!r}; expected a finite number")
+    return cost
+
+
+def _check_start_belief(problem: Problem, belief: Any) -> None:
+    """The belief to plan from is of the problem's own belief type and shape."""
+    own = problem.initial_belief
+    if not isinstance(belief, Belief):
+        raise InvalidBelief(f"belief must be a Belief, got {type(belief).__name__}")
+    if type(belief) is not type(own):
+        raise InvalidBelief(f"{problem.name} plans over {type(own).__name__}, got a {type(belief).__name__}")
+    for attr in ("probs", "mean"):  # discrete and grid beliefs, Gaussians
+        mine, theirs = getattr(own, attr, None), getattr(belief, attr, None)
+        if mine is not None and getattr(mine, "shape", None) != getattr(theirs, "shape", None):
+            raise InvalidBelief(f"{problem.name}: belief.{attr} has shape {getattr(theirs, 'shape', None)}, "
+                                f"expected {mine.shape}")
 
 
 class _QValue(NamedTuple):
@@ -129,7 +171,11 @@ class _NodeActions:
 
     def outcomes(self, i: int) -> Any:
         if i not in self._outcomes:
-            self._outcomes[i] = self.search.p.outcomes(self.b, self.x, self.actions[i])
+            s, a = self.search, self.actions[i]
+            outs = s.p.outcomes(self.b, self.x, a)
+            if s.o.check_model:
+                _check_outcomes(s.p, self.x, a, outs)
+            self._outcomes[i] = outs
         return self._outcomes[i]
 
     def bound(self, i: int) -> float:
@@ -254,7 +300,10 @@ class _Search:
         final = p.final_decision(b, x)
         if final is not None:
             self.stats.leaves += 1
-            return LeafNode(b, x, h, p.decision_cost(b, x, final), final, "decided")
+            cost = p.decision_cost(b, x, final)
+            if self.o.check_model:
+                _check_cost(p, f"the cost of decision {final.name}", x, cost)
+            return LeafNode(b, x, h, cost, final, "decided")
         if h == 0:
             cost, d = p.horizon_cost(b, x)
             self.stats.leaves += 1
@@ -266,6 +315,8 @@ class _Search:
         choice = _Choice()
         for d in p.decisions(b, x):
             c = p.decision_cost(b, x, d)
+            if self.o.check_model:
+                _check_cost(p, f"the cost of decision {d.name}", x, c)
             if c < choice.value:
                 choice = _Choice(c, decision=d)
         node = _NodeActions(self, b, x, h, mass, choice)
@@ -315,6 +366,8 @@ class _Search:
         p, g, st = self.p, self.g, self.stats
         st.actions_evaluated += 1
         c = p.action_cost(b, x, a)
+        if self.o.check_model:
+            _check_cost(p, f"the cost of {a.name}", x, c)
         bnb = self.o.branch_and_bound and incumbent < math.inf
         lbs = [self.lower(o.belief, o.pose, h - 1) for o in outs] if bnb else None
         rest_lb = sum(o.probability * lb for o, lb in zip(outs, lbs)) if lbs is not None else 0.0
@@ -413,6 +466,7 @@ def plan(
     belief: Belief | None = None,
     pose: Pose = None,
     engine: str = "auto",
+    check_model: bool = True,
 ) -> Plan:
     """Find the contingent plan that minimizes the expected total cost (eq. 3).
 
@@ -451,6 +505,13 @@ def plan(
         overriding none of the search's hooks, with ``memoize=True``) through
         the vectorized search of :mod:`beliefplan.discrete_search`, which
         computes the same values; ``"generic"`` forces the generic search.
+    check_model : bool, optional
+        Refuse what a domain returns when it cannot be right: outcome
+        probabilities that are negative, not finite or do not sum to one
+        (within ``PROBABILITY_TOL``), costs that are not finite; the
+        :class:`~beliefplan.InvalidProblem` names the domain, the action and
+        the outcome.  ``False`` skips the checks (``benchmarks/bench_checks.py``
+        measures what they cost).
 
     Returns
     -------
@@ -496,7 +557,10 @@ def plan(
         time_budget=time_budget,
         node_budget=node_budget,
         engine=engine,
+        check_model=bool(check_model),
     )
+    if belief is not None:
+        _check_start_belief(problem, belief)
     b0 = problem.initial_belief if belief is None else belief
     x0 = problem.initial_pose if pose is None else pose
     limit = sys.getrecursionlimit()
