@@ -166,7 +166,7 @@ def _check_bounds(prob, belief, pose, horizon, exact_to):
     q_wide = prob.p_wide(belief)
     if prob.delta < q_wide < 1 - prob.delta:  # the analytic bound of the plans that look first
         mu, var = np.array(belief.mean[0]), np.array(belief.cov[0, 0])
-        cont = float(prob._continuation(mu, var, np.array(float(pose)), horizon))
+        cont = float(prob.branch_bounds.continuation(mu, var, np.array(float(pose)), horizon))
         assert cont <= min(looks) + 1e-9 * (1 + abs(cont))
 
 
@@ -248,21 +248,21 @@ def test_pass_probability_bound_holds_for_the_plan_that_maximizes_it(case, horiz
         return
     best = 1.0 - beliefplan.plan(free, horizon=horizon, belief=belief, pose=pose, **EXHAUSTIVE).expected_cost
     mu, var = np.array(belief.mean[0]), np.array(belief.cov[0, 0])
-    assert best <= float(free._pass_probability(mu, var, horizon)) + 1e-9
+    assert best <= float(free.branch_bounds.pass_probability(mu, var, horizon)) + 1e-9
 
 
 def test_pass_probability_bound_covers_the_normal_and_its_contractions():
-    from domains.corridor import _pass_probability_bound
+    from domains.corridor.bounds import pass_probability_bound
 
     t = np.linspace(-1.0, 8.0, 200)
-    bound = _pass_probability_bound(t)
+    bound = pass_probability_bound(t)
     assert np.all(bound[t <= 0] == 1.0)
     # N(0, 1) is dominated by itself
     assert np.all(bound >= stats.norm.sf(t))
     # so is the two-point contraction at E[Z | Z >= a], E[Z | Z < a]: it reaches E[Z | Z >= a]
     for a in (-1.0004, 0.0005, 0.5003, 2.0007, 4.0005):  # off the table's grid
         top = stats.norm.pdf(a) / stats.norm.sf(a)
-        assert _pass_probability_bound(np.array([top]))[0] >= stats.norm.sf(a)
+        assert pass_probability_bound(np.array([top]))[0] >= stats.norm.sf(a)
     assert np.all(np.diff(bound) <= 0)
 
 

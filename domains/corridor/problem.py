@@ -1,0 +1,233 @@
+"""The corridor problem: its parameters, costs, Fig. 2's decisions and the hooks of eq. 3.
+
+:class:`Corridor` ties the parts together: the viewpoint grid on the approach
+line, the width sensor (:class:`~domains.corridor.sensor.WidthSensor`), the
+costs of the pass and the detour, Fig. 2's termination rule, the admissible
+bounds of :mod:`domains.corridor.bounds`, and the simulated world (a true
+width drawn from the initial belief).  The model is described in
+:mod:`domains.corridor`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from beliefplan import (
+    DETOUR,
+    PASS,
+    Action,
+    Belief,
+    CostModel,
+    Decision,
+    GaussianBelief,
+    Problem,
+    Step,
+    ThresholdRule,
+    check_number,
+    check_params,
+)
+from beliefplan.errors import InvalidProblem
+
+from .bounds import CorridorBounds, slack
+from .sensor import WidthSensor
+
+__all__ = ["Corridor"]
+
+# PASS and DETOUR, imported above, are the core's final motions (beliefplan.PASS, beliefplan.DETOUR)
+
+
+class _Costs(CostModel):
+    """The costs of eq. 3: a look's motion and observation, and the expected cost of each final motion."""
+
+    def __init__(self, c: Corridor) -> None:
+        self.c = c
+        self.action_cost_range = (c.observe_cost, c.observe_cost + c.move_cost * c.gap_position)
+        # the pass and the detour are cheapest from the farthest viewpoint, dearest from the start
+        last = c.viewpoints[-1]
+        cheapest = c.move_cost * ((c.gap_position - last) + min(c.after_gap, c.side + c.detour_rest))
+        lo = min(cheapest, c.detour_time(last))
+        hi = max(c.pass_time(0.0, 0.0), c.pass_time(0.0, 1.0), c.detour_time(0.0))
+        self.decision_cost_range = (lo, hi)
+
+    def action_cost(self, belief: Belief, pose: Any, action: Action) -> float:
+        return self.c.move_cost * abs(float(action.target) - float(pose)) + self.c.observe_cost
+
+    def decision_cost(self, belief: Belief, pose: Any, decision: Decision) -> float:
+        c = self.c
+        if decision == PASS:
+            return c.pass_time(float(pose), c.p_wide(belief))
+        return c.detour_time(float(pose))
+
+
+class Corridor(Problem):
+    """The corridor problem (the model is described in :mod:`domains.corridor`)."""
+
+    def __init__(
+        self,
+        *,
+        gap_position: float = 10.0,
+        gap_mean: float = 1.0,
+        gap_std: float = 0.15,
+        robot_width: float = 0.9,
+        delta: float = 0.05,
+        sigma0: float = 0.02,
+        sigma_per_m: float = 0.03,
+        spacing: float = 0.5,
+        move_cost: float = 1.0,
+        observe_cost: float = 0.5,
+        after_gap: float = 5.0,
+        side: float = 6.0,
+        detour_rest: float = 8.0,
+        bins: int = 5,
+    ) -> None:
+        owner = "corridor"
+        check_params(owner, dict(gap_position=gap_position, gap_std=gap_std, robot_width=robot_width,
+                                 sigma0=sigma0, spacing=spacing, move_cost=move_cost, side=side), gt=0)
+        check_params(owner, dict(sigma_per_m=sigma_per_m, observe_cost=observe_cost,
+                                 after_gap=after_gap, detour_rest=detour_rest), ge=0)
+        check_number("gap_mean", gap_mean, owner=owner)
+        check_number("delta", delta, gt=0, lt=0.5, owner=owner)
+        bins = check_number("bins", bins, ge=1, integer=True, owner=owner)
+        if spacing >= gap_position:
+            raise InvalidProblem(
+                f"{owner}: spacing {spacing!r} must be smaller than gap_position {gap_position!r}")
+        self.gap_position = float(gap_position)
+        self.robot_width = float(robot_width)
+        self.delta = float(delta)
+        #: Fig. 2's termination rule on ``P(w >= W)``; :meth:`decisions` and :meth:`final_decision` apply it.
+        self.rule = ThresholdRule(self.delta, accept=PASS, reject=DETOUR)
+        self.sigma0, self.sigma_per_m = float(sigma0), float(sigma_per_m)
+        self.spacing = float(spacing)
+        self.move_cost, self.observe_cost = float(move_cost), float(observe_cost)
+        self.after_gap, self.side, self.detour_rest = float(after_gap), float(side), float(detour_rest)
+        self.bins = bins
+        n = int(math.floor((gap_position - 1e-9) / spacing))
+        self.viewpoints = tuple(round(i * spacing, 9) for i in range(n + 1))
+        self._actions = tuple(Action(f"look@{v:g}", target=v) for v in self.viewpoints)
+        self._graph = nx.path_graph(self._actions)
+        #: The looks' outcomes, predicted by one array Kalman update (also the problem's ``sensor``).
+        self.width_sensor = WidthSensor(self.viewpoints, self.noise_sd, bins)
+        #: The admissible bounds that :meth:`lower_bound` and :meth:`action_lower_bound` read.
+        self.branch_bounds = CorridorBounds(self, self.width_sensor)
+        super().__init__(
+            initial_belief=GaussianBelief([gap_mean], [[gap_std**2]]),
+            initial_pose=0.0,
+            sensor=self.width_sensor,
+            costs=_Costs(self),
+            name="corridor",
+        )
+
+    # -------------------------------------------------------------- model
+    def noise_sd(self, x: float) -> float:
+        """Standard deviation of a width measurement taken at ``x``."""
+        return self.sigma0 + self.sigma_per_m * (self.gap_position - x)
+
+    def p_wide(self, belief: Belief) -> float:
+        """:math:`P(w \\ge W)` under a Gaussian belief."""
+        assert isinstance(belief, GaussianBelief)
+        t = (self.robot_width - float(belief.mean[0])) / math.sqrt(float(belief.cov[0, 0]))
+        return 0.5 * math.erfc(t / math.sqrt(2.0))
+
+    def pass_time(self, x: float, p_wide: float) -> float:
+        """Expected cost of heading for the gap from ``x`` when it is wide enough with ``p_wide``."""
+        blocked = self.side + self.detour_rest
+        return self.move_cost * ((self.gap_position - x) + p_wide * self.after_gap + (1 - p_wide) * blocked)
+
+    def detour_time(self, x: float) -> float:
+        return self.move_cost * (math.hypot(self.gap_position - x, self.side) + self.detour_rest)
+
+    # -------------------------------------------------------------- hooks
+    def actions(self, belief: Belief, pose: Any) -> Sequence[Action]:
+        return tuple(a for a in self._actions if a.target >= float(pose) - 1e-9)
+
+    def decisions(self, belief: Belief, pose: Any) -> Sequence[Decision]:
+        """Fig. 2 by :attr:`rule`: the pass needs ``P(w >= W) >= 1 - delta``; the detour is always allowed."""
+        return self.rule.decisions(self.p_wide(belief))
+
+    def final_decision(self, belief: Belief, pose: Any) -> Decision | None:
+        """Fig. 2 (a) and (c) by :attr:`rule`; ``None`` in case (b), where looking again may pay."""
+        return self.rule.final_decision(self.p_wide(belief))
+
+    def viewpoint_graph(self) -> nx.Graph:
+        return self._graph
+
+    def hill_climb_starts(self, belief: Belief, pose: Any) -> Sequence[Action]:
+        """Climb from the nearest viewpoint (cheapest) and the farthest one (most precise)."""
+        acts = self.actions(belief, pose)
+        return (acts[0], acts[-1]) if acts else ()
+
+    def lower_bound(self, belief: Belief, pose: Any, horizon: int) -> float:
+        """Admissible bound on the optimal cost with ``horizon`` steps left.
+
+        A decided node (Fig. 2 a/c) and a node with no step left are valued
+        exactly.  Otherwise every plan detours now or looks first, so the
+        optimum is at least ``min(detour now, min over viewpoints v of
+        action_lower_bound(v))``, which is what this returns: it is the exact
+        optimum with one or two steps left (see :meth:`action_lower_bound`).
+        """
+        assert isinstance(belief, GaussianBelief)
+        mu, var, x = float(belief.mean[0]), float(belief.cov[0, 0]), float(pose)
+        q = self.p_wide(belief)
+        final = self.rule.final_decision(q)
+        if final == PASS:
+            return self.pass_time(x, q)
+        if final == DETOUR or horizon <= 0:
+            return self.detour_time(x)
+        qs = self.branch_bounds.action_bounds(mu, var, x, horizon)
+        best = float(qs.min()) if qs.size else math.inf
+        return min(self.detour_time(x), best - slack(best))
+
+    def action_lower_bound(self, belief: Belief, pose: Any, action: Action, horizon: int) -> float:
+        """Admissible bound on the value of ``action`` with ``horizon`` steps left, eq. 3 relaxed.
+
+        :math:`C_m + C_v + \\sum_s P(s)\\, \\underline{V}(v, D^s, h - 1)` over
+        the action's own outcomes :math:`D^s` (the same bins and Kalman
+        posteriors that :meth:`outcomes` gives, computed as arrays without
+        building beliefs), where :math:`\\underline{V}` is
+
+        * with no step left, or at a decided outcome: its exact value;
+        * otherwise one more step of eq. 3, exact in the action costs and the
+          outcomes, over every viewpoint ``v' >= v`` and "detour now", whose
+          outcomes are valued exactly where decided or out of steps and by
+          :meth:`CorridorBounds.continuation
+          <domains.corridor.bounds.CorridorBounds.continuation>` elsewhere.
+
+        With ``horizon <= 2`` every leaf of that expansion is decided or out
+        of steps, so the bound is the exact value of the action.  Bounds are
+        lowered by a relative ``1e-9`` so that the arithmetic of the planner
+        (which may sum in another order) never ends above them.  All viewpoints
+        of a node are bounded in one numpy expression and cached per
+        ``(mean, variance, pose, horizon)``.
+        """
+        assert isinstance(belief, GaussianBelief)
+        i = self.width_sensor.index.get(action.target)
+        if i is None:
+            return -math.inf
+        qs = self.branch_bounds.action_bounds(float(belief.mean[0]), float(belief.cov[0, 0]), float(pose),
+                                              horizon)
+        v = float(qs[i])
+        return v - slack(v)
+
+    # --------------------------------------------------------- simulation
+    def sample_world(self, rng: np.random.Generator) -> float:
+        return float(self.initial_belief.sample(rng)[0])
+
+    def step(self, world: Any, belief: Belief, pose: Any, action: Action, rng: np.random.Generator) -> Step:
+        assert isinstance(belief, GaussianBelief)
+        x = float(action.target)
+        z = float(world) + rng.normal(0.0, self.noise_sd(x))
+        k = self.width_sensor.classify(belief, x, z)  # the bin of the standardized predicted measurement
+        label = self.width_sensor.outcomes(belief, pose, action)[k].label
+        cost = self.move_cost * abs(x - float(pose)) + self.observe_cost
+        return Step(label, cost, world)
+
+    def realized_decision_cost(self, world: Any, pose: Any, decision: Decision) -> float:
+        if decision == PASS:
+            return self.pass_time(float(pose), 1.0 if float(world) >= self.robot_width else 0.0)
+        return self.detour_time(float(pose))
+
