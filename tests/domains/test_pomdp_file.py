@@ -1,4 +1,4 @@
-"""Tests of the Cassandra ``.pomdp`` reader (domains/pomdp_file.py)."""
+"""Tests of the Cassandra ``.pomdp`` reader (the package domains/pomdp_file)."""
 
 from __future__ import annotations
 

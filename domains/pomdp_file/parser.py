@@ -1,4 +1,4 @@
-"""Reader for Cassandra's ``.pomdp`` file format.
+"""The grammar of Cassandra's ``.pomdp`` file format, with FILE:LINE errors.
 
 Tony Cassandra's ``.pomdp`` format is the lingua franca of finite POMDP
 benchmarks (Tiger, Hallway, Network, ...).  A file has a *preamble*
@@ -22,42 +22,29 @@ observation is expected)::
 
 where a ``T``/``O`` matrix may also be ``identity`` (``T`` only) or ``uniform``
 and a row may be ``uniform``.  Entries not given are 0; later entries
-override earlier ones.  Comments run from ``#`` to the end of the line;
-line breaks are not significant except in error messages.
-
-The reward :math:`R(s, a, s', o)` is reduced to the expected immediate reward
-of the belief MDP,
-
-.. math::
-
-    r(a, s) = \\sum_{s'} T(s, a, s') \\sum_o O(s', a, o) R(s, a, s', o),
-
-and the cost handed to :class:`~beliefplan.DiscretePOMDP` is :math:`C = -r`
-for ``values: reward`` and :math:`C = r` for ``values: cost``.  The planner
-then evaluates :math:`V_h(b) = \\mathrm{opt}_a [r(b,a) + \\gamma \\sum_o
-P(o|b,a) V_{h-1}(b_{ao})]` with :math:`V_0 = 0` -- the finite-horizon form of
-Miura & Shirai's eq. 3 with a transition in front; ``.pomdp`` files have no
-terminal decisions.
+override earlier ones.  The words and comments are those of
+:mod:`.tokens`; what the arrays mean, and how the reward becomes the
+planner's cost, is :mod:`.spec`'s.
 """
 
 from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from beliefplan.errors import InvalidProblem, ParseError
-from beliefplan.pomdp import DiscretePOMDP
+from beliefplan.errors import ParseError
 
-__all__ = ["PomdpSpec", "parse_pomdp", "read_pomdp", "make_pomdp_file", "data_path", "PROB_TOL"]
+from .spec import PomdpSpec
+from .tokens import Token, TokenCursor
+
+__all__ = ["parse_pomdp", "PROB_TOL"]
 
 #: How far a row of probabilities may be from summing to one (it is then renormalized).
 PROB_TOL = 1e-5
 
-_NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 _INT = re.compile(r"^\d+$")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
 _PREAMBLE = ("discount", "values", "states", "actions", "observations", "start")
@@ -66,100 +53,11 @@ _RESERVED = frozenset(_PREAMBLE + _BODY + ("uniform", "identity"))
 _KINDS = {"states": "state", "actions": "action", "observations": "observation"}
 
 
-@dataclass(frozen=True, eq=False)
-class PomdpSpec:
-    """The contents of a ``.pomdp`` file as arrays (read-only).
+class _Parser(TokenCursor):
+    """The grammar of the format over a :class:`TokenCursor`; :meth:`parse` returns the spec."""
 
-    Attributes
-    ----------
-    name : str
-        The file stem (``"pomdp"`` for text without a path).
-    states, actions, observations : tuple of str
-        Names as declared; ``"0"``, ``"1"``, ... where the file gives a count.
-    discount : float
-        :math:`\\gamma`.
-    values : str
-        ``"reward"`` or ``"cost"``.
-    start : ndarray, shape (S,)
-    T : ndarray, shape (A, S, S)
-        ``T[a, s, s']``.
-    O : ndarray, shape (A, S, Z)
-        ``O[a, s', o]``.
-    R : ndarray, shape (A, S, S, Z)
-        ``R[a, s, s', o]`` as written in the file (a reward or a cost).
-    """
-
-    name: str
-    states: tuple[str, ...]
-    actions: tuple[str, ...]
-    observations: tuple[str, ...]
-    discount: float
-    values: str
-    start: np.ndarray
-    T: np.ndarray
-    O: np.ndarray  # noqa: E741 - the standard name
-    R: np.ndarray
-
-    @property
-    def rewards(self) -> bool:
-        """True when the file states rewards (``values: reward``)."""
-        return self.values == "reward"
-
-    @property
-    def immediate(self) -> np.ndarray:
-        """:math:`r(a, s) = \\sum_{s'} T(s,a,s') \\sum_o O(s',a,o) R(s,a,s',o)`, shape (A, S)."""
-        return np.einsum("ast,ato,asto->as", self.T, self.O, self.R)
-
-    @property
-    def cost(self) -> np.ndarray:
-        """Expected immediate cost ``C[a, s]``: ``-immediate`` for rewards, else ``immediate``."""
-        r = self.immediate
-        return -r if self.rewards else r
-
-    def to_pomdp(self, *, name: str | None = None) -> DiscretePOMDP:
-        """The :class:`~beliefplan.DiscretePOMDP` of this file (no terminal decisions)."""
-        return DiscretePOMDP(
-            T=self.T,
-            O=self.O,
-            C=self.cost,
-            start=self.start,
-            discount=self.discount,
-            state_names=self.states,
-            action_names=self.actions,
-            observation_names=self.observations,
-            rewards=self.rewards,
-            name=self.name if name is None else name,
-        )
-
-
-class _Token:
-    __slots__ = ("text", "line")
-
-    def __init__(self, text: str, line: int) -> None:
-        self.text = text
-        self.line = line
-
-    def __repr__(self) -> str:
-        return f"_Token({self.text!r}, {self.line})"
-
-
-def _tokenize(text: str) -> list[_Token]:
-    tokens = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0]
-        for word in line.split():
-            for piece in re.split(r"(:)", word):
-                if piece:
-                    tokens.append(_Token(piece, lineno))
-    return tokens
-
-
-class _Parser:
     def __init__(self, text: str, path: str | None) -> None:
-        self.path = path
-        self.toks = _tokenize(text)
-        self.pos = 0
-        self.last_line = self.toks[-1].line if self.toks else 1
+        super().__init__(text, path)
         self.names: dict[str, tuple[str, ...]] = {}
         self.index: dict[str, dict[str, int]] = {}
         self.discount: float | None = None
@@ -169,26 +67,7 @@ class _Parser:
         self.T, self.O, self.R = empty, empty, np.zeros((0, 0, 0, 0))  # set in begin_body
         self.T_line = self.O_line = np.zeros((0, 0), dtype=int)
 
-    # ------------------------------------------------------------ utilities
-    def error(self, message: str, line: int | None) -> ParseError:
-        return ParseError(message, line=line, path=self.path)
-
-    def peek(self, k: int = 0) -> _Token | None:
-        i = self.pos + k
-        return self.toks[i] if i < len(self.toks) else None
-
-    def next(self, expected: str) -> _Token:
-        tok = self.peek()
-        if tok is None:
-            raise self.error(f"unexpected end of file, expected {expected}", self.last_line)
-        self.pos += 1
-        return tok
-
-    def expect_colon(self, after: str) -> None:
-        tok = self.next(f"':' after {after!r}")
-        if tok.text != ":":
-            raise self.error(f"expected ':' after {after!r}, found {tok.text!r}", tok.line)
-
+    # ------------------------------------------------ numbers and references
     def at_statement(self) -> bool:
         tok = self.peek()
         if tok is None:
@@ -198,23 +77,17 @@ class _Parser:
             return nxt is not None and nxt.text in (":", "include", "exclude")
         return tok.text in _PREAMBLE + _BODY
 
-    def number(self, what: str) -> tuple[float, _Token]:
-        tok = self.next(what)
-        if not _NUMBER.match(tok.text):
-            raise self.error(f"expected {what}, found {tok.text!r}", tok.line)
-        return float(tok.text), tok
-
-    def probability(self, value: float, tok: _Token, where: str) -> float:
+    def probability(self, value: float, tok: Token, where: str) -> float:
         if not (-PROB_TOL <= value <= 1.0 + PROB_TOL):
             raise self.error(f"probability {tok.text!r} in {where} is not in [0, 1]", tok.line)
         return value
 
     def numbers(self, count: int, ncol: int, what: str, where: str, first_line: int) -> np.ndarray:
         """``count`` numbers (a row or a matrix with ``ncol`` columns), read greedily."""
-        got: list[_Token] = []
+        got: list[Token] = []
         while True:
             tok = self.peek()
-            if tok is None or not _NUMBER.match(tok.text):
+            if tok is None or not tok.is_number:
                 break
             got.append(tok)
             self.pos += 1
@@ -272,7 +145,7 @@ class _Parser:
         return [i2]
 
     # ------------------------------------------------------------- preamble
-    def declare(self, kw: _Token) -> None:
+    def declare(self, kw: Token) -> None:
         kind = kw.text
         if kind in self.names:
             raise self.error(f"{kind!r} declared twice", kw.line)
@@ -310,7 +183,7 @@ class _Parser:
         self.names[kind] = names
         self.index[kind] = {nm: i for i, nm in enumerate(names)}
 
-    def parse_start(self, kw: _Token) -> None:
+    def parse_start(self, kw: Token) -> None:
         if "states" not in self.names:
             raise self.error("'start' before 'states:'; declare the states first", kw.line)
         if self.start is not None:
@@ -336,7 +209,7 @@ class _Parser:
             if tok is not None and tok.text == "uniform":
                 self.pos += 1
                 self.start = np.full(n, 1.0 / n)
-            elif tok is not None and not _NUMBER.match(tok.text) and not self.at_statement():
+            elif tok is not None and not tok.is_number and not self.at_statement():
                 s = self.ref("states")
                 if len(s) != 1:
                     raise self.error(
@@ -359,7 +232,7 @@ class _Parser:
                 mode.line,
             )
 
-    def preamble(self, kw: _Token) -> None:
+    def preamble(self, kw: Token) -> None:
         if kw.text == "start":
             self.parse_start(kw)
             return
@@ -384,7 +257,7 @@ class _Parser:
             self.declare(kw)
 
     # ----------------------------------------------------------------- body
-    def begin_body(self, kw: _Token) -> None:
+    def begin_body(self, kw: Token) -> None:
         for key in ("discount", "states", "actions", "observations"):
             missing = self.discount is None if key == "discount" else key not in self.names
             if missing:
@@ -415,7 +288,7 @@ class _Parser:
         for v, t in zip(arr.ravel(), self.toks[self.pos - count : self.pos], strict=True):
             self.probability(v, t, where)
 
-    def trans(self, kw: _Token, table: str) -> None:
+    def trans(self, kw: Token, table: str) -> None:
         """``T:`` or ``O:`` (``table``), all three forms."""
         self.expect_colon(table)
         S = len(self.names["states"])
@@ -460,7 +333,7 @@ class _Parser:
         arr[a] = mat
         lines[a, :] = row_lines
 
-    def reward(self, kw: _Token) -> None:
+    def reward(self, kw: Token) -> None:
         self.expect_colon("R")
         S, Z = len(self.names["states"]), len(self.names["observations"])
         a = self.ref("actions")
@@ -531,10 +404,6 @@ class _Parser:
             O=_frozen(self.O),
             R=_frozen(self.R),
         )
-
-    def peek_is_colon(self) -> bool:
-        tok = self.peek()
-        return tok is not None and tok.text == ":"
 
     def check_rows(self, table: str, arr: np.ndarray, lines: np.ndarray, rows: str) -> None:
         np.clip(arr, 0.0, None, out=arr)  # entries within PROB_TOL below zero
@@ -611,33 +480,3 @@ def parse_pomdp(text: str, *, path: str | os.PathLike[str] | None = None) -> Pom
         got = type(text).__name__
         raise ParseError(f"expected the text of a .pomdp file (str), got {got}", path=p)
     return _Parser(text, p).parse(name)
-
-
-def read_pomdp(path: str | os.PathLike[str]) -> DiscretePOMDP:
-    """Read a ``.pomdp`` file as a :class:`~beliefplan.DiscretePOMDP` named after its stem.
-
-    Raises
-    ------
-    ParseError
-        If the file cannot be read or is malformed (see :func:`parse_pomdp`).
-    """
-    p = os.fspath(path)
-    try:
-        text = Path(p).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ParseError("no such .pomdp file", path=p) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParseError(f"cannot read .pomdp file: {exc}", path=p) from None
-    return parse_pomdp(text, path=p).to_pomdp()
-
-
-def make_pomdp_file(*, path: str) -> DiscretePOMDP:
-    """A finite POMDP read from a Cassandra .pomdp file (parameter: path)."""
-    if not isinstance(path, (str, os.PathLike)):
-        raise InvalidProblem(f"path must be a file name, got {path!r}")
-    return read_pomdp(path)
-
-
-def data_path(name: str) -> Path:
-    """Path of a ``.pomdp`` file shipped in ``domains/data`` (e.g. ``"tiger.95.pomdp"``)."""
-    return Path(__file__).with_name("data") / name
