@@ -148,7 +148,7 @@ def test_outcome_offsets_within_max_offset(cov: Any, n: int, x: float) -> None:
     p = LightDark(n_outcomes=n)
     b = GaussianBelief([0.0, 0.0], np.array(cov))
     a = min(p.actions(b, p.initial_pose), key=lambda a: abs(a.target[0] - x))
-    reach = p._max_offset(float(np.linalg.eigvalsh(b.cov)[-1]))
+    reach = p.branch_bounds.max_offset(float(np.linalg.eigvalsh(b.cov)[-1]))
     for o in p.outcomes(b, p.initial_pose, a):
         assert math.hypot(*o.belief.mean) <= reach + 1e-12
 
@@ -225,7 +225,7 @@ def test_step_bins_the_innovation_by_its_quantiles(n: int, motion_noise: float) 
         draw = np.random.default_rng(seed)
         target = np.asarray(a.target, float)
         x = world[0] + (target - world[1])
-        prior = p._prior_cov(b, p.start, a.target)
+        prior = p.position_sensor.prior_cov(b, p.start, a.target)
         if motion_noise:
             x = x + draw.multivariate_normal(np.zeros(2), prior - b.cov)
         z = x + draw.normal(0.0, p.noise_sd(target[0]), size=2)

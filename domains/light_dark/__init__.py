@@ -1,0 +1,84 @@
+"""Light-dark: move in order to sense better (Platt, Tedrake, Kaelbling & Lozano-Perez 2010).
+
+The continuous belief-space benchmark of "Belief space planning assuming
+maximum likelihood observations" (RSS 2010).  A robot in the plane does not
+know exactly where it is: its belief over its position is a normal
+distribution.  It observes its position with a noise whose standard deviation
+grows with the squared distance from a light along the x axis,
+
+.. math:: \\sigma(v) = \\sigma_{min} + k\\,(v_x - x_{light})^2,
+
+and it must end at a goal.  Heading for the goal straight away is short but
+blind; a detour into the light is long but ends with a sharp belief.  It is
+the paper's idea (choose where to sense from, weighing the motion against the
+information) in another setting.
+
+The model, as a beliefplan :class:`~beliefplan.Problem`:
+
+* the pose is the viewpoint the robot last commanded itself to (start, or a
+  point of a regular grid of candidate viewpoints); the belief is a
+  :class:`~beliefplan.GaussianBelief` over the robot's position *relative to
+  that pose* (mean: the estimated offset, covariance: the uncertainty), so
+  equal uncertainty at the same viewpoint is recognized as the same belief by
+  the planner's memo;
+* action "look@x,y" commands the motion from the estimated position to the
+  grid point, charged as the paper's :math:`C_m(x_i, x_{i+1})`: ``move_cost``
+  times the nominal distance between the two viewpoints, plus ``look_cost``
+  (:math:`C_v`); then it measures
+  the position ``z = x + v``, ``v ~ N(0, sigma(x,y)^2 I)``;
+* the predicted innovation ``z - target ~ N(0, S)`` is discretized into
+  ``n_outcomes`` equally probable bins along each principal axis of ``S``
+  (:func:`beliefplan.discretize_normal`); each bin's posterior is the Kalman
+  posterior at the bin's conditional mean.  All bins share one posterior
+  covariance, so a look is predicted by one vectorized Kalman update (the
+  Joseph form filterpy uses) per prior covariance and target, shared by every
+  belief that differs only by its mean offset;
+* the final decision "go-to-goal" drives from the estimated position to the
+  goal: ``move_cost * |goal - estimate| + miss_cost * E|error|^2``, the
+  expected squared error being the trace of the covariance: the cost grows
+  with the remaining uncertainty.  It is taken at once (Fig. 2 a) when the
+  trace falls under ``decide_below``.
+
+In execution (:meth:`LightDark.step`) the robot knows its real measurement
+and keeps the exact Kalman estimate; the plan's branch stands for it with the
+representative of its bin.  The covariance after a measurement does not depend
+on the measured value, so planned and realized uncertainty agree exactly; only
+the final drive's length differs, to second order in the spread within a bin
+divided by the distance to the goal.
+
+Motion noise (``motion_noise``, a standard deviation per square root of unit
+distance) is optional; it grows with the nominal distance.
+
+Branch-and-bound gets admissible bounds from the structure of the domain
+(:meth:`LightDark.lower_bound`, :meth:`LightDark.action_lower_bound`): every
+plan ends by driving to the goal, so it either decides now or looks again,
+and a plan that looks again pays a look, ends no sharper than its least
+noisy viewpoint allows, and travels through that viewpoint to the goal.
+Bounds that tight make the exhaustive search over every viewpoint, ordered
+by the action bound, exact and faster than hill-climbing on this domain
+(``docs/benchmarks.md``, section "light-dark").
+
+The modules, one concept each, from the bottom up:
+
+* :mod:`.looks` -- :class:`~.looks.PositionSensor`, a look's outcomes by one vectorized Kalman update;
+* :mod:`.bounds` -- :class:`~.bounds.LightDarkBounds`, the admissible bounds and the per-belief nodes;
+* :mod:`.problem` -- :class:`LightDark`: parameters, the grid, costs, the hooks and the simulated world;
+* :mod:`.plots` -- the plan's picture (imported when drawing).
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Any
+
+from .problem import GO, LightDark
+
+__all__ = ["LightDark", "make_light_dark", "GO"]
+
+
+def make_light_dark(**params: Any) -> LightDark:
+    """Light-dark (Platt et al. 2010): detour into the light to localize before going to the goal."""
+    return LightDark(**params)
+
+
+make_light_dark.__signature__ = inspect.signature(LightDark)  # type: ignore[attr-defined]

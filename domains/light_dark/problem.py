@@ -1,0 +1,314 @@
+"""The light-dark problem: its parameters, the viewpoint grid, the costs and the hooks of eq. 3.
+
+:class:`LightDark` ties the parts together: the grid of candidate viewpoints
+and its graph, the position sensor (:class:`~domains.light_dark.looks.PositionSensor`),
+the cost of a look and of "go-to-goal", the termination test, the admissible
+bounds of :mod:`domains.light_dark.bounds`, and the simulated world (the true
+and the estimated position).  The model is described in :mod:`domains.light_dark`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import networkx as nx
+import numpy as np
+
+from beliefplan import (
+    Action,
+    Belief,
+    CostModel,
+    Decision,
+    GaussianBelief,
+    Outcome,
+    Problem,
+    Step,
+    check_number,
+    check_params,
+)
+from beliefplan.errors import InvalidProblem
+
+from .bounds import LightDarkBounds
+from .looks import PositionSensor
+
+__all__ = ["LightDark", "GO"]
+
+#: The final decision: drive from the estimated position to the goal.
+GO = Decision("go-to-goal")
+
+_OWNER = "light-dark"  # the prefix of the messages of bad parameters
+
+
+def _point(name: str, value: Any) -> tuple[float, float]:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidProblem(f"{_OWNER}: {name} must be a pair of numbers, got {value!r}") from None
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise InvalidProblem(f"{_OWNER}: {name} must be a pair of finite numbers, got {value!r}")
+    return (float(arr[0]), float(arr[1]))
+
+
+class _Costs(CostModel):
+    """The costs of eq. 3: a look's nominal motion and measurement, and "go-to-goal"."""
+
+    def __init__(self, world: LightDark) -> None:
+        self.w = world
+
+    def action_cost(self, belief: Belief, pose: Any, action: Action) -> float:
+        w = self.w
+        return w.move_cost * w.hop(pose, action.target) + w.look_cost
+
+    def decision_cost(self, belief: Belief, pose: Any, decision: Decision) -> float:
+        return self.w.go_cost(belief, pose)
+
+
+class LightDark(Problem):
+    """The light-dark domain (the model is described in :mod:`domains.light_dark`).
+
+    Parameters
+    ----------
+    start, goal : pair of float
+        The robot's nominal start and the goal.
+    light_x : float
+        Where the observation noise is least.
+    sigma_min, noise_gain : float
+        ``sigma(v) = sigma_min + noise_gain * (v_x - light_x)**2``.
+    initial_std : float
+        Standard deviation of the initial belief along each axis.
+    spacing : float
+        Grid spacing of the candidate viewpoints.
+    bounds : (xmin, xmax, ymin, ymax)
+        Region of the viewpoint grid.
+    move_cost, look_cost, miss_cost : float
+        Cost per unit of motion, per measurement, and per unit of expected
+        squared final error.
+    motion_noise : float
+        Motion noise standard deviation per square root of unit distance.
+    n_outcomes : int
+        Bins per principal axis of a predicted measurement (``n_outcomes**2`` outcomes).
+    decide_below : float
+        Take the final decision at once when the covariance trace is under this.
+
+    Examples
+    --------
+    >>> import beliefplan
+    >>> p = beliefplan.make("light-dark")
+    >>> plan = beliefplan.plan(p, horizon=1)
+    >>> plan.first_action.target[0] > p.initial_pose[0]   # it heads for the light
+    True
+    """
+
+    def __init__(
+        self,
+        *,
+        start: Sequence[float] = (2.0, 2.0),
+        goal: Sequence[float] = (0.0, 0.0),
+        light_x: float = 5.0,
+        sigma_min: float = 0.3,
+        noise_gain: float = 0.5,
+        initial_std: float = 1.0,
+        spacing: float = 1.0,
+        bounds: Sequence[float] = (0.0, 6.0, -1.0, 3.0),
+        move_cost: float = 1.0,
+        look_cost: float = 0.1,
+        miss_cost: float = 10.0,
+        motion_noise: float = 0.0,
+        n_outcomes: int = 3,
+        decide_below: float = 0.02,
+    ) -> None:
+        self.start = _point("start", start)
+        self.goal = _point("goal", goal)
+        check_number("light_x", light_x, owner=_OWNER)
+        check_params(_OWNER, dict(sigma_min=sigma_min, initial_std=initial_std, spacing=spacing), gt=0)
+        check_params(_OWNER, dict(noise_gain=noise_gain, move_cost=move_cost, look_cost=look_cost,
+                                  miss_cost=miss_cost, motion_noise=motion_noise,
+                                  decide_below=decide_below), ge=0)
+        n_outcomes = check_number("n_outcomes", n_outcomes, ge=1, integer=True, owner=_OWNER)
+        try:
+            xmin, xmax, ymin, ymax = (float(b) for b in bounds)
+        except (TypeError, ValueError):
+            raise InvalidProblem(
+                f"{_OWNER}: bounds must be (xmin, xmax, ymin, ymax), got {bounds!r}") from None
+        if not all(map(math.isfinite, (xmin, xmax, ymin, ymax))) or xmin > xmax or ymin > ymax:
+            raise InvalidProblem(
+                f"{_OWNER}: bounds must be finite with xmin <= xmax, ymin <= ymax, got {bounds!r}")
+        nx_, ny_ = (int(math.floor((hi - lo) / spacing + 1e-9)) + 1
+                    for lo, hi in ((xmin, xmax), (ymin, ymax)))
+        if nx_ * ny_ > 20_000:
+            raise InvalidProblem(f"{_OWNER}: spacing {spacing!r} gives {nx_ * ny_} viewpoints; at most 20000")
+        self.light_x = float(light_x)
+        self.sigma_min, self.noise_gain = float(sigma_min), float(noise_gain)
+        self.initial_std = float(initial_std)
+        self.spacing = float(spacing)
+        self.bounds = (xmin, xmax, ymin, ymax)
+        self.move_cost, self.look_cost, self.miss_cost = float(move_cost), float(look_cost), float(miss_cost)
+        self.motion_noise = float(motion_noise)
+        self.n_outcomes = n_outcomes
+        self.decide_below = float(decide_below)
+
+        xs = [round(xmin + i * spacing, 9) for i in range(nx_)]
+        ys = [round(ymin + j * spacing, 9) for j in range(ny_)]
+        grid = {(i, j): Action(f"look@{x:g},{y:g}", target=(x, y)) for i, x in enumerate(xs)
+                for j, y in enumerate(ys)}
+        self._actions = tuple(grid.values())
+        self._graph = nx.Graph()
+        self._graph.add_nodes_from(self._actions)
+        for (i, j), a in grid.items():
+            for nb in ((i + 1, j), (i, j + 1)):
+                if nb in grid:
+                    self._graph.add_edge(a, grid[nb])
+        self._targets = np.array([a.target for a in self._actions])
+        #: The looks' outcomes, one vectorized Kalman update per look (also the problem's ``sensor``).
+        self.position_sensor = PositionSensor(self.noise_sd, self.motion_noise, n_outcomes)
+        #: The admissible bounds, the decision cost and the termination test, computed once per belief.
+        self.branch_bounds = LightDarkBounds(self, self.position_sensor)
+        b0 = GaussianBelief([0.0, 0.0], np.eye(2) * self.initial_std**2)
+        super().__init__(
+            initial_belief=b0,
+            initial_pose=self.start,
+            sensor=self.position_sensor,
+            costs=_Costs(self),
+            name=_OWNER,
+        )
+
+    # ------------------------------------------------------------------ model
+    @property
+    def viewpoints(self) -> np.ndarray:
+        """The candidate viewpoints, shape ``(n, 2)``."""
+        return self._targets.copy()
+
+    def noise_sd(self, x: float) -> float:
+        """Standard deviation of a position measurement taken at abscissa ``x``."""
+        return self.sigma_min + self.noise_gain * (x - self.light_x) ** 2
+
+    def estimate(self, belief: Belief, pose: Any) -> np.ndarray:
+        """The estimated absolute position: the pose plus the belief's mean offset."""
+        assert isinstance(belief, GaussianBelief)
+        return np.asarray(pose, float) + belief.mean
+
+    @staticmethod
+    def hop(pose: Any, target: Any) -> float:
+        """Nominal distance between two viewpoints: :math:`C_m(x_i, x_{i+1})` per unit cost."""
+        return math.hypot(target[0] - pose[0], target[1] - pose[1])
+
+    def command_distance(self, belief: Belief, pose: Any, target: Any) -> float:
+        """Length of the motion commanded from the estimated position to ``target``."""
+        m = belief.mean  # type: ignore[attr-defined]
+        return math.hypot(target[0] - pose[0] - float(m[0]), target[1] - pose[1] - float(m[1]))
+
+    def go_cost(self, belief: Belief, pose: Any) -> float:
+        """Expected cost of "go-to-goal": the drive plus ``miss_cost`` times E|error|^2."""
+        assert isinstance(belief, GaussianBelief)
+        return self.branch_bounds.node(belief, pose).go
+
+    def predict_outcomes(self, belief: Belief, pose: Any, action: Action) -> list[Outcome]:
+        """The discretized measurement outcomes of ``action`` (see :mod:`domains.light_dark.looks`)."""
+        assert isinstance(belief, GaussianBelief)
+        return self.position_sensor.look(belief, pose, action.target).outcomes
+
+    # ------------------------------------------------------------------ hooks
+    def actions(self, belief: Belief, pose: Any) -> Sequence[Action]:
+        return self._actions
+
+    def predicted_belief(self, belief: Belief, pose: Any, action: Action) -> Belief:
+        """The belief after the move to ``action.target`` and before the look: the prior of the look.
+
+        The robot drives from its estimate to the target, so the mean offset
+        is zero; the covariance is the prior's plus the motion noise.  The
+        outcomes' posterior means average back to it.
+        """
+        assert isinstance(belief, GaussianBelief)
+        cov = self.position_sensor.prior_cov(belief, pose, action.target)
+        return GaussianBelief(np.zeros(2), cov, key_decimals=belief.key_decimals)
+
+    def decisions(self, belief: Belief, pose: Any) -> Sequence[Decision]:
+        return (GO,)
+
+    def final_decision(self, belief: Belief, pose: Any) -> Decision | None:
+        assert isinstance(belief, GaussianBelief)
+        return GO if self.branch_bounds.node(belief, pose).decided else None
+
+    def viewpoint_graph(self) -> nx.Graph:
+        return self._graph
+
+    def hill_climb_starts(self, belief: Belief, pose: Any) -> Sequence[Action]:
+        est = self.estimate(belief, pose)
+        here = int(np.argmin(np.hypot(*(self._targets - est).T)))
+        light = int(np.argmin(np.hypot(self._targets[:, 0] - self.light_x, self._targets[:, 1] - est[1])))
+        return (self._actions[here], self._actions[light])
+
+    def lower_bound(self, belief: Belief, pose: Any, horizon: int) -> float:
+        """Admissible bound on the optimal cost with ``horizon`` steps left.
+
+        The cheaper of deciding now (exact) and looking again
+        (:meth:`LightDarkBounds.continuation
+        <domains.light_dark.bounds.LightDarkBounds.continuation>`); the light-dark domain of Platt
+        et al. (2010) only ever ends by driving to the goal, so every plan is one of the two.
+        """
+        assert isinstance(belief, GaussianBelief)
+        bounds = self.branch_bounds
+        return bounds.lower(bounds.node(belief, pose), horizon)
+
+    def action_lower_bound(self, belief: Belief, pose: Any, action: Action, horizon: int) -> float:
+        """Admissible bound on the value of ``action``: its cost plus its outcomes' :meth:`lower_bound`.
+
+        :math:`C_m + C_v + \\sum_s P(s)\\, \\underline{V}(D^s, h - 1)`, eq. 3 of Miura
+        & Shirai with every child's value replaced by its lower bound.  It is
+        computed from the look's posterior covariance and mean offsets, shared
+        by every belief with the same covariance (:class:`~domains.light_dark.looks.Look`), without
+        building the outcomes' beliefs.
+        """
+        assert isinstance(belief, GaussianBelief)
+        look = self.position_sensor.look(belief, pose, action.target)
+        tail = self.branch_bounds.expected_child_bound(look, horizon)
+        return self.move_cost * self.hop(pose, action.target) + self.look_cost + tail
+
+    def value_bounds(self, belief: Belief, pose: Any, horizon: int) -> tuple[float, float]:
+        """Deciding now is always allowed, so its cost bounds the optimum from above."""
+        assert isinstance(belief, GaussianBelief)
+        node = self.branch_bounds.node(belief, pose)
+        return (self.branch_bounds.lower(node, horizon), node.go)
+
+    # ------------------------------------------------------------- simulation
+    def sample_world(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """``(true position, estimated position)``."""
+        start = np.asarray(self.start)
+        return start + self.initial_belief.sample(rng), start.copy()
+
+    def step(self, world: Any, belief: Belief, pose: Any, action: Action, rng: np.random.Generator) -> Step:
+        """Drive from the robot's own estimate to the target, measure, and Kalman-update.
+
+        The world is ``(true position, estimated position)``; the estimate is the
+        exact Kalman mean of the real measurement, while the plan's branch
+        stands for it with its bin's representative.
+        """
+        assert isinstance(belief, GaussianBelief)
+        x, est = (np.asarray(w, float) for w in world)
+        target = np.asarray(action.target, float)
+        move = target - est
+        x = x + move
+        prior_cov = self.position_sensor.prior_cov(belief, pose, action.target)
+        if self.motion_noise:
+            x = x + rng.multivariate_normal(np.zeros(2), prior_cov - belief.cov)
+        z = x + rng.normal(0.0, self.noise_sd(target[0]), size=2)
+        label, post = self.position_sensor.fuse(prior_cov, target, z)
+        cost = self.move_cost * self.hop(pose, action.target) + self.look_cost
+        return Step(label, cost, (x, target + post.mean))
+
+    def realized_decision_cost(self, world: Any, pose: Any, decision: Decision) -> float:
+        x, est = (np.asarray(w, float) for w in world)
+        d = float(np.hypot(*(np.asarray(self.goal) - est)))
+        miss = float(np.sum((x - est) ** 2))  # the drive carries the estimate's error to the goal
+        # the final drive's own noise is charged at its expectation
+        return self.move_cost * d + self.miss_cost * (miss + 2.0 * self.motion_noise**2 * d)
+
+    # ---------------------------------------------------------------- drawing
+    def plot_plan(self, plan: Any, path: str) -> None:
+        """Draw the light, the viewpoints and the plan's most likely path with 2-sigma ellipses."""
+        from .plots import plot_plan
+
+        plot_plan(self, plan, path)
+
