@@ -11,13 +11,17 @@ One concept per module, each importing only the ones above it in this list:
   linearization, its grid form, its support width, ``P(d >= W)``;
 * :mod:`.viewpoint_map` -- the uncertainty map of Fig. 4 over a grid of viewpoints;
 * :mod:`.render` -- synthetic pairs of textured boxes with ground truth;
-* :mod:`.ldh` -- the local-disparity-histogram matcher with multiple
-  hypotheses and their Gaussian mixtures (V.B, Figs. 5-8);
+* :mod:`.match_options` -- the parameters of the LDH matcher (V.B);
+* :mod:`.disparity_histogram` -- edge features, their candidate partners and
+  the local disparity histogram around each (V.B);
+* :mod:`.hypotheses` -- the histogram's clusters as a feature's hypotheses,
+  and their Gaussian mixture (V.B, Figs. 5-8);
+* :mod:`.ldh` -- the matcher that runs these steps on a pair (V.B);
 * :mod:`.ambiguity` -- the worst-case view test of Figs. 9-10 and occlusion (V.C);
 * :mod:`.plots` -- the paper's figures; :mod:`.cli` -- ``beliefplan stereo-match``;
 * :mod:`.validate` -- accuracy on the Middlebury motorcycle pair.
 
-Every public name of the first seven is importable from this package
+Every public name of the first ten is importable from this package
 (``from sensors.stereo import StereoRig``).  Plotting is imported lazily
 (``from sensors.stereo import plots``).
 """
@@ -32,6 +36,7 @@ from .ambiguity import (
     worst_case_resolves,
 )
 from .covariance import QUANTIZATION_SIGMA, fuse_views, fused_covariance, inverse_2x2, local_covariance
+from .disparity_histogram import EdgeMap, candidate_volume, check_pair, disparity_histograms, edge_map
 from .distance import (
     distance_distribution_grid,
     distance_distribution_linear,
@@ -39,16 +44,9 @@ from .distance import (
     distance_support_width,
     prob_distance_at_least,
 )
-from .ldh import (
-    Cluster,
-    Feature,
-    MatchOptions,
-    MatchResult,
-    check_pair,
-    feature_hypotheses,
-    feature_mixture,
-    match,
-)
+from .hypotheses import Cluster, Feature, accepted_hypotheses, feature_clusters, feature_mixture
+from .ldh import MatchResult, feature_hypotheses, match
+from .match_options import MatchOptions
 from .render import TEXTURES, Box, StereoPair, render_pair
 from .rig import StereoRig, heading_towards, point_covariances, rotation, world_to_local
 from .viewpoint_map import UncertaintyMap, uncertainty_map
@@ -59,18 +57,24 @@ __all__ = [
     "AmbiguityResult",
     "Box",
     "Cluster",
+    "EdgeMap",
     "Feature",
     "MatchOptions",
     "MatchResult",
     "StereoPair",
     "StereoRig",
     "UncertaintyMap",
+    "accepted_hypotheses",
+    "candidate_volume",
     "check_pair",
+    "disparity_histograms",
     "distance_distribution_grid",
     "distance_distribution_linear",
     "distance_extremes",
     "distance_support_width",
+    "edge_map",
     "false_positions",
+    "feature_clusters",
     "feature_hypotheses",
     "feature_mixture",
     "fuse_views",

@@ -1,4 +1,8 @@
-"""LDH matcher (section V.B) on rendered pairs whose true disparities are known."""
+"""LDH matcher (section V.B) on rendered pairs whose true disparities are known.
+
+The steps of the matcher (the histogram, the clusters) are also checked on
+hand-made inputs whose answer is worked out in the test.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,19 @@ import numpy as np
 import pytest
 
 from beliefplan import GaussianMixtureBelief, ImageError, InvalidProblem
-from sensors.stereo import Box, StereoRig, feature_hypotheses, feature_mixture, match, render_pair
+from sensors.stereo import (
+    Box,
+    Cluster,
+    MatchOptions,
+    StereoRig,
+    accepted_hypotheses,
+    disparity_histograms,
+    feature_clusters,
+    feature_hypotheses,
+    feature_mixture,
+    match,
+    render_pair,
+)
 
 RIG = StereoRig()
 # fronto-parallel plates 2 m ahead: true disparity f b / z = 500 * 0.2 / 2 = 50 px
@@ -152,3 +168,37 @@ def test_flat_images_have_no_features():
     res = match(img, img, disparity_range=(0, 10))
     assert len(res) == 0
     assert res.to_json() == []
+
+
+def test_histogram_counts_the_candidates_in_the_window_around_each_feature():
+    cand = np.zeros((2, 5, 5), dtype=bool)  # (disparity, row, col)
+    cand[0, 2, 2] = True
+    cand[0, 3, 3] = True
+    cand[1, 0, 0] = True
+    rows, cols = np.array([2, 1, 4]), np.array([2, 1, 0])
+    hist = disparity_histograms(cand, rows, cols, MatchOptions(window=(3, 3)))
+    # (2, 2) sees (2, 2) and (3, 3); (1, 1) sees (2, 2) and (0, 0); (4, 0) sees none
+    assert hist.tolist() == [[2, 0], [1, 1], [0, 0]]
+
+
+def test_clusters_without_an_own_candidate_are_dropped_the_rest_weighted_by_votes():
+    """Steps 3-4 on one hand-made LDH (cf. Fig. 5), with the default options.
+
+    Bins below 0.2 of the largest (6 votes) are empty, so the clusters are bins
+    1-2 (11 votes, peak 2), bin 5 (4 votes) and bin 8 (6 votes).  The feature's
+    own candidates are at bins 2 and 5: bin 8 is dropped, and bin 5 keeps
+    4 >= 0.3 * 11 votes.  The weights are 11/15 and 4/15.
+    """
+    opt = MatchOptions()
+    hist = np.array([0, 5, 6, 0, 0, 4, 0, 0, 6, 0], dtype=float)
+    cand = np.zeros(10, dtype=bool)
+    cand[[2, 5]] = True
+    clusters = feature_clusters(hist, cand, np.arange(30, 40), opt)
+    assert clusters == (
+        Cluster(lo=31, hi=32, votes=11.0, peak=32, has_candidate=True, accepted=True),
+        Cluster(lo=35, hi=35, votes=4.0, peak=35, has_candidate=True, accepted=True),
+        Cluster(lo=38, hi=38, votes=6.0, peak=38, has_candidate=False, accepted=False),
+    )
+    feat, chosen, weight, offsets = accepted_hypotheses(hist[None, :], cand[None, :], opt)
+    assert feat.tolist() == [0, 0] and chosen.tolist() == [2, 5] and offsets.tolist() == [0, 2]
+    np.testing.assert_allclose(weight, [11 / 15, 4 / 15])

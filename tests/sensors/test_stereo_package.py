@@ -12,7 +12,10 @@ import sensors.stereo as stereo
 
 PACKAGE = Path(stereo.__file__).resolve().parent
 #: The modules whose public names the package re-exports (plots, cli and validate load lazily).
-CORE_MODULES = ("covariance", "rig", "distance", "viewpoint_map", "render", "ldh", "ambiguity")
+CORE_MODULES = (
+    "covariance", "rig", "distance", "viewpoint_map", "render",
+    "match_options", "disparity_histogram", "hypotheses", "ldh", "ambiguity",
+)
 
 
 @pytest.mark.parametrize("name", CORE_MODULES)
