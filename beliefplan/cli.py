@@ -28,13 +28,16 @@ import argparse
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import warnings
 from collections.abc import Collection, Sequence
 from typing import TYPE_CHECKING, Any, NoReturn
 
 from .errors import BeliefPlanError
 from .interfaces import Problem
+from .jsonsafe import dumps
 from .planner import plan as run_plan
 from .plotting import write_atomically
 from .registry import make, registry
@@ -43,7 +46,8 @@ from .simulate import simulate
 if TYPE_CHECKING:  # importlib.metadata is imported when the plug-ins are first looked up
     from importlib.metadata import EntryPoint
 
-__all__ = ["main", "build_parser", "parse_param", "write_atomically", "is_pomdp_path"]
+__all__ = ["main", "build_parser", "parse_param", "write_atomically", "is_pomdp_path", "check_plot_path",
+           "error_message", "Terminated"]
 
 COMMAND_GROUP = "beliefplan.commands"
 
@@ -85,7 +89,14 @@ def parse_param(text: str) -> tuple[str, Any]:
     return key, value
 
 
-def _check_plot_path(path: str | None) -> None:
+def check_plot_path(path: str | None) -> None:
+    """Refuse a ``--plot`` path whose picture format matplotlib cannot write, before any work.
+
+    Raises
+    ------
+    UsageError
+        Naming the path, the format and the ones that are supported, or a missing folder.
+    """
     if path is None:
         return
     import matplotlib
@@ -154,13 +165,13 @@ def _cmd_domains(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    _check_plot_path(args.plot)
+    check_plot_path(args.plot)
     problem = _problem(args)
     result = _plan(args, problem)
     if args.plot:
         write_atomically(args.plot, lambda tmp: problem.plot_plan(result, tmp))
     if args.json:
-        print(json.dumps(result.to_dict()))
+        print(dumps(result.to_dict()))
     else:
         print(result.render(max_depth=args.depth))
         s = result.stats
@@ -190,7 +201,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         out = sim.to_dict()
         out["expected_reward"] = result.expected_reward
         out["bound"] = result.bound
-        print(json.dumps(out))
+        print(dumps(out))
     else:
         lo, hi = sim.ci95
         print(f"planned expected cost {sim.planned_cost:.6g} (bound {result.bound:.3g})")
@@ -237,7 +248,8 @@ def _planner_options(p: argparse.ArgumentParser) -> None:
     climb.add_argument("--no-hill-climb", dest="hill_climb", action="store_const", const=False,
                        help="try every viewpoint (exhaustive, exact)")
     p.add_argument("--no-bnb", action="store_true", help="disable branch-and-bound")
-    p.add_argument("--time-budget", type=_seconds, metavar="S", help="stop expanding after S seconds")
+    p.add_argument("--time-budget", type=_seconds, metavar="S",
+                   help="stop the search after S seconds (building the problem is not included)")
     p.add_argument("--node-budget", type=_positive_int, metavar="N", help="stop after N decision nodes")
     p.add_argument("--param", action="append", metavar="KEY=VALUE", help="domain parameter (repeatable)")
     p.add_argument("--scenario", metavar="FILE.toml", help="scenario file, for domains that take one")
@@ -351,9 +363,48 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main process like Ctrl-C, so that no half-written file is left."""
+
+
+def _on_sigterm(main_pid: int) -> Any:
+    def handler(signum: int, frame: Any) -> None:
+        if os.getpid() != main_pid:  # a worker process forked from us: die as SIGTERM would make it
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGTERM)
+            return
+        raise Terminated()
+
+    return handler
+
+
+def error_message(exc: BaseException) -> str:
+    """The one stderr line for an error, in our words: never a Python exception class name."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    if isinstance(exc, MemoryError):
+        return "error: out of memory: the problem is too large for this machine (docs/limits.md)"
+    if isinstance(exc, RecursionError):
+        return "error: the plan is nested too deeply to handle (docs/limits.md)"
+    if isinstance(exc, (BeliefPlanError, OSError)):
+        return f"error: {text}"
+    return (f"internal error: {text or 'no message'} (a bug of beliefplan: please report it; "
+            "BELIEFPLAN_DEBUG=1 shows where)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0, or 2 on any error)."""
     debug = bool(os.environ.get("BELIEFPLAN_DEBUG"))
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm(os.getpid()))
+    try:
+        return _main(argv, debug)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: Sequence[str] | None, debug: bool) -> int:
     try:
         with warnings.catch_warnings():
             if not debug:
@@ -369,15 +420,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         except OSError:
             pass
         return 0
-    except KeyboardInterrupt:
-        print("beliefplan: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        what = "terminated" if isinstance(exc, Terminated) else "interrupted"
+        print(f"beliefplan: {what}", file=sys.stderr)
         return 2
     except Exception as exc:
         if debug:
             raise
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        kind = "error" if isinstance(exc, (BeliefPlanError, OSError)) else type(exc).__name__
-        print(f"beliefplan: {kind}: {msg}", file=sys.stderr)
+        print(f"beliefplan: {error_message(exc)}", file=sys.stderr)
         return 2
 
 

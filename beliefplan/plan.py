@@ -10,15 +10,13 @@ the tree as text, as a :mod:`networkx` graph and as JSON-safe dictionaries.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from .errors import InvalidProblem
 from .interfaces import Action, Belief, Decision, Pose
+from .jsonsafe import jsonable
 
 if TYPE_CHECKING:  # networkx is imported by Plan.to_networkx only (start-up time)
     import networkx as nx
@@ -118,24 +116,6 @@ class PlanStats:
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
-
-
-def jsonable(value: Any) -> Any:
-    """Convert poses, numpy scalars and arrays to JSON-safe Python values."""
-    if value is None or isinstance(value, (bool, str)):
-        return value
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        v = float(value)
-        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
-    if isinstance(value, np.ndarray):
-        return [jsonable(v) for v in value.tolist()]
-    if isinstance(value, (tuple, list)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    return str(value)
 
 
 @dataclass(frozen=True)
@@ -256,44 +236,41 @@ class Plan:
         return self.render()
 
     def to_dict(self) -> dict[str, Any]:
-        """The tree as nested JSON-safe dictionaries.
+        """The plan as JSON-safe dictionaries: a flat list of its distinct nodes.
 
-        Every node has an ``id``; a node shared by memoization is written once
-        and referred to later as ``{"ref": id}``, so the size stays linear in
-        the number of distinct nodes.
+        ``nodes[root]`` is the root (``root`` is 0); a decision node's
+        ``outcomes`` name their child by its ``id``, the node's index in
+        ``nodes``.  A node that memoization shares is written once, so the
+        size is linear in the number of distinct nodes, and the JSON nests
+        no deeper than a few levels however deep the plan is (nested trees
+        of thousands of levels are more than strict parsers, Python's
+        included, will read).  Non-finite numbers follow
+        :mod:`beliefplan.jsonsafe`.
         """
-        ids: dict[int, int] = {}
-
-        def node(n: PlanNode) -> dict[str, Any]:
-            if id(n) in ids:
-                return {"ref": ids[id(n)]}
-            ids[id(n)] = len(ids)
+        order = list(self.nodes())
+        ids = {id(n): i for i, n in enumerate(order)}
+        nodes = []
+        for i, n in enumerate(order):
             base: dict[str, Any] = {
-                "id": ids[id(n)],
+                "id": i,
                 "pose": jsonable(n.pose),
                 "horizon": n.horizon,
                 "expected_cost": jsonable(n.expected_cost),
                 "bound": jsonable(n.bound),
             }
             if isinstance(n, LeafNode):
-                base.update(
-                    type="leaf",
-                    decision=None if n.decision is None else n.decision.name,
-                    reason=n.reason,
-                )
+                base.update(type="leaf", decision=None if n.decision is None else n.decision.name,
+                            reason=n.reason)
             else:
                 base.update(
                     type="decision",
                     action=n.action.name,
                     target=jsonable(n.action.target),
                     action_cost=jsonable(n.action_cost),
-                    outcomes=[
-                        {"probability": b.probability, "label": b.label, "node": node(b.node)}
-                        for b in n.branches
-                    ],
+                    outcomes=[{"probability": jsonable(b.probability), "label": b.label,
+                               "node": ids[id(b.node)]} for b in n.branches],
                 )
-            return base
-
+            nodes.append(base)
         return {
             "problem": self.problem_name,
             "expected_cost": jsonable(self.expected_cost),
@@ -302,7 +279,8 @@ class Plan:
             "bound": jsonable(self.bound),
             "exact": self.exact,
             "stats": jsonable(self.stats.as_dict()),
-            "plan": node(self.root),
+            "root": 0,
+            "nodes": nodes,
         }
 
     def to_networkx(self) -> nx.DiGraph:

@@ -18,6 +18,7 @@ import numpy as np
 
 from .errors import InvalidProblem, SimulationError
 from .interfaces import Problem
+from .jsonsafe import jsonable
 from .plan import Branch, DecisionNode, LeafNode, Plan
 
 __all__ = ["SimulationResult", "simulate", "as_generator", "match_branch"]
@@ -71,16 +72,17 @@ class SimulationResult:
         return (self.mean_cost - self.planned_cost) / self.stderr
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        """JSON-safe fields (non-finite numbers by the convention of :mod:`beliefplan.jsonsafe`)."""
+        return jsonable({
             "episodes": self.episodes,
             "planned_cost": self.planned_cost,
             "mean_cost": self.mean_cost,
             "stderr": self.stderr,
             "ci95": list(self.ci95),
-            "z_score": self.z_score if math.isfinite(self.z_score) else None,
+            "z_score": self.z_score,
             "leaf_counts": dict(self.leaf_counts),
             "events": dict(self.events),
-        }
+        })
 
 
 def match_branch(node: DecisionNode, label: str) -> Branch:

@@ -13,6 +13,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from beliefplan.jsonsafe import jsonable
+
 __all__ = ["markdown_table", "render_markdown", "draw_plot", "draw_plots", "jsonable", "write_report"]
 
 
@@ -125,28 +127,6 @@ def draw_plots(name: str, result: dict[str, Any], out: Path, *,
             spec["file"] = str(path.relative_to(out))
         except Exception as exc:  # plotting must never lose the figures
             log(f"[{name}] plot {spec.get('title')!r} failed: {exc}")
-
-
-def jsonable(v: Any) -> Any:
-    """``v`` as values JSON can hold: NaN as null, infinities as ``"inf"``/``"-inf"``, numpy as Python."""
-    if isinstance(v, float):
-        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
-    if isinstance(v, dict):
-        return {str(k): jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [jsonable(x) for x in v]
-    if v is None or isinstance(v, (bool, int, str)):
-        return v
-    try:
-        import numpy as np
-
-        if isinstance(v, np.generic):
-            return jsonable(v.item())
-        if isinstance(v, np.ndarray):
-            return jsonable(v.tolist())
-    except ImportError:  # pragma: no cover
-        pass
-    return str(v)
 
 
 def write_report(report: dict[str, Any], out: Path) -> None:

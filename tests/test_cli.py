@@ -29,7 +29,7 @@ def test_plan_json_has_the_documented_keys(capsys):
     code, out, _ = run(capsys, "plan", "tiger-reset", "--horizon", "4", "--json")
     assert code == 0
     d = json.loads(out)
-    for key in ("expected_cost", "expected_reward", "first_action", "bound", "stats", "plan"):
+    for key in ("expected_cost", "expected_reward", "first_action", "bound", "stats", "root", "nodes"):
         assert key in d
     for key in ("nodes_expanded", "memo_hits", "pruned", "seconds"):
         assert key in d["stats"]

@@ -26,40 +26,34 @@ def plans(draw: Any) -> tuple[Any, Any]:
     return problem, beliefplan.plan(problem, horizon=draw(st.integers(0, 3)), prune_below=prune)
 
 
-def _walk(d: dict[str, Any], seen: dict[int, dict[str, Any]], refs: list[int]) -> None:
-    if "ref" in d:
-        assert set(d) == {"ref"}
-        assert d["ref"] in seen, "a reference must point to a node written earlier"
-        refs.append(d["ref"])
-        return
-    assert d["id"] not in seen
-    seen[d["id"]] = d
-    assert d["type"] in ("leaf", "decision")
-    if d["type"] == "decision":
-        assert math.isclose(sum(o["probability"] for o in d["outcomes"]), 1.0, abs_tol=1e-9)
-        for o in d["outcomes"]:
-            _walk(o["node"], seen, refs)
-
-
 def _check_dict(plan: Any) -> list[int]:
+    """The flat node list: ids are indices, children come later, and every node is reachable."""
     d = plan.to_dict()
-    json.dumps(d)  # JSON-serializable as it is
-    assert {"expected_cost", "expected_reward", "first_action", "bound", "stats", "plan"} <= set(d)
+    json.dumps(d, allow_nan=False)  # JSON-serializable as it is
+    assert {"expected_cost", "expected_reward", "first_action", "bound", "stats", "root", "nodes"} <= set(d)
     assert STATS_KEYS <= set(d["stats"])
     assert d["expected_cost"] == pytest.approx(plan.expected_cost)
     first = plan.first_action
     assert d["first_action"] == (None if first is None else first.name)
-    seen: dict[int, dict[str, Any]] = {}
-    refs: list[int] = []
-    _walk(d["plan"], seen, refs)
-    assert len(seen) == len(list(plan.nodes()))
-    return refs
+    nodes = d["nodes"]
+    assert d["root"] == 0 and [n["id"] for n in nodes] == list(range(len(nodes)))
+    assert len(nodes) == len(list(plan.nodes()))
+    children: list[int] = []
+    for n in nodes:
+        assert n["type"] in ("leaf", "decision")
+        if n["type"] == "decision":
+            assert math.isclose(sum(o["probability"] for o in n["outcomes"]), 1.0, abs_tol=1e-9)
+            for o in n["outcomes"]:
+                assert 0 < o["node"] < len(nodes) and o["node"] != n["id"]
+                children.append(o["node"])
+    assert set(children) | {0} == set(range(len(nodes))), "every node is reachable from the root"
+    return [c for c in children if children.count(c) > 1]
 
 
 def test_tiger_plan_dict_shares_nodes_by_reference() -> None:
     plan = beliefplan.plan(beliefplan.make("tiger"), horizon=4)
-    refs = _check_dict(plan)
-    assert refs, "listen L-R and R-L reach the same belief: memo shares the subplan"
+    shared = _check_dict(plan)
+    assert shared, "listen L-R and R-L reach the same belief: memo shares the subplan"
     d = json.loads(json.dumps(plan.to_dict()))
     assert d["expected_reward"] is None and d["first_action"] == "listen"
     reset = beliefplan.plan(beliefplan.make("tiger-reset"), horizon=3).to_dict()

@@ -44,9 +44,10 @@ def test_fig12_structure(default_plan):
 
 def test_json_labels_outcomes_and_leaves(default_plan):
     d = json.loads(json.dumps(default_plan.to_dict()))
-    outs = d["plan"]["outcomes"]
+    nodes = d["nodes"]
+    outs = nodes[d["root"]]["outcomes"]
     assert {o["label"].split(" ")[0] for o in outs} == {"L1-R1", "L1-R2", "L2-R1", "L2-R2"}
-    assert {o["node"]["decision"] for o in outs} == {"pass", "detour"}
+    assert {nodes[o["node"]]["decision"] for o in outs} == {"pass", "detour"}
     assert all(o["label"].split(" ")[1].startswith("d=") for o in outs)
 
 

@@ -1,0 +1,61 @@
+"""JSON that every strict parser reads, with one convention for the numbers JSON cannot hold.
+
+JSON has no infinity and no NaN (RFC 8259, section 6); Python's :mod:`json`
+writes ``Infinity`` and ``NaN`` by default, which strict parsers refuse.  Every
+``--json`` output of beliefplan, and every ``to_dict``, goes through
+:func:`jsonable`, which writes
+
+* ``+inf`` and ``-inf`` as the strings ``"inf"`` and ``"-inf"`` (an unbounded
+  error bound, the standard error of a single episode), and
+* NaN as ``null`` (a quantity that is not defined, such as a z-score with no spread),
+
+and numpy scalars and arrays as plain numbers and lists.  :func:`dumps` then
+refuses anything else that is not JSON (``allow_nan=False``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["jsonable", "dumps"]
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` as JSON-safe Python values: non-finite floats by the convention above, numpy as Python.
+
+    Poses and other objects that JSON cannot hold are written as their ``str``.
+
+    Examples
+    --------
+    >>> jsonable({"bound": float("inf"), "z": float("nan"), "p": np.float64(0.5), "xy": (1, 2)})
+    {'bound': 'inf', 'z': None, 'p': 0.5, 'xy': [1, 2]}
+    """
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(value, np.ndarray):
+        return [jsonable(v) for v in value.tolist()]
+    if isinstance(value, (tuple, list)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    return str(value)
+
+
+def dumps(value: Any, **options: Any) -> str:
+    """``json.dumps(jsonable(value))``, refusing NaN and infinities that slipped through.
+
+    Examples
+    --------
+    >>> dumps({"stderr": float("inf"), "ci95": [float("-inf"), 1.0]})
+    '{"stderr": "inf", "ci95": ["-inf", 1.0]}'
+    """
+    return json.dumps(jsonable(value), allow_nan=False, **options)
