@@ -2,7 +2,7 @@
 
 This module is the reference the ``dp`` and ``peers`` benchmark suites measure
 ``beliefplan.plan`` and pomdp-py against.  It shares no code with beliefplan or
-with ``domains/pomdp_file.py``: the solver is written from the finite-horizon
+with ``domains/pomdp_file/``: the solver is written from the finite-horizon
 Bellman equation
 
     V_0(b) = 0

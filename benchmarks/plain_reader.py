@@ -1,7 +1,7 @@
 """The plain DP's own reader of Tony Cassandra's ``.pomdp`` files.
 
 Written from the definition of the file format and sharing no code with
-beliefplan or ``domains/pomdp_file.py``, so that :mod:`benchmarks.plain_dp`
+beliefplan or ``domains/pomdp_file/``, so that :mod:`benchmarks.plain_dp`
 cross-checks the library's reader as well as its planner.  What it understands
 (enough for the classic collection):
 

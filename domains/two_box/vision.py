@@ -4,7 +4,7 @@ The first stereo pair (the paper's Fig. 6) is rendered from the start pose by
 :func:`sensors.stereo.render.render_pair`; the LDH matcher
 (:func:`sensors.stereo.ldh.feature_hypotheses`) is run at the image position
 of each feature corner, and each of its hypotheses becomes a normal component
-(as :func:`sensors.stereo.ldh.feature_mixture` does, Fig. 8, but from the
+(as :func:`sensors.stereo.hypotheses.feature_mixture` does, Fig. 8, but from the
 sub-pixel edge column).  Each box is drawn as two
 boxes: a randomly textured body and, next to its feature corner, a striped strip
 ``stripe_count`` periods wide; the stripes repeat once inside the LDH window,
@@ -165,7 +165,7 @@ def feature_components(
 ) -> GaussianMixtureBelief:
     """The feature as a mixture of normals, one per hypothesis (Fig. 8).
 
-    As :func:`sensors.stereo.ldh.feature_mixture`, but triangulated from the
+    As :func:`sensors.stereo.hypotheses.feature_mixture`, but triangulated from the
     sub-pixel left edge ``x_left`` (``X_R = x_left - D``) instead of the
     integer column.
     """

@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 from beliefplan.beliefs import GaussianMixtureBelief  # noqa: E402
 from beliefplan.plotting import save_figure  # noqa: E402
 
-from .ldh import Feature  # noqa: E402
+from .hypotheses import Feature  # noqa: E402
 from .render import Box  # noqa: E402
 from .viewpoint_map import UncertaintyMap  # noqa: E402
 

@@ -20,7 +20,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .ldh import MatchOptions, match
+from .ldh import match
+from .match_options import MatchOptions
 
 __all__ = ["motorcycle_report", "sgbm_disparity"]
 
