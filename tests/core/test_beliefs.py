@@ -315,3 +315,15 @@ def test_kalman_predict_matches_the_textbook_formula() -> None:
     pu = b.predict(F=F, Q=Q, u=u, B=B)
     np.testing.assert_allclose(pu.mean, F @ b.mean + B @ u)
     np.testing.assert_allclose(pu.cov, p.cov)
+
+
+def test_a_singular_or_misshapen_measurement_noise_is_an_invalid_belief_not_a_linalg_error():
+    b = GaussianBelief([0.0, 0.0], np.eye(2))
+    with pytest.raises(InvalidBelief, match="R must be positive definite"):
+        b.update(GaussianLikelihood([0.1, 0.2], [[1.0, 1.0], [1.0, 1.0]]))
+    with pytest.raises(InvalidBelief, match=r"R must have shape \(2, 2\)"):
+        b.update(GaussianLikelihood([0.1, 0.2], [[1.0]]))
+    with pytest.raises(InvalidBelief, match=r"H must have shape \(1, 2\)"):
+        b.update(GaussianLikelihood([0.1], [[1.0]], H=[[1.0, 0.0, 0.0]]))
+    with pytest.raises(InvalidBelief, match="GaussianLikelihood"):
+        b.update([0.1, 0.2])
