@@ -87,7 +87,7 @@ class PlannerOptions:
         if self.horizon > MAX_HORIZON:
             raise InvalidProblem(f"horizon must be at most {MAX_HORIZON} (the deepest plan the search "
                                  f"can recurse into and write), got {self.horizon!r}")
-        check_number("prune_below", self.prune_below, ge=0.0, lt=1.0)
+        object.__setattr__(self, "prune_below", check_number("prune_below", self.prune_below, ge=0.0, lt=1.0))
         check_number("restarts", self.restarts, ge=0, integer=True)
         if self.time_budget is not None:
             check_number("time_budget", self.time_budget, gt=0.0)
@@ -549,7 +549,7 @@ def plan(
         hill_climb = bool(getattr(problem, "default_hill_climb", False))
     opts = PlannerOptions(
         horizon=horizon,
-        prune_below=float(prune_below),
+        prune_below=prune_below,
         memoize=memoize,
         hill_climb=bool(hill_climb),
         restarts=restarts,
