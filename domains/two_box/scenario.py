@@ -11,12 +11,23 @@ look cannot decide but a good second look can.
 A scenario file is TOML with optional tables whose keys are joined to the
 table name by ``_`` (``[left_box] x_max = -0.3`` sets ``left_box_x_max``);
 the ``[planning]`` table and top-level keys map to fields of the same name.
+
+Validation refuses, before anything is rendered, matched or calibrated, every
+value the program cannot handle in reasonable time and memory: each field has
+a range (:data:`LIMITS`), the search grid at most :data:`MAX_GRID_POINTS`
+points, the random texture at most :data:`MAX_TEXELS` texels per box, the
+matcher at most :data:`MAX_DISPARITIES` disparities; and the geometry must make
+sense (no start, destination, passageway, search area or path inside or
+across a box; the robot fits the passageway).  ``docs/two-box.md`` ("Limits")
+gives the measurements behind each number.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -28,28 +39,100 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["TwoBoxScenario", "load_scenario", "DEFAULT_SCENARIO_PATH"]
+__all__ = ["TwoBoxScenario", "load_scenario", "DEFAULT_SCENARIO_PATH", "LIMITS",
+           "MAX_GRID_POINTS", "MAX_TEXELS", "MAX_DISPARITIES", "MAX_SCENARIO_BYTES"]
 
 DEFAULT_SCENARIO_PATH = Path(__file__).with_name("data") / "default.toml"
 
 #: Tables whose keys map to fields without a prefix.
 _UNPREFIXED = ("planning",)
 
-_POSITIVE = {"gt": 0.0}
-#: The range of every field that has one, as keywords of :func:`beliefplan.check_number`
-#: (every field must be a finite number; ``int`` fields a whole one).
-_RANGES: dict[str, dict[str, float]] = {
-    **dict.fromkeys(("robot_width", "rig_baseline", "rig_focal_px", "rig_pixel_sigma",
-                     "search_spacing", "time_per_meter", "stripe_period_px", "stripe_count",
-                     "texel", "disparity_min"), _POSITIVE),
-    **dict.fromkeys(("observation_time", "image_noise", "horizon", "calibration_worlds"),
-                    {"ge": 0.0}),
-    **dict.fromkeys(("rig_image_width", "rig_image_height", "outcome_bins", "match_rows"),
-                    {"ge": 1.0}),
-    **dict.fromkeys(("stripe_low", "stripe_high"), {"ge": 0.0, "le": 255.0}),
+#: Coordinates (m) lie within this distance of the origin on both axes.
+WORLD_EXTENT = 1000.0
+#: Points of the search grid (``nz * nx``): building the problem takes 2-4 ms per
+#: point (the exclusion tests), the calibration and the search grow with it.
+MAX_GRID_POINTS = 3_000
+#: Random texels along the perimeter of one box (the renderer draws a table of
+#: ``1024`` gray levels per texel for every image it renders).
+MAX_TEXELS = 4_096
+#: Disparities the LDH matcher searches, ``disparity_max - disparity_min + 1``.
+MAX_DISPARITIES = 256
+#: Largest scenario file read (a scenario is a few hundred bytes).
+MAX_SCENARIO_BYTES = 1 << 20
+#: Largest seed: every seed up to it is exact as a float (check_number converts).
+_MAX_SEED = 10**9
+
+_COORDINATES = ("start_x", "start_z", "destination_x", "destination_z", "passage_x",
+                "passage_z_min", "passage_z_max", "search_x_min", "search_x_max",
+                "search_z_min", "search_z_max",
+                *(f"{b}_{a}" for b in ("left_box", "right_box")
+                  for a in ("x_min", "x_max", "z_min", "z_max")))
+
+#: The range of every field, as keywords of :func:`beliefplan.check_number` (every
+#: field must be a finite number; ``int`` fields a whole one).  The upper limits
+#: keep the work and the arithmetic bounded (docs/two-box.md, "Limits").
+LIMITS: dict[str, dict[str, float]] = {
+    **dict.fromkeys(_COORDINATES, {"ge": -WORLD_EXTENT, "le": WORLD_EXTENT}),
+    "robot_width": {"gt": 0.0, "le": 100.0},
+    "rig_baseline": {"gt": 0.0, "le": 100.0},
+    "rig_focal_px": {"gt": 0.0, "le": 1e6},
+    "rig_pixel_sigma": {"ge": 1e-3, "le": 100.0},  # 1e-300: covariances underflow to 0
+    "rig_image_width": {"ge": 1, "le": 4096},
+    "rig_image_height": {"ge": 1, "le": 4096},
+    "search_spacing": {"gt": 0.0, "le": 2 * WORLD_EXTENT},
+    "time_per_meter": {"gt": 0.0, "le": 1e6},
+    "observation_time": {"ge": 0.0, "le": 1e6},
     "delta": {"gt": 0.0, "lt": 0.5},
+    "outcome_bins": {"ge": 1, "le": 64},
+    "horizon": {"ge": 0, "le": 6},
     "confidence": {"gt": 0.0, "lt": 1.0},
+    "stripe_period_px": {"gt": 0.0, "le": 1e4},
+    "stripe_count": {"gt": 0.0, "le": 1e3},
+    "stripe_low": {"ge": 0.0, "le": 255.0},
+    "stripe_high": {"ge": 0.0, "le": 255.0},
+    "texel": {"gt": 0.0, "le": 2 * WORLD_EXTENT},
+    "texture_seed": {"ge": 0, "le": _MAX_SEED},
+    "image_noise": {"ge": 0.0, "le": 1e3},
+    "render_seed": {"ge": 0, "le": _MAX_SEED},
+    "disparity_min": {"ge": 1, "le": 4095},
+    "disparity_max": {"ge": 1, "le": 4095},
+    "match_rows": {"ge": 1, "le": 480},
+    "calibration_worlds": {"ge": 0, "le": 256},
+    "calibration_seed": {"ge": 0, "le": _MAX_SEED},
 }
+
+
+def _invalid(message: str, *names: str) -> InvalidProblem:
+    """An :class:`InvalidProblem` whose ``fields`` name the fields it is about (for the file's line)."""
+    exc = InvalidProblem(message)
+    exc.fields = names  # type: ignore[attr-defined]
+    return exc
+
+
+def _need(cond: bool, message: str, *names: str) -> None:
+    if not cond:
+        raise _invalid(f"two-box: {message}", *names)
+
+
+def _meets_box(points: Sequence[Sequence[float]], box: tuple[float, float, float, float]) -> bool:
+    """Whether the convex hull of ``points`` meets the inside of ``box = (x0, x1, z0, z1)``.
+
+    Separating axes: the hull and the (open) box are disjoint exactly when their
+    projections on one of the box's axes or on a normal of a pair of the
+    points do not overlap (touching the box's boundary is not meeting it).
+    """
+    x0, x1, z0, z1 = box
+    corners = [(x0, z0), (x1, z0), (x1, z1), (x0, z1)]
+    axes = [(1.0, 0.0), (0.0, 1.0)]
+    axes += [(a[1] - b[1], b[0] - a[0]) for i, a in enumerate(points) for b in points[i + 1:]
+             if a != b]
+    for ax in axes:
+        pa = [ax[0] * p[0] + ax[1] * p[1] for p in points]
+        pb = [ax[0] * c[0] + ax[1] * c[1] for c in corners]
+        eps = 1e-9 * (abs(ax[0]) + abs(ax[1]))
+        if max(pa) <= min(pb) + eps or max(pb) <= min(pa) + eps:
+            return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -177,45 +260,164 @@ class TwoBoxScenario:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = check_number(f.name, getattr(self, f.name), integer=f.type == "int",
-                                 owner="two-box", **_RANGES.get(f.name, {}))
+            try:
+                value = check_number(f.name, getattr(self, f.name), integer=f.type == "int",
+                                     owner="two-box", **LIMITS[f.name])
+            except InvalidProblem as exc:
+                raise _invalid(str(exc), f.name) from None
+            except OverflowError:  # an int too large for the float check_number converts to
+                digits = len(str(abs(getattr(self, f.name))))
+                raise _invalid(f"two-box: {f.name} is out of range (docs/two-box.md, \"Limits\"), "
+                               f"got a whole number of {digits} digits", f.name) from None
             object.__setattr__(self, f.name, value)
         self._check_geometry()
+        self._check_sizes()
+
+    def _check_sizes(self) -> None:
+        """The sizes of the work between fields: grid points, texels, disparities, the band."""
+        n = self._grid_size()
+        if n > MAX_GRID_POINTS:  # (the message is worked out only when it is needed)
+            raise _invalid(
+                f"two-box: search_spacing={self.search_spacing!r} gives a search grid of {n:,.0f} "
+                f"points over [{self.search_x_min!r}, {self.search_x_max!r}] x "
+                f"[{self.search_z_min!r}, {self.search_z_max!r}]; the limit is "
+                f"{MAX_GRID_POINTS:,} points (a spacing of at least {self._least_spacing():.3g} m, "
+                "or a smaller search area)", "search_spacing")
+        for box in ("left_box", "right_box"):
+            x0, x1, z0, z1 = self._box(box)
+            perimeter = 2 * (abs(x1 - x0) + abs(z1 - z0))
+            texels = perimeter / self.texel
+            _need(texels <= MAX_TEXELS,
+                  f"texel={self.texel!r} gives {texels:,.0f} random texels around the "
+                  f"{box.replace('_', ' ')}; the limit is {MAX_TEXELS:,} (a texel of at least "
+                  f"{perimeter / MAX_TEXELS:.3g} m)", "texel")
+        _need(self.disparity_min < self.disparity_max,
+              f"disparity_min must be < disparity_max, got {self.disparity_min!r}, "
+              f"{self.disparity_max!r}", "disparity_min", "disparity_max")
+        count = self.disparity_max - self.disparity_min + 1
+        _need(count <= MAX_DISPARITIES,
+              f"the matcher's disparity range [{self.disparity_min}, {self.disparity_max}] has "
+              f"{count} disparities; the limit is {MAX_DISPARITIES}", "disparity_max")
+        _need(self.disparity_max < self.rig_image_width,
+              f"disparity_max must be < rig_image_width ({self.rig_image_width}), got "
+              f"{self.disparity_max}", "disparity_max")
+        _need(self.match_rows <= self.rig_image_height,
+              f"match_rows must be <= rig_image_height ({self.rig_image_height}), got "
+              f"{self.match_rows}", "match_rows")
+
+    def _grid_size(self) -> float:
+        """Points of the search grid, as a float (it may be too large for an ``int``)."""
+        counts = [(hi - lo) / self.search_spacing for lo, hi in (
+            (self.search_x_min, self.search_x_max), (self.search_z_min, self.search_z_max))]
+        return math.prod(math.floor(c + 1e-9) + 1.0 if c < 1e15 else c for c in counts)
+
+    def _least_spacing(self) -> float:
+        """The smallest spacing whose grid has at most :data:`MAX_GRID_POINTS` points."""
+        wx, wz = self.search_x_max - self.search_x_min, self.search_z_max - self.search_z_min
+        # (wx u + 1)(wz u + 1) = n with u = 1 / s; the root in the form without cancellation
+        n, b = MAX_GRID_POINTS, wx + wz
+        return (b + math.sqrt(b * b + 4 * wx * wz * (n - 1))) / (2 * (n - 1))
+
+    def _box(self, box: str) -> tuple[float, float, float, float]:
+        return tuple(getattr(self, f"{box}_{a}") for a in ("x_min", "x_max", "z_min", "z_max"))
+
+    def _box_text(self, box: str) -> str:
+        x0, x1, z0, z1 = self._box(box)
+        return f"{box.replace('_', ' ')} [{x0!r}, {x1!r}] x [{z0!r}, {z1!r}]"
 
     def _check_geometry(self) -> None:
-        """The conditions between fields: boxes, search area, passageway, disparity range, grid."""
-        def need(cond: bool, msg: str) -> None:
-            if not cond:
-                raise InvalidProblem(f"two-box: {msg}")
+        """Boxes, search area, start, destination, passageway and the paths between them.
 
+        No position and no straight path of the plan (to a viewpoint, the
+        final motions of :class:`~domains.two_box.roadmap.Roadmap`) may enter
+        a box, and the robot must fit the passageway.
+        """
         for box in ("left_box", "right_box"):
-            x0, x1 = getattr(self, f"{box}_x_min"), getattr(self, f"{box}_x_max")
-            z0, z1 = getattr(self, f"{box}_z_min"), getattr(self, f"{box}_z_max")
-            need(x0 < x1, f"{box}_x_min must be < {box}_x_max, got {x0!r} and {x1!r}")
-            need(z0 < z1, f"{box}_z_min must be < {box}_z_max, got {z0!r} and {z1!r}")
-        need(self.left_box_x_max < self.right_box_x_min,
-             f"the left box must lie left of the right box: left_box_x_max={self.left_box_x_max!r}"
-             f" >= right_box_x_min={self.right_box_x_min!r}")
-        need(self.search_x_min < self.search_x_max,
-             f"search_x_min must be < search_x_max, got {self.search_x_min!r}, {self.search_x_max!r}")
-        need(self.search_z_min <= self.search_z_max,
-             f"search_z_min must be <= search_z_max, got {self.search_z_min!r}, {self.search_z_max!r}")
+            x0, x1, z0, z1 = self._box(box)
+            _need(x0 < x1, f"{box}_x_min must be < {box}_x_max, got {x0!r} and {x1!r}",
+                  f"{box}_x_min", f"{box}_x_max")
+            _need(z0 < z1, f"{box}_z_min must be < {box}_z_max, got {z0!r} and {z1!r}",
+                  f"{box}_z_min", f"{box}_z_max")
+        _need(self.left_box_x_max < self.right_box_x_min,
+              f"the left box must lie left of the right box: left_box_x_max={self.left_box_x_max!r}"
+              f" >= right_box_x_min={self.right_box_x_min!r}", "left_box_x_max", "right_box_x_min")
+        _need(self.search_x_min < self.search_x_max,
+              f"search_x_min must be < search_x_max, got {self.search_x_min!r}, "
+              f"{self.search_x_max!r}", "search_x_min", "search_x_max")
+        _need(self.search_z_min <= self.search_z_max,
+              f"search_z_min must be <= search_z_max, got {self.search_z_min!r}, "
+              f"{self.search_z_max!r}", "search_z_min", "search_z_max")
+        _need(self.passage_z_min < self.passage_z_max,
+              f"passage_z_min must be < passage_z_max, got {self.passage_z_min!r}, "
+              f"{self.passage_z_max!r}", "passage_z_min", "passage_z_max")
+        start = (self.start_x, self.start_z)
+        search = [(x, z) for x in (self.search_x_min, self.search_x_max)
+                  for z in (self.search_z_min, self.search_z_max)]
+        places = (
+            ("the start", [start], "start_x", "start_z"),
+            ("the destination", [(self.destination_x, self.destination_z)],
+             "destination_x", "destination_z"),
+            ("the search area", search, "search_x_min", "search_x_max", "search_z_min",
+             "search_z_max"),
+            ("the passageway", [(self.passage_x, self.passage_z_min),
+                                (self.passage_x, self.passage_z_max)],
+             "passage_x", "passage_z_min", "passage_z_max"),
+        )
+        for what, pts, *names in places:
+            self._keep_out(what, pts, names, path=False)
         front = min(self.left_box_z_min, self.right_box_z_min)
-        need(self.search_z_max < front,
-             f"search_z_max must be in front of the boxes (< {front!r}), got {self.search_z_max!r}")
-        need(self.start_z < front, f"start_z must be in front of the boxes (< {front!r}), "
-             f"got {self.start_z!r}")
-        need(self.passage_z_min < self.passage_z_max,
-             f"passage_z_min must be < passage_z_max, got {self.passage_z_min!r}, "
-             f"{self.passage_z_max!r}")
-        need(not (self.left_box_x_min - 1e-9 <= self.passage_x <= self.right_box_x_max + 1e-9),
-             f"passage_x must lie outside the boxes' x range [{self.left_box_x_min!r}, "
-             f"{self.right_box_x_max!r}], got {self.passage_x!r}")
-        need(self.disparity_min < self.disparity_max,
-             f"disparity_min must be < disparity_max, got {self.disparity_min!r}, "
-             f"{self.disparity_max!r}")
-        n = self.grid_shape
-        need(n[0] * n[1] <= 200_000, f"search grid has {n[0] * n[1]} points; raise search_spacing")
+        _need(self.search_z_max < front,
+              f"search_z_max must be in front of the boxes (< {front!r}), got {self.search_z_max!r}",
+              "search_z_max")
+        _need(self.start_z < front, f"start_z must be in front of the boxes (< {front!r}), "
+              f"got {self.start_z!r}", "start_z")
+        _need(not (self.left_box_x_min - 1e-9 <= self.passage_x <= self.right_box_x_max + 1e-9),
+              f"passage_x must lie outside the boxes' x range [{self.left_box_x_min!r}, "
+              f"{self.right_box_x_max!r}], got {self.passage_x!r}", "passage_x")
+        half = self.robot_width / 2.0
+        _need(self.passage_x <= self.left_box_x_min - half
+              or self.passage_x >= self.right_box_x_max + half,
+              f"the robot (robot_width={self.robot_width!r}) does not fit the passageway at "
+              f"passage_x={self.passage_x!r}: it must lie at least robot_width/2 beside the boxes "
+              f"(<= {self.left_box_x_min - half:.6g} or >= {self.right_box_x_max + half:.6g})",
+              "passage_x", "robot_width")
+        self._check_paths(start, search)
+
+    def _check_paths(self, start: tuple[float, float], search: list[tuple[float, float]]) -> None:
+        """No straight path of a plan enters a box (the roadmap's nodes as in :class:`Roadmap`)."""
+        (a, b), (c, d) = self.left_feature, self.right_feature
+        gap = ((a + c) / 2.0, (b + d) / 2.0)
+        exit_ = (gap[0], max(self.left_box_z_max, self.right_box_z_max))
+        p_in, p_out = (self.passage_x, self.passage_z_min), (self.passage_x, self.passage_z_max)
+        dest = (self.destination_x, self.destination_z)
+        paths = (
+            ("from the start to the search area", [start, *search], "start_x", "start_z"),
+            ("from the search area to the gap", [*search, gap], "search_x_min", "search_x_max",
+             "search_z_min", "search_z_max"),
+            ("from the search area to the passageway", [*search, p_in], "search_x_min",
+             "search_x_max", "search_z_min", "search_z_max", "passage_z_min"),
+            ("from the start to the gap", [start, gap], "start_x", "start_z"),
+            ("from the start to the passageway", [start, p_in], "start_x", "start_z",
+             "passage_z_min"),
+            ("from the gap to the passageway", [gap, p_in], "passage_x", "passage_z_min"),
+            ("from behind the gap to the destination", [exit_, dest], "destination_x",
+             "destination_z"),
+            ("from the end of the passageway to the destination", [p_out, dest],
+             "destination_x", "destination_z", "passage_z_max"),
+        )
+        for what, pts, *names in paths:
+            self._keep_out(what, pts, names, path=True)
+
+    def _keep_out(self, what: str, pts: list[tuple[float, float]], names: Sequence[str], *,
+                  path: bool) -> None:
+        """Refuse a place (or the straight paths between ``pts``: their hull) that enters a box."""
+        for box in ("left_box", "right_box"):
+            if _meets_box(pts, self._box(box)):
+                values = ", ".join(f"{k}={getattr(self, k)!r}" for k in names)
+                where = self._box_text(box)
+                raise _invalid(f"two-box: the path {what} crosses the {where} (check {values})"
+                               if path else f"two-box: {what} ({values}) lies inside or across "
+                               f"the {where}", *names)
 
     # ------------------------------------------------------------ derived
     @property
@@ -266,38 +468,89 @@ def _flatten(data: dict[str, Any], path: str) -> dict[str, Any]:
     return out
 
 
+def _key_lines(text: str) -> dict[str, int]:
+    """The line of every scenario field set in the TOML ``text`` (for messages; best effort).
+
+    Follows ``[table]`` headers, dotted keys and one-line inline tables, and
+    joins table and key as :func:`_flatten` does.
+    """
+    lines: dict[str, int] = {}
+    table = ""
+    key = r"[A-Za-z0-9_-]+|\"[^\"]*\"|'[^']*'"
+    for n, raw in enumerate(text.splitlines(), 1):
+        head = re.match(rf"\s*\[\s*({key})\s*\]", raw)
+        if head:
+            table = head.group(1).strip("\"'")
+            continue
+        m = re.match(rf"\s*((?:{key})(?:\s*\.\s*(?:{key}))*)\s*=\s*(.*)", raw)
+        if not m:
+            continue
+        parts = [k.strip().strip("\"'") for k in m.group(1).split(".")]
+        inner = re.findall(rf"({key})\s*=", m.group(2)[1:]) if m.group(2).startswith("{") else []
+        for sub in [[*parts, k.strip("\"'")] for k in inner] or [parts]:
+            path = [table, *sub] if table else sub
+            name = path[-1] if len(path) == 1 or path[0] in _UNPREFIXED else "_".join(path[-2:])
+            lines.setdefault(name, n)
+    return lines
+
+
+def _read_text(p: Path) -> str:
+    """The scenario file as text: at most :data:`MAX_SCENARIO_BYTES`, UTF-8 (TOML's encoding)."""
+    try:
+        with p.open("rb") as f:
+            data = f.read(MAX_SCENARIO_BYTES + 1)
+    except OSError as exc:
+        raise ParseError(f"cannot read scenario file: {exc.strerror or exc}", path=str(p)) from None
+    if len(data) > MAX_SCENARIO_BYTES:
+        raise ParseError(f"scenario file is larger than {MAX_SCENARIO_BYTES:,} bytes; "
+                         "is it a scenario?", path=str(p))
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[:exc.start].count(b"\n") + 1
+        raise ParseError(f"not UTF-8 text (byte 0x{data[exc.start]:02x}); a scenario is a UTF-8 "
+                         "TOML file", path=str(p), line=line) from None
+
+
 def load_scenario(path: str | Path | None = None, **overrides: Any) -> TwoBoxScenario:
     """Read a scenario TOML file (default: the packaged ``data/default.toml``), then apply overrides.
 
     Raises
     ------
     ParseError
-        If the file cannot be read or is not valid TOML, or names unknown keys.
+        If the file cannot be read, is not UTF-8 or not valid TOML, or names
+        unknown keys (``FILE:LINE:`` where the line is known).
     InvalidProblem
-        If a value is out of range (the message names it and what was expected).
+        If a value is out of range or the geometry is impossible (the message
+        names the field, the value and what was expected, after ``FILE:LINE:``
+        when the value comes from the file).
 
     Examples
     --------
     >>> s = load_scenario(robot_width=0.5)
     >>> s.robot_width, s.rig_focal_px
     (0.5, 600.0)
+    >>> load_scenario(outcome_bins=5000)
+    Traceback (most recent call last):
+    ...
+    beliefplan.errors.InvalidProblem: two-box: outcome_bins must be a whole number in [1, 64], got 5000
     """
     p = DEFAULT_SCENARIO_PATH if path is None else Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ParseError(f"cannot read scenario file: {exc.strerror or exc}", path=str(p)) from None
+    text = _read_text(p)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ParseError(f"invalid TOML: {exc}", path=str(p)) from None
+        at = re.search(r"at line (\d+)", str(exc))
+        raise ParseError(f"invalid TOML: {exc}", path=str(p),
+                         line=int(at.group(1)) if at else None) from None
     flat = _flatten(data, str(p))
+    lines = _key_lines(text)
     known = {f.name for f in fields(TwoBoxScenario)}
     unknown = sorted(set(flat) - known)
     if unknown:
         raise ParseError(
             f"unknown scenario key {unknown[0]!r}; known keys: {', '.join(sorted(known))}",
-            path=str(p),
+            path=str(p), line=lines.get(unknown[0]),
         )
     flat.update(overrides)
     unknown = sorted(set(flat) - known)
@@ -309,5 +562,7 @@ def load_scenario(path: str | Path | None = None, **overrides: Any) -> TwoBoxSce
         return TwoBoxScenario(**flat)
     except InvalidProblem as exc:
         if path is None:
-            raise
-        raise InvalidProblem(f"{p}: {exc}") from None
+            raise InvalidProblem(str(exc)) from None
+        named = [lines[k] for k in getattr(exc, "fields", ()) if k in lines and k not in overrides]
+        where = f"{p}:{named[0]}" if named else f"{p}"
+        raise InvalidProblem(f"{where}: {exc}") from None

@@ -21,6 +21,7 @@ from functools import cached_property
 
 import numpy as np
 
+from beliefplan import GaussianMixtureBelief
 from sensors.stereo import (
     StereoRig,
     heading_towards,
@@ -122,32 +123,46 @@ class Viewpoints:
         pts = np.stack([gx.ravel(), gz.ravel()], -1)
         poses = np.concatenate([pts, heading_towards(pts, look_at)[:, None]], -1)
         mixes = (view.left_mixture, view.right_mixture)
-        ambiguous = np.zeros(len(pts), dtype=bool)
-        for mix in mixes:
-            comps = mix.components
-            for a in range(len(comps)):
-                for b in range(a + 1, len(comps)):
-                    res = worst_case_resolves(
-                        comps[a].mean, comps[b].mean, comps[b].cov, pts, rig,
-                        cov_T=comps[a].cov, confidence=s.confidence,
-                        disparity_range=(float(s.disparity_min), float(s.disparity_max)),
-                    )
-                    ambiguous |= ~res.resolves
-        occluded = np.zeros(len(pts), dtype=bool)
-        invisible = np.zeros(len(pts), dtype=bool)
-        corners = (np.asarray(s.left_feature), np.asarray(s.right_feature))
-        for side in (0, 1):
-            other = 1 - side
-            for comp in mixes[side].components:
-                invisible |= ~rig.visible_from(comp.mean, poses)
-                # the matcher only searches disparities in [disparity_min, disparity_max]
-                disp = s.rig_baseline * s.rig_focal_px / world_to_local(comp.mean, poses)[1]
-                invisible |= (disp < s.disparity_min) | (disp > s.disparity_max)
-                # a front corner is never hidden by its own box from in front of it; the
-                # other box may hide it, wherever that box's own hypotheses put it
-                for oc in mixes[other].components:
-                    shift = [(0.0, 0.0), (0.0, 0.0)]
-                    shift[other] = tuple(oc.mean - corners[other])
-                    box = outline_boxes(s, *shift)[other]
-                    occluded |= occludes(pts, [box], comp.mean, rig=rig)
+        masks = [_excluded(s, rig, mixes, pts[k:k + _CHUNK], poses[k:k + _CHUNK])
+                 for k in range(0, len(pts), _CHUNK)]
+        ambiguous, occluded, invisible = (np.concatenate([m[j] for m in masks]) if masks
+                                          else np.zeros(0, dtype=bool) for j in range(3))
         return cls(xs, zs, pts, ambiguous, occluded, invisible, rig, look_at)
+
+
+#: Grid points tested at once: the worst-case test holds about 70 kB per point.
+_CHUNK = 512
+
+
+def _excluded(s: TwoBoxScenario, rig: StereoRig, mixes: tuple[GaussianMixtureBelief, ...],
+              pts: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The exclusion tests of :meth:`Viewpoints.from_view` at ``pts``: ambiguous, occluded, invisible."""
+    ambiguous = np.zeros(len(pts), dtype=bool)
+    for mix in mixes:
+        comps = mix.components
+        for a in range(len(comps)):
+            for b in range(a + 1, len(comps)):
+                res = worst_case_resolves(
+                    comps[a].mean, comps[b].mean, comps[b].cov, pts, rig,
+                    cov_T=comps[a].cov, confidence=s.confidence,
+                    disparity_range=(float(s.disparity_min), float(s.disparity_max)),
+                )
+                ambiguous |= ~res.resolves
+    occluded = np.zeros(len(pts), dtype=bool)
+    invisible = np.zeros(len(pts), dtype=bool)
+    corners = (np.asarray(s.left_feature), np.asarray(s.right_feature))
+    for side in (0, 1):
+        other = 1 - side
+        for comp in mixes[side].components:
+            invisible |= ~rig.visible_from(comp.mean, poses)
+            # the matcher only searches disparities in [disparity_min, disparity_max]
+            disp = s.rig_baseline * s.rig_focal_px / world_to_local(comp.mean, poses)[1]
+            invisible |= (disp < s.disparity_min) | (disp > s.disparity_max)
+            # a front corner is never hidden by its own box from in front of it; the
+            # other box may hide it, wherever that box's own hypotheses put it
+            for oc in mixes[other].components:
+                shift = [(0.0, 0.0), (0.0, 0.0)]
+                shift[other] = tuple(oc.mean - corners[other])
+                box = outline_boxes(s, *shift)[other]
+                occluded |= occludes(pts, [box], comp.mean, rig=rig)
+    return ambiguous, occluded, invisible

@@ -162,20 +162,21 @@ def test_scenario_toml_and_errors(tmp_path):
         load_scenario(bad)
     with pytest.raises(ParseError, match="cannot read"):
         load_scenario(tmp_path / "missing.toml")
-    with pytest.raises(InvalidProblem, match="two-box: robot_width must be a finite number > 0, "
-                                             "got -1.0"):
+    with pytest.raises(InvalidProblem, match=r"two-box: robot_width must be a finite number in "
+                                             r"\(0, 100\], got -1.0"):
         load_scenario(robot_width=-1.0)
     with pytest.raises(InvalidProblem, match=r"delta must be a finite number in \(0, 0.5\), got 0.7"):
         load_scenario(delta=0.7)
-    with pytest.raises(InvalidProblem, match="outcome_bins must be a whole number >= 1, got 2.5"):
+    with pytest.raises(InvalidProblem, match=r"outcome_bins must be a whole number in \[1, 64\], "
+                                             r"got 2.5"):
         load_scenario(outcome_bins=2.5)
     assert load_scenario(outcome_bins=4.0).outcome_bins == 4
-    with pytest.raises(InvalidProblem, match="robot_width must be a finite number > 0, got 'wide'"):
+    with pytest.raises(InvalidProblem, match="robot_width must be a finite number .* got 'wide'"):
         load_scenario(robot_width="wide")
     with pytest.raises(InvalidProblem, match=r"stripe_low must be a finite number in \[0, 255\]"):
         load_scenario(stripe_low=300)
     bad.write_text("[robot]\nwidth = -0.5\n")
-    with pytest.raises(InvalidProblem, match="bad.toml: two-box: robot_width .* got -0.5"):
+    with pytest.raises(InvalidProblem, match="bad.toml:2: two-box: robot_width .* got -0.5"):
         load_scenario(bad)
     with pytest.raises(InvalidProblem, match="no parameter 'nonsense'"):
         beliefplan.make("two-box", nonsense=1)
