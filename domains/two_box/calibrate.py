@@ -9,6 +9,12 @@ which was true: a :class:`~domains.two_box.calibration.Calibration`.
 :func:`load_calibration` finds the one a scenario needs (the shipped file, the
 cache, or computed now and cached); the ``two-box-calibrate`` command
 (:mod:`domains.two_box.cli`) writes one.
+
+The cache heals: a cached file that cannot be read or is not the calibration
+its name promises is a miss, reported in one line on stderr, computed again
+and atomically replaced.  A calibration longer than
+:data:`MAX_CALIBRATION_SECONDS` (estimated by :func:`estimated_seconds` before
+any look) is refused: ``two-box-calibrate`` runs it with progress and caches it.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from beliefplan import InvalidProblem, check_number
+from beliefplan import InvalidProblem, ParseError, check_number
 
 from .belief import TwoBoxBelief
 from .calibration import DEFAULT_CALIBRATION_PATH, Calibration, scenario_fingerprint
@@ -30,7 +36,16 @@ from .scenario import TwoBoxScenario
 from .simulation import look
 from .viewpoints import Viewpoints
 
-__all__ = ["calibrate", "load_calibration", "cache_path", "print_progress"]
+__all__ = ["calibrate", "load_calibration", "cache_path", "print_progress", "estimated_seconds",
+           "MAX_CALIBRATION_SECONDS", "LOOK_SECONDS_PER_CELL"]
+
+#: CPU seconds of one look per row of the band and disparity searched: a look of the
+#: default band (24 rows, 71 disparities) takes 53-75 ms on a 2-core machine, one of
+#: 480 rows x 256 disparities 4.3 s (this estimate: 5.4 s).
+LOOK_SECONDS_PER_CELL = 44e-6
+#: Longest calibration (estimated) that :func:`load_calibration` runs on its own;
+#: ``beliefplan two-box-calibrate`` runs longer ones.
+MAX_CALIBRATION_SECONDS = 600.0
 
 
 def _worlds(belief: TwoBoxBelief, n: int, seed: int) -> list[dict[str, Any]]:
@@ -120,7 +135,7 @@ def calibrate(
     counts_l = np.zeros((n, len(labels[0]), len(labels[0])))
     counts_r = np.zeros((n, len(labels[1]), len(labels[1])))
     status: dict[str, int] = {}
-    nproc = min(os.cpu_count() or 1, 8) if processes is None else \
+    nproc = _processes() if processes is None else \
         check_number("processes", processes, ge=1, integer=True)
     _WORKER.update(scenario=s, belief=belief, viewpoints=viewpoints, worlds=worlds, seed=seed,
                    labels=labels)
@@ -152,7 +167,14 @@ def calibrate(
 
 def _cache_dir() -> Path:
     base = os.environ.get("BELIEFPLAN_CACHE") or os.environ.get("XDG_CACHE_HOME")
-    return Path(base) / "beliefplan" if base else Path.home() / ".cache" / "beliefplan"
+    if base:
+        return Path(base) / "beliefplan"
+    try:
+        return Path.home() / ".cache" / "beliefplan"
+    except RuntimeError:  # no home directory
+        import tempfile
+
+        return Path(tempfile.gettempdir()) / "beliefplan"
 
 
 def cache_path(s: TwoBoxScenario, viewpoints: Viewpoints, worlds_per_combination: int,
@@ -163,22 +185,89 @@ def cache_path(s: TwoBoxScenario, viewpoints: Viewpoints, worlds_per_combination
     return _cache_dir() / f"two-box-{fp}-{worlds_per_combination}-{seed}-{area}.json"
 
 
+def _processes() -> int:
+    return min(os.cpu_count() or 1, 8)
+
+
+def estimated_seconds(s: TwoBoxScenario, viewpoints: int, combinations: int,
+                      worlds_per_combination: int, processes: int | None = None) -> float:
+    """Wall seconds a calibration of ``viewpoints`` viewpoints takes, estimated before any look.
+
+    Every viewpoint looks ``combinations * worlds_per_combination`` times, each
+    look :data:`LOOK_SECONDS_PER_CELL` per row of the band (``match_rows``) and
+    disparity searched, shared among ``processes`` (default: the cores, at most 8).
+
+    Examples
+    --------
+    >>> from domains.two_box.scenario import load_scenario
+    >>> round(estimated_seconds(load_scenario(), 53, 4, 16, processes=2))  # measured: about 90 s
+    127
+    """
+    cells = s.match_rows * (s.disparity_max - s.disparity_min + 1)
+    looks = viewpoints * combinations * worlds_per_combination
+    return looks * cells * LOOK_SECONDS_PER_CELL / (processes or _processes())
+
+
+def _warn(message: str) -> None:
+    """One line on stderr (the CLI silences :mod:`warnings`; this must be seen)."""
+    print(f"beliefplan: warning: {' '.join(message.split())}", file=sys.stderr, flush=True)
+
+
+def _usable(path: Path, fp: str, want: tuple[int, int], belief: TwoBoxBelief, *,
+            cached: bool) -> Calibration | None:
+    """The calibration at ``path`` if it is one of this scenario; ``None`` otherwise.
+
+    A cached file is named after its scenario, worlds and seed, so one that cannot
+    be read or says otherwise is broken: it is reported and treated as missing.
+    """
+    if not path.is_file():
+        return None
+    try:
+        cal = Calibration.load(path)
+    except (ParseError, OSError) as exc:
+        problem = str(exc).replace(str(path), "").strip(": ") or type(exc).__name__
+        if isinstance(exc, OSError):
+            problem = exc.strerror or problem
+        _warn(f"ignoring the {'calibration cache' if cached else 'shipped calibration'} {path} "
+              f"({problem}); calibrating again")
+        return None
+    labels = (tuple(dict.fromkeys(h.left for h in belief.hypotheses)),
+              tuple(dict.fromkeys(h.right for h in belief.hypotheses)))
+    if cal.fingerprint != fp or (cal.worlds_per_combination, cal.seed) != want \
+            or tuple(map(set, cal.labels)) != tuple(map(set, labels)):
+        if cached:
+            _warn(f"ignoring the calibration cache {path} (it holds another scenario's "
+                  "calibration); calibrating again")
+        return None
+    looks = len(belief.hypotheses) * cal.worlds_per_combination
+    if any(np.any(c.sum(axis=(1, 2)) != looks) for c in cal.counts):
+        _warn(f"ignoring the {'calibration cache' if cached else 'shipped calibration'} {path} "
+              f"(a viewpoint does not hold {looks} looks); calibrating again")
+        return None
+    return cal
+
+
 def load_calibration(
     s: TwoBoxScenario,
     belief: TwoBoxBelief,
     viewpoints: Viewpoints,
     *,
     progress: Callable[[int, int], None] | None = None,
+    max_seconds: float = MAX_CALIBRATION_SECONDS,
 ) -> Calibration:
     """The calibration of the scenario's viewpoints: shipped, cached, or computed now and cached.
 
     The shipped file (``data/default-calibration.json``) serves every scenario
     whose looks are those of the default (costs, robot width, delta, a finer
     grid: viewpoints off the calibrated grid take the nearest calibrated point,
-    as long as :meth:`Calibration.covers` them).
+    as long as :meth:`Calibration.covers` them); it is read first, so that no
+    cache file stands in the default scenario's way.
     Viewpoints it does not cover are calibrated now and merged in; other
-    scenarios are calibrated whole (a few minutes).  The result is cached under
-    ``$BELIEFPLAN_CACHE`` (default ``~/.cache/beliefplan``).
+    scenarios are calibrated whole (a few minutes, with ``progress``).  The
+    result is cached under ``$BELIEFPLAN_CACHE`` (default ``~/.cache/beliefplan``).
+    A cached file that cannot be read or is not this scenario's calibration is
+    a miss: one line on stderr says so, and it is computed again and replaced
+    (atomically).
 
     Parameters
     ----------
@@ -188,32 +277,51 @@ def load_calibration(
     progress : callable, optional
         ``progress(done, total)`` while viewpoints are calibrated (default:
         :func:`print_progress`).
+    max_seconds : float
+        Refuse a calibration whose :func:`estimated_seconds` exceed this.
+
+    Raises
+    ------
+    InvalidProblem
+        If the calibration needed would take longer than ``max_seconds``
+        (checked before any look; the message says what to lower).
     """
     fp = scenario_fingerprint(s)
     want = (s.calibration_worlds, s.calibration_seed)
     points = viewpoints.points
     cached = cache_path(s, viewpoints, *want)
     base: Calibration | None = None
-    for path in (cached, DEFAULT_CALIBRATION_PATH):
-        if path.is_file():
-            cal = Calibration.load(path)
-            if cal.fingerprint == fp and (cal.worlds_per_combination, cal.seed) == want:
-                missing = cal.uncovered(points)
-                if len(missing) == 0:
-                    return cal
-                if base is None or len(missing) < len(base.uncovered(points)):
-                    base = cal
+    for path in (DEFAULT_CALIBRATION_PATH, cached):
+        cal = _usable(path, fp, want, belief, cached=path == cached)
+        if cal is None:
+            continue
+        missing = cal.uncovered(points)
+        if len(missing) == 0:
+            return cal
+        if base is None or len(missing) < len(base.uncovered(points)):
+            base = cal
     todo = np.arange(len(points)) if base is None else base.uncovered(points)
+    combos = len(belief.hypotheses)
+    seconds = estimated_seconds(s, len(todo), combos, want[0])
+    if seconds > max_seconds:
+        raise InvalidProblem(
+            f"two-box: calibrating the second look at {len(todo)} viewpoints ({combos} "
+            f"combinations x {want[0]} worlds x {s.match_rows} rows x "
+            f"{s.disparity_max - s.disparity_min + 1} disparities) would take about "
+            f"{seconds / 60:.0f} min on {_processes()} cores, more than the {max_seconds / 60:.0f} "
+            "min a plan waits for: run `beliefplan two-box-calibrate` with the same scenario "
+            "first (it caches the result), or lower calibration_worlds (0: the ideal sensor), "
+            "match_rows, the disparity range or the viewpoints (search_spacing, search area)")
     if progress is None:
         progress = print_progress
-    new = calibrate(s, belief, viewpoints, worlds_per_combination=want[0], seed=want[1], progress=progress,
-                    indices=todo.tolist())
+    new = calibrate(s, belief, viewpoints, worlds_per_combination=want[0], seed=want[1],
+                    progress=progress, indices=todo.tolist())
     cal = new if base is None else base.merge(new)
     try:
         cached.parent.mkdir(parents=True, exist_ok=True)
         cal.save(cached)
     except OSError as exc:  # e.g. a read-only home: use it uncached
-        print(f"could not cache the calibration at {cached}: {exc}", file=sys.stderr)
+        _warn(f"could not cache the calibration at {cached}: {exc.strerror or exc}")
     return cal
 
 

@@ -48,11 +48,14 @@ __all__ = [
     "describe",
     "DEFAULT_CALIBRATION_PATH",
     "CALIBRATION_VERSION",
+    "MAX_CALIBRATION_BYTES",
 ]
 
 #: Bumped whenever the look (render, matcher, fusion, report rule) changes.
 CALIBRATION_VERSION = 1
 DEFAULT_CALIBRATION_PATH = Path(__file__).with_name("data") / "default-calibration.json"
+#: Largest calibration file read (the shipped one, 53 viewpoints, is 2.5 kB).
+MAX_CALIBRATION_BYTES = 64 << 20
 
 #: Scenario fields that do not change what a look reports (planning and costs only).
 _PLANNING_ONLY = frozenset({
@@ -180,37 +183,77 @@ class Calibration:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any], *, source: str = "calibration") -> Calibration:
+        """The calibration written by :meth:`to_dict`, checked.
+
+        Raises
+        ------
+        ParseError
+            Naming ``source``, if ``d`` is not a calibration of this version
+            (missing or ill-typed entries, counts of the wrong shape, negative
+            or not finite numbers).
+        """
+        if not isinstance(d, dict):
+            raise ParseError(f"{source}: not a two-box calibration (a JSON object expected, "
+                             f"got {type(d).__name__})")
         try:
             if d["version"] != CALIBRATION_VERSION:
                 raise ParseError(f"{source}: version {d['version']!r}, expected "
                                  f"{CALIBRATION_VERSION}")
-            labels = (tuple(d["labels"][0]), tuple(d["labels"][1]))
+            labels = (tuple(map(str, d["labels"][0])), tuple(map(str, d["labels"][1])))
             points = np.asarray(d["points"], dtype=float).reshape(-1, 2)
+            if not np.all(np.isfinite(points)):
+                raise ParseError(f"{source}: points must be finite")
             counts = tuple(np.asarray(c, dtype=float) for c in d["counts"])
+            if len(counts) != 2:
+                raise ParseError(f"{source}: counts must hold two sides, got {len(counts)}")
             for side, c in enumerate(counts):
                 k = len(labels[side])
                 if c.shape != (len(points), k, k) or np.any(c < 0) or not np.all(np.isfinite(c)):
                     raise ParseError(f"{source}: counts[{side}] has shape {c.shape}, expected "
                                      f"{(len(points), k, k)} of non-negative counts")
             spacing = float(d["spacing"])
-            if not spacing > 0:
-                raise ParseError(f"{source}: spacing must be > 0, got {spacing!r}")
+            if not 0 < spacing < math.inf:
+                raise ParseError(f"{source}: spacing must be a finite number > 0, got {spacing!r}")
+            status = {str(k): int(v) for k, v in dict(d.get("status", {})).items()}
             return cls(points, labels, (counts[0], counts[1]), int(d["worlds_per_combination"]),
-                       int(d["seed"]), str(d["fingerprint"]), dict(d.get("status", {})), spacing)
-        except (KeyError, TypeError, ValueError, IndexError) as exc:
-            raise ParseError(f"{source}: not a two-box calibration ({exc!r})") from None
+                       int(d["seed"]), str(d["fingerprint"]), status, spacing)
+        except (KeyError, TypeError, ValueError, IndexError, OverflowError) as exc:
+            if isinstance(exc, ParseError):
+                raise
+            reason = f"no entry {exc.args[0]!r}" if isinstance(exc, KeyError) else str(exc)
+            raise ParseError(f"{source}: not a two-box calibration ({reason})") from None
 
     def save(self, path: str | Path) -> None:
         """Write as JSON, atomically (nothing half-written on failure)."""
         text = json.dumps(self.to_dict(), separators=(",", ":")) + "\n"
-        write_atomically(path, lambda tmp: Path(tmp).write_text(text))
+        write_atomically(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
     @classmethod
     def load(cls, path: str | Path) -> Calibration:
+        """Read a file written by :meth:`save`.
+
+        Raises
+        ------
+        ParseError
+            Naming the file, if it is larger than :data:`MAX_CALIBRATION_BYTES`,
+            not UTF-8, not JSON or not a calibration (:meth:`from_dict`).
+        OSError
+            If it cannot be read.
+        """
+        with open(path, "rb") as f:
+            data = f.read(MAX_CALIBRATION_BYTES + 1)
+        if len(data) > MAX_CALIBRATION_BYTES:
+            raise ParseError(f"{path}: larger than {MAX_CALIBRATION_BYTES:,} bytes: not a "
+                             "two-box calibration")
         try:
-            d = json.loads(Path(path).read_text())
+            d = json.loads(data.decode("utf-8"))
+        except UnicodeDecodeError as exc:
+            raise ParseError(f"{path}: not UTF-8 text (byte {exc.start}): not a two-box "
+                             "calibration") from None
         except json.JSONDecodeError as exc:
             raise ParseError(f"{path}: line {exc.lineno}: {exc.msg}") from None
+        except RecursionError:
+            raise ParseError(f"{path}: JSON nested too deeply: not a two-box calibration") from None
         return cls.from_dict(d, source=str(path))
 
 
