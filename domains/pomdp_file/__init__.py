@@ -9,6 +9,8 @@ named after the file's stem; :func:`parse_pomdp` gives the raw arrays as a
 
 The modules, one concept each, from the bottom up:
 
+* :mod:`.limits` -- the sizes a file may ask for, checked before anything
+  is allocated (:func:`~.limits.memory_needed`);
 * :mod:`.spec` -- :class:`PomdpSpec`, the file's arrays, the expected
   immediate reward and cost, and the :class:`~beliefplan.DiscretePOMDP` they make;
 * :mod:`.tokens` -- the file's words with their lines, and a cursor over them
@@ -31,10 +33,22 @@ from pathlib import Path
 from beliefplan.errors import InvalidProblem, ParseError
 from beliefplan.pomdp import DiscretePOMDP
 
+from .limits import (
+    MAX_ABS_VALUE,
+    MAX_ACTIONS,
+    MAX_FILE_BYTES,
+    MAX_MEMORY,
+    MAX_OBSERVATIONS,
+    MAX_STATES,
+    format_bytes,
+    memory_needed,
+)
 from .parser import PROB_TOL, parse_pomdp
 from .spec import PomdpSpec
 
-__all__ = ["PomdpSpec", "parse_pomdp", "read_pomdp", "make_pomdp_file", "data_path", "PROB_TOL"]
+__all__ = ["PomdpSpec", "parse_pomdp", "read_pomdp", "make_pomdp_file", "data_path", "PROB_TOL",
+           "MAX_FILE_BYTES", "MAX_STATES", "MAX_ACTIONS", "MAX_OBSERVATIONS", "MAX_MEMORY",
+           "MAX_ABS_VALUE", "memory_needed"]
 
 
 def read_pomdp(path: str | os.PathLike[str]) -> DiscretePOMDP:
@@ -43,16 +57,43 @@ def read_pomdp(path: str | os.PathLike[str]) -> DiscretePOMDP:
     Raises
     ------
     ParseError
-        If the file cannot be read or is malformed (see :func:`parse_pomdp`).
+        If the file is missing, a folder, unreadable, larger than
+        :data:`~.limits.MAX_FILE_BYTES`, not UTF-8 text (the message gives the
+        line and the byte offset), or malformed (see :func:`parse_pomdp`).
     """
     p = os.fspath(path)
+    return parse_pomdp(_read_text(p), path=p).to_pomdp()
+
+
+def _read_text(path: str) -> str:
+    """The text of the file at ``path`` (UTF-8, an optional BOM, any line ends), or a ParseError."""
     try:
-        text = Path(p).read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)  # at most this much, even from a device
     except FileNotFoundError:
-        raise ParseError("no such .pomdp file", path=p) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParseError(f"cannot read .pomdp file: {exc}", path=p) from None
-    return parse_pomdp(text, path=p).to_pomdp()
+        raise ParseError("no such .pomdp file", path=path) from None
+    except IsADirectoryError:
+        raise ParseError("is a folder, not a .pomdp file", path=path) from None
+    except OSError as exc:
+        reason = exc.strerror or "unknown reason"
+        raise ParseError(f"cannot read the .pomdp file: {reason}", path=path) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ParseError(
+            f"the file is larger than the limit of {format_bytes(MAX_FILE_BYTES)} "
+            "(see Limits in docs/pomdp-files.md)",
+            path=path,
+        )
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        start = exc.start + (3 if data.startswith(b"\xef\xbb\xbf") else 0)
+        line = data.count(b"\n", 0, start) + 1
+        raise ParseError(
+            f"not UTF-8 text: byte 0x{data[start]:02x} at offset {start} cannot be decoded",
+            line=line,
+            path=path,
+        ) from None
+    return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
 def make_pomdp_file(*, path: str) -> DiscretePOMDP:

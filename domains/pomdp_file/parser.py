@@ -37,15 +37,17 @@ import numpy as np
 
 from beliefplan.errors import ParseError
 
+from .limits import MAX_ABS_VALUE, MAX_COUNTS, MAX_MEMORY, format_bytes, memory_needed
 from .spec import PomdpSpec
-from .tokens import Token, TokenCursor
+from .tokens import NUMBER_PATTERN, Token, TokenCursor, is_number
 
 __all__ = ["parse_pomdp", "PROB_TOL"]
 
 #: How far a row of probabilities may be from summing to one (it is then renormalized).
 PROB_TOL = 1e-5
 
-_INT = re.compile(r"^\d+$")
+_INT = re.compile(r"^[0-9]+$")
+_NUMBERS = re.compile(rf"(?>{NUMBER_PATTERN})(?: (?>{NUMBER_PATTERN}))*\Z")  # atomic: no backtracking
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
 _PREAMBLE = ("discount", "values", "states", "actions", "observations", "start")
 _BODY = ("T", "O", "R")
@@ -82,17 +84,32 @@ class _Parser(TokenCursor):
             raise self.error(f"probability {tok.text!r} in {where} is not in [0, 1]", tok.line)
         return value
 
-    def numbers(self, count: int, ncol: int, what: str, where: str, first_line: int) -> np.ndarray:
-        """``count`` numbers (a row or a matrix with ``ncol`` columns), read greedily."""
-        got: list[Token] = []
-        while True:
-            tok = self.peek()
-            if tok is None or not tok.is_number:
-                break
-            got.append(tok)
-            self.pos += 1
-        if len(got) == count:
-            return np.array([float(t.text) for t in got])
+    def numbers(
+        self, count: int, ncol: int, what: str, where: str, first_line: int, *, probs: bool = False
+    ) -> np.ndarray:
+        """``count`` numbers (a row or a matrix with ``ncol`` columns), read greedily.
+
+        Each must be a probability (``probs``) or at most ``MAX_ABS_VALUE`` in
+        magnitude; the first that is not fails at its token.
+        """
+        start, words = self.pos, self.words
+        end = start + count
+        if not (end <= len(words) and _NUMBERS.match(" ".join(words[start:end]))):
+            end = start  # fewer than count numbers: find where they stop
+        while end < len(words) and is_number(words[end]):
+            end += 1
+        self.pos = end
+        if end - start == count:
+            values = np.array(words[start:end], dtype=float)
+            if probs:
+                self.check_probs(values, count, where)
+            else:
+                bad = np.flatnonzero(~(np.abs(values) <= MAX_ABS_VALUE))  # also inf (1e400)
+                if bad.size:
+                    i = int(bad[0])
+                    self.check_value(float(values[i]), self.token(start + i), f"{what} of {where}")
+            return values
+        got = [self.token(i) for i in range(start, end)]
         tok = self.peek()
         if not got and tok is None:
             raise self.error(f"unexpected end of file, expected {what} of {where}", self.last_line)
@@ -132,10 +149,11 @@ class _Parser(TokenCursor):
         if tok.text == "*":
             return list(range(n))
         if _INT.match(tok.text):
-            i = int(tok.text)
+            i = int(tok.text) if len(tok.text) <= 18 else n
             if i >= n:
                 raise self.error(
-                    f"{single} index {i} out of range (there are {n} {kind})", tok.line
+                    f"{single} index {_shorten(tok.text)} out of range (there are {n} {kind})",
+                    tok.line,
                 )
             return [i]
         i2 = self.index[kind].get(tok.text)
@@ -152,9 +170,10 @@ class _Parser(TokenCursor):
         single = _KINDS[kind]
         tok = self.next(f"a count or a list of {kind}")
         if _INT.match(tok.text):
-            n = int(tok.text)
+            n = int(tok.text) if len(tok.text) <= 18 else MAX_COUNTS[kind] + 1
             if n < 1:
                 raise self.error(f"the number of {kind} must be >= 1, found {tok.text!r}", tok.line)
+            self.check_size(kind, n, tok.text, kw.line)
             names: tuple[str, ...] = tuple(str(i) for i in range(n))
         else:
             got = []
@@ -179,9 +198,34 @@ class _Parser(TokenCursor):
                 got.append(t.text)
             if not got:
                 raise self.error(f"expected a count or a list of {kind} after '{kind}:'", kw.line)
+            self.check_size(kind, len(got), f"{len(got)} names", kw.line)
             names = tuple(got)
         self.names[kind] = names
         self.index[kind] = {nm: i for i, nm in enumerate(names)}
+
+    def check_size(self, kind: str, n: int, text: str, line: int) -> None:
+        """Refuse ``n`` ``kind`` (declared as ``text`` on ``line``) above the limits, before any allocation.
+
+        The memory check takes the counts not yet declared as 1, so a file fails
+        at the first line that makes it too large.
+        """
+        if n > MAX_COUNTS[kind]:
+            raise self.error(
+                f"{kind}: {_shorten(text)} is more than the limit of {MAX_COUNTS[kind]:,} {kind} "
+                "(see Limits in docs/pomdp-files.md)",
+                line,
+            )
+        counts = {k: len(self.names.get(k, ())) or 1 for k in _KINDS}
+        counts[kind] = n
+        need = memory_needed(counts["states"], counts["actions"], counts["observations"])
+        if need > MAX_MEMORY:
+            shape = ", ".join(f"{counts[k]:,} {k}" for k in _KINDS if k == kind or k in self.names)
+            raise self.error(
+                f"{kind}: {_shorten(text)} makes the dense arrays too large: {shape} need about "
+                f"{format_bytes(need)}, more than the limit of {format_bytes(MAX_MEMORY)} "
+                "(see Limits in docs/pomdp-files.md)",
+                line,
+            )
 
     def parse_start(self, kw: Token) -> None:
         if "states" not in self.names:
@@ -218,9 +262,8 @@ class _Parser(TokenCursor):
                 self.start = np.zeros(n)
                 self.start[s[0]] = 1.0
             else:
-                vec = self.numbers(n, n, "one probability per state", "start", kw.line)
-                for v, t in zip(vec, self.toks[self.pos - n : self.pos], strict=True):
-                    self.probability(v, t, "start")
+                vec = self.numbers(n, n, "one probability per state", "start", kw.line, probs=True)
+                np.clip(vec, 0.0, None, out=vec)  # entries within PROB_TOL below zero, as in rows
                 total = vec.sum()
                 if abs(total - 1.0) > PROB_TOL:
                     msg = f"start probabilities sum to {float(total):.10g}, expected 1"
@@ -240,7 +283,7 @@ class _Parser(TokenCursor):
         if kw.text == "discount":
             if self.discount is not None:
                 raise self.error("'discount' declared twice", kw.line)
-            g, tok = self.number("a discount factor in (0, 1]")
+            g, tok = self.number("a discount factor in (0, 1]", check=False)
             if not 0.0 < g <= 1.0:
                 raise self.error(f"discount {tok.text!r} is not in (0, 1]", tok.line)
             self.discount = g
@@ -280,13 +323,15 @@ class _Parser(TokenCursor):
         if tok is not None and tok.text == "uniform":
             self.pos += 1
             return np.full(n, 1.0 / n)
-        row = self.numbers(n, n, what, where, line)
-        self.check_probs(row, n, where)
+        row = self.numbers(n, n, what, where, line, probs=True)
         return row
 
     def check_probs(self, arr: np.ndarray, count: int, where: str) -> None:
-        for v, t in zip(arr.ravel(), self.toks[self.pos - count : self.pos], strict=True):
-            self.probability(v, t, where)
+        flat = arr.ravel()
+        bad = np.flatnonzero(~((flat >= -PROB_TOL) & (flat <= 1.0 + PROB_TOL)))
+        if bad.size:
+            i = int(bad[0])
+            self.probability(float(flat[i]), self.token(self.pos - count + i), where)
 
     def trans(self, kw: Token, table: str) -> None:
         """``T:`` or ``O:`` (``table``), all three forms."""
@@ -306,13 +351,13 @@ class _Parser(TokenCursor):
             if tok is not None and tok.text == ":":
                 self.pos += 1
                 c = self.ref(cols)
-                p, ptok = self.number(f"a probability for {table}")
+                p, ptok = self.number(f"a probability for {table}", check=False)
                 arr[np.ix_(a, s, c)] = self.probability(p, ptok, f"{table}: entry")
                 lines[np.ix_(a, s)] = kw.line
             else:
                 row = self.prob_row(ncol, what, f"{table}: row", kw.line)
                 arr[np.ix_(a, s, range(ncol))] = row
-                lines[np.ix_(a, s)] = self.toks[self.pos - 1].line
+                lines[np.ix_(a, s)] = self.lines[self.pos - 1]
             return
         tok = self.peek()
         row_lines = np.full(S, kw.line)
@@ -325,11 +370,12 @@ class _Parser(TokenCursor):
             self.pos += 1
             mat = np.full((S, ncol), 1.0 / ncol)
         else:
-            mat = self.numbers(S * ncol, ncol, what + " in each row", f"{table}: matrix", kw.line)
-            self.check_probs(mat, S * ncol, f"{table}: matrix")
+            mat = self.numbers(
+                S * ncol, ncol, what + " in each row", f"{table}: matrix", kw.line, probs=True
+            )
             mat = mat.reshape(S, ncol)
             first = self.pos - S * ncol
-            row_lines = np.array([self.toks[first + i * ncol].line for i in range(S)])
+            row_lines = np.array(self.lines[first : self.pos : ncol])
         arr[a] = mat
         lines[a, :] = row_lines
 
@@ -359,6 +405,12 @@ class _Parser(TokenCursor):
 
     # ------------------------------------------------------------ top level
     def parse(self, name: str) -> PomdpSpec:
+        if not self.words:
+            raise self.error(
+                "empty file (nothing but blanks and comments): missing 'discount:' and the rest "
+                "of the preamble",
+                1,
+            )
         body = False
         while self.peek() is not None:
             kw = self.next("a section")
@@ -428,9 +480,15 @@ class _Parser(TokenCursor):
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:
-    out = np.array(arr, dtype=float)
+    """``arr`` itself, made read-only (the parser's arrays are its own: no copy)."""
+    out = np.asarray(arr, dtype=float)
     out.setflags(write=False)
     return out
+
+
+def _shorten(text: str) -> str:
+    """``text``, or its first digits and its length when it is too long to print."""
+    return text if len(text) <= 30 else f"{text[:12]}... ({len(text)} digits)"
 
 
 def parse_pomdp(text: str, *, path: str | os.PathLike[str] | None = None) -> PomdpSpec:

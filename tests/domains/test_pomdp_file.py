@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
+import tempfile
 import textwrap
+import time
+import tracemalloc
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,9 +19,16 @@ from hypothesis.extra import numpy as hnp
 import beliefplan
 from beliefplan.errors import BeliefPlanError, ParseError
 from domains.pomdp_file import (
+    MAX_ABS_VALUE,
+    MAX_ACTIONS,
+    MAX_FILE_BYTES,
+    MAX_MEMORY,
+    MAX_OBSERVATIONS,
+    MAX_STATES,
     PomdpSpec,
     data_path,
     make_pomdp_file,
+    memory_needed,
     parse_pomdp,
     read_pomdp,
 )
@@ -483,3 +495,238 @@ def test_crlf_line_endings_and_tabs():
 def test_example_files_pass_the_conformance_checks(name):
     testing = pytest.importorskip("beliefplan.testing")
     testing.check_domain(read_pomdp(data_path(name)))
+
+
+# ------------------------------------- limits, bad numbers and bad bytes (issue 14)
+def _peak_bytes(fn) -> int:
+    """The most memory Python allocated while ``fn()`` ran."""
+    tracemalloc.start()
+    try:
+        fn()
+    finally:
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    return peak
+
+
+@pytest.mark.parametrize(
+    ("count", "shown"),
+    [
+        ("100000000", "100000000"),
+        ("99999999999999999999999", "99999999999999999999999"),
+        ("20000", "20000"),
+        ("9" * 5000, "(5000 digits)"),
+    ],
+)
+def test_a_huge_count_fails_at_its_line_before_anything_is_built(count, shown):
+    text = f"discount: 0.9\n# the states\nstates: {count}\nactions: 3\nobservations: 2\nT: * identity\n"
+    err = None
+
+    def parse_it():
+        nonlocal err
+        with pytest.raises(ParseError) as info:
+            parse_pomdp(text, path="big.pomdp")
+        err = info.value
+
+    assert _peak_bytes(parse_it) < 2**20  # no names, no arrays
+    assert err is not None and err.line == 3
+    msg = str(err)
+    assert msg.startswith("big.pomdp:3: states: ") and shown in msg
+    assert f"limit of {MAX_STATES:,} states" in msg
+
+
+@pytest.mark.parametrize(
+    ("kind", "limit"), [("actions", MAX_ACTIONS), ("observations", MAX_OBSERVATIONS)]
+)
+def test_each_count_has_its_limit(kind, limit):
+    head = "discount: 0.9\nstates: 1\nactions: 1\nobservations: 1\n".replace(
+        f"{kind}: 1", f"{kind}: {limit + 1}"
+    )
+    with pytest.raises(ParseError, match=rf"^x.pomdp:\d: {kind}: {limit + 1} is more than the limit"):
+        parse_pomdp(head + "T: * identity\n", path="x.pomdp")
+
+
+def test_arrays_too_large_fail_at_the_line_that_makes_them_so():
+    # 3,000 states are allowed alone; with 3 actions the dense arrays need more than MAX_MEMORY
+    assert memory_needed(3000, 1, 1) <= MAX_MEMORY < memory_needed(3000, 3, 2)
+    text = "discount: 0.9\nstates: 3000\nobservations: 2\nactions: 3\nT: * identity\n"
+    with pytest.raises(ParseError) as info:
+        _peak_bytes(lambda: parse_pomdp(text, path="big.pomdp"))
+    msg = str(info.value)
+    assert info.value.line == 4 and msg.startswith("big.pomdp:4: actions: 3 makes the dense arrays")
+    assert "3,000 states, 3 actions, 2 observations need about 1.61 GiB" in msg
+    assert "more than the limit of 1 GiB" in msg
+    names = " ".join(f"s{i}" for i in range(3000))  # a list of names is checked the same way
+    with pytest.raises(ParseError, match=r"^big.pomdp:4: states: 3000 names makes the dense"):
+        parse_pomdp(f"discount: 0.9\nactions: 3\nobservations: 2\nstates: {names}\n", path="big.pomdp")
+
+
+def test_memory_needed_counts_the_dense_arrays_by_hand():
+    S, A, Z = 5, 3, 2
+    entries = 2 * A * S * S + 2 * A * S * Z + A * S * S * Z + 2 * A * S * S * Z + 3 * A * A * S * Z
+    assert memory_needed(S, A, Z) == 8 * entries
+    assert memory_needed(2, 3, 2) < memory_needed(3, 3, 2) < memory_needed(3, 4, 2) < memory_needed(3, 4, 3)
+
+
+@pytest.mark.parametrize("word", ["1e400", "-1e400", "1e101", "-1e101", "1e308"])
+@pytest.mark.parametrize(
+    "entry",
+    ["R: listen : * : * : * {w}", "R: listen : * : *\n0 {w}", "R: listen : tiger-left\n1 2\n3 {w}"],
+    ids=["entry", "row", "matrix"],
+)
+def test_a_reward_beyond_the_limit_fails_at_its_token(word, entry):
+    text = _GOOD + entry.format(w=word) + "\n"
+    line = text.splitlines().index(next(x for x in text.splitlines() if word in x)) + 1
+    with pytest.raises(ParseError) as info:
+        parse_pomdp(text, path="bad.pomdp")
+    assert info.value.line == line
+    assert str(info.value).startswith(f"bad.pomdp:{line}:") and f"'{word}' is out of range" in str(info.value)
+
+
+def test_a_reward_at_the_limit_is_read_and_planned():
+    m = read_pomdp_text(_GOOD.replace("-1\n", f"{MAX_ABS_VALUE:g}\n"))  # listening pays 1e100
+    plan = beliefplan.plan(m, horizon=3)
+    assert plan.expected_reward == pytest.approx(MAX_ABS_VALUE * (1 + 0.95 + 0.95**2), rel=1e-12)
+
+
+@pytest.mark.parametrize("word", ["1e400", "-1e400", "nan", "inf", "-inf", "1.5", "-0.5"])
+@pytest.mark.parametrize(
+    "where",
+    ["O: listen : tiger-left : tiger-left {w}", "O: listen : tiger-left\n{w} 0.5",
+     "O: listen\n0.5 0.5\n0.5 {w}", "T: listen : tiger-left : tiger-right {w}", "start: {w} 0.5"],
+    ids=["entry", "row", "matrix", "T-entry", "start"],
+)
+def test_a_probability_that_is_not_finite_or_outside_0_1_fails_at_its_token(word, where):
+    text = _GOOD + where.format(w=word) + "\n"
+    if where.startswith("start"):
+        text = _GOOD.replace("T: listen\n", where.format(w=word) + "\nT: listen\n")
+    line = next(i for i, x in enumerate(text.splitlines(), 1) if word in x.split())
+    with pytest.raises(ParseError) as info:
+        parse_pomdp(text, path="bad.pomdp")
+    assert info.value.line == line and str(info.value).startswith(f"bad.pomdp:{line}:"), str(info.value)
+    assert f"'{word}'" in str(info.value)
+
+
+def test_a_start_entry_just_below_zero_is_clipped_like_a_row():
+    spec = parse_pomdp(_GOOD.replace("T: listen\n", "start: 1.000005 -0.000005\nT: listen\n"))
+    assert spec.start.tolist() == [1.0, 0.0]
+    assert spec.to_pomdp().initial_belief.probs.tolist() == [1.0, 0.0]
+
+
+@pytest.mark.parametrize("index", ["99999999999999999999", "9" * 5000])
+def test_a_huge_index_is_out_of_range(index):
+    with pytest.raises(ParseError, match=r"^bad.pomdp:15: action index .* out of range"):
+        parse_pomdp(_GOOD + f"T: {index} identity\n", path="bad.pomdp")
+
+
+def read_pomdp_text(text: str):
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "t.pomdp"
+        path.write_text(text)
+        return read_pomdp(path)
+
+
+def test_non_utf8_bytes_name_the_file_the_line_and_the_offset(tmp_path):
+    f = tmp_path / "latin1.pomdp"
+    data = _GOOD.encode().replace(b"R: listen", b"R: l\xe9sten")
+    f.write_bytes(data)
+    with pytest.raises(ParseError) as info:
+        read_pomdp(f)
+    offset = data.index(b"\xe9")
+    assert info.value.path == str(f) and info.value.line == 14
+    assert str(info.value) == f"{f}:14: not UTF-8 text: byte 0xe9 at offset {offset} cannot be decoded"
+
+
+def test_a_bom_and_old_mac_line_ends_are_read(tmp_path):
+    f = tmp_path / "mac.pomdp"
+    f.write_bytes(b"\xef\xbb\xbf" + _GOOD.replace("\n", "\r").encode())
+    np.testing.assert_array_equal(read_pomdp(f).T[0], np.eye(2))
+    f.write_bytes(b"\xef\xbb\xbf" + _edit(11, "0.85 0.l5").replace("\n", "\r").encode())
+    with pytest.raises(ParseError, match=r":11: expected a number"):
+        read_pomdp(f)
+
+
+def test_only_newlines_count_as_line_ends():
+    """Form feeds and Unicode line separators are blanks, as an editor shows them: lines stay right."""
+    text = _edit(11, "0.85 0.l5").replace("observations:", "observations:\x0c\x1c\u2028\x85")
+    with pytest.raises(ParseError, match=r"^11: expected a number"):
+        parse_pomdp(text)
+
+
+def test_empty_folder_device_and_too_large_files_are_parse_errors(tmp_path):
+    empty = tmp_path / "empty.pomdp"
+    empty.write_bytes(b"\n  # only a comment\n")
+    with pytest.raises(ParseError, match=rf"^{empty}:1: empty file"):
+        read_pomdp(empty)
+    folder = tmp_path / "folder.pomdp"
+    folder.mkdir()
+    with pytest.raises(ParseError, match=rf"^{folder}: is a folder, not a .pomdp file$"):
+        read_pomdp(folder)
+    big = tmp_path / "big.pomdp"
+    with open(big, "wb") as fh:
+        fh.truncate(MAX_FILE_BYTES + 1)
+    with pytest.raises(ParseError, match=rf"^{big}: the file is larger than the limit of 16 MiB"):
+        read_pomdp(big)
+    if os.path.exists("/dev/zero"):  # endless: read up to the limit only
+        with pytest.raises(ParseError, match="larger than the limit"):
+            read_pomdp("/dev/zero")
+
+
+@pytest.mark.parametrize(
+    ("case", "says"),
+    [
+        ("states-1e8", ":13: states: 100000000 is more than the limit of 10,000 states"),
+        ("states-1e23", ":13: states: 99999999999999999999999 is more than the limit"),
+        ("states-20000", ":13: states: 20000 is more than the limit"),
+        ("reward-1e400", ":39: a value for R: '1e400' is out of range"),
+        ("latin-1", ":37: not UTF-8 text: byte 0xe9 at offset"),
+        ("empty", ":1: empty file"),
+    ],
+)
+def test_the_cases_of_the_issue_give_one_line_on_the_command_line(tmp_path, capsys, case, says):
+    from beliefplan.cli import main
+
+    text = TIGER.read_bytes()
+    data = {
+        "states-1e8": text.replace(b"states: tiger-left tiger-right", b"states: 100000000"),
+        "states-1e23": text.replace(b"states: tiger-left tiger-right", b"states: 99999999999999999999999"),
+        "states-20000": text.replace(b"states: tiger-left tiger-right", b"states: 20000"),
+        "reward-1e400": text.replace(b"-100", b"1e400", 1),
+        "latin-1": text.replace(b"R: listen", b"R: l\xe9sten"),
+        "empty": b"",
+    }[case]
+    f = tmp_path / f"{case}.pomdp"
+    f.write_bytes(data)
+    t0 = time.perf_counter()
+    assert main(["plan", str(f), "--horizon", "2"]) == 2
+    assert time.perf_counter() - t0 < 10
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"beliefplan: error: {f}{says}"), err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("shape", [(5180, 1, 1), (2363, 3, 2), (1, 6687, 1), (416, 1, 256), (2, 294, 256)])
+def test_a_file_at_the_limits_is_read_and_planned_within_seconds_and_2_gib(tmp_path, shape):
+    """The measurements of docs/pomdp-files.md ("Limits"), each with the largest count the limits allow."""
+    from test_cli_bad_input import cli
+
+    S, A, Z = shape
+    assert memory_needed(S, A, Z) <= MAX_MEMORY
+    assert memory_needed(S + 1, A, Z) > MAX_MEMORY or memory_needed(S, A + 1, Z) > MAX_MEMORY
+    lines = [f"discount: 0.95\nstates: {S}\nactions: {A}\nobservations: {Z}\nT: * identity"]
+    lines += [f"T: 0 : {s} : {s} 0\nT: 0 : {s} : {(s + 1) % S} 1" for s in range(min(S, 100))]
+    rng = np.random.default_rng(0)
+    if Z > 1:  # observations that tell the states apart: every outcome a new belief
+        for a in range(A):
+            lines.append(f"O: {a}")
+            lines += [" ".join(f"{p:.17g}" for p in row) for row in rng.dirichlet(np.ones(Z), size=S)]
+    else:
+        lines.append("O: * uniform")
+    lines += [f"R: * : {s} : * : * {s % 7}" for s in range(min(S, 100))]
+    lines += [f"R: {a} : * : * : * {a % 5}" for a in range(min(A, 100))]
+    f = tmp_path / "limit.pomdp"
+    f.write_text("\n".join(lines) + "\n")
+    t0 = time.perf_counter()
+    proc = cli("plan", str(f), "--horizon", "2", "--json", timeout=60)  # in 2 GiB of address space
+    assert proc.returncode == 0, proc.stderr
+    assert time.perf_counter() - t0 < 30
