@@ -136,6 +136,8 @@ def _problem(args: argparse.Namespace) -> Problem:
         params["scenario"] = args.scenario
     target = args.domain
     if is_pomdp_path(target):
+        if os.path.isdir(target):
+            raise UsageError(f"{target!r} is a folder, not a {POMDP_SUFFIX} file")
         if not os.path.isfile(target):
             raise UsageError(f"no such {POMDP_SUFFIX} file: {target!r}")
         return make("pomdp-file", path=target, **params)

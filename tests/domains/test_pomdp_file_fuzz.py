@@ -6,7 +6,7 @@ non-finite or garbage words, counts made huge, the text truncated, random
 bytes (UTF-8 or not) inserted -- are
 
 * planned by the real command in a subprocess with a time and a memory limit
-  (the contract of ``tests/test_cli_bad_input.py``: exit 0 or 2, one line in
+  (the contract of ``tests/cli_contract.py``: exit 0 or 2, one line in
   our words on stderr when it fails, no traceback, no Python exception name,
   and strict JSON on stdout when it succeeds), and
 * read in-process by :func:`~domains.pomdp_file.read_pomdp`, many more of
@@ -24,9 +24,9 @@ from datetime import timedelta
 from pathlib import Path
 
 import pytest
+from cli_contract import assert_contract, cli  # the CLI's contract, in one place
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_cli_bad_input import assert_contract, cli  # the CLI's contract, in one place
 
 from beliefplan.errors import InvalidProblem, ParseError
 from domains.pomdp_file import data_path, read_pomdp
