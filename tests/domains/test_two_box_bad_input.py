@@ -11,16 +11,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import resource
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_contract import PYTHON_NAMES, assert_contract, cli  # the CLI's contract, in one place
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -39,13 +35,6 @@ from domains.two_box.scenario import (
     TwoBoxScenario,
     load_scenario,
 )
-
-ROOT = Path(__file__).resolve().parents[2]
-PYTHON_NAMES = re.compile(
-    r"Traceback|\b(?:[A-Z][a-z]+)+(?:Error|Exception|Warning)\b|KeyboardInterrupt|SystemExit"
-)
-MEMORY_LIMIT = 2 * 1024**3
-TIME_LIMIT = 60
 
 
 @pytest.fixture
@@ -326,10 +315,6 @@ def test_a_calibrating_plan_shows_progress_on_stderr(tmp_path, monkeypatch, caps
 
 
 # ------------------------------------------------------------------ 7. the fuzz test
-def _limits() -> None:  # in the child, before exec
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
-
-
 _FIELDS = sorted(LIMITS)
 _DEFAULTS = {f: getattr(TwoBoxScenario(), f) for f in _FIELDS}
 
@@ -407,29 +392,23 @@ def scenario_files(draw):
     return data
 
 
-def _run_fuzz(data: bytes, tmp_path: Path) -> None:
+def _run_fuzz(data: bytes, tmp_path, monkeypatch) -> None:
+    """``plan two-box`` on the scenario ``data``: the CLI's contract, refusals within 10 s, no noise."""
     f = tmp_path / "fuzz.toml"
     f.write_bytes(data)
+    monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path / "cache"))
     args = ("plan", "two-box", "--scenario", str(f), "--json", "--time-budget", "5")
-    env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT),
-           "BELIEFPLAN_CACHE": str(tmp_path / "cache")}
-    env.pop("BELIEFPLAN_DEBUG", None)
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "beliefplan.cli", *args], capture_output=True,
-                          text=True, timeout=TIME_LIMIT, preexec_fn=_limits, env=env)
+    proc = cli(*args)
     seconds = time.perf_counter() - t0
+    assert_contract(proc, args)
     where = f"scenario {data!r}"
-    assert proc.returncode in (0, 2), f"{where}: exit {proc.returncode}\n{proc.stderr[-2000:]}"
-    assert not PYTHON_NAMES.search(proc.stderr), f"{where}: {proc.stderr[-2000:]}"
     if proc.returncode == 2:
-        lines = proc.stderr.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("beliefplan: error: "), \
-            f"{where}: {proc.stderr!r}"
+        assert proc.stderr.startswith("beliefplan: error: "), f"{where}: {proc.stderr!r}"
         assert seconds < 10, f"{where}: refused after {seconds:.1f} s"
-    else:
+    else:  # calibration_worlds = 0: nothing to calibrate, so nothing to report
         assert proc.stderr == "", f"{where}: {proc.stderr!r}"
-        out = json.loads(proc.stdout, parse_constant=lambda c: pytest.fail(f"{where}: {c}"))
-        assert out["problem"] == "two-box"
+        assert json.loads(proc.stdout)["problem"] == "two-box"
 
 
 _FUZZ = dict(deadline=None, derandomize=True, database=None,
@@ -438,14 +417,14 @@ _FUZZ = dict(deadline=None, derandomize=True, database=None,
 
 @settings(max_examples=8, **_FUZZ)
 @given(data=scenario_files())
-def test_fuzz_scenario_files(tmp_path, data):
+def test_fuzz_scenario_files(tmp_path, monkeypatch, data):
     """8 random scenario files (each refused in about a second, or planned in a few)."""
-    _run_fuzz(data, tmp_path)
+    _run_fuzz(data, tmp_path, monkeypatch)
 
 
 @pytest.mark.slow
 @settings(max_examples=120, **_FUZZ)
 @given(data=scenario_files())
-def test_fuzz_scenario_files_more(tmp_path, data):
+def test_fuzz_scenario_files_more(tmp_path, monkeypatch, data):
     """120 more (a few minutes)."""
-    _run_fuzz(data, tmp_path)
+    _run_fuzz(data, tmp_path, monkeypatch)
