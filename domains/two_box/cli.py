@@ -16,7 +16,7 @@ import os
 import sys
 from typing import Any
 
-from beliefplan.cli import UsageError, nonneg_int, parse_param, positive_int
+from beliefplan.cli import UsageError, check_plot_path, nonneg_int, parse_param, positive_int
 from beliefplan.errors import InvalidProblem
 
 __all__ = ["add_command", "handler"]
@@ -38,7 +38,7 @@ def handler(args: argparse.Namespace) -> int:
     from .scenario import load_scenario
 
     _writable(args.out, "calibration")
-    _writable(args.plot, "plot")
+    check_plot_path(args.plot)  # the picture's format before minutes of calibration
     params: dict[str, Any] = dict(parse_param(t) for t in args.param or ())
     if args.worlds is not None:
         params["calibration_worlds"] = args.worlds

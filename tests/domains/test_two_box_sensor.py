@@ -271,7 +271,9 @@ def test_calibrate_cli_writes_the_file_and_the_picture(tmp_path, capsys):
     assert png.stat().st_size > 10_000
     for argv, needle in ((["--worlds", "0"], "--worlds"), (["--seed", "-1"], "--seed"),
                          (["--param", "robot_width=-1"], "robot_width"),
-                         (["--out", str(tmp_path / "no" / "c.json")], "no directory")):
+                         (["--out", str(tmp_path / "no" / "c.json")], "no directory"),
+                         (["--plot", str(tmp_path / "c.docx")], "unknown picture format 'docx'"),
+                         (["--plot", str(tmp_path / "no" / "c.png")], "does not exist")):
         assert main(["two-box-calibrate", *_SMALL, *argv, "--quiet"]) == 2
         err = capsys.readouterr().err
         assert needle in err and err.count("\n") == 1, err
