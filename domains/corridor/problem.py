@@ -29,16 +29,61 @@ from beliefplan import (
     Step,
     ThresholdRule,
     check_number,
-    check_params,
 )
 from beliefplan.errors import InvalidProblem
 
 from .bounds import CorridorBounds, slack
 from .sensor import WidthSensor
 
-__all__ = ["Corridor"]
+__all__ = ["Corridor", "MAX_BINS", "MAX_VIEWPOINTS", "MAX_LOOK_OUTCOMES", "MIN_LENGTH", "MAX_LENGTH",
+           "MAX_COST", "MIN_DELTA"]
 
 # PASS and DETOUR, imported above, are the core's final motions (beliefplan.PASS, beliefplan.DETOUR)
+
+_OWNER = "corridor"  # the prefix of the messages of bad parameters
+
+# The sizes, refused before anything is allocated.  The time of the default plan (horizon 3) grows
+# with the bins (the tree's branching) and with viewpoints x bins (every node's bounds hold a
+# (viewpoints x bins)^2 table); measured at the limits with the other parameters at their defaults
+# on a 2-core machine shared with other jobs (load 2-4), so somewhat pessimistic:
+#   bins 25, 20 viewpoints (500):     6-18 s, 120 MB   (bins 50: 52 s; bins 100 at 5 viewpoints: 33 s, 1 GB)
+#   bins 5, 100 viewpoints (500):     4-7 s, 100 MB    (bins 5, 200 viewpoints: 40 s)
+#   bins 2, 200 viewpoints (400):     3-6 s, 90 MB     (250 viewpoints: 7-10 s; 500: 52 s)
+#   bins 1, 200 viewpoints, sigma0 0.1, sigma_per_m 0 (every viewpoint alike): 2-4 s (500: 34 s)
+#: Most outcomes per look.
+MAX_BINS = 25
+#: Most viewpoints on the approach line (``floor(gap_position / spacing) + 1``).
+MAX_VIEWPOINTS = 200
+#: Most viewpoints x bins: the outcomes of the looks from one belief.
+MAX_LOOK_OUTCOMES = 500
+
+# The ranges: physical, and every product of the model stays finite and meaningful in them.
+#: Least length or standard deviation, metres (the grid and the memo keys round to 1e-9).
+MIN_LENGTH = 1e-3
+#: Largest length or standard deviation, metres (``gap_std = 1e300`` overflowed in ``gap_std**2``).
+MAX_LENGTH = 1e6
+#: Largest cost per metre or per look.
+MAX_COST = 1e9
+#: Least ``delta``: below it ``1 - delta`` rounds towards 1 and the normal quantile loses its meaning.
+MIN_DELTA = 1e-9
+
+
+def _check(values: dict[str, Any], **bounds: Any) -> dict[str, Any]:
+    """:func:`beliefplan.check_params` for the corridor, and a number too large for a float refused too.
+
+    ``check_number`` converts with ``float()``, which raises ``OverflowError`` on
+    an ``int`` beyond 1e308 (to be fixed in the core); such a number is out of every range here.
+    """
+    checked = {}
+    for name, value in values.items():
+        try:
+            checked[name] = check_number(name, value, owner=_OWNER, **bounds)
+        except OverflowError:
+            try:
+                check_number(name, math.inf, owner=_OWNER, **bounds)
+            except InvalidProblem as e:
+                raise InvalidProblem(str(e).replace("got inf", "got a number beyond 1e308")) from None
+    return checked
 
 
 class _Costs(CostModel):
@@ -65,7 +110,66 @@ class _Costs(CostModel):
 
 
 class Corridor(Problem):
-    """The corridor problem (the model is described in :mod:`domains.corridor`)."""
+    """The corridor problem (the model is described in :mod:`domains.corridor`).
+
+    Parameters
+    ----------
+    gap_position : float
+        Distance from the start to the gap, metres.
+    gap_mean, gap_std : float
+        The initial normal belief over the gap's width ``w``.
+    robot_width : float
+        ``W``: the gap is passable when ``w >= W``.
+    delta : float
+        Fig. 2's risk: pass when ``P(w >= W) >= 1 - delta``, detour when it is at most ``delta``.
+    sigma0, sigma_per_m : float
+        The noise of a look from ``x``: ``sigma0 + sigma_per_m * (gap_position - x)``.
+    spacing : float
+        Spacing of the viewpoint grid ``0, spacing, 2 spacing, ...`` short of the gap.
+    move_cost, observe_cost : float
+        Cost per metre driven and per look.
+    after_gap, side, detour_rest : float
+        The pass's way on from the gap; the detour's way to the passageway
+        entrance beside the gap and on from there.
+    bins : int
+        Outcomes per look.
+
+    Raises
+    ------
+    InvalidProblem
+        Naming the parameter, its value and its valid range, before any work.
+
+    Notes
+    -----
+    The ranges are physical, and they keep every product of the model finite
+    and meaningful (``gap_std = 1e300`` once overflowed in ``gap_std**2``):
+    lengths and standard deviations from ``MIN_LENGTH`` (1 mm; the grid and the
+    beliefs' memo keys round to 1e-9) to ``MAX_LENGTH`` (1e6 m, 1000 km),
+    ``gap_mean`` within ``+-MAX_LENGTH``, ``sigma_per_m`` (m/m) up to
+    ``MAX_LENGTH`` too, costs up to ``MAX_COST`` (1e9), ``delta`` in
+    ``[MIN_DELTA, 0.5)`` (1e-9: below it ``1 - delta`` rounds towards 1 and
+    its normal quantile loses its meaning).
+
+    The sizes are refused before anything is allocated: ``bins`` at most
+    ``MAX_BINS`` (25), the viewpoints ``floor(gap_position / spacing)`` (plus
+    the start) at most ``MAX_VIEWPOINTS`` (200), and viewpoints times bins
+    (the outcomes of one belief's looks; the bounds hold its square per node)
+    at most ``MAX_LOOK_OUTCOMES`` (500).  At each limit the default plan
+    (horizon 3) takes under 20 s and 200 MB on a loaded 2-core machine
+    (the measurements are by the constants).
+
+    Examples
+    --------
+    >>> Corridor(bins=26)
+    Traceback (most recent call last):
+    ...
+    beliefplan.errors.InvalidProblem: corridor: bins must be a whole number in [1, 25], got 26
+    >>> try:
+    ...     Corridor(spacing=0.01)
+    ... except InvalidProblem as e:
+    ...     print(e)
+    corridor: spacing 0.01 and gap_position 10 give 1000 viewpoints; at most 200
+    """
 
     def __init__(
         self,
@@ -85,28 +189,35 @@ class Corridor(Problem):
         detour_rest: float = 8.0,
         bins: int = 5,
     ) -> None:
-        owner = "corridor"
-        check_params(owner, dict(gap_position=gap_position, gap_std=gap_std, robot_width=robot_width,
-                                 sigma0=sigma0, spacing=spacing, move_cost=move_cost, side=side), gt=0)
-        check_params(owner, dict(sigma_per_m=sigma_per_m, observe_cost=observe_cost,
-                                 after_gap=after_gap, detour_rest=detour_rest), ge=0)
-        check_number("gap_mean", gap_mean, owner=owner)
-        check_number("delta", delta, gt=0, lt=0.5, owner=owner)
-        bins = check_number("bins", bins, ge=1, integer=True, owner=owner)
+        p = _check(dict(gap_position=gap_position, gap_std=gap_std, robot_width=robot_width, sigma0=sigma0,
+                        spacing=spacing, side=side), ge=MIN_LENGTH, le=MAX_LENGTH)
+        p |= _check(dict(sigma_per_m=sigma_per_m, after_gap=after_gap, detour_rest=detour_rest),
+                    ge=0, le=MAX_LENGTH)
+        p |= _check(dict(gap_mean=gap_mean), ge=-MAX_LENGTH, le=MAX_LENGTH)
+        p |= _check(dict(move_cost=move_cost), gt=0, le=MAX_COST)
+        p |= _check(dict(observe_cost=observe_cost), ge=0, le=MAX_COST)
+        p |= _check(dict(delta=delta), ge=MIN_DELTA, lt=0.5)
+        bins = _check(dict(bins=bins), ge=1, le=MAX_BINS, integer=True)["bins"]
+        gap_position, spacing = p["gap_position"], p["spacing"]
         if spacing >= gap_position:
             raise InvalidProblem(
-                f"{owner}: spacing {spacing!r} must be smaller than gap_position {gap_position!r}")
-        self.gap_position = float(gap_position)
-        self.robot_width = float(robot_width)
-        self.delta = float(delta)
+                f"{_OWNER}: spacing {spacing!r} must be smaller than gap_position {gap_position!r}")
+        n = int(math.floor((gap_position - 1e-9) / spacing))  # at most 1e9 in these ranges
+        if n + 1 > MAX_VIEWPOINTS:
+            raise InvalidProblem(f"{_OWNER}: spacing {spacing:g} and gap_position {gap_position:g} give "
+                                 f"{n + 1} viewpoints; at most {MAX_VIEWPOINTS}")
+        if (n + 1) * bins > MAX_LOOK_OUTCOMES:
+            raise InvalidProblem(f"{_OWNER}: bins {bins} at {n + 1} viewpoints (spacing {spacing:g}, "
+                                 f"gap_position {gap_position:g}) give {(n + 1) * bins} outcomes per belief; "
+                                 f"at most {MAX_LOOK_OUTCOMES} (viewpoints x bins)")
+        self.gap_position, self.robot_width, self.delta = gap_position, p["robot_width"], p["delta"]
         #: Fig. 2's termination rule on ``P(w >= W)``; :meth:`decisions` and :meth:`final_decision` apply it.
         self.rule = ThresholdRule(self.delta, accept=PASS, reject=DETOUR)
-        self.sigma0, self.sigma_per_m = float(sigma0), float(sigma_per_m)
-        self.spacing = float(spacing)
-        self.move_cost, self.observe_cost = float(move_cost), float(observe_cost)
-        self.after_gap, self.side, self.detour_rest = float(after_gap), float(side), float(detour_rest)
+        self.sigma0, self.sigma_per_m = p["sigma0"], p["sigma_per_m"]
+        self.spacing = spacing
+        self.move_cost, self.observe_cost = p["move_cost"], p["observe_cost"]
+        self.after_gap, self.side, self.detour_rest = p["after_gap"], p["side"], p["detour_rest"]
         self.bins = bins
-        n = int(math.floor((gap_position - 1e-9) / spacing))
         self.viewpoints = tuple(round(i * spacing, 9) for i in range(n + 1))
         self._actions = tuple(Action(f"look@{v:g}", target=v) for v in self.viewpoints)
         self._graph = nx.path_graph(self._actions)
@@ -115,11 +226,11 @@ class Corridor(Problem):
         #: The admissible bounds that :meth:`lower_bound` and :meth:`action_lower_bound` read.
         self.branch_bounds = CorridorBounds(self, self.width_sensor)
         super().__init__(
-            initial_belief=GaussianBelief([gap_mean], [[gap_std**2]]),
+            initial_belief=GaussianBelief([p["gap_mean"]], [[p["gap_std"] ** 2]]),
             initial_pose=0.0,
             sensor=self.width_sensor,
             costs=_Costs(self),
-            name="corridor",
+            name=_OWNER,
         )
 
     # -------------------------------------------------------------- model

@@ -373,3 +373,146 @@ def test_edge_parameters_are_accepted():
     assert Corridor(bins=4.0).bins == 4 and isinstance(Corridor(bins=4.0).bins, int)
     assert Corridor(observe_cost=0, sigma_per_m=0, after_gap=0, detour_rest=0).observe_cost == 0.0
     assert Corridor(delta=0.499).rule.delta == 0.499
+
+
+# --------------------------------------------------------------------------
+# Bad input never hangs and never lies (issue 14): sizes refused before any work, ranges that
+# keep the arithmetic finite, and any value either refused by name or planned to a finite cost
+
+import contextlib  # noqa: E402
+import signal  # noqa: E402
+import warnings  # noqa: E402
+
+from domains.corridor import problem as corridor_problem  # noqa: E402
+
+
+@contextlib.contextmanager
+def _deadline(seconds: float):
+    """Fail (TimeoutError) instead of hanging: the cases below once ran for minutes."""
+    def expire(*_):
+        raise TimeoutError(f"still working after {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.mark.parametrize(
+    "params, message",
+    [
+        # the issue's cases: 3.4 GB in 60 s; 10^10 viewpoints; OverflowError (34, 'Numerical result ...')
+        ({"bins": 100_000_000}, r"bins must be a whole number in \[1, 25\], got 100000000$"),
+        ({"spacing": 1e-9}, r"spacing must be a finite number in \[0.001, 1e\+06\], got 1e-09$"),
+        ({"gap_position": 1e300}, r"gap_position must be a finite number in \[0.001, 1e\+06\], got 1e\+300$"),
+        ({"gap_std": 1e300}, r"gap_std must be a finite number in \[0.001, 1e\+06\], got 1e\+300$"),
+        # one past each limit, which the old checks accepted
+        ({"bins": 26}, r"bins must be a whole number in \[1, 25\], got 26$"),
+        ({"spacing": 0.049}, r"spacing 0.049 and gap_position 10 give 205 viewpoints; at most 200$"),
+        ({"gap_position": 100.5}, r"spacing 0.5 and gap_position 100.5 give 201 viewpoints; at most 200$"),
+        ({"spacing": 0.25, "bins": 13},
+         r"bins 13 at 40 viewpoints \(spacing 0.25, gap_position 10\) give 520 outcomes per belief; "
+         r"at most 500 \(viewpoints x bins\)$"),
+        ({"spacing": 0.099}, r"bins 5 at 102 viewpoints .* give 510 outcomes per belief; at most 500"),
+        # numbers out of their physical range, or too large for a float
+        ({"gap_mean": -2e6}, r"gap_mean must be a finite number in \[-1e\+06, 1e\+06\], got -2000000.0$"),
+        ({"sigma0": 1e-4}, r"sigma0 must be a finite number in \[0.001, 1e\+06\]"),
+        ({"sigma_per_m": 1e7}, r"sigma_per_m must be a finite number in \[0, 1e\+06\]"),
+        ({"move_cost": 1e300}, r"move_cost must be a finite number in \(0, 1e\+09\], got 1e\+300$"),
+        ({"observe_cost": 2e9}, r"observe_cost must be a finite number in \[0, 1e\+09\]"),
+        ({"delta": 1e-12}, r"delta must be a finite number in \[1e-09, 0.5\), got 1e-12$"),
+        ({"bins": 10**400}, r"bins must be a whole number in \[1, 25\], got a number beyond 1e308$"),
+        ({"side": -(10**400)}, r"side must be a finite number in \[0.001, 1e\+06\], got a number beyond"),
+    ],
+)
+def test_sizes_and_ranges_are_refused_before_any_work(params, message, monkeypatch):
+    def built(*args, **kwargs):
+        raise AssertionError("the sensor was built before the parameters were checked")
+
+    monkeypatch.setattr(corridor_problem, "WidthSensor", built)
+    with _deadline(5), pytest.raises(InvalidProblem, match=rf"^corridor: {message}"):
+        Corridor(**params)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"bins": 25}, {"spacing": 0.05 + 1e-12, "bins": 2}, {"spacing": 0.1, "bins": 5},
+        {"gap_position": 1e6, "spacing": 1e6 / 150, "bins": 3, "gap_std": 1e6, "gap_mean": -1e6, "side": 1e6},
+        {"gap_std": 1e-3, "sigma0": 1e-3, "sigma_per_m": 0.0, "robot_width": 1e-3, "delta": 1e-9},
+        {"sigma_per_m": 1e6, "move_cost": 1e9, "observe_cost": 1e9, "after_gap": 1e6, "detour_rest": 1e6},
+        {"gap_mean": 1e6, "gap_std": 1e6, "sigma0": 1e6, "delta": 0.5 - 1e-12},
+    ],
+)
+def test_the_ends_of_the_ranges_plan_to_finite_costs_without_warnings(params):
+    prob = Corridor(**params)
+    assert len(prob.viewpoints) <= corridor_problem.MAX_VIEWPOINTS
+    assert len(prob.viewpoints) * prob.bins <= corridor_problem.MAX_LOOK_OUTCOMES
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plan = beliefplan.plan(prob, horizon=1)
+    assert math.isfinite(plan.expected_cost)
+
+
+#: Anything a user may pass (with inside, wild_parameters and assert_refused_by_name_or_planned,
+#: also used by test_light_dark and test_tiger).
+WILD_VALUES = st.one_of(
+    st.floats(),  # nan, inf, negatives, 1e308, subnormals
+    st.integers(-(10**400), 10**400),
+    st.sampled_from([0, -1, 1e-300, 1e300, 10**20, "1", "abc", None, True, [1.0], (2, 3), {"a": 1}]),
+    st.text(max_size=3),
+    st.lists(st.floats(), max_size=2),
+)
+
+
+def inside(lo: float, hi: float, *, integer: bool = False) -> st.SearchStrategy:
+    """A value in ``[lo, hi]``: the ends, any float between, or log-uniform over the decades."""
+    if integer:
+        return st.integers(int(lo), int(hi))
+    tiny = max(lo, 1e-300)
+    decades = st.floats(math.log10(tiny), math.log10(hi)).map(lambda e: min(max(10.0**e, tiny), hi))
+    return st.one_of(st.sampled_from([lo, hi]), st.floats(lo, hi), decades)
+
+
+@st.composite
+def wild_parameters(draw, ranges: dict[str, st.SearchStrategy]) -> dict:
+    """Some parameters drawn from ``ranges`` (the others default), and half the time one of them anything."""
+    params = draw(st.fixed_dictionaries({}, optional=ranges))
+    if draw(st.booleans()):
+        params[draw(st.sampled_from(sorted(ranges)))] = draw(WILD_VALUES)
+    return params
+
+
+_C = corridor_problem
+_CORRIDOR_RANGES = {
+    "gap_position": inside(_C.MIN_LENGTH, _C.MAX_LENGTH), "gap_mean": inside(-_C.MAX_LENGTH, _C.MAX_LENGTH),
+    "gap_std": inside(_C.MIN_LENGTH, _C.MAX_LENGTH), "robot_width": inside(_C.MIN_LENGTH, _C.MAX_LENGTH),
+    "delta": inside(_C.MIN_DELTA, 0.4999), "sigma0": inside(_C.MIN_LENGTH, _C.MAX_LENGTH),
+    "sigma_per_m": inside(0.0, _C.MAX_LENGTH), "spacing": inside(_C.MIN_LENGTH, _C.MAX_LENGTH),
+    "move_cost": inside(1e-300, _C.MAX_COST), "observe_cost": inside(0.0, _C.MAX_COST),
+    "after_gap": inside(0.0, _C.MAX_LENGTH), "side": inside(_C.MIN_LENGTH, _C.MAX_LENGTH),
+    "detour_rest": inside(0.0, _C.MAX_LENGTH), "bins": inside(1, _C.MAX_BINS, integer=True),
+}
+
+
+def assert_refused_by_name_or_planned(owner: str, build, params: dict) -> None:
+    """``build(**params)`` raises an InvalidProblem naming a parameter (never another exception), or
+    the problem plans with horizon 1 to a finite expected cost without a warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            problem = build(**params)
+        except InvalidProblem as e:
+            assert str(e).startswith(f"{owner}: ") and any(name in str(e) for name in params), str(e)
+            return
+        plan = beliefplan.plan(problem, horizon=1)
+    assert math.isfinite(plan.expected_cost)
+
+
+@settings(max_examples=50)
+@given(wild_parameters(_CORRIDOR_RANGES))
+def test_any_parameters_are_refused_by_name_or_plan_to_a_finite_cost(params):
+    assert_refused_by_name_or_planned("corridor", Corridor, params)
