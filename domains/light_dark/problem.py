@@ -10,6 +10,7 @@ and the estimated position).  The model is described in :mod:`domains.light_dark
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Sequence
 from typing import Any
 
@@ -26,29 +27,86 @@ from beliefplan import (
     Problem,
     Step,
     check_number,
-    check_params,
 )
 from beliefplan.errors import InvalidProblem
 
 from .bounds import LightDarkBounds
 from .looks import PositionSensor
 
-__all__ = ["LightDark", "GO"]
+__all__ = ["LightDark", "GO", "MAX_VIEWPOINTS", "MAX_VIEWPOINTS_MOVING", "MAX_N_OUTCOMES",
+           "MAX_LOOK_OUTCOMES", "MAX_LOOK_OUTCOMES_MOVING", "MIN_LENGTH", "MAX_LENGTH", "MAX_COST"]
 
 #: The final decision: drive from the estimated position to the goal.
 GO = Decision("go-to-goal")
 
 _OWNER = "light-dark"  # the prefix of the messages of bad parameters
 
+# The sizes, refused before anything is allocated.  The time of the default plan (horizon 3) grows
+# with the grid (every node bounds every viewpoint), with the outcomes per look (the branching) and
+# with their product; motion noise makes the looks depend on the pose (no longer shared between
+# beliefs), and the time then grows about as the grid's cube.  Measured at the limits with the other
+# parameters at their defaults, on a 2-core machine shared with other jobs (load 2-4):
+#   grid 500 (spacing 0.25, bounds (0, 6, -1, 3.75)), 3x3 outcomes (4500):  5 s, 100 MB
+#       (grid 1107: 25 s; grid 2501: over 120 s)
+#   grid 35, 12x12 outcomes (5040):  4 s, 140 MB  (16x16: 12 s; 20x20: 30 s)
+#   grid 117, 7x7 (5733); grid 150, 6x6 (5400); grid 294, 5x5 (7350):  3-6 s, 110 MB
+#   under motion noise (limits 40 viewpoints, 360 outcomes per belief):
+#     grid 40, 3x3 (360): 2-3 s at motion noise 0.1, 13-16 s and 180 MB at 0.5, 12-14 s at 2.0
+#     grid 10, 6x6 (360) at 0.5 and 2.0: 2-4 s; grid 20, 4x4 (320) at 0.5: 3-5 s, 100 MB
+#     (at 0.1: grid 63: 5 s, grid 99: 17 s, grid 150: 80 s; grid 35, 12x12: 16-51 s, 460 MB;
+#      grid 63, 9x9: 67 s; at 0.5: grid 63: 35 s; grid 40, 12x12: over 150 s)
+#: Most viewpoints in the grid.
+MAX_VIEWPOINTS = 500
+#: Most viewpoints in the grid under motion noise.
+MAX_VIEWPOINTS_MOVING = 40
+#: Most bins per principal axis (``n_outcomes**2`` outcomes per look).
+MAX_N_OUTCOMES = 12
+#: Most viewpoints x outcomes per look: the outcomes of the looks from one belief.
+MAX_LOOK_OUTCOMES = 6000
+#: Most viewpoints x outcomes per look under motion noise.
+MAX_LOOK_OUTCOMES_MOVING = 360
 
-def _point(name: str, value: Any) -> tuple[float, float]:
+# The ranges: physical, and every product of the model stays finite and meaningful in them.
+#: Least length or standard deviation, metres (the grid and the memo keys round to 1e-9).
+MIN_LENGTH = 1e-3
+#: Largest coordinate (in absolute value), length or standard deviation, metres.
+MAX_LENGTH = 1e6
+#: Largest cost per metre, per look or per square metre of expected final error.
+MAX_COST = 1e9
+
+
+def _check(values: dict[str, Any], **bounds: Any) -> dict[str, Any]:
+    """:func:`beliefplan.check_params` for light-dark, and a number too large for a float refused too.
+
+    ``check_number`` converts with ``float()``, which raises ``OverflowError`` on
+    an ``int`` beyond 1e308 (to be fixed in the core); such a number is out of every range here.
+    """
+    checked = {}
+    for name, value in values.items():
+        try:
+            checked[name] = check_number(name, value, owner=_OWNER, **bounds)
+        except OverflowError:
+            try:
+                check_number(name, math.inf, owner=_OWNER, **bounds)
+            except InvalidProblem as e:
+                raise InvalidProblem(str(e).replace("got inf", "got a number beyond 1e308")) from None
+    return checked
+
+
+def _coordinates(name: str, value: Any, size: int, what: str) -> tuple[float, ...]:
+    """``size`` numbers in ``[-MAX_LENGTH, MAX_LENGTH]`` (a sequence or an array), else an InvalidProblem."""
+    message = (f"{_OWNER}: {name} must be {what} in [{-MAX_LENGTH:g}, {MAX_LENGTH:g}], "
+               f"got {reprlib.repr(value)}")
+    if isinstance(value, np.ndarray):
+        if value.shape != (size,):
+            raise InvalidProblem(message)
+        value = value.tolist()
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != size:
+        raise InvalidProblem(message)
     try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidProblem(f"{_OWNER}: {name} must be a pair of numbers, got {value!r}") from None
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise InvalidProblem(f"{_OWNER}: {name} must be a pair of finite numbers, got {value!r}")
-    return (float(arr[0]), float(arr[1]))
+        return tuple(_check({name: v}, ge=-MAX_LENGTH, le=MAX_LENGTH)[name] for v in value)
+    except InvalidProblem:
+        raise InvalidProblem(message) from None
 
 
 class _Costs(CostModel):
@@ -92,6 +150,33 @@ class LightDark(Problem):
     decide_below : float
         Take the final decision at once when the covariance trace is under this.
 
+    Raises
+    ------
+    InvalidProblem
+        Naming the parameter, its value and its valid range, before any work.
+
+    Notes
+    -----
+    The ranges are physical, and they keep every product of the model finite
+    and meaningful (``noise_gain = 1e300`` once overflowed in the noise's
+    square): coordinates (``start``, ``goal``, ``light_x``, ``bounds``) within
+    ``+-MAX_LENGTH`` (1e6 m); ``sigma_min``, ``initial_std`` and ``spacing``
+    from ``MIN_LENGTH`` (1 mm; the grid and the beliefs' memo keys round to
+    1e-9) to ``MAX_LENGTH``; ``noise_gain`` (1/m) and ``motion_noise``
+    (m^1/2) up to ``MAX_LENGTH``; ``decide_below`` (m^2) up to
+    ``MAX_LENGTH**2``; costs up to ``MAX_COST`` (1e9).
+
+    The sizes are refused before anything is allocated: the grid at most
+    ``MAX_VIEWPOINTS`` (500) viewpoints, ``n_outcomes`` at most
+    ``MAX_N_OUTCOMES`` (12, 144 outcomes per look), and the grid times
+    ``n_outcomes**2`` (the outcomes of the looks from one belief) at most
+    ``MAX_LOOK_OUTCOMES`` (6000).  Motion noise makes each look depend on the
+    pose, so the planner's beliefs no longer share it: then at most
+    ``MAX_VIEWPOINTS_MOVING`` (40) viewpoints and ``MAX_LOOK_OUTCOMES_MOVING``
+    (360) outcomes per belief.  At these limits the default plan (horizon 3)
+    takes at most 6 s and 140 MB without motion noise and 16 s and 180 MB with
+    it, on a loaded 2-core machine (the measurements are by the constants).
+
     Examples
     --------
     >>> import beliefplan
@@ -99,6 +184,11 @@ class LightDark(Problem):
     >>> plan = beliefplan.plan(p, horizon=1)
     >>> plan.first_action.target[0] > p.initial_pose[0]   # it heads for the light
     True
+    >>> try:
+    ...     LightDark(spacing=0.1)
+    ... except InvalidProblem as e:
+    ...     print(e)
+    light-dark: spacing 0.1 over bounds (0.0, 6.0, -1.0, 3.0) gives 61 x 41 = 2501 viewpoints; at most 500
     """
 
     def __init__(
@@ -119,35 +209,42 @@ class LightDark(Problem):
         n_outcomes: int = 3,
         decide_below: float = 0.02,
     ) -> None:
-        self.start = _point("start", start)
-        self.goal = _point("goal", goal)
-        check_number("light_x", light_x, owner=_OWNER)
-        check_params(_OWNER, dict(sigma_min=sigma_min, initial_std=initial_std, spacing=spacing), gt=0)
-        check_params(_OWNER, dict(noise_gain=noise_gain, move_cost=move_cost, look_cost=look_cost,
-                                  miss_cost=miss_cost, motion_noise=motion_noise,
-                                  decide_below=decide_below), ge=0)
-        n_outcomes = check_number("n_outcomes", n_outcomes, ge=1, integer=True, owner=_OWNER)
-        try:
-            xmin, xmax, ymin, ymax = (float(b) for b in bounds)
-        except (TypeError, ValueError):
-            raise InvalidProblem(
-                f"{_OWNER}: bounds must be (xmin, xmax, ymin, ymax), got {bounds!r}") from None
-        if not all(map(math.isfinite, (xmin, xmax, ymin, ymax))) or xmin > xmax or ymin > ymax:
-            raise InvalidProblem(
-                f"{_OWNER}: bounds must be finite with xmin <= xmax, ymin <= ymax, got {bounds!r}")
+        x0, y0 = _coordinates("start", start, 2, "a pair of numbers")
+        xg, yg = _coordinates("goal", goal, 2, "a pair of numbers")
+        self.start, self.goal = (x0, y0), (xg, yg)
+        xmin, xmax, ymin, ymax = self.bounds = _coordinates("bounds", bounds, 4, "(xmin, xmax, ymin, ymax)")
+        if xmin > xmax or ymin > ymax:
+            raise InvalidProblem(f"{_OWNER}: bounds must have xmin <= xmax, ymin <= ymax, got {bounds!r}")
+        p = _check(dict(light_x=light_x), ge=-MAX_LENGTH, le=MAX_LENGTH)
+        p |= _check(dict(sigma_min=sigma_min, initial_std=initial_std, spacing=spacing),
+                    ge=MIN_LENGTH, le=MAX_LENGTH)
+        p |= _check(dict(noise_gain=noise_gain, motion_noise=motion_noise), ge=0, le=MAX_LENGTH)
+        p |= _check(dict(move_cost=move_cost, look_cost=look_cost, miss_cost=miss_cost), ge=0, le=MAX_COST)
+        p |= _check(dict(decide_below=decide_below), ge=0, le=MAX_LENGTH**2)
+        n_outcomes = _check(dict(n_outcomes=n_outcomes), ge=1, le=MAX_N_OUTCOMES, integer=True)["n_outcomes"]
+        spacing = p["spacing"]
+        # at most 2e9 per axis in these ranges: the sizes are counted before anything is built
         nx_, ny_ = (int(math.floor((hi - lo) / spacing + 1e-9)) + 1
                     for lo, hi in ((xmin, xmax), (ymin, ymax)))
-        if nx_ * ny_ > 20_000:
-            raise InvalidProblem(f"{_OWNER}: spacing {spacing!r} gives {nx_ * ny_} viewpoints; at most 20000")
-        self.light_x = float(light_x)
-        self.sigma_min, self.noise_gain = float(sigma_min), float(noise_gain)
-        self.initial_std = float(initial_std)
-        self.spacing = float(spacing)
-        self.bounds = (xmin, xmax, ymin, ymax)
-        self.move_cost, self.look_cost, self.miss_cost = float(move_cost), float(look_cost), float(miss_cost)
-        self.motion_noise = float(motion_noise)
+        moving = p["motion_noise"] > 0
+        most, under = (MAX_VIEWPOINTS_MOVING, " under motion noise") if moving else (MAX_VIEWPOINTS, "")
+        if nx_ * ny_ > most:
+            raise InvalidProblem(f"{_OWNER}: spacing {spacing:g} over bounds {self.bounds} gives "
+                                 f"{nx_} x {ny_} = {nx_ * ny_} viewpoints; at most {most}{under}")
+        most = MAX_LOOK_OUTCOMES_MOVING if moving else MAX_LOOK_OUTCOMES
+        if nx_ * ny_ * n_outcomes**2 > most:
+            raise InvalidProblem(f"{_OWNER}: n_outcomes {n_outcomes} ({n_outcomes**2} outcomes per look) at "
+                                 f"{nx_ * ny_} viewpoints (spacing {spacing:g}, bounds {self.bounds}) gives "
+                                 f"{nx_ * ny_ * n_outcomes**2} outcomes per belief; at most {most}{under} "
+                                 "(viewpoints x n_outcomes**2)")
+        self.light_x = p["light_x"]
+        self.sigma_min, self.noise_gain = p["sigma_min"], p["noise_gain"]
+        self.initial_std = p["initial_std"]
+        self.spacing = spacing
+        self.move_cost, self.look_cost, self.miss_cost = p["move_cost"], p["look_cost"], p["miss_cost"]
+        self.motion_noise = p["motion_noise"]
         self.n_outcomes = n_outcomes
-        self.decide_below = float(decide_below)
+        self.decide_below = p["decide_below"]
 
         xs = [round(xmin + i * spacing, 9) for i in range(nx_)]
         ys = [round(ymin + j * spacing, 9) for j in range(ny_)]

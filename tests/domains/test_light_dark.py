@@ -213,7 +213,8 @@ def test_step_bins_the_innovation_by_its_quantiles(n: int, motion_noise: float) 
     computed here with scipy.stats (the rule before bin_index took np.searchsorted on the edges)."""
     from scipy import stats
 
-    p = LightDark(n_outcomes=n, motion_noise=motion_noise)
+    # under motion noise 4x4 outcomes need a coarser grid than the default's 35 viewpoints (issue 14)
+    p = LightDark(n_outcomes=n, motion_noise=motion_noise, spacing=2.0 if motion_noise else 1.0)
     rng = np.random.default_rng(5)
     b = p.initial_belief
     for _ in range(200):
@@ -247,3 +248,83 @@ def test_predicted_belief_is_the_prior_of_the_look(motion_noise: float) -> None:
     np.testing.assert_allclose(prior.cov, b.cov + np.eye(2) * motion_noise**2 * d, rtol=1e-12)
     outs = p.outcomes(b, p.start, a)
     np.testing.assert_allclose(sum(o.probability * o.belief.mean for o in outs), prior.mean, atol=1e-12)
+
+
+# ------------------------------------------------------------ bad input never hangs and never lies (issue 14)
+from test_corridor import assert_refused_by_name_or_planned, inside, wild_parameters  # noqa: E402
+
+from domains.light_dark import problem as light_dark_problem  # noqa: E402
+
+_L = light_dark_problem
+
+
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        # the issue's cases: n_outcomes=1000000 hung; noise_gain=1e300 raised OverflowError (34, ...)
+        ({"n_outcomes": 1_000_000}, r"n_outcomes must be a whole number in \[1, 12\], got 1000000$"),
+        ({"noise_gain": 1e300}, r"noise_gain must be a finite number in \[0, 1e\+06\], got 1e\+300$"),
+        # one past each limit, which the old checks accepted (they allowed 20000 viewpoints)
+        ({"n_outcomes": 13}, r"n_outcomes must be a whole number in \[1, 12\], got 13$"),
+        ({"bounds": (0, 6, -1, 4), "spacing": 0.25},
+         r"spacing 0.25 over bounds \(0.0, 6.0, -1.0, 4.0\) gives 25 x 21 = 525 viewpoints; at most 500$"),
+        ({"spacing": 0.1}, r"spacing 0.1 over bounds .* gives 61 x 41 = 2501 viewpoints; at most 500$"),
+        ({"bounds": (0.0, 6.0, -1.0, 3.0), "spacing": 0.25},  # 425: within the grid, not with 3x3 bins
+         None),
+        ({"n_outcomes": 12, "bounds": (0, 6, -1, 4)},
+         r"n_outcomes 12 \(144 outcomes per look\) at 42 viewpoints \(spacing 1, bounds \(0.0, 6.0, -1.0, "
+         r"4.0\)\) gives 6048 outcomes per belief; at most 6000 \(viewpoints x n_outcomes\*\*2\)$"),
+        ({"motion_noise": 0.1, "bounds": (0, 6, -1, 4)},
+         r"spacing 1 over bounds .* gives 7 x 6 = 42 viewpoints; at most 40 under motion noise$"),
+        ({"motion_noise": 0.1, "n_outcomes": 4},
+         r"n_outcomes 4 .* gives 560 outcomes per belief; at most 360 under motion noise"),
+        # numbers out of their physical range, or of the wrong kind
+        ({"light_x": 1e300}, r"light_x must be a finite number in \[-1e\+06, 1e\+06\], got 1e\+300$"),
+        ({"initial_std": 1e7}, r"initial_std must be a finite number in \[0.001, 1e\+06\]"),
+        ({"sigma_min": 1e-4}, r"sigma_min must be a finite number in \[0.001, 1e\+06\]"),
+        ({"miss_cost": 1e300}, r"miss_cost must be a finite number in \[0, 1e\+09\], got 1e\+300$"),
+        ({"decide_below": 1e13}, r"decide_below must be a finite number in \[0, 1e\+12\]"),
+        ({"motion_noise": 10**400}, r"motion_noise must be a finite number .*, got a number beyond 1e308$"),
+        ({"start": (1e300, 0.0)}, r"start must be a pair of numbers in \[-1e\+06, 1e\+06\], got \(1e\+300,"),
+        ({"start": ["1", "2"]}, r"start must be a pair of numbers"),
+        ({"goal": "12"}, r"goal must be a pair of numbers"),
+        ({"goal": np.zeros(3)}, r"goal must be a pair of numbers"),
+        ({"bounds": "0613"}, r"bounds must be \(xmin, xmax, ymin, ymax\) in \[-1e\+06, 1e\+06\], got '0613'"),
+        ({"bounds": (-1e308, 1e308, 0.0, 1.0)}, r"bounds must be \(xmin, xmax, ymin, ymax\) in"),
+        ({"bounds": (0.0, 10**400, 0.0, 1.0)}, r"bounds must be"),
+    ],
+)
+def test_sizes_and_ranges_are_refused_before_any_work(kw: dict, message: str | None, monkeypatch) -> None:
+    def built(*args: Any, **kwargs: Any) -> None:
+        raise AssertionError("the sensor was built before the parameters were checked")
+
+    if message is None:  # a case that is within every limit: it builds
+        assert LightDark(**kw).viewpoints.shape == (425, 2)
+        return
+    monkeypatch.setattr(light_dark_problem, "PositionSensor", built)
+    with pytest.raises(InvalidProblem, match=rf"^light-dark: ({message})"):
+        LightDark(**kw)
+
+
+def _rectangles() -> st.SearchStrategy[tuple[float, float, float, float]]:
+    """``(xmin, xmax, ymin, ymax)``: a corner anywhere in range and sides of any length."""
+    corner, side = inside(-_L.MAX_LENGTH, _L.MAX_LENGTH), inside(0.0, 100.0)
+    return st.tuples(corner, side, corner, side).map(lambda r: (r[0], r[0] + r[1], r[2], r[2] + r[3]))
+
+
+_LIGHT_DARK_RANGES = {
+    "start": st.tuples(inside(-_L.MAX_LENGTH, _L.MAX_LENGTH), inside(-_L.MAX_LENGTH, _L.MAX_LENGTH)),
+    "goal": st.lists(inside(-_L.MAX_LENGTH, _L.MAX_LENGTH), min_size=2, max_size=2),
+    "light_x": inside(-_L.MAX_LENGTH, _L.MAX_LENGTH),
+    "sigma_min": inside(_L.MIN_LENGTH, _L.MAX_LENGTH), "noise_gain": inside(0.0, _L.MAX_LENGTH),
+    "initial_std": inside(_L.MIN_LENGTH, _L.MAX_LENGTH), "spacing": inside(_L.MIN_LENGTH, _L.MAX_LENGTH),
+    "bounds": _rectangles(), "move_cost": inside(0.0, _L.MAX_COST), "look_cost": inside(0.0, _L.MAX_COST),
+    "miss_cost": inside(0.0, _L.MAX_COST), "motion_noise": inside(0.0, _L.MAX_LENGTH),
+    "n_outcomes": inside(1, _L.MAX_N_OUTCOMES, integer=True), "decide_below": inside(0.0, _L.MAX_LENGTH**2),
+}
+
+
+@settings(max_examples=50)
+@given(wild_parameters(_LIGHT_DARK_RANGES))
+def test_any_parameters_are_refused_by_name_or_plan_to_a_finite_cost(params: dict) -> None:
+    assert_refused_by_name_or_planned("light-dark", LightDark, params)
