@@ -11,26 +11,62 @@ is on with probability ``accuracy``.
   -1, the right door +10, the tiger's door -100), accuracy 0.85, and after a
   door is opened the tiger is placed anew at random (the belief resets to
   uniform); discount 0.95; the horizon counts decision steps.
+
+The parameters are checked before anything is built, each refused by name
+with its range: ``accuracy`` and ``prior_left`` in ``[0, 1]``, ``discount``
+in ``(0, 1]``, costs and rewards within ``+-MAX_PAYOFF`` (1e9).  Neither form
+has a size parameter: two states, two observations, three actions.
 """
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 
-from beliefplan import check_number, check_params
+from beliefplan import check_number
+from beliefplan.errors import InvalidProblem
 from beliefplan.pomdp import DiscretePOMDP
 
-__all__ = ["make_tiger", "make_tiger_reset"]
+__all__ = ["make_tiger", "make_tiger_reset", "MAX_PAYOFF"]
 
 STATES = ("tiger-left", "tiger-right")
 OBSERVATIONS = ("hear-left", "hear-right")
 
+#: Largest cost or reward in absolute value: a sum over the deepest plan (10,000
+#: steps, the planner's ``MAX_HORIZON``) stays within 1e13, where a float still
+#: resolves 1e-3, and ``1e300`` cannot overflow in the planner's sums.
+MAX_PAYOFF = 1e9
 
-def _check(owner: str, accuracy: float, discount: float, **payoffs: float) -> None:
-    """Refuse bad parameters with :class:`~beliefplan.errors.InvalidProblem` naming the parameter."""
-    check_number("accuracy", accuracy, ge=0, le=1, owner=owner)
-    check_number("discount", discount, gt=0, le=1, owner=owner)
-    check_params(owner, payoffs)  # costs and rewards: any finite number
+
+def _check(owner: str, values: dict[str, Any], **bounds: Any) -> dict[str, Any]:
+    """:func:`beliefplan.check_params` for Tiger, and a number too large for a float refused too.
+
+    ``check_number`` converts with ``float()``, which raises ``OverflowError`` on
+    an ``int`` beyond 1e308 (to be fixed in the core); such a number is out of every range here.
+    """
+    checked = {}
+    for name, value in values.items():
+        try:
+            checked[name] = check_number(name, value, owner=owner, **bounds)
+        except OverflowError:
+            try:
+                check_number(name, math.inf, owner=owner, **bounds)
+            except InvalidProblem as e:
+                raise InvalidProblem(str(e).replace("got inf", "got a number beyond 1e308")) from None
+    return checked
+
+
+def _check_all(owner: str, accuracy: Any, discount: Any, **payoffs: Any) -> dict[str, Any]:
+    """Refuse bad parameters with :class:`~beliefplan.errors.InvalidProblem` naming the parameter.
+
+    ``accuracy`` in ``[0, 1]``, ``discount`` in ``(0, 1]``, costs and rewards
+    within ``+-MAX_PAYOFF``; returns them as floats.
+    """
+    p = _check(owner, dict(accuracy=accuracy), ge=0, le=1)
+    p |= _check(owner, dict(discount=discount), gt=0, le=1)
+    return p | _check(owner, payoffs, ge=-MAX_PAYOFF, le=MAX_PAYOFF)
 
 
 def _hearing(accuracy: float) -> np.ndarray:
@@ -47,16 +83,17 @@ def make_tiger(
     prior_left: float = 0.5,
 ) -> DiscretePOMDP:
     """Tiger with terminal doors: listen (cost 1) or open a door (100 tiger, -10 treasure)."""
-    _check("tiger", accuracy, discount, listen_cost=listen_cost, tiger_cost=tiger_cost,
-           treasure_cost=treasure_cost)
-    check_number("prior_left", prior_left, ge=0, le=1, owner="tiger")
+    p = _check_all("tiger", accuracy, discount, listen_cost=listen_cost, tiger_cost=tiger_cost,
+                   treasure_cost=treasure_cost)
+    left = _check("tiger", dict(prior_left=prior_left), ge=0, le=1)["prior_left"]
+    tiger, treasure = p["tiger_cost"], p["treasure_cost"]
     problem = DiscretePOMDP(
         T=[np.eye(2)],
-        O=[_hearing(accuracy)],
-        C=[[listen_cost, listen_cost]],
-        D=[[tiger_cost, treasure_cost], [treasure_cost, tiger_cost]],
-        start=[prior_left, 1.0 - prior_left],
-        discount=discount,
+        O=[_hearing(p["accuracy"])],
+        C=[[p["listen_cost"], p["listen_cost"]]],
+        D=[[tiger, treasure], [treasure, tiger]],
+        start=[left, 1.0 - left],
+        discount=p["discount"],
         state_names=STATES,
         action_names=("listen",),
         observation_names=OBSERVATIONS,
@@ -76,22 +113,23 @@ def make_tiger_reset(
     discount: float = 0.95,
 ) -> DiscretePOMDP:
     """Classic discounted Tiger (Kaelbling et al. 1998): rewards, reset after opening, gamma 0.95."""
-    _check("tiger-reset", accuracy, discount, listen_reward=listen_reward,
-           treasure_reward=treasure_reward, tiger_reward=tiger_reward)
+    p = _check_all("tiger-reset", accuracy, discount, listen_reward=listen_reward,
+                   treasure_reward=treasure_reward, tiger_reward=tiger_reward)
+    listen, treasure, tiger = p["listen_reward"], p["treasure_reward"], p["tiger_reward"]
     uniform = np.full((2, 2), 0.5)
     reward = np.array(
         [
-            [listen_reward, listen_reward],  # listen
-            [tiger_reward, treasure_reward],  # open-left: tiger-left is bad
-            [treasure_reward, tiger_reward],  # open-right
+            [listen, listen],  # listen
+            [tiger, treasure],  # open-left: tiger-left is bad
+            [treasure, tiger],  # open-right
         ]
     )
     problem = DiscretePOMDP(
         T=[np.eye(2), uniform, uniform],
-        O=[_hearing(accuracy), uniform, uniform],
+        O=[_hearing(p["accuracy"]), uniform, uniform],
         C=-reward,
         start=[0.5, 0.5],
-        discount=discount,
+        discount=p["discount"],
         state_names=STATES,
         action_names=("listen", "open-left", "open-right"),
         observation_names=OBSERVATIONS,
