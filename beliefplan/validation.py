@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import reprlib
 from typing import Any
 
 from .errors import InvalidProblem
@@ -62,7 +63,8 @@ def check_number(
     Raises
     ------
     InvalidProblem
-        Naming the parameter, the value and the valid range.
+        Naming the parameter, the value (shortened by :mod:`reprlib` when long)
+        and the valid range.
 
     Examples
     --------
@@ -75,10 +77,13 @@ def check_number(
     """
     kind = "a whole number" if integer else "a finite number"
     where = f"{owner}: " if owner else ""
-    message = f"{where}{name} must be {kind}{_range_text(gt, ge, lt, le)}, got {value!r}"
+    message = f"{where}{name} must be {kind}{_range_text(gt, ge, lt, le)}, got {reprlib.repr(value)}"
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidProblem(message)
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond the floats: outside every range a parameter has
+        raise InvalidProblem(message.rsplit(", got ", 1)[0] + ", got a number beyond 1e308") from None
     if not math.isfinite(x) or (integer and x != math.floor(x)):
         raise InvalidProblem(message)
     if (gt is not None and not x > gt) or (ge is not None and not x >= ge):

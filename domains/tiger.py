@@ -20,13 +20,11 @@ has a size parameter: two states, two observations, three actions.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from beliefplan import check_number
-from beliefplan.errors import InvalidProblem
+from beliefplan import check_params
 from beliefplan.pomdp import DiscretePOMDP
 
 __all__ = ["make_tiger", "make_tiger_reset", "MAX_PAYOFF"]
@@ -40,33 +38,15 @@ OBSERVATIONS = ("hear-left", "hear-right")
 MAX_PAYOFF = 1e9
 
 
-def _check(owner: str, values: dict[str, Any], **bounds: Any) -> dict[str, Any]:
-    """:func:`beliefplan.check_params` for Tiger, and a number too large for a float refused too.
-
-    ``check_number`` converts with ``float()``, which raises ``OverflowError`` on
-    an ``int`` beyond 1e308 (to be fixed in the core); such a number is out of every range here.
-    """
-    checked = {}
-    for name, value in values.items():
-        try:
-            checked[name] = check_number(name, value, owner=owner, **bounds)
-        except OverflowError:
-            try:
-                check_number(name, math.inf, owner=owner, **bounds)
-            except InvalidProblem as e:
-                raise InvalidProblem(str(e).replace("got inf", "got a number beyond 1e308")) from None
-    return checked
-
-
 def _check_all(owner: str, accuracy: Any, discount: Any, **payoffs: Any) -> dict[str, Any]:
     """Refuse bad parameters with :class:`~beliefplan.errors.InvalidProblem` naming the parameter.
 
     ``accuracy`` in ``[0, 1]``, ``discount`` in ``(0, 1]``, costs and rewards
     within ``+-MAX_PAYOFF``; returns them as floats.
     """
-    p = _check(owner, dict(accuracy=accuracy), ge=0, le=1)
-    p |= _check(owner, dict(discount=discount), gt=0, le=1)
-    return p | _check(owner, payoffs, ge=-MAX_PAYOFF, le=MAX_PAYOFF)
+    p = check_params(owner, dict(accuracy=accuracy), ge=0, le=1)
+    p |= check_params(owner, dict(discount=discount), gt=0, le=1)
+    return p | check_params(owner, payoffs, ge=-MAX_PAYOFF, le=MAX_PAYOFF)
 
 
 def _hearing(accuracy: float) -> np.ndarray:
@@ -85,7 +65,7 @@ def make_tiger(
     """Tiger with terminal doors: listen (cost 1) or open a door (100 tiger, -10 treasure)."""
     p = _check_all("tiger", accuracy, discount, listen_cost=listen_cost, tiger_cost=tiger_cost,
                    treasure_cost=treasure_cost)
-    left = _check("tiger", dict(prior_left=prior_left), ge=0, le=1)["prior_left"]
+    left = check_params("tiger", dict(prior_left=prior_left), ge=0, le=1)["prior_left"]
     tiger, treasure = p["tiger_cost"], p["treasure_cost"]
     problem = DiscretePOMDP(
         T=[np.eye(2)],

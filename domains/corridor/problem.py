@@ -28,7 +28,7 @@ from beliefplan import (
     Problem,
     Step,
     ThresholdRule,
-    check_number,
+    check_params,
 )
 from beliefplan.errors import InvalidProblem
 
@@ -66,24 +66,6 @@ MAX_LENGTH = 1e6
 MAX_COST = 1e9
 #: Least ``delta``: below it ``1 - delta`` rounds towards 1 and the normal quantile loses its meaning.
 MIN_DELTA = 1e-9
-
-
-def _check(values: dict[str, Any], **bounds: Any) -> dict[str, Any]:
-    """:func:`beliefplan.check_params` for the corridor, and a number too large for a float refused too.
-
-    ``check_number`` converts with ``float()``, which raises ``OverflowError`` on
-    an ``int`` beyond 1e308 (to be fixed in the core); such a number is out of every range here.
-    """
-    checked = {}
-    for name, value in values.items():
-        try:
-            checked[name] = check_number(name, value, owner=_OWNER, **bounds)
-        except OverflowError:
-            try:
-                check_number(name, math.inf, owner=_OWNER, **bounds)
-            except InvalidProblem as e:
-                raise InvalidProblem(str(e).replace("got inf", "got a number beyond 1e308")) from None
-    return checked
 
 
 class _Costs(CostModel):
@@ -189,15 +171,16 @@ class Corridor(Problem):
         detour_rest: float = 8.0,
         bins: int = 5,
     ) -> None:
-        p = _check(dict(gap_position=gap_position, gap_std=gap_std, robot_width=robot_width, sigma0=sigma0,
-                        spacing=spacing, side=side), ge=MIN_LENGTH, le=MAX_LENGTH)
-        p |= _check(dict(sigma_per_m=sigma_per_m, after_gap=after_gap, detour_rest=detour_rest),
+        lengths = dict(gap_position=gap_position, gap_std=gap_std, robot_width=robot_width, sigma0=sigma0,
+                       spacing=spacing, side=side)
+        p = check_params(_OWNER, lengths, ge=MIN_LENGTH, le=MAX_LENGTH)
+        p |= check_params(_OWNER, dict(sigma_per_m=sigma_per_m, after_gap=after_gap, detour_rest=detour_rest),
                     ge=0, le=MAX_LENGTH)
-        p |= _check(dict(gap_mean=gap_mean), ge=-MAX_LENGTH, le=MAX_LENGTH)
-        p |= _check(dict(move_cost=move_cost), gt=0, le=MAX_COST)
-        p |= _check(dict(observe_cost=observe_cost), ge=0, le=MAX_COST)
-        p |= _check(dict(delta=delta), ge=MIN_DELTA, lt=0.5)
-        bins = _check(dict(bins=bins), ge=1, le=MAX_BINS, integer=True)["bins"]
+        p |= check_params(_OWNER, dict(gap_mean=gap_mean), ge=-MAX_LENGTH, le=MAX_LENGTH)
+        p |= check_params(_OWNER, dict(move_cost=move_cost), gt=0, le=MAX_COST)
+        p |= check_params(_OWNER, dict(observe_cost=observe_cost), ge=0, le=MAX_COST)
+        p |= check_params(_OWNER, dict(delta=delta), ge=MIN_DELTA, lt=0.5)
+        bins = check_params(_OWNER, dict(bins=bins), ge=1, le=MAX_BINS, integer=True)["bins"]
         gap_position, spacing = p["gap_position"], p["spacing"]
         if spacing >= gap_position:
             raise InvalidProblem(

@@ -26,7 +26,7 @@ from beliefplan import (
     Outcome,
     Problem,
     Step,
-    check_number,
+    check_params,
 )
 from beliefplan.errors import InvalidProblem
 
@@ -75,24 +75,6 @@ MAX_LENGTH = 1e6
 MAX_COST = 1e9
 
 
-def _check(values: dict[str, Any], **bounds: Any) -> dict[str, Any]:
-    """:func:`beliefplan.check_params` for light-dark, and a number too large for a float refused too.
-
-    ``check_number`` converts with ``float()``, which raises ``OverflowError`` on
-    an ``int`` beyond 1e308 (to be fixed in the core); such a number is out of every range here.
-    """
-    checked = {}
-    for name, value in values.items():
-        try:
-            checked[name] = check_number(name, value, owner=_OWNER, **bounds)
-        except OverflowError:
-            try:
-                check_number(name, math.inf, owner=_OWNER, **bounds)
-            except InvalidProblem as e:
-                raise InvalidProblem(str(e).replace("got inf", "got a number beyond 1e308")) from None
-    return checked
-
-
 def _coordinates(name: str, value: Any, size: int, what: str) -> tuple[float, ...]:
     """``size`` numbers in ``[-MAX_LENGTH, MAX_LENGTH]`` (a sequence or an array), else an InvalidProblem."""
     message = (f"{_OWNER}: {name} must be {what} in [{-MAX_LENGTH:g}, {MAX_LENGTH:g}], "
@@ -104,7 +86,7 @@ def _coordinates(name: str, value: Any, size: int, what: str) -> tuple[float, ..
     if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != size:
         raise InvalidProblem(message)
     try:
-        return tuple(_check({name: v}, ge=-MAX_LENGTH, le=MAX_LENGTH)[name] for v in value)
+        return tuple(check_params(_OWNER, {name: v}, ge=-MAX_LENGTH, le=MAX_LENGTH)[name] for v in value)
     except InvalidProblem:
         raise InvalidProblem(message) from None
 
@@ -215,13 +197,15 @@ class LightDark(Problem):
         xmin, xmax, ymin, ymax = self.bounds = _coordinates("bounds", bounds, 4, "(xmin, xmax, ymin, ymax)")
         if xmin > xmax or ymin > ymax:
             raise InvalidProblem(f"{_OWNER}: bounds must have xmin <= xmax, ymin <= ymax, got {bounds!r}")
-        p = _check(dict(light_x=light_x), ge=-MAX_LENGTH, le=MAX_LENGTH)
-        p |= _check(dict(sigma_min=sigma_min, initial_std=initial_std, spacing=spacing),
+        p = check_params(_OWNER, dict(light_x=light_x), ge=-MAX_LENGTH, le=MAX_LENGTH)
+        p |= check_params(_OWNER, dict(sigma_min=sigma_min, initial_std=initial_std, spacing=spacing),
                     ge=MIN_LENGTH, le=MAX_LENGTH)
-        p |= _check(dict(noise_gain=noise_gain, motion_noise=motion_noise), ge=0, le=MAX_LENGTH)
-        p |= _check(dict(move_cost=move_cost, look_cost=look_cost, miss_cost=miss_cost), ge=0, le=MAX_COST)
-        p |= _check(dict(decide_below=decide_below), ge=0, le=MAX_LENGTH**2)
-        n_outcomes = _check(dict(n_outcomes=n_outcomes), ge=1, le=MAX_N_OUTCOMES, integer=True)["n_outcomes"]
+        p |= check_params(_OWNER, dict(noise_gain=noise_gain, motion_noise=motion_noise), ge=0, le=MAX_LENGTH)
+        p |= check_params(_OWNER, dict(move_cost=move_cost, look_cost=look_cost, miss_cost=miss_cost),
+                          ge=0, le=MAX_COST)
+        p |= check_params(_OWNER, dict(decide_below=decide_below), ge=0, le=MAX_LENGTH**2)
+        n_outcomes = check_params(_OWNER, dict(n_outcomes=n_outcomes), ge=1, le=MAX_N_OUTCOMES,
+                                  integer=True)["n_outcomes"]
         spacing = p["spacing"]
         # at most 2e9 per axis in these ranges: the sizes are counted before anything is built
         nx_, ny_ = (int(math.floor((hi - lo) / spacing + 1e-9)) + 1

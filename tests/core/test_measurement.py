@@ -131,3 +131,11 @@ def test_check_number_converts():
     assert isinstance(check_number("x", np.float32(0.25)), float)
     with pytest.raises(InvalidProblem, match="corridor: bins must be a whole number >= 1, got 2.5"):
         check_number("bins", 2.5, ge=1, integer=True, owner="corridor")
+
+
+def test_check_number_refuses_an_int_beyond_the_floats_and_shortens_long_values():
+    with pytest.raises(InvalidProblem, match="bins must be a whole number >= 1, got a number beyond 1e308"):
+        check_number("bins", 10**400, ge=1, integer=True)
+    with pytest.raises(InvalidProblem) as info:
+        check_number("name", "x" * 10_000)
+    assert len(str(info.value)) < 200
