@@ -251,7 +251,7 @@ def test_predicted_belief_is_the_prior_of_the_look(motion_noise: float) -> None:
 
 
 # ------------------------------------------------------------ bad input never hangs and never lies (issue 14)
-from test_corridor import assert_refused_by_name_or_planned, inside, wild_parameters  # noqa: E402
+from parameter_fuzz import assert_refused_by_name_or_planned, inside, wild_parameters  # noqa: E402
 
 from domains.light_dark import problem as light_dark_problem  # noqa: E402
 

@@ -708,7 +708,7 @@ def test_the_cases_of_the_issue_give_one_line_on_the_command_line(tmp_path, caps
 @pytest.mark.parametrize("shape", [(5180, 1, 1), (2363, 3, 2), (1, 6687, 1), (416, 1, 256), (2, 294, 256)])
 def test_a_file_at_the_limits_is_read_and_planned_within_seconds_and_2_gib(tmp_path, shape):
     """The measurements of docs/pomdp-files.md ("Limits"), each with the largest count the limits allow."""
-    from test_cli_bad_input import cli
+    from cli_contract import cli
 
     S, A, Z = shape
     assert memory_needed(S, A, Z) <= MAX_MEMORY

@@ -7,7 +7,7 @@ import functools
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_corridor import assert_refused_by_name_or_planned, inside, wild_parameters
+from parameter_fuzz import assert_refused_by_name_or_planned, inside, wild_parameters
 
 import beliefplan
 from beliefplan.errors import InvalidProblem
