@@ -29,6 +29,7 @@ import numpy as np
 
 from beliefplan.errors import ImageError
 
+from .limits import check_pixels
 from .match_options import MatchOptions
 
 __all__ = ["check_pair", "EdgeMap", "edge_map", "candidate_volume", "disparity_histograms"]
@@ -41,8 +42,9 @@ def check_pair(left: Any, right: Any) -> tuple[np.ndarray, np.ndarray]:
     Raises
     ------
     ImageError
-        If an image is not a numeric 2-D array, is empty, holds NaN or
-        infinities, or the two differ in shape.
+        If an image is not a numeric 2-D array, is empty or larger than
+        :data:`~.limits.MAX_PIXELS`, holds NaN or infinities, or the two
+        differ in shape.
     """
     out = []
     for name, img in (("left", left), ("right", right)):
@@ -60,6 +62,7 @@ def check_pair(left: Any, right: Any) -> tuple[np.ndarray, np.ndarray]:
             )
         if arr.size == 0:
             raise ImageError(f"{name} image is empty, shape {arr.shape}")
+        check_pixels(arr.shape[0], arr.shape[1], what=f"{name} image")
         if np.issubdtype(arr.dtype, np.floating) and not np.all(np.isfinite(arr)):
             raise ImageError(f"{name} image contains NaN or infinite values")
         out.append(arr.astype(np.float32))
@@ -91,6 +94,17 @@ class EdgeMap:
     mag: np.ndarray
     angle: np.ndarray
     subpix: np.ndarray
+
+    def band(self, start: int, stop: int) -> EdgeMap:
+        """The edge features of rows ``start:stop`` (views, no copy).
+
+        Features are found along the rows, so a band of an image's edge map
+        is the same as the edge map of that band.
+        """
+        return EdgeMap(
+            self.mask[start:stop], self.mag[start:stop],
+            self.angle[start:stop], self.subpix[start:stop],
+        )
 
 
 def edge_map(img: np.ndarray, opt: MatchOptions) -> EdgeMap:
@@ -128,14 +142,17 @@ def candidate_volume(el: EdgeMap, er: EdgeMap, opt: MatchOptions) -> np.ndarray:
     by at most ``opt.contrast_tol`` (relative) and whose gradient direction
     differs by at most ``opt.angle_tol``; disparity ``d`` runs over
     ``opt.disparity_range``.  Works on the list of left edge pixels, one
-    vectorized pass per disparity.
+    vectorized pass per disparity; disparities of ``W`` or more have no
+    partner in the image and stay empty.  Each row is matched on its own, so
+    the volume of a band of rows (:meth:`EdgeMap.band`) is that band of the
+    whole image's volume.
     """
     lo, hi = opt.disparity_range
     h, w = el.mask.shape
     cand = np.zeros((hi - lo + 1, h, w), dtype=bool)
     r, c = np.nonzero(el.mask)
     mag_l, ang_l = el.mag[r, c], el.angle[r, c]
-    for k, d in enumerate(range(lo, hi + 1)):
+    for k, d in enumerate(range(lo, min(hi, w - 1) + 1)):
         cr = c - d
         ok = cr >= 0
         rr, cc, crr = r[ok], c[ok], cr[ok]
@@ -157,11 +174,14 @@ def disparity_histograms(
 
     Bin ``k`` of feature ``i`` counts the candidates at disparity index ``k``
     in the ``opt.window`` (height, width) around pixel ``(rows[i], cols[i])``
-    of the :func:`candidate_volume` ``cand``.
+    of the :func:`candidate_volume` ``cand``; pixels outside ``cand`` count
+    as empty.
     """
     wh, ww = opt.window
-    out = np.empty((rows.size, cand.shape[0]), dtype=np.float32)
+    out = np.zeros((rows.size, cand.shape[0]), dtype=np.float32)
     for k in range(cand.shape[0]):
+        if rows.size == 0 or not cand[k].any():
+            continue
         box = cv2.boxFilter(
             cand[k].astype(np.float32),
             -1,

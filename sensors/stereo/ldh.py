@@ -24,20 +24,26 @@ nearest a pixel.  The thresholds are a :class:`~sensors.stereo.match_options.Mat
 
 from __future__ import annotations
 
+import operator
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from beliefplan.errors import InvalidProblem
 
-from .disparity_histogram import candidate_volume, check_pair, disparity_histograms, edge_map
+from . import limits
+from .disparity_histogram import EdgeMap, candidate_volume, check_pair, disparity_histograms, edge_map
 from .hypotheses import Feature, accepted_hypotheses, feature_clusters
 from .match_options import MatchOptions
 
 __all__ = ["MatchResult", "match", "feature_hypotheses"]
+
+#: A progress callback: ``progress(rows_done, rows_total)``, called after each band of rows.
+Progress = Callable[[int, int], None]
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,22 +118,34 @@ class MatchResult:
         """Every feature as a :class:`Feature` (built on first access)."""
         return [self.feature(i) for i in range(len(self))]
 
-    def to_json(self) -> list[dict[str, Any]]:
-        """``[{"row", "col", "hypotheses": [[disparity, weight], ...]}, ...]``."""
-        out = []
-        for i in range(len(self)):
-            a, b = int(self.offsets[i]), int(self.offsets[i + 1])
-            out.append(
-                {
-                    "row": int(self.rows[i]),
-                    "col": int(self.cols[i]),
-                    "hypotheses": [
-                        [round(float(d), 3), round(float(w), 4)]
-                        for d, w in zip(self.hyp_disparity[a:b], self.hyp_weight[a:b], strict=True)
-                    ],
+    def iter_json(self, chunk: int = 4096) -> Iterator[dict[str, Any]]:
+        """The items of :meth:`to_json` one at a time (for writing a large result as it goes).
+
+        The numbers are converted ``chunk`` features at a time, so a large
+        result is never held twice as Python objects.
+        """
+        for s in range(0, len(self), chunk):
+            e = min(len(self), s + chunk)
+            offsets = self.offsets[s:e + 1].tolist()
+            a0, b0 = offsets[0], offsets[-1]
+            disparity = [round(d, 3) for d in self.hyp_disparity[a0:b0].tolist()]
+            weight = [round(w, 4) for w in self.hyp_weight[a0:b0].tolist()]
+            rows, cols = self.rows[s:e].tolist(), self.cols[s:e].tolist()
+            for i in range(e - s):
+                a, b = offsets[i] - a0, offsets[i + 1] - a0
+                yield {
+                    "row": rows[i],
+                    "col": cols[i],
+                    "hypotheses": [[d, w] for d, w in zip(disparity[a:b], weight[a:b], strict=True)],
                 }
-            )
-        return out
+
+    def to_json(self) -> list[dict[str, Any]]:
+        """``[{"row", "col", "hypotheses": [[disparity, weight], ...]}, ...]``.
+
+        Disparities are rounded to 3 decimals, weights to 4; every number is
+        finite, so the list is strict JSON.
+        """
+        return list(self.iter_json())
 
 
 def _options(options: MatchOptions | None, kwargs: dict[str, Any]) -> MatchOptions:
@@ -140,45 +158,155 @@ def _options(options: MatchOptions | None, kwargs: dict[str, Any]) -> MatchOptio
     return options
 
 
+def _hypotheses(
+    hist: np.ndarray, own: np.ndarray, opt: MatchOptions
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`accepted_hypotheses` in chunks of features: ``(feature, chosen, weight)``.
+
+    Each feature's clusters depend on its own histogram only, so chunks give
+    the same hypotheses in the same order, with a working set of about
+    :data:`~.limits.HYPOTHESIS_CELLS` histogram cells (small chunks are also
+    faster: they stay in the processor's cache).
+    """
+    n = max(1, limits.HYPOTHESIS_CELLS // max(1, hist.shape[1]))
+    parts = []
+    for s in range(0, max(1, hist.shape[0]), n):
+        feat, chosen, weight, _ = accepted_hypotheses(hist[s:s + n], own[s:s + n], opt)
+        parts.append((feat + s, chosen, weight))
+    feat, chosen, weight = (_stack(list(p)) for p in zip(*parts, strict=True))
+    return feat, chosen, weight
+
+
+def _stack(parts: list[np.ndarray]) -> np.ndarray:
+    """``np.concatenate(parts)``, freeing each part once copied (``parts`` is emptied).
+
+    The pages of the result are written part by part, so the resident memory
+    peaks at about one copy of the data, not two.
+    """
+    if len(parts) == 1:
+        return parts.pop()
+    out = np.empty((sum(len(p) for p in parts), *parts[0].shape[1:]), dtype=np.result_type(*parts))
+    i = 0
+    parts.reverse()
+    while parts:
+        p = parts.pop()
+        out[i:i + len(p)] = p
+        i += len(p)
+    return out
+
+
+class _Band(NamedTuple):
+    """The features of a band of rows, their histograms and own candidates, and their hypotheses."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    histograms: np.ndarray
+    candidates: np.ndarray
+    feature: np.ndarray  # the feature of each hypothesis (an index into rows)
+    chosen: np.ndarray  # the disparity bin of each hypothesis
+    weight: np.ndarray
+
+    @classmethod
+    def empty(cls, n_disp: int) -> _Band:
+        e = np.zeros(0, dtype=int)
+        return cls(e, e, np.zeros((0, n_disp), np.float32), np.zeros((0, n_disp), bool), e, e,
+                   np.zeros(0))
+
+
+def _match_band(
+    el: EdgeMap,
+    er: EdgeMap,
+    opt: MatchOptions,
+    r0: int,
+    r1: int,
+    positions: tuple[np.ndarray, np.ndarray] | None,
+) -> _Band:
+    """Match the features of rows ``r0:r1`` (or the ``positions`` in them), steps 1-4.
+
+    The candidate volume is computed for the band and the rows its windows
+    reach, which is that band of the whole image's volume: the result is the
+    one of matching the whole image.
+    """
+    h = el.mask.shape[0]
+    wh = opt.window[0]
+    a, b = max(0, r0 - wh // 2), min(h, r1 + wh - 1 - wh // 2)
+    cand = candidate_volume(el.band(a, b), er.band(a, b), opt)
+    if positions is None:
+        rows, cols = np.nonzero(cand[:, r0 - a:r1 - a].any(axis=0))
+        rows = rows + r0
+    else:
+        rows, cols = positions
+    hist = disparity_histograms(cand, rows - a, cols, opt)
+    own = cand[:, rows - a, cols].T
+    return _Band(rows, cols, hist, own, *_hypotheses(hist, own, opt))
+
+
 def _run(
     left: Any,
     right: Any,
     opt: MatchOptions,
     positions: tuple[np.ndarray, np.ndarray] | None,
     t0: float,
+    progress: Progress | None = None,
 ) -> MatchResult:
     lf, rf = check_pair(left, right)
-    el, er = edge_map(lf, opt), edge_map(rf, opt)
-    cand = candidate_volume(el, er, opt)
-    has = cand.any(axis=0)
+    h = lf.shape[0]
+    lo, hi = opt.disparity_range
     if positions is None:
-        rows, cols = np.nonzero(has)
+        limits.check_match_size(lf.shape, opt)
+        step = limits.band_rows(lf.shape, opt)
+        bands = [(r0, min(h, r0 + step)) for r0 in range(0, h, step)]
     else:
-        rows, cols = positions
-    hist = disparity_histograms(cand, rows, cols, opt)
-    own = cand[:, rows, cols].T
-    feat, chosen, weight, offsets = accepted_hypotheses(hist, own, opt)
-    lo = opt.disparity_range[0]
-    d_int = lo + chosen
-    r, c = rows[feat], cols[feat]
+        bands = [(int(positions[0].min()), int(positions[0].max()) + 1)] if positions[0].size else []
+        limits.check_match_size(lf.shape, opt, rows=sum(r1 - r0 for r0, r1 in bands))
+    el, er = edge_map(lf, opt), edge_map(rf, opt)
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in _Band._fields}
+    n_features = n_hypotheses = 0
+    for r0, r1 in bands:
+        band = _match_band(el, er, opt, r0, r1, positions)
+        n_hypotheses += band.feature.size
+        if n_hypotheses > limits.MAX_HYPOTHESES:
+            raise InvalidProblem(
+                f"the match found more than {limits.MAX_HYPOTHESES:,} hypotheses (MAX_HYPOTHESES, "
+                f"docs/stereo.md#limits) by row {r1} of {h}, a repetitive texture: use a narrower "
+                f"disparity_range than {opt.disparity_range!r} or set max_hypotheses"
+            )
+        for k, v in band._replace(feature=band.feature + n_features)._asdict().items():
+            parts[k].append(v)
+        n_features += band.rows.size
+        del band
+        if progress is not None:
+            progress(r1, h)
+    if not bands:
+        for k, v in _Band.empty(hi - lo + 1)._asdict().items():
+            parts[k].append(v)
+    res = _Band(*(_stack(parts[k]) for k in _Band._fields))
+    offsets = np.concatenate([[0], np.cumsum(np.bincount(res.feature, minlength=res.rows.size))])
+    d_int = lo + res.chosen
+    r, c = res.rows[res.feature], res.cols[res.feature]
     disp = d_int + el.subpix[r, c] - er.subpix[r, c - d_int]
     return MatchResult(
-        rows=rows.astype(int),
-        cols=cols.astype(int),
+        rows=res.rows.astype(int),
+        cols=res.cols.astype(int),
         offsets=offsets.astype(int),
         hyp_disparity=disp.astype(float),
-        hyp_weight=weight.astype(float),
-        histograms=hist,
-        candidates=own,
-        contrast=el.mag[rows, cols].astype(float),
-        disparities=np.arange(lo, lo + cand.shape[0]),
+        hyp_weight=res.weight.astype(float),
+        histograms=res.histograms,
+        candidates=res.candidates,
+        contrast=el.mag[res.rows, res.cols].astype(float),
+        disparities=np.arange(lo, hi + 1),
         seconds=time.perf_counter() - t0,
         options=opt,
     )
 
 
 def match(
-    left: Any, right: Any, *, options: MatchOptions | None = None, **kwargs: Any
+    left: Any,
+    right: Any,
+    *,
+    options: MatchOptions | None = None,
+    progress: Progress | None = None,
+    **kwargs: Any,
 ) -> MatchResult:
     """Match all edge features of a rectified grayscale pair by LDH.
 
@@ -190,6 +318,10 @@ def match(
     options : MatchOptions, optional
         Matcher parameters; keyword arguments (``disparity_range=(lo, hi)``,
         ``window=(h, w)``, ...) override them.
+    progress : callable, optional
+        Called as ``progress(rows_done, rows_total)`` after each band of rows
+        (the matcher works on bands of about :data:`~.limits.BAND_CELLS`
+        candidate cells); nothing is reported without it.
 
     Returns
     -------
@@ -199,7 +331,18 @@ def match(
     Raises
     ------
     ImageError
-        For images of different sizes, empty, non-2-D, non-numeric or with NaN.
+        For images of different sizes, empty, non-2-D, non-numeric or with NaN,
+        or larger than :data:`~.limits.MAX_PIXELS`.
+    InvalidProblem
+        For bad options (:class:`MatchOptions`), a disparity range that no
+        pixel can reach, or a match larger than the limits of
+        :func:`~.limits.check_match_size` (checked before any work).
+
+    Notes
+    -----
+    The image is matched in bands of rows, each with the rows its windows
+    reach, so the memory needed grows with the features found, not with the
+    whole candidate volume (rows x cols x disparities).
 
     Examples
     --------
@@ -212,7 +355,7 @@ def match(
     True
     """
     t0 = time.perf_counter()
-    return _run(left, right, _options(options, kwargs), None, t0)
+    return _run(left, right, _options(options, kwargs), None, t0, progress)
 
 
 def feature_hypotheses(
@@ -241,13 +384,17 @@ def feature_hypotheses(
     """
     t0 = time.perf_counter()
     opt = _options(options, kwargs)
+    try:
+        row, col = operator.index(row), operator.index(col)
+    except TypeError:
+        raise InvalidProblem(f"pixel ({row!r}, {col!r}) must be two whole numbers") from None
     lf, rf = check_pair(left, right)
     h, w = lf.shape
     if not (0 <= row < h and 0 <= col < w):
         raise InvalidProblem(f"pixel ({row}, {col}) is outside the {h}x{w} image")
+    limits.check_match_size(lf.shape, opt, rows=1)
     el, er = edge_map(lf, opt), edge_map(rf, opt)
-    cand = candidate_volume(el, er, opt)
-    has = cand.any(axis=0)[row]
+    has = np.asarray(candidate_volume(el.band(row, row + 1), er.band(row, row + 1), opt)[:, 0].any(axis=0))
     c0, c1 = max(0, col - search_radius), min(w, col + search_radius + 1)
     near = np.nonzero(has[c0:c1])[0] + c0
     if near.size == 0:

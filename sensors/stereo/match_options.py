@@ -7,16 +7,29 @@ disparity histogram (``window``) and its clustering into hypotheses
 (``bin_fraction``, ``min_cluster_fraction``, ``min_cluster_votes``,
 ``max_gap``, ``candidate_tolerance``, ``max_hypotheses``).
 
+Every value is checked once, here: ranges and sizes against the limits of
+:mod:`.limits` (a range of more than :data:`~.limits.MAX_DISPARITIES`
+disparities is refused before any image is read).
+
 >>> MatchOptions(disparity_range=(30.0, 70)).disparity_range
 (30, 70)
+>>> MatchOptions(disparity_range=(0, 100000))  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+    ...
+beliefplan.errors.InvalidProblem: disparity_range (0, 100000) spans 100,001 disparities, more than ...
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
+
+import numpy as np
 
 from beliefplan.errors import InvalidProblem
+
+from . import limits
 
 __all__ = ["MatchOptions"]
 
@@ -55,6 +68,17 @@ class MatchOptions:
         Gaussian pre-smoothing (pixels; 0 disables).
     max_hypotheses : int or None
         Keep at most this many hypotheses per feature (the heaviest).
+
+    Raises
+    ------
+    InvalidProblem
+        For a value of the wrong type or out of its range, naming the field,
+        the value and the range: ``0 <= lo <= hi`` with at most
+        :data:`~.limits.MAX_DISPARITIES` disparities, a window of
+        1..:data:`~.limits.MAX_WINDOW` pixels, a blur of at most
+        :data:`~.limits.MAX_BLUR_SIGMA`, a candidate tolerance of at most
+        :data:`~.limits.MAX_CANDIDATE_TOLERANCE`, finite thresholds ``>= 0``,
+        fractions in [0, 1], whole counts.
     """
 
     disparity_range: tuple[int, int] = (0, 128)
@@ -72,16 +96,64 @@ class MatchOptions:
     max_hypotheses: int | None = None
 
     def __post_init__(self) -> None:
-        lo, hi = (int(v) for v in self.disparity_range)
+        lo, hi = _pair(self.disparity_range, "disparity_range")
         if lo < 0 or hi < lo:
             raise InvalidProblem(
                 f"disparity_range must satisfy 0 <= lo <= hi, got {tuple(self.disparity_range)!r}"
             )
+        if hi - lo + 1 > limits.MAX_DISPARITIES:
+            raise InvalidProblem(
+                f"disparity_range {(lo, hi)!r} spans {hi - lo + 1:,} disparities, more than the "
+                f"limit {limits.MAX_DISPARITIES:,} (MAX_DISPARITIES, docs/stereo.md#limits)"
+            )
         object.__setattr__(self, "disparity_range", (lo, hi))
-        wh, ww = (int(v) for v in self.window)
-        if wh < 1 or ww < 1:
-            raise InvalidProblem(f"window must be positive, got {tuple(self.window)!r}")
+        wh, ww = _pair(self.window, "window")
+        side = limits.MAX_WINDOW
+        if not (1 <= wh <= side and 1 <= ww <= side):
+            raise InvalidProblem(
+                f"window must be (height, width) in 1..{side} pixels, got {tuple(self.window)!r}"
+            )
         object.__setattr__(self, "window", (wh, ww))
-        for name in ("min_contrast", "contrast_tol", "angle_tol", "bin_fraction"):
-            if not getattr(self, name) >= 0:
-                raise InvalidProblem(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        for name, top in (("min_contrast", math.inf), ("contrast_tol", math.inf),
+                          ("angle_tol", math.inf), ("max_slant", math.inf), ("bin_fraction", 1.0),
+                          ("min_cluster_fraction", 1.0), ("blur_sigma", limits.MAX_BLUR_SIGMA)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise InvalidProblem(f"{name} must be a number, got {v!r}")
+            if not 0 <= v <= top or (top == math.inf and not math.isfinite(v)):
+                rng = "a finite number >= 0" if top == math.inf else f"in [0, {top}]"
+                raise InvalidProblem(f"{name} must be {rng}, got {v!r}")
+            object.__setattr__(self, name, float(v))
+        for name, most in (("min_cluster_votes", None), ("max_gap", limits.MAX_DISPARITIES),
+                           ("candidate_tolerance", limits.MAX_CANDIDATE_TOLERANCE)):
+            object.__setattr__(self, name, _whole(getattr(self, name), name, 0, most))
+        if self.max_hypotheses is not None:
+            object.__setattr__(
+                self, "max_hypotheses", _whole(self.max_hypotheses, "max_hypotheses", 1, None)
+            )
+
+
+def _whole(value: object, name: str, least: int, most: int | None) -> int:
+    """``value`` as an int in ``least..most``; refuses bools, fractions, NaN and other types."""
+    shown = repr(value) if len(repr(value)) <= 30 else f"a number of {len(repr(value))} digits"
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidProblem(f"{name} must be a whole number, got {shown}")
+    if isinstance(value, (int, np.integer)):
+        v = int(value)
+    elif float(value).is_integer():  # 30.0; NaN and infinities are not
+        v = int(value)
+    else:
+        raise InvalidProblem(f"{name} must be a whole number, got {shown}")
+    if v < least or (most is not None and v > most):
+        span = f">= {least}" if most is None else f"in {least:,}..{most:,}"
+        raise InvalidProblem(f"{name} must be {span}, got {shown}")
+    return v
+
+
+def _pair(value: object, name: str) -> tuple[int, int]:
+    """``value`` as a pair of ints (``(30.0, 70)`` is ``(30, 70)``)."""
+    try:
+        a, b = cast("tuple[object, object]", value)
+    except (TypeError, ValueError):
+        raise InvalidProblem(f"{name} must be a pair of whole numbers, got {value!r}") from None
+    return _whole(a, name, -(2**62), 2**62), _whole(b, name, -(2**62), 2**62)
