@@ -265,10 +265,6 @@ class TwoBoxScenario:
                                      owner="two-box", **LIMITS[f.name])
             except InvalidProblem as exc:
                 raise _invalid(str(exc), f.name) from None
-            except OverflowError:  # an int too large for the float check_number converts to
-                digits = len(str(abs(getattr(self, f.name))))
-                raise _invalid(f"two-box: {f.name} is out of range (docs/two-box.md, \"Limits\"), "
-                               f"got a whole number of {digits} digits", f.name) from None
             object.__setattr__(self, f.name, value)
         self._check_geometry()
         self._check_sizes()

@@ -66,7 +66,8 @@ def no_work(monkeypatch):
     ({"calibration_worlds": 10**6}, r"calibration_worlds must be a whole number in \[0, 256\]"),
     ({"start_x": 1e300}, r"start_x must be a finite number in \[-1000, 1000\], got 1e\+300"),
     ({"time_per_meter": 1e300}, r"time_per_meter must be a finite number in \(0, 1e\+06\]"),
-    ({"texture_seed": 10**400}, r"texture_seed is out of range .* a whole number of 401 digits"),
+    ({"texture_seed": 10**400}, r"texture_seed must be a whole number in \[0, 1e\+09\], got a "
+                                r"number beyond 1e308"),
 ])
 def test_sizes_are_refused_before_any_work(no_work, params, needle):
     t0 = time.perf_counter()
