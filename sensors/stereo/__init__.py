@@ -11,6 +11,8 @@ One concept per module, each importing only the ones above it in this list:
   linearization, its grid form, its support width, ``P(d >= W)``;
 * :mod:`.viewpoint_map` -- the uncertainty map of Fig. 4 over a grid of viewpoints;
 * :mod:`.render` -- synthetic pairs of textured boxes with ground truth;
+* :mod:`.limits` -- the sizes the matcher accepts, checked before any work
+  (measured by :mod:`.measure_limits`);
 * :mod:`.match_options` -- the parameters of the LDH matcher (V.B);
 * :mod:`.disparity_histogram` -- edge features, their candidate partners and
   the local disparity histogram around each (V.B);
@@ -18,12 +20,14 @@ One concept per module, each importing only the ones above it in this list:
   and their Gaussian mixture (V.B, Figs. 5-8);
 * :mod:`.ldh` -- the matcher that runs these steps on a pair (V.B);
 * :mod:`.ambiguity` -- the worst-case view test of Figs. 9-10 and occlusion (V.C);
-* :mod:`.plots` -- the paper's figures; :mod:`.cli` -- ``beliefplan stereo-match``;
+* :mod:`.plots` -- the paper's figures; :mod:`.image_files` -- image files read
+  header first, in our words; :mod:`.cli` -- ``beliefplan stereo-match``;
 * :mod:`.validate` -- accuracy on the Middlebury motorcycle pair.
 
-Every public name of the first ten is importable from this package
-(``from sensors.stereo import StereoRig``).  Plotting is imported lazily
-(``from sensors.stereo import plots``).
+Every public name of these modules but :mod:`.limits` is importable from
+this package (``from sensors.stereo import StereoRig``); the limits are read
+as ``sensors.stereo.limits.MAX_PIXELS`` (a caller may raise them).  Plotting
+is imported lazily (``from sensors.stereo import plots``).
 """
 
 from __future__ import annotations
