@@ -35,6 +35,7 @@ import warnings
 from collections.abc import Collection, Sequence
 from typing import TYPE_CHECKING, Any, NoReturn
 
+from . import progress
 from .errors import BeliefPlanError
 from .interfaces import Problem
 from .jsonsafe import dumps
@@ -413,7 +414,8 @@ def _main(argv: Sequence[str] | None, debug: bool) -> int:
                 warnings.simplefilter("ignore")
             parser = build_parser()
             args = parser.parse_args(argv)
-            return int(args.func(args) or 0)
+            with progress.quiet(bool(getattr(args, "json", False))):
+                return int(args.func(args) or 0)
     except SystemExit as exc:  # --help
         return int(exc.code or 0) if isinstance(exc.code, int) else 0
     except BrokenPipeError:  # the reader went away (e.g. `| head`): not an error of ours

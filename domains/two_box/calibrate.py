@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from beliefplan import InvalidProblem, ParseError, check_number
+from beliefplan.progress import report
 
 from .belief import TwoBoxBelief
 from .calibration import DEFAULT_CALIBRATION_PATH, Calibration, scenario_fingerprint
@@ -328,5 +329,4 @@ def load_calibration(
 def print_progress(done: int, total: int) -> None:
     """One line per tenth of the viewpoints (a calibration takes minutes)."""
     if done == 1 or done == total or done * 10 // total != (done - 1) * 10 // total:
-        print(f"calibrating the second look on the real matcher: {done}/{total} viewpoints",
-              file=sys.stderr, flush=True)
+        report(f"calibrating the second look on the real matcher: {done}/{total} viewpoints")

@@ -306,12 +306,16 @@ def test_a_cache_that_cannot_be_written_is_one_warning(row_problem, tmp_path, mo
 def test_a_calibrating_plan_shows_progress_on_stderr(tmp_path, monkeypatch, capsys):
     from beliefplan.cli import main
 
-    monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path))
-    args = ["plan", "two-box", "--json"] + [f"--param={k}={v}" for k, v in _ROW.items()]
+    monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path / "shown"))
+    args = ["plan", "two-box"] + [f"--param={k}={v}" for k, v in _ROW.items()]
     assert main(args) == 0
     err = capsys.readouterr().err
     assert re.search(r"calibrating the second look on the real matcher: 1/1 viewpoints", err), err
     assert main(args) == 0  # cached: nothing to report
+    assert capsys.readouterr().err == ""
+    # with --json the output is for programs: no progress lines (beliefplan.progress.quiet)
+    monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path / "quiet"))
+    assert main(args + ["--json"]) == 0
     assert capsys.readouterr().err == ""
 
 
