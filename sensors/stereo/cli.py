@@ -69,19 +69,23 @@ def _plot(result: MatchResult, left: np.ndarray, path: str) -> None:
 
 
 class _RowProgress:
-    """``progress(rows_done, rows_total)`` that prints a line every :data:`PROGRESS_SECONDS`."""
+    """``progress(rows_done, rows_total)`` that reports a line every :data:`PROGRESS_SECONDS`.
 
-    def __init__(self, stream: IO[str], every: float | None = None) -> None:
-        self.stream = stream
+    The lines go through :func:`beliefplan.progress.report`, which the core CLI
+    silences for ``--json``.
+    """
+
+    def __init__(self, every: float | None = None) -> None:
         self.every = PROGRESS_SECONDS if every is None else every
         self.start = self.last = time.monotonic()
 
     def __call__(self, done: int, total: int) -> None:
+        from beliefplan.progress import report
+
         now = time.monotonic()
         if done < total and now - self.last >= self.every:
             self.last = now
-            print(f"beliefplan stereo-match: {done}/{total} rows matched, {now - self.start:.0f} s",
-                  file=self.stream, flush=True)
+            report(f"beliefplan stereo-match: {done}/{total} rows matched, {now - self.start:.0f} s")
 
 
 def _write_json(result: MatchResult, out: IO[str], chunk: int = 4096) -> None:
@@ -177,7 +181,7 @@ def handler(args: argparse.Namespace) -> int:
     from .ldh import match
 
     quiet = args.json or args.quiet
-    result = match(left, right, options=opt, progress=None if quiet else _RowProgress(sys.stderr))
+    result = match(left, right, options=opt, progress=None if quiet else _RowProgress())
     out = getattr(args, "stdout", None) or sys.stdout
     if args.json:
         _write_json(result, out)

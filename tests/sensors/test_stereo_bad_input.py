@@ -5,7 +5,7 @@ Sizes are refused before any work, against the limits of
 damaged image files give our one line on stderr, not libpng's; ``--plot`` is
 checked first; ``--json`` is strict JSON; long matches report progress.  The
 fuzz test runs random command lines in a subprocess with the time and memory
-limits of the core CLI's fuzz test (whose helpers it uses).
+limits of ``tests/cli_contract.py``, the contract every command keeps.
 """
 
 from __future__ import annotations
@@ -20,16 +20,14 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from cli_contract import PYTHON_NAMES, assert_contract, cli, strict_json  # the CLI's contract, in one place
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from test_cli_bad_input import PYTHON_NAMES, assert_contract, cli, strict_json
 
 from beliefplan import ImageError, InvalidProblem
 from beliefplan.cli import UsageError, main
 from sensors.stereo import MatchOptions, feature_hypotheses, limits, match
 from sensors.stereo.cli import add_command, image_shape, read_gray
-
-RNG = np.random.default_rng(0)
 
 
 def _texture(rows: int, cols: int, seed: int = 0, colour: bool = False) -> np.ndarray:
