@@ -43,12 +43,17 @@ beliefplan.errors.InvalidProblem: disparity_range (300, 400) cannot match any pi
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from beliefplan.errors import ImageError, InvalidProblem
 
-if TYPE_CHECKING:
-    from .match_options import MatchOptions
+
+class _MatchSettings(Protocol):
+    """What the limits read of :class:`~.match_options.MatchOptions` (which imports this module)."""
+
+    disparity_range: tuple[int, int]
+    window: tuple[int, int]
+    max_gap: int
 
 __all__ = [
     "MAX_PIXELS",
@@ -129,7 +134,7 @@ BAND_CELL_BYTES = 2
 CLUSTER_CELL_BYTES = 128
 
 
-def band_rows(shape: tuple[int, int], opt: MatchOptions) -> int:
+def band_rows(shape: tuple[int, int], opt: _MatchSettings) -> int:
     """Rows of one band: about :data:`BAND_CELLS` candidate cells, and at least the window's height.
 
     A band is matched together with the rows its windows reach (the window's
@@ -185,7 +190,7 @@ def match_bytes(
     )
 
 
-def check_match_size(shape: tuple[int, int], opt: MatchOptions, rows: int | None = None) -> None:
+def check_match_size(shape: tuple[int, int], opt: _MatchSettings, rows: int | None = None) -> None:
     """Refuse a match of images of ``shape`` with ``opt`` above the limits, before any work.
 
     Parameters
