@@ -33,7 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from .beliefs import GaussianBelief, GaussianLikelihood, discretize_fused_mean, discretize_normal
+from .beliefs import GaussianBelief, discretize_fused_mean, discretize_normal
+from .beliefs._checks import as_array, check_covariance
 from .beliefs.discretize import normal_bin_edges
 from .errors import InvalidBelief
 from .interfaces import Outcome
@@ -169,8 +170,10 @@ class LinearGaussianMeasurement:
     ) -> None:
         self.bins = check_number("bins", bins, ge=1, integer=True)
         self.threshold = None if threshold is None else check_number("threshold", threshold)
-        self.R = np.atleast_2d(np.asarray(R, dtype=float))
-        self.H = None if H is None else np.atleast_2d(np.asarray(H, dtype=float))
+        # R is validated once here; H, whose width is the state's, at each prediction
+        r = np.atleast_2d(as_array("R", R))
+        self.R = check_covariance("R", r, r.shape[0])
+        self.H = None if H is None else np.atleast_2d(as_array("H", H))
         self.direction = None if direction is None else np.atleast_1d(np.asarray(direction, dtype=float))
         self.name = name
         self.label = label if label is not None else _default_label(name)
@@ -207,9 +210,10 @@ class LinearGaussianMeasurement:
     def _predict(self, belief: GaussianBelief) -> MeasurementBins:
         c = self._direction(belief.dim)
         mu = belief.mean
-        lik = GaussianLikelihood.coerce(GaussianLikelihood(np.zeros(self.R.shape[0]), self.R, self.H),
-                                        belief.dim)
-        H, R = lik.H, lik.R
+        R = self.R
+        H = np.eye(belief.dim) if self.H is None else self.H
+        if H.shape != (R.shape[0], belief.dim):
+            raise InvalidBelief(f"H must have shape ({R.shape[0]}, {belief.dim}), got {H.shape}")
         S = H @ belief.cov @ H.T + R  # covariance of the predicted measurement
         K = belief.cov @ H.T @ np.linalg.inv(S)
         a = K.T @ c  # y of the posterior moves by a . (z - H mu)

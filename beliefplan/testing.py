@@ -278,6 +278,7 @@ def _check_graph(problem: Problem, result: CheckResult) -> None:
 # -------------------------------------------------------------------- plan
 def _check_plan(problem: Problem, result: CheckResult, horizon: int, tol: float) -> Plan | None:
     b0, x0 = problem.initial_belief, problem.initial_pose
+    bounds = None
     for h in range(horizon + 1):
         bounds = _guard(result, f"value_bounds(h={h})", functools.partial(problem.value_bounds, b0, x0, h))
         if bounds is not None and bounds[0] > bounds[1]:
@@ -285,7 +286,7 @@ def _check_plan(problem: Problem, result: CheckResult, horizon: int, tol: float)
     made = _guard(result, f"plan(horizon={horizon})", lambda: run_plan(problem, horizon=horizon))
     if made is None:
         return None
-    lo, hi = problem.value_bounds(b0, x0, horizon)
+    lo, hi = bounds if bounds is not None else (-math.inf, math.inf)  # those of h = horizon
     if not math.isfinite(made.expected_cost):
         result.fail(f"the planned cost is not finite: {made.expected_cost!r}")
     elif not lo - tol <= made.expected_cost <= hi + tol:
