@@ -17,6 +17,7 @@ __all__ = [
     "ParseError",
     "FusionError",
     "SimulationError",
+    "OutsidePlan",
     "ImageError",
 ]
 
@@ -81,6 +82,16 @@ class FusionError(BeliefPlanError, ValueError):
 
 class SimulationError(BeliefPlanError, RuntimeError):
     """Executing a plan met an observation the plan did not predict."""
+
+
+class OutsidePlan(SimulationError):
+    """A measurement falls in none of a plan's branches (or in more than one).
+
+    Raised by the executor (:meth:`beliefplan.Plan.executor`) and by
+    :func:`beliefplan.evaluate` when a problem's outcome is covered by no
+    branch of the plan; the message names the measurement or outcome and
+    lists the branches' conditions.
+    """
 
 
 class ImageError(BeliefPlanError, ValueError):

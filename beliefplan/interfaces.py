@@ -45,6 +45,8 @@ if TYPE_CHECKING:  # pragma: no cover
     import networkx as nx
     import numpy as np
 
+    from .conditions import Condition, Reading
+
 __all__ = [
     "Pose",
     "Belief",
@@ -156,15 +158,22 @@ class Outcome(NamedTuple):
     pose : hashable
         The pose after the action.
     label : str
-        What was observed, as the simulator reports it.  An outcome that stands
-        for several observations with the same posterior joins their labels
-        with ``"|"``.
+        What was observed, for people.  An outcome that stands for several
+        observations with the same posterior joins their labels with ``"|"``.
+    condition : Condition, optional
+        What was observed, for programs: the reported hypothesis or
+        observation name and, for a continuous measurement, the variable's
+        interval ``[lo, hi)`` (:class:`~beliefplan.Condition`).  Plans keep it
+        on their branches; :meth:`Plan.compress` merges by it,
+        :func:`beliefplan.evaluate` and the executor match by it.  ``None``:
+        the label's observation names (``Condition.from_label``).
     """
 
     probability: float
     belief: Belief
     pose: Pose
     label: str
+    condition: Condition | None = None
 
 
 class Step(NamedTuple):
@@ -182,12 +191,17 @@ class Step(NamedTuple):
         Named things that happened, for the domain's own statistics (e.g. the
         two-box look's ``"left wrong"``); :func:`beliefplan.simulate` counts
         them in :attr:`SimulationResult.events`.
+    reading : Reading, optional
+        The real measurement (reported hypothesis or observation name, and
+        the measured value), which the plan's executor matches against its
+        branches' conditions; ``None``: the ``label`` is matched instead.
     """
 
     label: str
     cost: float
     world: Any
     events: tuple[str, ...] = ()
+    reading: Reading | None = None
 
 
 class SensorModel(ABC):
@@ -363,6 +377,37 @@ class Problem:
         check is then skipped for that action).
         """
         return belief
+
+    def outcomes_cut(
+        self, belief: Belief, pose: Pose, action: Action, cuts: dict[Any, tuple[float, ...]]
+    ) -> Sequence[Outcome] | None:
+        """The outcomes of ``action`` with their intervals also cut at ``cuts``.
+
+        :func:`beliefplan.evaluate` calls it when one of this problem's
+        outcomes straddles two branches of the plan it evaluates (a plan made
+        for another robot width passes from another threshold).  ``cuts``
+        maps an outcome's discrete part (:attr:`Condition.discrete`) to the
+        points of its variable where the plan's branches change.  Return
+        outcomes that each lie within one cell between cuts (their
+        probabilities and posteriors exact for those cells, by eq. 1-2), or
+        ``None`` (the default) when the domain cannot cut its outcomes; the
+        evaluation then stops with an error naming the outcome.
+        """
+        return None
+
+    def reading(self, belief: Belief | None, pose: Pose, action: Action, measurement: Any) -> Reading:
+        """The :class:`~beliefplan.Reading` a real ``measurement`` made by ``action`` gives.
+
+        The executor (:meth:`Plan.executor`) calls it with what the control
+        loop passed.  Default: :func:`beliefplan.conditions.as_reading` (a
+        reading, a name, a number, a ``(name, value)`` pair or a mapping); a
+        domain whose sensor returns raw data (a stereo pair) overrides it.
+        ``belief`` is the plan's belief at the node (``None`` for a plan read
+        from JSON).
+        """
+        from .conditions import as_reading
+
+        return as_reading(measurement)
 
     # ------------------------------------------------------- simulation hooks
     def sample_world(self, rng: np.random.Generator) -> Any:

@@ -11,15 +11,19 @@ the tree as text, as a :mod:`networkx` graph and as JSON-safe dictionaries.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
+from .conditions import Condition
 from .errors import InvalidProblem
 from .interfaces import Action, Belief, Decision, Pose
 from .jsonsafe import jsonable
 
 if TYPE_CHECKING:  # networkx is imported by Plan.to_networkx only (start-up time)
     import networkx as nx
+
+    from .executor import Executor
+    from .policy_graph import PolicyGraph
 
 __all__ = ["LeafNode", "Branch", "DecisionNode", "PlanNode", "PlanStats", "Plan", "jsonable"]
 
@@ -40,7 +44,7 @@ class LeafNode:
         Bound on ``|expected_cost - optimum|`` at this node.
     """
 
-    belief: Belief
+    belief: Belief | None  # None in a plan read from JSON
     pose: Pose
     horizon: int
     expected_cost: float
@@ -51,18 +55,34 @@ class LeafNode:
 
 @dataclass(frozen=True, eq=False)
 class Branch:
-    """One predicted outcome of an action: its probability, label and subplan."""
+    """One predicted outcome of an action: its probability, label, subplan and condition.
+
+    ``condition`` is the outcome's :class:`~beliefplan.Condition` (``None``
+    when the domain gave only a label); :attr:`when` always gives one.
+    """
 
     probability: float
     label: str
     node: PlanNode
+    condition: Condition | None = None
+
+    @property
+    def when(self) -> Condition:
+        """The branch's condition: the outcome's, or the label's observation names."""
+        return self.condition if self.condition is not None else Condition.from_label(self.label)
+
+    @property
+    def text(self) -> str:
+        """The condition as people read it (the label when the domain gave no structure)."""
+        c = self.condition
+        return self.label if c is None else c.text()
 
 
 @dataclass(frozen=True, eq=False)
 class DecisionNode:
     """The action chosen at a pose and belief, and what to do after each outcome."""
 
-    belief: Belief
+    belief: Belief | None  # None in a plan read from JSON
     pose: Pose
     horizon: int
     expected_cost: float
@@ -199,9 +219,63 @@ class Plan:
         walk(self.root, 1.0, [])
         return out
 
+    # ------------------------------------------------------------ reading
+    def compress(self) -> Plan:
+        """The plan with equivalent sibling branches merged (:mod:`beliefplan.compress`).
+
+        Siblings with the same reported hypothesis or observation whose
+        sub-plans do the same thing become one branch whose condition is the
+        union of their intervals (``L1-R1, d < 0.6169 m -> detour``) and whose
+        probability is their sum.  The expected cost of every node is
+        unchanged; a merged node's is the probability-weighted mean of its
+        members'.  The result is cached.
+        """
+        hit = self._cache.get("compressed")
+        if hit is None:
+            from .compress import compress_root
+
+            root = compress_root(self.root)
+            hit = self if root is self.root else replace(self, root=root, _cache={})
+            hit._cache["compressed"] = hit
+            self._cache["compressed"] = hit
+        return hit
+
+    def policy_graph(self) -> PolicyGraph:
+        """The plan as a policy graph: equivalent sub-plans anywhere in it shared as one node.
+
+        See :class:`~beliefplan.policy_graph.PolicyGraph` (a DAG, like a
+        finite-state controller, with ``to_networkx``, ``to_dot`` and ``plot``).
+        """
+        from .policy_graph import PolicyGraph
+
+        return PolicyGraph.of(self)
+
+    def executor(self, problem: Any = None) -> Executor:
+        """An :class:`~beliefplan.executor.Executor` that runs this plan in a robot's control loop.
+
+        With ``problem``, raw measurements go through its
+        :meth:`~beliefplan.Problem.reading` hook (a two-box look's matched
+        stereo pair); without it, a measurement is a
+        :class:`~beliefplan.Reading`, a name, a number or a ``(name, value)`` pair.
+        """
+        from .executor import Executor
+
+        return Executor(self, problem)
+
+    def tree_size(self) -> int:
+        """Nodes of the plan unfolded into a tree (a memoized sub-plan counted at each use)."""
+        from .compress import tree_size
+
+        return tree_size(self.root)
+
     # ------------------------------------------------------------- renders
-    def render(self, *, max_depth: int = 6) -> str:
-        """A readable, indented text rendering of the tree (to ``max_depth`` decisions)."""
+    def render(self, *, max_depth: int = 6, expand: bool = False) -> str:
+        """A readable, indented text rendering (to ``max_depth`` decisions).
+
+        Equivalent sibling branches are merged (:meth:`compress`) unless
+        ``expand`` is true, which shows every outcome the search enumerated.
+        """
+        shown = self if expand else self.compress()
         lines = [
             f"plan for {self.problem_name or 'problem'}: expected cost {self.expected_cost:.6g}"
             + (f" (reward {self.expected_reward:.6g})" if self.rewards else "")
@@ -224,12 +298,12 @@ class Plan:
                 return
             for b in n.branches:
                 if isinstance(b.node, LeafNode):
-                    lines.append(f"{indent}  p={b.probability:.4f} {b.label} -> {leaf_text(b.node)}")
+                    lines.append(f"{indent}  p={b.probability:.4f} {b.text} -> {leaf_text(b.node)}")
                 else:
-                    lines.append(f"{indent}  p={b.probability:.4f} {b.label} ->")
+                    lines.append(f"{indent}  p={b.probability:.4f} {b.text} ->")
                     walk(b.node, indent + "    ", depth + 1)
 
-        walk(self.root, "", 1)
+        walk(shown.root, "", 1)
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -240,7 +314,10 @@ class Plan:
 
         ``nodes[root]`` is the root (``root`` is 0); a decision node's
         ``outcomes`` name their child by its ``id``, the node's index in
-        ``nodes``.  A node that memoization shares is written once, so the
+        ``nodes``, and carry their condition's fields (``hypothesis``,
+        ``observation``, ``variable``, ``interval`` or ``intervals``,
+        ``unit``; :meth:`Condition.to_dict`).  :func:`beliefplan.load_plan`
+        reads it back.  A node that memoization shares is written once, so the
         size is linear in the number of distinct nodes, and the JSON nests
         no deeper than a few levels however deep the plan is (nested trees
         of thousands of levels are more than strict parsers, Python's
@@ -268,7 +345,7 @@ class Plan:
                     target=jsonable(n.action.target),
                     action_cost=jsonable(n.action_cost),
                     outcomes=[{"probability": jsonable(b.probability), "label": b.label,
-                               "node": ids[id(b.node)]} for b in n.branches],
+                               **b.when.to_dict(), "node": ids[id(b.node)]} for b in n.branches],
                 )
             nodes.append(base)
         return {

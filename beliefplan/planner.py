@@ -386,7 +386,7 @@ class _Search:
                 child = self.solve(o.belief, o.pose, h - 1, mass * o.probability)
             total += o.probability * child.expected_cost
             err += o.probability * child.bound
-            branches.append(Branch(float(o.probability), o.label, child))
+            branches.append(Branch(float(o.probability), o.label, child, o.condition))
             if lbs is not None:
                 rest_lb -= o.probability * lbs[j]
                 if j + 1 < len(outs) and c + g * (total + rest_lb) >= incumbent:

@@ -1,9 +1,10 @@
 """Executing a plan in sampled true worlds.
 
 :func:`simulate` is the check that a plan's expected cost is what execution
-delivers: it draws true worlds from the initial belief, follows the plan with
-observations produced by the problem's own generative model
-(:meth:`~beliefplan.Problem.step`), and reports the mean realized cost with a
+delivers: it draws true worlds from the initial belief, follows the plan
+through its :class:`~beliefplan.executor.Executor` (what a robot runs, the
+branch picked by its condition) with measurements produced by the problem's
+own generative model (:meth:`~beliefplan.Problem.step`), and reports the mean realized cost with a
 confidence interval and how often each leaf was reached.
 """
 
@@ -16,12 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidProblem, SimulationError
-from .interfaces import Problem
+from .conditions import Reading
+from .errors import InvalidProblem
+from .executor import Executor
+from .interfaces import Problem, Step
 from .jsonsafe import jsonable
-from .plan import Branch, DecisionNode, LeafNode, Plan
+from .plan import DecisionNode, LeafNode, Plan
 
-__all__ = ["SimulationResult", "simulate", "as_generator", "match_branch"]
+__all__ = ["SimulationResult", "simulate", "as_generator", "step_reading"]
 
 
 def as_generator(seed: Any) -> np.random.Generator:
@@ -85,33 +88,9 @@ class SimulationResult:
         })
 
 
-def match_branch(node: DecisionNode, label: str) -> Branch:
-    """The branch of ``node`` that an observation ``label`` from :meth:`Problem.step` selects.
-
-    Parameters
-    ----------
-    node : DecisionNode
-        The decision node whose action produced the observation.
-    label : str
-        The label the step reported; a branch merging several outcomes is
-        labelled ``"a|b|..."`` and matches each of them.
-
-    Returns
-    -------
-    Branch
-
-    Raises
-    ------
-    SimulationError
-        If no branch of ``node`` carries ``label``.
-    """
-    for b in node.branches:
-        if b.label == label or label in b.label.split("|"):
-            return b
-    raise SimulationError(
-        f"observation {label!r} after {node.action.name!r} is not among the plan's outcomes "
-        f"{[b.label for b in node.branches]}"
-    )
+def step_reading(step: Step) -> Reading:
+    """The reading a :class:`~beliefplan.Step` gives the executor: its own, or its label."""
+    return step.reading if step.reading is not None else Reading(name=step.label, label=step.label)
 
 
 def simulate(
@@ -151,26 +130,29 @@ def simulate(
     counts: Counter[str] = Counter()
     events: Counter[str] = Counter()
     step_every = max(1, episodes // 20)
+    run = Executor(plan)  # the executor a robot would use: branches picked by their conditions
     for e in range(int(episodes)):
         world = problem.sample_world(rng)
-        node = plan.root
+        run.reset()
         total, disc = 0.0, 1.0
         path: list[str] = []
-        while isinstance(node, DecisionNode):
+        while not run.done:
+            node = run.node
+            assert isinstance(node, DecisionNode)
             st = problem.step(world, node.belief, node.pose, node.action, rng)
             total += disc * st.cost
             disc *= g
             world = st.world
             events.update(st.events)
-            br = match_branch(node, st.label)
-            path.append(f"{node.action.name}:{br.label}")
-            node = br.node
-        assert isinstance(node, LeafNode)
-        if node.decision is not None:
-            total += disc * problem.realized_decision_cost(world, node.pose, node.decision)
-            path.append(node.decision.name)
+            run.observe(step_reading(st))
+            path.append(f"{node.action.name}:{run.history[-1].branch.text}")
+        leaf = run.node
+        assert isinstance(leaf, LeafNode)
+        if leaf.decision is not None:
+            total += disc * problem.realized_decision_cost(world, leaf.pose, leaf.decision)
+            path.append(leaf.decision.name)
         else:
-            path.append(f"<{node.reason}>")
+            path.append(f"<{leaf.reason}>")
         counts[" > ".join(path)] += 1
         costs[e] = total
         if progress is not None and (e + 1) % step_every == 0:

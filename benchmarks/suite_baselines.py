@@ -27,7 +27,8 @@ import numpy as np
 
 import beliefplan
 from beliefplan.plan import LeafNode
-from beliefplan.simulate import match_branch
+from beliefplan.executor import select
+from beliefplan.simulate import step_reading
 from benchmarks.suite_variants import make_domain
 from benchmarks.suites import Context
 
@@ -62,7 +63,7 @@ def myopic_costs(problem: beliefplan.Problem, horizon: int, episodes: int, seed:
             total += disc * st.cost
             disc *= g
             world = st.world
-            nxt = match_branch(root, st.label).node
+            nxt = select(root, step_reading(st)).node
             b, x = nxt.belief, nxt.pose
         costs[e] = total
     return costs

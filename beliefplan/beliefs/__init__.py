@@ -30,7 +30,14 @@ from __future__ import annotations
 
 from ._checks import DEFAULT_TOL
 from .discrete import DiscreteBelief
-from .discretize import bivariate_normal_cdf, discretize_fused_mean, discretize_normal, normal_bin_edges
+from .discretize import (
+    bivariate_normal_cdf,
+    discretize_fused_mean,
+    discretize_normal,
+    fused_mean_cells,
+    normal_bin_edges,
+    normal_cells,
+)
 from .gaussian import GaussianBelief, GaussianLikelihood, chi2_gate, mahalanobis2
 from .grid import GridBelief
 from .mixture import GaussianMixtureBelief
@@ -46,6 +53,8 @@ __all__ = [
     "chi2_gate",
     "discretize_fused_mean",
     "discretize_normal",
+    "fused_mean_cells",
     "mahalanobis2",
     "normal_bin_edges",
+    "normal_cells",
 ]

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..errors import InvalidProblem
 
-__all__ = ["discretize_normal", "discretize_fused_mean", "bivariate_normal_cdf", "normal_bin_edges"]
+__all__ = ["discretize_normal", "discretize_fused_mean", "bivariate_normal_cdf", "normal_bin_edges",
+           "normal_cells", "fused_mean_cells"]
 
 
 def discretize_normal(mean: float, std: float, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -198,3 +199,86 @@ def discretize_fused_mean(
     return probs, np.clip(reps, lo + inside, hi - inside), edges
 
 
+
+
+def _cells(mean: float, spread: float, cuts: Any) -> np.ndarray:
+    """Standardized ends of the cells between ``cuts`` (with -inf and +inf), on a N(mean, spread^2)."""
+    c = np.asarray(cuts, dtype=float).ravel()
+    if c.size and (not np.all(np.isfinite(c)) or np.any(np.diff(c) <= 0)):
+        raise InvalidProblem(f"cuts must be finite and increasing, got {c.tolist()!r}")
+    return np.concatenate([[-np.inf], (c - mean) / spread, [np.inf]])
+
+
+def normal_cells(mean: float, std: float, cuts: Any) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`discretize_normal` for cells between arbitrary ``cuts``: their masses and conditional means.
+
+    Cell ``k`` is ``[cuts[k-1], cuts[k])`` (the first and last unbounded).  A
+    cell of probability 0 to double precision stands at its nearest finite end.
+
+    Examples
+    --------
+    >>> p, z = normal_cells(0.0, 1.0, [0.0])
+    >>> p.tolist(), [round(v, 6) for v in z.tolist()]
+    ([0.5, 0.5], [-0.797885, 0.797885])
+    """
+    from scipy.special import ndtr
+
+    if not std > 0:
+        raise InvalidProblem(f"std must be > 0, got {std!r}")
+    e = _cells(mean, std, cuts)
+    probs = np.diff(ndtr(e))
+    pdf = np.exp(-(e**2) / 2.0) / _SQRT_2PI
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cond = (pdf[:-1] - pdf[1:]) / probs
+    ends = np.where(np.isfinite(e[:-1]), e[:-1], e[1:])
+    cond = np.where(probs > 0, np.clip(cond, e[:-1], e[1:]), ends)
+    return probs, mean + std * cond
+
+
+def fused_mean_cells(
+    mean: float, prior_std: float, post_std: float, cuts: Any, *, threshold: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`discretize_fused_mean` for cells of the fused mean between arbitrary ``cuts``.
+
+    The fused mean :math:`m \sim N(\mu, \sigma_0^2 - \sigma_1^2)` is split at
+    ``cuts`` (on the scale of :math:`m`); cell ``k`` has its exact probability
+    and the representative :math:`m_k` whose :math:`N(m_k, \sigma_1^2)` gives
+    the exact :math:`P(X \ge t \mid m \in \text{cell}_k)`.  This is how an
+    outcome is cut where a plan made for another threshold changes branch
+    (:meth:`beliefplan.Problem.outcomes_cut`).
+
+    Returns
+    -------
+    probs : ndarray (len(cuts) + 1,)
+    reps : ndarray (len(cuts) + 1,)
+
+    Examples
+    --------
+    >>> from scipy import stats
+    >>> p, m = fused_mean_cells(0.0, 1.0, 0.6, [-0.3, 0.2, 0.25], threshold=0.1)
+    >>> bool(abs((p * stats.norm.sf((0.1 - m) / 0.6)).sum() - stats.norm.sf(0.1)) < 1e-12)
+    True
+    """
+    from scipy.special import ndtri
+
+    if not prior_std > 0:
+        raise InvalidProblem(f"prior_std must be > 0, got {prior_std!r}")
+    s1 = float(post_std)
+    if not 0 < s1 < prior_std:
+        raise InvalidProblem(f"post_std must be in (0, prior_std={prior_std!r}), got {post_std!r}")
+    spread = float(np.sqrt(prior_std**2 - s1**2))
+    rho = spread / prior_std
+    e = _cells(mean, spread, cuts)
+    c = (threshold - mean) / prior_std
+    from scipy.special import ndtr
+
+    probs = np.diff(ndtr(e))
+    below = np.diff(bivariate_normal_cdf(e, c, rho))  # P(cell, X < t)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.where(probs > 0, np.clip(below / probs, 0.0, 1.0), 0.5)
+    tiny = np.finfo(float).tiny
+    z = np.where(q < 0.5, -ndtri(np.clip(q, tiny, 1.0)), ndtri(np.clip(1.0 - q, tiny, 1.0)))
+    reps = threshold + s1 * z
+    lo, hi = mean + spread * e[:-1], mean + spread * e[1:]
+    inside = 1e-9 * spread
+    return probs, np.clip(reps, lo + inside, hi - inside)

@@ -29,6 +29,7 @@ import numpy as np
 from beliefplan import (
     Action,
     Belief,
+    Condition,
     Outcome,
     Pose,
     SensorModel,
@@ -44,7 +45,10 @@ from .scenario import TwoBoxScenario
 from .viewpoints import Viewpoints
 from .vision import FirstView
 
-__all__ = ["TwoBoxSensor", "Prediction", "LookStats"]
+__all__ = ["TwoBoxSensor", "Prediction", "LookStats", "GAP"]
+
+#: The measured variable of a look's outcome: the fused gap between the boxes (metres).
+GAP = "d"
 
 #: Bins whose every conditional mean lies this many posterior deviations from W
 #: on one side lead to the same decision and are merged into one outcome.
@@ -77,6 +81,12 @@ class Prediction:
     def classify(self, distance: float) -> int:
         """Index of the outcome whose bin holds the real fused ``distance`` (bins closed below)."""
         return int(bin_index(self.edges, distance))
+
+    def conditions(self) -> list[Condition]:
+        """Each outcome's condition: this report and its bin ``[lo, hi)`` of the fused gap ``d`` (m)."""
+        ends = (-math.inf, *self.edges, math.inf)
+        return [Condition.interval(GAP, ends[k], ends[k + 1], hypothesis=self.label, unit="m")
+                for k in range(len(self.probs))]
 
 
 class TwoBoxSensor(SensorModel):
@@ -261,10 +271,14 @@ class TwoBoxSensor(SensorModel):
         return preds[reported]
 
     def outcomes(self, belief: Belief, pose: Pose, action: Action) -> Sequence[Outcome]:
-        """Every report's bins as the planner's outcomes, at the viewpoint (eq. 1-2)."""
+        """Every report's bins as the planner's outcomes, at the viewpoint (eq. 1-2).
+
+        Each outcome's condition is the reported combination and the interval
+        ``[lo, hi)`` of the fused gap ``d`` (metres) its bin covers.
+        """
         res = []
         for pr in self.predict(belief, action):  # type: ignore[arg-type]
-            for prob, b, lab in zip(pr.probs, pr.beliefs, pr.labels):
-                res.append(Outcome(prob, b, action.target, lab))
+            for prob, b, lab, cond in zip(pr.probs, pr.beliefs, pr.labels, pr.conditions()):
+                res.append(Outcome(prob, b, action.target, lab, cond))
         return res
 
