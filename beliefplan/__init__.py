@@ -49,8 +49,12 @@ from .interfaces import (
     SensorModel,
     Step,
 )
+from .evaluation import Evaluation, evaluate
+from .executor import Executor
 from .measurement import LinearGaussianMeasurement, MeasurementBins, bin_index
 from .plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
+from .plan_io import load_plan
+from .policy_graph import PolicyGraph
 from .planner import PlannerOptions, plan
 from .pomdp import DiscretePOMDP
 from .registry import domain_names, make, register, registry
@@ -72,6 +76,8 @@ __all__ = [
     "DecisionNode",
     "DiscreteBelief",
     "DiscretePOMDP",
+    "Evaluation",
+    "Executor",
     "FusionError",
     "GaussianBelief",
     "GaussianLikelihood",
@@ -90,6 +96,7 @@ __all__ = [
     "Plan",
     "PlanStats",
     "PlannerOptions",
+    "PolicyGraph",
     "Pose",
     "Problem",
     "Reading",
@@ -107,7 +114,9 @@ __all__ = [
     "discretize_fused_mean",
     "discretize_normal",
     "domain_names",
+    "evaluate",
     "fused_mean_cells",
+    "load_plan",
     "mahalanobis2",
     "make",
     "normal_bin_edges",

@@ -31,7 +31,9 @@ _RTOL = 1e-12
 
 
 def _close(a: float, b: float) -> bool:
-    return a == b or abs(a - b) <= _RTOL * max(abs(a), abs(b))
+    if a == b:
+        return True
+    return math.isfinite(a) and math.isfinite(b) and abs(a - b) <= _RTOL * max(abs(a), abs(b))
 
 
 def _normalize(intervals: Iterable[Interval]) -> tuple[Interval, ...]:

@@ -74,7 +74,7 @@ def plot_plan_tree(plan: Any, path: str | None = None, *, max_depth: int = 4) ->
             kids = []
             for b in n.branches:
                 j = place(b.node, depth + 1)
-                edges.append((idx, j, f"{b.label}\np={b.probability:.3f}"))
+                edges.append((idx, j, f"{b.text}\np={b.probability:.3f}"))
                 kids.append(rows[j][0])
             x = sum(kids) / len(kids) if kids else float(leaves[0])
             rows[idx] = (x, depth, f"{n.action.name}\nE={n.expected_cost:.4g}", "decision")

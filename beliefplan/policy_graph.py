@@ -1,0 +1,204 @@
+"""A plan as a policy graph: equivalent sub-plans shared, like a finite-state controller.
+
+A contingent plan unfolded into a tree repeats itself: Tiger's plans are
+trees of millions of nodes that are a few hundred distinct sub-plans.
+:meth:`Plan.policy_graph` merges every class of equivalent sub-plans
+(:mod:`beliefplan.compress`) into one node, so the plan becomes a DAG whose
+nodes are controller states: an action, and one edge per condition to the
+next state.  A :class:`PolicyGraph` is a :class:`~beliefplan.Plan` (it runs,
+evaluates, renders and serializes like one); its nodes' expected costs and
+edge probabilities are the means over the tree nodes they stand for,
+weighted by how often those are reached, and its :attr:`reach` gives that
+probability for each node.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from .plan import DecisionNode, LeafNode, Plan, PlanNode
+
+if TYPE_CHECKING:
+    import networkx as nx
+
+__all__ = ["PolicyGraph"]
+
+
+def _dot_text(s: str) -> str:
+    return s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+
+
+@dataclass(frozen=True)
+class PolicyGraph(Plan):
+    """The policy graph of a plan (see the module docstring).
+
+    Attributes
+    ----------
+    tree_nodes : int
+        Nodes of the plan unfolded into a tree.
+    plan_nodes : int
+        Distinct nodes of the plan as searched (memoization already shares some).
+    reach : dict
+        ``id(node) -> probability`` of reaching each graph node from the root.
+    """
+
+    tree_nodes: int = 0
+    plan_nodes: int = 0
+    reach: dict[int, float] = field(default_factory=dict, repr=False, compare=False)
+
+    @classmethod
+    def of(cls, plan: Plan) -> PolicyGraph:
+        """The policy graph of ``plan`` (siblings merged first, then equal sub-plans shared)."""
+        from .compress import reach_probabilities, share_root, tree_size
+
+        root, _ = share_root(plan.compress().root)
+        return cls(root=root, expected_cost=plan.expected_cost, bound=plan.bound, stats=plan.stats,
+                   options=plan.options, rewards=plan.rewards, problem_name=plan.problem_name,
+                   discount=plan.discount, tree_nodes=tree_size(plan.root),
+                   plan_nodes=sum(1 for _ in plan.nodes()), reach=reach_probabilities(root))
+
+    @property
+    def graph_nodes(self) -> int:
+        """Nodes of the graph."""
+        return sum(1 for _ in self.nodes())
+
+    def compression(self) -> dict[str, int]:
+        """``tree_nodes``, ``plan_nodes`` and ``graph_nodes``: what sharing saved."""
+        return {"tree_nodes": self.tree_nodes, "plan_nodes": self.plan_nodes,
+                "graph_nodes": self.graph_nodes}
+
+    def policy_graph(self) -> PolicyGraph:
+        return self
+
+    # -------------------------------------------------------------- views
+    def _numbered(self) -> tuple[list[PlanNode], dict[int, int]]:
+        order = list(self.nodes())
+        return order, {id(n): i for i, n in enumerate(order)}
+
+    @staticmethod
+    def _node_text(n: PlanNode) -> str:
+        if isinstance(n, LeafNode):
+            return "stop" if n.decision is None else n.decision.name
+        return n.action.name
+
+    def to_networkx(self) -> nx.DiGraph:
+        """The graph as a :class:`networkx.DiGraph`: controller states and conditioned edges.
+
+        Node ``i`` has ``kind`` (``"decision"`` or ``"leaf"``), ``action`` or
+        ``decision``, ``expected_cost`` and ``reach``; edge ``(i, j)`` has
+        ``condition`` (its text), ``fields`` (:meth:`Condition.to_dict`) and
+        ``probability``.  Two conditions of one node leading to the same next
+        state are two entries of the edge's ``conditions`` list.
+        """
+        import networkx as nx
+
+        g = nx.DiGraph(problem=self.problem_name, expected_cost=self.expected_cost)
+        order, ids = self._numbered()
+        for n in order:
+            i = ids[id(n)]
+            attrs: dict[str, Any] = {"expected_cost": n.expected_cost, "reach": self.reach.get(id(n), 0.0)}
+            if isinstance(n, LeafNode):
+                g.add_node(i, kind="leaf", decision=None if n.decision is None else n.decision.name,
+                           reason=n.reason, **attrs)
+            else:
+                g.add_node(i, kind="decision", action=n.action.name, action_cost=n.action_cost, **attrs)
+        for n in order:
+            if not isinstance(n, DecisionNode):
+                continue
+            i = ids[id(n)]
+            for b in n.branches:
+                j = ids[id(b.node)]
+                if g.has_edge(i, j):
+                    e = g.edges[i, j]
+                    e["probability"] += b.probability
+                    e["conditions"].append(b.text)
+                    e["condition"] = " or ".join(e["conditions"])
+                else:
+                    g.add_edge(i, j, probability=b.probability, condition=b.text, conditions=[b.text],
+                               fields=b.when.to_dict())
+        return g
+
+    def to_dot(self) -> str:
+        """The graph in Graphviz DOT: boxes for actions, ellipses for final decisions."""
+        order, ids = self._numbered()
+        lines = [f'digraph "{_dot_text(self.problem_name or "plan")}" {{',
+                 "  rankdir=TB;",
+                 '  node [fontname="Helvetica", fontsize=10];',
+                 '  edge [fontname="Helvetica", fontsize=9];',
+                 f'  label="{_dot_text(f"{self.problem_name}: expected cost {self.expected_cost:.6g}")}";']
+        for n in order:
+            i = ids[id(n)]
+            shape = "ellipse" if isinstance(n, LeafNode) else "box"
+            text = f"{self._node_text(n)}\nE={n.expected_cost:.4g}"
+            lines.append(f'  n{i} [shape={shape}, label="{_dot_text(text)}"];')
+        for n in order:
+            if isinstance(n, DecisionNode):
+                for b in n.branches:
+                    text = f"{b.text}\np={b.probability:.3g}"
+                    lines.append(f'  n{ids[id(n)]} -> n{ids[id(b.node)]} [label="{_dot_text(text)}"];')
+        lines.append("}")
+        return "\n".join(lines) + "\n"
+
+    def write_dot(self, path: str) -> None:
+        """Write :meth:`to_dot` to ``path`` (atomically)."""
+        from .plotting import write_atomically
+
+        def write(tmp: str) -> None:
+            with open(tmp, "w", encoding="utf-8") as fh:
+                fh.write(self.to_dot())
+
+        write_atomically(path, write)
+
+    def plot(self, path: str | None = None, *, max_labels: int = 40) -> Any:
+        """Draw the graph in layers (depth = longest path from the root); save to ``path`` if given.
+
+        Edge conditions are written when the graph has at most ``max_labels`` edges.
+        """
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from .compress import post_order
+        from .plotting import save_figure
+
+        order, ids = self._numbered()
+        layer: dict[int, int] = {id(self.root): 0}
+        for n in reversed(list(post_order(self.root))):  # parents before children
+            if isinstance(n, DecisionNode):
+                for b in n.branches:
+                    layer[id(b.node)] = max(layer.get(id(b.node), 0), layer[id(n)] + 1)
+        rows: dict[int, list[PlanNode]] = {}
+        for n in order:
+            rows.setdefault(layer[id(n)], []).append(n)
+        pos: dict[int, tuple[float, float]] = {}
+        widest = max(len(r) for r in rows.values())
+        for d, members in rows.items():
+            for k, n in enumerate(members):
+                pos[id(n)] = ((k + 0.5) * widest / len(members), -float(d))
+        edges = [(n, b) for n in order if isinstance(n, DecisionNode) for b in n.branches]
+        fig, ax = plt.subplots(figsize=(min(max(6.0, 1.7 * widest), 40.0), min(1.4 * len(rows) + 1, 60.0)))
+        for n, b in edges:
+            (x0, y0), (x1, y1) = pos[id(n)], pos[id(b.node)]
+            ax.annotate("", xy=(x1, y1 + 0.12), xytext=(x0, y0 - 0.12),
+                        arrowprops=dict(arrowstyle="->", color="0.55", lw=0.8), zorder=1)
+            if len(edges) <= max_labels:
+                ax.text((x0 + x1) / 2, (y0 + y1) / 2, f"{b.text}\np={b.probability:.3f}", fontsize=7,
+                        ha="center", va="center", bbox=dict(fc="white", ec="none", alpha=0.8), zorder=2)
+        for n in order:
+            x, y = pos[id(n)]
+            leaf = isinstance(n, LeafNode)
+            ax.text(x, y, f"{self._node_text(n)}\nE={n.expected_cost:.4g}", fontsize=8, ha="center",
+                    va="center", zorder=3,
+                    bbox=dict(boxstyle="round", fc="#d1f0d1" if leaf else "#cfe2ff", ec="0.3"))
+        ax.set_xlim(-0.2, widest + 0.2)
+        ax.set_ylim(-len(rows) + 0.4, 0.6)
+        ax.set_axis_off()
+        ax.set_title(f"{self.problem_name}: policy graph, {self.graph_nodes} nodes for a tree of "
+                     f"{self.tree_nodes:,}; expected cost {self.expected_cost:.5g}", fontsize=10)
+        fig.tight_layout()
+        if path is not None:
+            save_figure(fig, path, dpi=110)
+            plt.close(fig)
+        return fig
