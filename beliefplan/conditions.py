@@ -230,10 +230,10 @@ class Condition:
             raw = [d["interval"]]
         else:
             raw = [[-math.inf, math.inf]]
-        try:
-            ivs = tuple((num(a), num(b)) for a, b in raw)
-        except (TypeError, ValueError) as exc:
-            raise InvalidProblem(f"intervals must be pairs [lo, hi], got {raw!r}") from exc
+        if not isinstance(raw, (list, tuple)) or not all(
+                isinstance(iv, (list, tuple)) and len(iv) == 2 for iv in raw):
+            raise InvalidProblem(f"intervals must be pairs [lo, hi], got {raw!r}")
+        ivs = tuple((num(a), num(b)) for a, b in raw)
         return cls(hypothesis=d.get("hypothesis"), observation=tuple(obs), variable=d.get("variable"),
                    intervals=ivs, unit=d.get("unit", ""))
 

@@ -135,6 +135,10 @@ def select(node: DecisionNode, reading: Reading) -> Branch:
     if len(hits) == 1:
         return hits[0]
     listed = "; ".join(b.text for b in node.branches)
+    needs = sorted({b.when.variable for b in node.branches if b.when.cuts and b.when.variable is not None})
+    if not hits and reading.value is None and needs:
+        raise OutsidePlan(f"measurement {str(reading)!r} after {node.action.name!r} has no value, and the "
+                          f"plan's branches depend on {', '.join(needs)} ({listed}): give the measured value")
     if not hits:
         raise OutsidePlan(f"measurement {str(reading)!r} after {node.action.name!r} is outside every branch "
                           f"of the plan ({listed})")

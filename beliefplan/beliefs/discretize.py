@@ -238,7 +238,7 @@ def normal_cells(mean: float, std: float, cuts: Any) -> tuple[np.ndarray, np.nda
 def fused_mean_cells(
     mean: float, prior_std: float, post_std: float, cuts: Any, *, threshold: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`discretize_fused_mean` for cells of the fused mean between arbitrary ``cuts``.
+    r""":func:`discretize_fused_mean` for cells of the fused mean between arbitrary ``cuts``.
 
     The fused mean :math:`m \sim N(\mu, \sigma_0^2 - \sigma_1^2)` is split at
     ``cuts`` (on the scale of :math:`m`); cell ``k`` has its exact probability
