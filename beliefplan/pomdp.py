@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .beliefs import DiscreteBelief
+from .conditions import Condition
 from .errors import InvalidProblem
 from .interfaces import Action, Belief, CostModel, Decision, Outcome, Pose, Problem, SensorModel, Step
 
@@ -69,7 +70,8 @@ class _Sensor(SensorModel):
             else:
                 merged[post] = [float(p_obs[o]), [m.observation_names[o]]]
         total = sum(v[0] for v in merged.values())
-        return [Outcome(v[0] / total, b, pose, "|".join(v[1])) for b, v in merged.items()]
+        return [Outcome(v[0] / total, b, pose, "|".join(v[1]), Condition(observation=tuple(v[1])))
+                for b, v in merged.items()]
 
 
 class _Costs(CostModel):
