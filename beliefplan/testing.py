@@ -10,7 +10,9 @@ passed, which failed and why, and which were skipped and why:
 ``outcomes``
     Over a few levels of the tree: every action has outcomes whose
     probabilities are finite, non-negative and sum to one, with distinct
-    string labels and :class:`~beliefplan.Belief` posteriors; for the core's
+    string labels and :class:`~beliefplan.Belief` posteriors, and conditions
+    (:class:`~beliefplan.Condition`) no two of which overlap, so that a real
+    measurement selects one outcome; for the core's
     belief types the posteriors average back to the prior
     (:meth:`~beliefplan.Problem.predicted_belief`; Bayes' rule, eq. 1-2):
     exactly for discrete and grid beliefs, to a tenth of a prior standard
@@ -21,10 +23,13 @@ passed, which failed and why, and which were skipped and why:
     ``action_cost_range`` / ``decision_cost_range``; decisions that exist have
     a ``decision_cost``.
 ``plan``
-    A plan can be made; its cost lies in :meth:`~beliefplan.Problem.value_bounds`.
+    A plan can be made; its cost lies in :meth:`~beliefplan.Problem.value_bounds`;
+    following it (compressed) on the problem (:func:`beliefplan.evaluate`)
+    costs what the search said.
 ``simulation``
     The plan against execution: over ``episodes`` episodes of the domain's
-    generative model (:meth:`~beliefplan.Problem.step`), the mean realized
+    generative model (:meth:`~beliefplan.Problem.step`), run through the
+    plan's executor as a robot would run it, the mean realized
     cost lies within ``z_max`` (4) standard errors of the planned expected
     cost.  This is the check that catches a wrong model: a sensor whose
     predicted outcomes are not what the domain's own simulation produces,
@@ -243,6 +248,9 @@ class _NodeChecker:
         if not all(isinstance(o.belief, Belief) for o in outs):
             self.outcomes.fail(f"{where}: a posterior of {a.name} is not a Belief")
             return None
+        why = _conditions_problem(outs)
+        if why is not None:
+            self.outcomes.fail(f"{where}: {a.name}: {why}")
         prior = _guard(self.outcomes, f"{where}: predicted_belief({a.name})",
                        lambda: p.predicted_belief(b, x, a))
         why = None if prior is None else _prior_average(prior, outs)
@@ -265,6 +273,24 @@ class _NodeChecker:
             if outs:  # explore the most probable outcome further
                 top = outs[int(np.argmax([o.probability for o in outs]))]
                 self.node(top.belief, top.pose, level - 1)
+
+
+def _conditions_problem(outs: list[Outcome]) -> str | None:
+    """Why an executor could not tell the outcomes apart by their conditions (``None``: it can)."""
+    from .conditions import Condition
+
+    conds = []
+    for o in outs:
+        c = o.condition
+        if c is not None and not isinstance(c, Condition):
+            return f"outcome {o.label!r} has condition {c!r}, expected a beliefplan.Condition or None"
+        conds.append(c if c is not None else Condition.from_label(o.label))
+    for i, c in enumerate(conds):
+        for j in range(i):
+            if c.overlaps(conds[j]) or conds[j].overlaps(c):
+                return (f"the conditions of outcomes {outs[j].label!r} ({conds[j].text()}) and "
+                        f"{outs[i].label!r} ({c.text()}) overlap, so a measurement could select both")
+    return None
 
 
 def _check_graph(problem: Problem, result: CheckResult) -> None:
@@ -291,6 +317,15 @@ def _check_plan(problem: Problem, result: CheckResult, horizon: int, tol: float)
         result.fail(f"the planned cost is not finite: {made.expected_cost!r}")
     elif not lo - tol <= made.expected_cost <= hi + tol:
         result.fail(f"planned cost {made.expected_cost} outside value_bounds ({lo}, {hi})")
+    from .evaluation import evaluate
+
+    # following the plan on its own problem must cost what the search said (the outcomes are a
+    # function of belief, pose and action, and the branches' conditions find them again)
+    ev = _guard(result, "evaluate(problem, plan.compress())", lambda: evaluate(problem, made.compress()))
+    if ev is not None and not abs(ev.expected_cost - made.expected_cost) <= tol * max(1.0, abs(made.expected_cost)):
+        result.fail(f"following the compressed plan costs {ev.expected_cost!r}, the search said "
+                    f"{made.expected_cost!r}: outcomes differ between calls, or their conditions do not "
+                    "find the plan's branches again")
     return made
 
 

@@ -195,3 +195,17 @@ def test_posteriors_that_do_not_average_to_the_prior_fail_the_outcomes_check():
     with pytest.raises(ConformanceError, match="average to") as info:
         check_domain(bad, episodes=0)
     assert [r.name for r in info.value.report.failures] == ["outcomes"]
+
+
+def test_overlapping_outcome_conditions_fail_the_outcomes_check():
+    from beliefplan import Condition, DiscreteBelief, Outcome, SensorModel
+
+    class Blurred(SensorModel):  # two outcomes a measurement of d = 0.55 would both select
+        def outcomes(self, belief, pose, action):
+            return [Outcome(0.5, belief, pose, "low", Condition.interval("d", hi=0.6)),
+                    Outcome(0.5, belief, pose, "high", Condition.interval("d", 0.5))]
+
+    bad = _one_look(Blurred(), DiscreteBelief([1.0]))
+    with pytest.raises(ConformanceError, match=r"conditions of outcomes 'low' .* and 'high' .* overlap") as info:
+        check_domain(bad, episodes=0)
+    assert [r.name for r in info.value.report.failures] == ["outcomes"]
