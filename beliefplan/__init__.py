@@ -38,6 +38,8 @@ from .errors import (
     SimulationError,
     UnknownDomain,
 )
+from .evaluation import Evaluation, evaluate
+from .executor import Executor
 from .interfaces import (
     Action,
     Belief,
@@ -49,13 +51,11 @@ from .interfaces import (
     SensorModel,
     Step,
 )
-from .evaluation import Evaluation, evaluate
-from .executor import Executor
 from .measurement import LinearGaussianMeasurement, MeasurementBins, bin_index
 from .plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
 from .plan_io import load_plan
-from .policy_graph import PolicyGraph
 from .planner import PlannerOptions, plan
+from .policy_graph import PolicyGraph
 from .pomdp import DiscretePOMDP
 from .registry import domain_names, make, register, registry
 from .simulate import SimulationResult, simulate

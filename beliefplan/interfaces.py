@@ -415,9 +415,16 @@ class Problem:
         return self.initial_belief.sample(rng)
 
     def step(
-        self, world: Any, belief: Belief, pose: Pose, action: Action, rng: np.random.Generator
+        self, world: Any, belief: Belief | None, pose: Pose, action: Action, rng: np.random.Generator
     ) -> Step:
-        """Execute ``action`` in the true ``world``: observed label, realized cost, next world."""
+        """Execute ``action`` in the true ``world``: what was measured, the realized cost, the next world.
+
+        ``belief`` is the plan's belief at the node (``None`` when the plan was
+        read from JSON, which keeps no beliefs).  Return the measurement as
+        :attr:`Step.reading` where the outcomes carry conditions, so that the
+        executor can pick the branch (:func:`beliefplan.simulate` runs the
+        plan through it).
+        """
         raise NotImplementedError(f"{type(self).__name__} does not support simulation")
 
     def realized_decision_cost(self, world: Any, pose: Pose, decision: Decision) -> float:

@@ -322,7 +322,8 @@ def _check_plan(problem: Problem, result: CheckResult, horizon: int, tol: float)
     # following the plan on its own problem must cost what the search said (the outcomes are a
     # function of belief, pose and action, and the branches' conditions find them again)
     ev = _guard(result, "evaluate(problem, plan.compress())", lambda: evaluate(problem, made.compress()))
-    if ev is not None and not abs(ev.expected_cost - made.expected_cost) <= tol * max(1.0, abs(made.expected_cost)):
+    scale = max(1.0, abs(made.expected_cost))
+    if ev is not None and not abs(ev.expected_cost - made.expected_cost) <= tol * scale:
         result.fail(f"following the compressed plan costs {ev.expected_cost!r}, the search said "
                     f"{made.expected_cost!r}: outcomes differ between calls, or their conditions do not "
                     "find the plan's branches again")
