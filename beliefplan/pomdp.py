@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .beliefs import DiscreteBelief
-from .conditions import Condition
+from .conditions import Condition, Reading
 from .errors import InvalidProblem
 from .interfaces import Action, Belief, CostModel, Decision, Outcome, Pose, Problem, SensorModel, Step
 
@@ -280,12 +280,14 @@ class DiscretePOMDP(Problem):
         return self._decisions
 
     # ------------------------------------------------------------ simulation
-    def step(self, world: Any, belief: Belief, pose: Pose, action: Action, rng: np.random.Generator) -> Step:
+    def step(self, world: Any, belief: Belief | None, pose: Pose, action: Action,
+             rng: np.random.Generator) -> Step:
         a = self.action_index[action]
         s = int(world)
         s2 = int(rng.choice(self.T.shape[1], p=self.T[a, s]))
         o = int(rng.choice(self.O.shape[2], p=self.O[a, s2]))
-        return Step(self.observation_names[o], float(self.C[a, s]), s2)
+        name = self.observation_names[o]
+        return Step(name, float(self.C[a, s]), s2, reading=Reading(name=name))
 
     def realized_decision_cost(self, world: Any, pose: Pose, decision: Decision) -> float:
         assert self.D is not None
