@@ -69,7 +69,13 @@ class Branch:
     @property
     def when(self) -> Condition:
         """The branch's condition: the outcome's, or the label's observation names."""
-        return self.condition if self.condition is not None else Condition.from_label(self.label)
+        if self.condition is not None:
+            return self.condition
+        c = self.__dict__.get("_from_label")
+        if c is None:  # made once: executors and simulations ask at every step
+            c = Condition.from_label(self.label)
+            object.__setattr__(self, "_from_label", c)
+        return c
 
     @property
     def text(self) -> str:
