@@ -5,8 +5,19 @@
     beliefplan domains
     beliefplan plan DOMAIN|FILE.pomdp [--horizon H] [--prune EPS] [--no-memo] [--[no-]hill-climb]
                     [--no-bnb] [--time-budget S] [--node-budget N] [--param key=value ...]
-                    [--scenario FILE.toml] [--json] [--plot FILE]
+                    [--scenario FILE.toml] [--json] [--plot FILE] [--expand] [--graph FILE]
     beliefplan simulate DOMAIN|FILE.pomdp --episodes N --seed S [planner options] [--json]
+    beliefplan evaluate DOMAIN|FILE.pomdp PLAN.json [--param key=value ...] [--scenario FILE.toml]
+                    [--json]
+
+``plan`` prints, writes as JSON and draws the compressed plan (equivalent
+sibling branches merged, :meth:`Plan.compress`) unless ``--expand`` asks for
+every outcome as searched; ``--graph`` writes the policy graph
+(:meth:`Plan.policy_graph`) as DOT (``.dot``, ``.gv``) or as a picture
+(``.png``, ``.svg``, ``.pdf``).  ``evaluate`` reads a plan written by
+``plan --json`` and prints the exact expected cost of following it on the
+problem the options build (:func:`beliefplan.evaluate`), which may differ
+from the one it was made for.
 
 Sub-commands of plug-ins (such as ``stereo-match``) come from the entry-point
 group ``beliefplan.commands``: each entry is a callable ``add_command(subparsers)``
@@ -48,14 +59,18 @@ if TYPE_CHECKING:  # importlib.metadata is imported when the plug-ins are first 
     from importlib.metadata import EntryPoint
 
 __all__ = ["main", "build_parser", "parse_param", "write_atomically", "is_pomdp_path", "check_plot_path",
-           "error_message", "Terminated"]
+           "check_graph_path", "error_message", "Terminated"]
 
 COMMAND_GROUP = "beliefplan.commands"
 
 #: The suffix of Cassandra's POMDP files, compared without regard to case.
 POMDP_SUFFIX = ".pomdp"
 
-_BUILTIN_COMMANDS = ("domains", "plan", "simulate")
+_BUILTIN_COMMANDS = ("domains", "plan", "simulate", "evaluate")
+
+#: ``--graph`` formats by suffix: Graphviz DOT text, or a picture drawn by :meth:`PolicyGraph.plot`.
+GRAPH_DOT_SUFFIXES = (".dot", ".gv")
+GRAPH_PICTURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
 class UsageError(BeliefPlanError):
@@ -117,6 +132,52 @@ def check_plot_path(path: str | None) -> None:
         raise UsageError(f"--plot {path!r}: folder {folder!r} does not exist")
 
 
+def check_graph_path(path: str | None) -> None:
+    """Refuse a ``--graph`` path that is neither DOT nor a picture format, or in no folder, before any work.
+
+    Raises
+    ------
+    UsageError
+        Naming the path, its extension and the ones that are supported, or the missing folder.
+    """
+    if path is None:
+        return
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in GRAPH_DOT_SUFFIXES + GRAPH_PICTURE_SUFFIXES:
+        raise UsageError(
+            f"--graph {path!r}: unknown extension {ext or '(none)'!r}; expected "
+            f"{' or '.join(GRAPH_DOT_SUFFIXES)} (DOT text) or {', '.join(GRAPH_PICTURE_SUFFIXES)} (a picture)"
+        )
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise UsageError(f"--graph {path!r}: folder {folder!r} does not exist")
+
+
+#: Python's own limit on the digits of an int it turns into text (``sys.get_int_max_str_digits``).
+_INT_DIGITS = 4300
+
+
+def _count_json(n: int) -> int | str:
+    """A node count for JSON: the exact int, or past Python's digit limit a string like ``"1.234e+5000"``."""
+    return n if n.bit_length() * math.log10(2) < _INT_DIGITS - 1 else _approx(n)
+
+
+def _approx(n: int) -> str:
+    """``n`` in scientific notation without turning the whole int into text."""
+    shift = max(n.bit_length() - 64, 0)
+    exponent10 = math.log10(n >> shift) + shift * math.log10(2)
+    e = math.floor(exponent10)
+    mantissa = 10 ** (exponent10 - e)
+    if mantissa >= 9.9995:  # rounds up to 10.000
+        mantissa, e = 1.0, e + 1
+    return f"{mantissa:.3f}e+{e}"
+
+
+def _count_text(n: int) -> str:
+    """A node count for people: ``945``, ``7,788,486,306,473``, or ``about 1.152e+50``."""
+    return f"{n:,}" if n < 10**15 else f"about {_approx(n)}"
+
+
 def is_pomdp_path(target: str) -> bool:
     """Whether the ``plan``/``simulate`` target names a Cassandra POMDP file (suffix in any case).
 
@@ -167,23 +228,45 @@ def _cmd_domains(args: argparse.Namespace) -> int:
     return 0
 
 
+def _write_graph(path: str, graph: Any) -> None:
+    if os.path.splitext(path)[1].lower() in GRAPH_DOT_SUFFIXES:
+        graph.write_dot(path)
+    else:
+        graph.plot(path)
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     check_plot_path(args.plot)
+    check_graph_path(args.graph)
     problem = _problem(args)
     result = _plan(args, problem)
+    shown = result if args.expand else result.compress()  # what is printed, written and drawn
+    graph = result.policy_graph() if args.graph else None
     if args.plot:
-        write_atomically(args.plot, lambda tmp: problem.plot_plan(result, tmp))
+        write_atomically(args.plot, lambda tmp: problem.plot_plan(shown, tmp))
+    if graph is not None:
+        _write_graph(args.graph, graph)
     if args.json:
-        print(dumps(result.to_dict()))
+        out = shown.to_dict()
+        if graph is not None:
+            out["policy_graph"] = {k: _count_json(v) for k, v in graph.compression().items()}
+        print(dumps(out))
     else:
-        print(result.render(max_depth=args.depth))
+        print(shown.render(max_depth=args.depth, expand=True))
         s = result.stats
         print(
             f"nodes expanded {s.nodes_expanded}, memo hits {s.memo_hits}, pruned {s.pruned} "
             f"(mass {s.pruned_mass:.3g}), branch-and-bound cut-offs {s.bb_cutoffs}, {s.seconds:.3f} s"
         )
+        size = (f"size: tree nodes {_count_text(result.tree_size())}, "
+                f"plan nodes {_count_text(sum(1 for _ in result.nodes()))}")
+        if graph is not None:
+            size += f", graph nodes {_count_text(graph.graph_nodes)}"
+        print(size)
         if args.plot:
             print(f"picture written to {args.plot}")
+        if args.graph:
+            print(f"policy graph written to {args.graph}")
     return 0
 
 
@@ -217,6 +300,33 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from .evaluation import evaluate
+    from .plan_io import load_plan
+
+    plan = load_plan(args.plan)  # a bad file fails before the problem is built
+    problem = _problem(args)
+    ev = evaluate(problem, plan)
+    if args.json:
+        print(dumps(ev.to_dict()))
+        return 0
+    print(f"plan {args.plan} (made for {plan.problem_name or 'a problem'}) followed on {problem.name}:")
+    print(f"  expected cost   {ev.expected_cost:.6g}"
+          + (f" (reward {ev.expected_reward:.6g})" if ev.expected_reward is not None else ""))
+    print(f"  plan's own cost {ev.planned_cost:.6g}")
+    tiny = abs(ev.difference) <= 1e-9 * max(1.0, abs(ev.planned_cost))
+    print(f"  difference      {'0 (equal up to round-off)' if tiny else f'{ev.difference:+.6g}'}")
+    notes = [f"{ev.nodes} nodes evaluated", f"{ev.seconds:.3f} s"]
+    if ev.cut_actions:
+        notes.insert(1, f"outcomes cut at the plan's thresholds at {ev.cut_actions} "
+                        + ("node" if ev.cut_actions == 1 else "nodes"))
+    if ev.incomplete_mass > 0:
+        notes.insert(1, f"probability {ev.incomplete_mass:.3g} of reaching a pruned or budget leaf "
+                        "(valued 0)")
+    print("  " + ", ".join(notes))
+    return 0
+
+
 def _number(convert: Any, ok: Any, expected: str) -> Any:
     """An argparse type: ``convert`` the text, then require ``ok(value)``."""
 
@@ -239,6 +349,12 @@ _probability = _number(float, lambda v: 0.0 <= v < 1.0, "a number in [0, 1)")
 _seconds = _number(float, lambda v: v > 0 and math.isfinite(v), "seconds > 0")
 
 
+def _problem_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--param", action="append", metavar="KEY=VALUE", help="domain parameter (repeatable)")
+    p.add_argument("--scenario", metavar="FILE.toml", help="scenario file, for domains that take one")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
 def _planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("domain", help="a registered domain name or a Cassandra .pomdp file")
     p.add_argument("--horizon", type=_nonneg_int, help="most observation steps (default: the domain's)")
@@ -254,9 +370,7 @@ def _planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-budget", type=_seconds, metavar="S",
                    help="stop the search after S seconds (building the problem is not included)")
     p.add_argument("--node-budget", type=_positive_int, metavar="N", help="stop after N decision nodes")
-    p.add_argument("--param", action="append", metavar="KEY=VALUE", help="domain parameter (repeatable)")
-    p.add_argument("--scenario", metavar="FILE.toml", help="scenario file, for domains that take one")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _problem_options(p)
 
 
 def _command_entry_points() -> list[EntryPoint]:
@@ -338,6 +452,10 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
     _planner_options(p)
     p.add_argument("--plot", metavar="FILE", help="draw the plan to FILE (png, pdf, svg, ...)")
     p.add_argument("--depth", type=_positive_int, default=6, help="text rendering depth (default 6)")
+    p.add_argument("--expand", action="store_true",
+                   help="show every outcome as searched (default: equivalent siblings merged)")
+    p.add_argument("--graph", metavar="FILE",
+                   help="write the policy graph: .dot/.gv as DOT text, .png/.svg/.pdf as a picture")
     p.set_defaults(func=_cmd_plan)
 
     s = sub.add_parser("simulate", help="execute the plan in sampled worlds")
@@ -347,6 +465,12 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
     s.add_argument("--progress", action="store_true", help="show progress on stderr")
     s.add_argument("--leaves", type=_positive_int, default=12, help="leaves to list (default 12)")
     s.set_defaults(func=_cmd_simulate)
+
+    e = sub.add_parser("evaluate", help="the exact expected cost of following a saved plan on a problem")
+    e.add_argument("domain", help="a registered domain name or a Cassandra .pomdp file")
+    e.add_argument("plan", metavar="PLAN.json", help="a plan written by `beliefplan plan ... --json`")
+    _problem_options(e)
+    e.set_defaults(func=_cmd_evaluate)
 
     for ep in _command_entry_points():
         if ep.name in load:

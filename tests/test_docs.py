@@ -56,6 +56,19 @@ def test_readme_blocks_run(tmp_path, monkeypatch):
         _unregister("boxes")
 
 
+def test_plans_doc_blocks_run(tmp_path, monkeypatch, capsys):
+    """docs/plans.md, block after block, and what its comments say the blocks print."""
+    monkeypatch.chdir(tmp_path)
+    blocks = python_blocks(ROOT / "docs" / "plans.md")
+    assert len(blocks) >= 4
+    for block in blocks:
+        exec(compile(block, "docs/plans.md", "exec"), {"__name__": "plans"})
+    out = capsys.readouterr().out
+    assert "{'tree_nodes': 945, 'plan_nodes': 55, 'graph_nodes': 44}" in out
+    assert "pass ['0.8842 <= w < 0.9651 m', '0.9398 <= w < 0.9701 m']" in out
+    assert "'hear-a-cat' after 'listen' is outside every branch" in out
+
+
 def test_the_belief_contract_example_covers_every_belief_type():
     block = next(b for b in python_blocks(ROOT / "README.md") if "belief.update(likelihood)" in b)
     for name in ("DiscreteBelief", "GridBelief", "GaussianBelief", "GaussianMixtureBelief"):

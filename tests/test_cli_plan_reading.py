@@ -1,0 +1,247 @@
+"""Reading and running a plan from the shell: compressed and expanded plans, the policy graph, `evaluate`.
+
+``plan`` prints, writes and draws the same (compressed unless ``--expand``)
+plan; ``--graph`` writes the policy graph, its format checked before any
+work; ``evaluate`` follows a plan read from ``plan --json`` on a problem.
+Every run keeps the contract of ``tests/cli_contract.py`` (one line on
+stderr and exit 2 on bad input, strict JSON).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+
+import pytest
+from cli_contract import assert_contract, cli, strict_json
+
+import beliefplan
+from beliefplan import cli as cli_module
+from beliefplan.cli import main
+
+BRANCH = re.compile(r"^  p=(?P<p>[0-9.]+) (?P<cond>.+?) -> (?P<what>\S+)")
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def run(capsys, *argv: str) -> subprocess.CompletedProcess:
+    """``beliefplan ARGV`` in this process, as a CompletedProcess for :func:`assert_contract`."""
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    proc = subprocess.CompletedProcess(["beliefplan", *argv], code, out, err)
+    assert_contract(proc, argv)
+    return proc
+
+
+def root_branches(text: str) -> list[re.Match[str]]:
+    return [m for m in map(BRANCH.match, text.splitlines()) if m]
+
+
+@pytest.fixture(scope="module")
+def two_box_files(tmp_path_factory):
+    """The two-box plan written by ``plan --json``, compressed and expanded (built once)."""
+    folder = tmp_path_factory.mktemp("two-box")
+    out = {}
+    for name, extra in (("compressed", ()), ("expanded", ("--expand",))):
+        proc = cli("plan", "two-box", "--json", *extra)
+        assert_contract(proc, ("plan", "two-box", "--json", *extra))
+        assert proc.returncode == 0, proc.stderr
+        path = folder / f"{name}.json"
+        path.write_text(proc.stdout, encoding="utf-8")
+        out[name] = path
+    return out
+
+
+# ----------------------------------------------------------------- plan: text
+def test_two_box_plan_prints_five_branches_with_their_conditions(capsys):
+    text = run(capsys, "plan", "two-box").stdout
+    conds = [m["cond"] for m in root_branches(text)]
+    assert len(conds) == 5, text
+    low = re.fullmatch(r"L1-R1, d < ([0-9.]+) m", conds[0])
+    high = re.fullmatch(r"L1-R1, d >= ([0-9.]+) m", conds[1])
+    assert low and high, conds
+    assert low[1] == high[1]  # the two L1-R1 branches meet at one threshold
+    assert conds[2:] == ["L1-R2", "L2-R1", "L2-R2"]
+    assert sum(float(m["p"]) for m in root_branches(text)) == pytest.approx(1.0, abs=1e-3)
+    assert re.search(r"^size: tree nodes \d+, plan nodes \d+$", text, flags=re.M), text
+
+
+def test_two_box_plan_expanded_shows_the_six_l1_r1_bins(capsys):
+    text = run(capsys, "plan", "two-box", "--expand").stdout
+    conds = [m["cond"] for m in root_branches(text)]
+    l1r1 = [c for c in conds if c.startswith("L1-R1")]
+    assert len(l1r1) == 6, text
+    assert l1r1[0].startswith("L1-R1, d < ") and l1r1[-1].startswith("L1-R1, d >= ")
+    assert all(re.fullmatch(r"L1-R1, [0-9.]+ <= d < [0-9.]+ m", c) for c in l1r1[1:-1]), l1r1
+    assert conds[6:] == ["L1-R2", "L2-R1", "L2-R2"]
+
+
+# ----------------------------------------------------------------- plan: JSON
+def test_two_box_json_branches_carry_the_condition_fields(two_box_files):
+    d = strict_json(two_box_files["compressed"].read_text(encoding="utf-8"))
+    assert "policy_graph" not in d  # only with --graph
+    outcomes = d["nodes"][d["root"]]["outcomes"]
+    assert [o["hypothesis"] for o in outcomes] == ["L1-R1", "L1-R1", "L1-R2", "L2-R1", "L2-R2"]
+    for o in outcomes:
+        assert o["variable"] == "d" and o["unit"] == "m" and len(o["interval"]) == 2, o
+    low, high = outcomes[0], outcomes[1]
+    assert low["interval"][0] == "-inf" and high["interval"][1] == "inf"
+    assert low["interval"][1] == high["interval"][0]
+    for o in outcomes[2:]:
+        assert o["interval"] == ["-inf", "inf"]  # the other reports pass whatever the gap
+    assert sum(o["probability"] for o in outcomes) == pytest.approx(1.0, abs=1e-9)
+    expanded = strict_json(two_box_files["expanded"].read_text(encoding="utf-8"))
+    bins = expanded["nodes"][expanded["root"]]["outcomes"]
+    assert [o["hypothesis"] for o in bins].count("L1-R1") == 6
+    assert d["expected_cost"] == pytest.approx(expanded["expected_cost"], abs=1e-12)
+
+
+def test_text_and_json_show_the_same_threshold(capsys, two_box_files):
+    text = run(capsys, "plan", "two-box").stdout
+    shown = re.search(r"L1-R1, d < ([0-9.]+) m", text)[1]
+    d = strict_json(two_box_files["compressed"].read_text(encoding="utf-8"))
+    threshold = d["nodes"][d["root"]]["outcomes"][0]["interval"][1]
+    assert f"{threshold:.4g}" == shown
+
+
+def test_json_with_graph_reports_the_compression_exactly(capsys, tmp_path):
+    path = tmp_path / "g.dot"
+    d = strict_json(run(capsys, "plan", "tiger-reset", "--horizon", "200", "--json",
+                        "--graph", str(path)).stdout)
+    want = beliefplan.plan(beliefplan.make("tiger-reset"), horizon=200).policy_graph().compression()
+    assert d["policy_graph"] == want
+    assert d["policy_graph"]["tree_nodes"] > 10**40  # an exact int, far beyond a float's integers
+    assert d["policy_graph"]["graph_nodes"] < d["policy_graph"]["plan_nodes"]
+
+
+# ---------------------------------------------------------------- plan: --graph
+def test_graph_dot_is_written(capsys, tmp_path):
+    path = tmp_path / "tiger.dot"
+    text = run(capsys, "plan", "tiger-reset", "--horizon", "10", "--graph", str(path)).stdout
+    dot = path.read_text(encoding="utf-8")
+    assert dot.startswith("digraph") and dot.rstrip().endswith("}")
+    assert dot.count("->") >= 40
+    g = beliefplan.plan(beliefplan.make("tiger-reset"), horizon=10).policy_graph()
+    assert (f"size: tree nodes {g.tree_nodes:,}, plan nodes {g.plan_nodes:,}, "
+            f"graph nodes {g.graph_nodes:,}") in text
+    assert [p.name for p in tmp_path.iterdir()] == ["tiger.dot"]
+
+
+def test_graph_png_is_written(capsys, tmp_path):
+    path = tmp_path / "tiger.png"
+    run(capsys, "plan", "tiger", "--horizon", "4", "--graph", str(path))
+    data = path.read_bytes()
+    assert data[:8] == PNG_MAGIC and len(data) > 5000
+    assert [p.name for p in tmp_path.iterdir()] == ["tiger.png"]  # no temporary file left
+
+
+@pytest.mark.parametrize("name, says", [
+    ("x.txt", "unknown extension '.txt'"),
+    ("x", "unknown extension '(none)'"),
+    ("no/such/folder/x.dot", "does not exist"),
+])
+def test_a_bad_graph_path_is_refused_before_planning(capsys, tmp_path, monkeypatch, name, says):
+    built = []
+
+    def never(args):
+        built.append(args)
+        raise AssertionError("the problem was built")
+
+    monkeypatch.setattr(cli_module, "_problem", never)
+    proc = run(capsys, "plan", "tiger", "--graph", str(tmp_path / name))
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert says in proc.stderr and name.split("/")[-1] in proc.stderr
+    assert built == []
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_plot_draws_the_plan_that_is_printed(capsys, tmp_path, monkeypatch):
+    drawn = []
+
+    def plot_plan(self, plan, path):
+        drawn.append(plan.render(expand=True))
+        open(path, "wb").close()
+
+    monkeypatch.setattr(beliefplan.Problem, "plot_plan", plot_plan)
+    picture = str(tmp_path / "p.png")
+    texts = [run(capsys, "plan", "corridor", "--horizon", "2", "--plot", picture, *extra).stdout
+             for extra in ((), ("--expand",))]
+    assert [t.startswith(d) for t, d in zip(texts, drawn)] == [True, True]
+    assert len(drawn[0].splitlines()) < len(drawn[1].splitlines())  # compressed, then every bin
+
+
+# ------------------------------------------------------------------- evaluate
+def test_evaluate_round_trip_tiger(tmp_path):
+    plan_file = tmp_path / "p.json"
+    proc = cli("plan", "tiger", "--horizon", "4", "--json")
+    assert_contract(proc, ("plan", "--json"))
+    plan_file.write_text(proc.stdout, encoding="utf-8")
+    planned = strict_json(proc.stdout)["expected_cost"]
+    proc = cli("evaluate", "tiger", str(plan_file), "--json")
+    assert_contract(proc, ("evaluate", "--json"))
+    assert proc.returncode == 0, proc.stderr
+    ev = strict_json(proc.stdout)
+    assert math.isclose(ev["expected_cost"], planned, rel_tol=0, abs_tol=1e-9)
+    assert math.isclose(ev["planned_cost"], planned, rel_tol=0, abs_tol=1e-9)
+    assert abs(ev["difference"]) <= 1e-9
+
+
+def test_evaluate_text_names_the_costs_and_their_difference(capsys, tmp_path):
+    plan_file = tmp_path / "p.json"
+    plan_file.write_text(run(capsys, "plan", "tiger-reset", "--horizon", "6", "--json").stdout,
+                         encoding="utf-8")
+    text = run(capsys, "evaluate", "tiger-reset", str(plan_file), "--param", "accuracy=0.7").stdout
+    want = beliefplan.evaluate(beliefplan.make("tiger-reset", accuracy=0.7), beliefplan.load_plan(plan_file))
+    assert f"expected cost   {want.expected_cost:.6g}" in text
+    assert f"plan's own cost {want.planned_cost:.6g}" in text
+    assert f"difference      {want.difference:+.6g}" in text
+    assert want.difference > 0  # a worse ear than planned for costs the plan
+
+
+@pytest.mark.parametrize("which", ["compressed", "expanded"])
+def test_evaluate_round_trip_two_box(capsys, two_box_files, which):
+    planned = strict_json(two_box_files[which].read_text(encoding="utf-8"))["expected_cost"]
+    ev = strict_json(run(capsys, "evaluate", "two-box", str(two_box_files[which]), "--json").stdout)
+    assert math.isclose(ev["expected_cost"], planned, rel_tol=0, abs_tol=1e-9)
+    assert abs(ev["difference"]) <= 1e-9
+
+
+def test_evaluate_two_box_on_another_robot(capsys, two_box_files):
+    path = str(two_box_files["compressed"])
+    ev = strict_json(run(capsys, "evaluate", "two-box", path, "--param", "robot_width=0.58", "--json").stdout)
+    want = beliefplan.evaluate(beliefplan.make("two-box", robot_width=0.58), beliefplan.load_plan(path))
+    assert math.isclose(ev["expected_cost"], want.expected_cost, rel_tol=0, abs_tol=1e-9)
+    assert ev["planned_cost"] == pytest.approx(want.planned_cost, abs=1e-12)
+    assert abs(ev["difference"]) > 1e-6  # another robot width changes what the plan costs
+
+
+def test_evaluate_bad_input_is_one_line_naming_the_file(capsys, tmp_path):
+    good = tmp_path / "good.json"
+    good.write_text(run(capsys, "plan", "tiger", "--horizon", "2", "--json").stdout, encoding="utf-8")
+    malformed = tmp_path / "malformed.json"
+    malformed.write_text('{"nodes": [', encoding="utf-8")
+    dangling = tmp_path / "dangling.json"
+    dangling.write_text('{"nodes": [{"id": 0, "type": "decision", "action": "listen", '
+                        '"outcomes": [{"node": 5}]}]}', encoding="utf-8")
+    cases = [
+        (("evaluate", "tiger", str(malformed)), "malformed.json"),
+        (("evaluate", "tiger", str(dangling)), "dangling.json"),
+        (("evaluate", "tiger", str(tmp_path / "missing.json")), "missing.json"),
+        (("evaluate", "no-such-domain", str(good)), "unknown domain 'no-such-domain'"),
+        (("evaluate", "corridor", str(good)), "'listen' is not available"),  # OutsidePlan
+        (("evaluate", "tiger", str(good), "--param", "accuracy=2"), "accuracy"),
+        (("evaluate", "tiger"), "PLAN.json"),
+    ]
+    for argv, says in cases:
+        proc = run(capsys, *argv, "--json")
+        assert proc.returncode == 2 and proc.stdout == "", argv
+        assert says in proc.stderr, (argv, proc.stderr)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dangling.json", "good.json", "malformed.json"]
+
+
+def test_evaluate_as_a_real_command_keeps_the_contract(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_bytes(b"\xff\xfe not text")
+    proc = cli("evaluate", "tiger", str(bad))
+    assert_contract(proc, ("evaluate",))
+    assert proc.returncode == 2 and "bad.json" in proc.stderr
