@@ -51,7 +51,7 @@ from .errors import InvalidBelief, InvalidProblem
 from .interfaces import Outcome
 from .validation import check_number
 
-__all__ = ["LinearGaussianMeasurement", "MeasurementBins", "bin_index"]
+__all__ = ["LinearGaussianMeasurement", "MeasurementBins", "bin_index", "merge_cuts"]
 
 _CACHE_LIMIT = 4096
 #: A look whose variance reduction along ``direction`` is below this share is uninformative.
@@ -177,8 +177,19 @@ class _Geometry:
         return self.moved_var > _INFORMATIVE * self.prior_var
 
 
-def _merge_cuts(edges: np.ndarray, cuts: Any) -> np.ndarray:
-    """The sorted union of ``edges`` and ``cuts``, less cuts equal to a point already in (to round-off)."""
+def merge_cuts(edges: Any, cuts: Any) -> np.ndarray:
+    """The sorted union of ``edges`` and ``cuts``, less cuts equal to a point already in (to round-off).
+
+    "Equal" is the tolerance by which :meth:`beliefplan.Condition.covers`
+    compares interval ends, so a cell between the result's points lies inside
+    a branch whose ends are the cuts.  A cut that is not a finite number
+    raises :class:`~beliefplan.errors.InvalidProblem` naming it.
+
+    Examples
+    --------
+    >>> merge_cuts([0.0, 1.0], [0.5, 1.0 + 1e-15, 2.0]).tolist()
+    [0.0, 0.5, 1.0, 2.0]
+    """
     try:
         extra = np.asarray(cuts, dtype=float).ravel()
     except (TypeError, ValueError) as exc:
@@ -382,7 +393,7 @@ class LinearGaussianMeasurement:
                      for k in range(len(ends) - 1))
 
     def _cut(self, belief: GaussianBelief, own: MeasurementBins, cuts: Any) -> MeasurementBins:
-        points = _merge_cuts(own.edges, cuts)
+        points = merge_cuts(own.edges, cuts)
         g = self._geometry(belief)
         centre = g.centre
         if not g.informative:  # y stays at the prior mean: the one outcome lies in the cell that holds it

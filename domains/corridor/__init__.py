@@ -26,7 +26,13 @@ probable outcomes at their conditional means (:func:`beliefplan.discretize_norma
 and fused by the Kalman update (eq. 2 for normals): the outcomes of the core's
 :class:`beliefplan.LinearGaussianMeasurement` with ``threshold=None`` (conditional-mean
 bins), computed by one array update for the bounds' sake.
-In simulation a real measurement falls in its bin by :func:`beliefplan.bin_index`.
+Each outcome's condition is its bin of the posterior mean of the width,
+``lo <= w < hi`` in metres; a real measurement's reading is the Kalman mean
+of ``w`` after it (:attr:`beliefplan.Step.reading`), which a plan's executor
+matches against those intervals, also in a compressed plan
+(:meth:`beliefplan.Plan.compress`).  :meth:`Corridor.outcomes_cut` cuts the
+bins at further points exactly, by the core's
+:class:`beliefplan.LinearGaussianMeasurement`.
 
 It is the smallest domain where both hill-climbing over viewpoints and
 Gaussian fusion matter: looking from close by is precise but leaves less room

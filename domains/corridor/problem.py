@@ -22,9 +22,11 @@ from beliefplan import (
     PASS,
     Action,
     Belief,
+    Condition,
     CostModel,
     Decision,
     GaussianBelief,
+    Outcome,
     Problem,
     Step,
     ThresholdRule,
@@ -33,7 +35,7 @@ from beliefplan import (
 from beliefplan.errors import InvalidProblem
 
 from .bounds import CorridorBounds, slack
-from .sensor import WidthSensor
+from .sensor import WIDTH, WidthSensor
 
 __all__ = ["Corridor", "MAX_BINS", "MAX_VIEWPOINTS", "MAX_LOOK_OUTCOMES", "MIN_LENGTH", "MAX_LENGTH",
            "MAX_COST", "MIN_DELTA"]
@@ -247,6 +249,25 @@ class Corridor(Problem):
         """Fig. 2 (a) and (c) by :attr:`rule`; ``None`` in case (b), where looking again may pay."""
         return self.rule.final_decision(self.p_wide(belief))
 
+    def outcomes_cut(self, belief: Belief, pose: Any, action: Action,
+                     cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome]:
+        """The look's outcomes with its bins of ``w`` also cut at ``cuts[(None, (), "w")]``.
+
+        Exact for every cut: the cells between the bins' edges and the cuts
+        get their probabilities and conditional means, and the Kalman
+        posteriors at them (eq. 2 for normals), by the core's
+        :class:`~beliefplan.LinearGaussianMeasurement` (:meth:`WidthSensor.look
+        <domains.corridor.sensor.WidthSensor.look>`), the same arithmetic as
+        :meth:`outcomes`.  Without cut points for ``w`` the outcomes are
+        :meth:`outcomes` themselves; keys of other variables are ignored.
+        """
+        assert isinstance(belief, GaussianBelief)
+        points = cuts.get(Condition.interval(WIDTH).discrete, ())
+        if len(points) == 0:
+            return self.outcomes(belief, pose, action)
+        x = float(action.target)
+        return self.width_sensor.look(x).outcomes(belief, action.target, cuts=points)
+
     def viewpoint_graph(self) -> nx.Graph:
         return self._graph
 
@@ -312,13 +333,19 @@ class Corridor(Problem):
         return float(self.initial_belief.sample(rng)[0])
 
     def step(self, world: Any, belief: Belief, pose: Any, action: Action, rng: np.random.Generator) -> Step:
+        """Measure the true width ``world`` from the action's viewpoint.
+
+        The step's reading is the Kalman mean of ``w`` after the measurement
+        (metres, :meth:`WidthSensor.reading <domains.corridor.sensor.WidthSensor.reading>`),
+        which the plan's executor matches against the branches' intervals;
+        its label is that of the bin the reading falls in.
+        """
         assert isinstance(belief, GaussianBelief)
         x = float(action.target)
         z = float(world) + rng.normal(0.0, self.noise_sd(x))
-        k = self.width_sensor.classify(belief, x, z)  # the bin of the standardized predicted measurement
-        label = self.width_sensor.outcomes(belief, pose, action)[k].label
+        reading = self.width_sensor.reading(belief, x, z)
         cost = self.move_cost * abs(x - float(pose)) + self.observe_cost
-        return Step(label, cost, world)
+        return Step(str(reading.label), cost, world, reading=reading)
 
     def realized_decision_cost(self, world: Any, pose: Any, decision: Decision) -> float:
         if decision == PASS:

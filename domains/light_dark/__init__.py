@@ -46,6 +46,14 @@ on the measured value, so planned and realized uncertainty agree exactly; only
 the final drive's length differs, to second order in the spread within a bin
 divided by the distance to the goal.
 
+Every covariance of the domain is a multiple of the identity, so a bin is a
+rectangle of the estimated position after the look.  An outcome's condition
+names its ``y`` cell as the observation (``"0.587438 <= y < 1.41256 m"``) and
+holds its ``x`` interval as the variable (a condition has one variable); a
+real measurement's reading is the estimate's ``y`` cell and its ``x``
+(:meth:`LightDark.reading` reads a raw position).  :meth:`LightDark.outcomes_cut`
+cuts the ``x`` intervals exactly, but not the ``y`` cells.
+
 Motion noise (``motion_noise``, a standard deviation per square root of unit
 distance) is optional; it grows with the nominal distance.
 

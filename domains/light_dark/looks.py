@@ -11,6 +11,20 @@ All bins share one posterior covariance, so a look is predicted by one
 vectorized Kalman update (the Joseph form filterpy uses) per prior covariance
 and target, shared by every belief that differs only by its mean offset: a
 :class:`Look`, cached by :meth:`PositionSensor.look`.
+
+The domain's covariances are all multiples of the identity (an isotropic
+initial belief, measurement noise and motion noise), so the principal axes of
+``S`` are the x and y axes, and bin ``(i, j)`` is the rectangle of estimated
+positions (target plus posterior mean offset, metres) ``x`` in bin ``i`` and
+``y`` in bin ``j`` (:class:`Cells`).  A :class:`~beliefplan.Condition` holds
+one variable's intervals, so an outcome's condition is written as the
+observation naming its ``y`` cell (``"0.652413 <= y < 1.34759 m"``, ends to 6
+significant digits) and the variable ``x`` in its ``x`` bin: siblings in the
+same ``y`` cell merge along ``x`` (:meth:`beliefplan.Plan.compress`), and a
+real measurement's :class:`~beliefplan.Reading` is the name of its ``y`` cell
+and the value of its ``x`` estimate (:meth:`Cells.reading`).  A look whose
+axes are not x and y (a belief given from outside with an anisotropic
+covariance) has no conditions: its outcomes carry labels only.
 """
 
 from __future__ import annotations
@@ -24,19 +38,94 @@ import numpy as np
 from beliefplan import (
     Action,
     Belief,
+    Condition,
     GaussianBelief,
     GaussianLikelihood,
     Outcome,
+    Reading,
     SensorModel,
     bin_index,
     discretize_normal,
     normal_bin_edges,
 )
+from beliefplan.beliefs.discretize import normal_cells
+from beliefplan.measurement import merge_cuts
 
-__all__ = ["CACHE_LIMIT", "Look", "PositionSensor"]
+__all__ = ["CACHE_LIMIT", "Cells", "Look", "PositionSensor", "X", "Y", "UNIT"]
 
 #: Entries a cache of the domain (looks, bounds, nodes, routes) holds before it is cleared.
 CACHE_LIMIT = 200_000
+#: The variable of an outcome's condition: the estimated abscissa after the look.
+X = "x"
+#: The estimated ordinate, whose cell names an outcome's observation.
+Y = "y"
+#: Their unit.
+UNIT = "m"
+
+
+def _cell_name(lo: float, hi: float) -> str:
+    """The observation naming the ``y`` cell ``[lo, hi)`` (ends to 6 significant digits)."""
+    if math.isinf(lo) and math.isinf(hi):
+        return f"any {Y}"
+    if math.isinf(lo):
+        return f"{Y} < {hi:.6g} {UNIT}"
+    if math.isinf(hi):
+        return f"{Y} >= {lo:.6g} {UNIT}"
+    return f"{lo:.6g} <= {Y} < {hi:.6g} {UNIT}"
+
+
+class Cells:
+    """A look's bins as rectangles of the estimated position (target plus posterior mean offset, metres).
+
+    Parameters
+    ----------
+    target : pair of float
+        The viewpoint: the estimate when the innovation is zero.
+    spread : ndarray (2,)
+        How far the estimate moves per standard deviation of the innovation,
+        along x and along y (the gain times the innovation's deviation).
+    inner_edges : ndarray (n - 1,)
+        The inner edges of the standard bins.
+
+    Attributes
+    ----------
+    x_edges, y_edges : ndarray (n - 1,)
+        Inner bin edges of the estimated ``x`` and ``y``.
+    y_names : tuple of str
+        The observation naming each ``y`` cell.
+    conditions : list of Condition
+        The condition of bin ``(i, j)`` at row ``i * n + j``.
+    """
+
+    def __init__(self, target: Any, spread: np.ndarray, inner_edges: np.ndarray) -> None:
+        self.target = (float(target[0]), float(target[1]))
+        self.spread = spread
+        self.x_edges = self.target[0] + spread[0] * inner_edges
+        self.y_edges = self.target[1] + spread[1] * inner_edges
+        ys = (-math.inf, *self.y_edges.tolist(), math.inf)
+        self.y_names = tuple(_cell_name(ys[j], ys[j + 1]) for j in range(len(ys) - 1))
+        self.conditions = self.row(self.x_edges)
+
+    def x_conditions(self, edges: np.ndarray, name: str) -> list[Condition]:
+        """``x`` in each cell between ``edges``, in the ``y`` cell ``name``."""
+        xs = (-math.inf, *np.asarray(edges, dtype=float).tolist(), math.inf)
+        return [Condition(observation=(name,), variable=X, intervals=((xs[i], xs[i + 1]),), unit=UNIT)
+                for i in range(len(xs) - 1)]
+
+    def row(self, x_edges: np.ndarray) -> list[Condition]:
+        """The conditions of every bin ``(i, j)`` with ``x`` cut at ``x_edges``, at row ``i * n + j``."""
+        cols = [self.x_conditions(x_edges, name) for name in self.y_names]
+        return [cols[j][i] for i in range(len(x_edges) + 1) for j in range(len(self.y_names))]
+
+    def bin_of(self, estimate: Any) -> tuple[int, int]:
+        """The bin ``(i, j)`` that the estimated position falls in (bins are ``[lo, hi)``)."""
+        x, y = float(estimate[0]), float(estimate[1])
+        return int(bin_index(self.x_edges, x)), int(bin_index(self.y_edges, y))
+
+    def reading(self, estimate: Any) -> Reading:
+        """The :class:`~beliefplan.Reading` of an estimated position: its ``y`` cell's name and its ``x``."""
+        i, j = self.bin_of(estimate)
+        return Reading(name=self.y_names[j], value=float(estimate[0]), label=f"bin{i}{j}")
 
 
 class Look:
@@ -52,25 +141,84 @@ class Look:
     asks for them: the bounds need none.
     """
 
-    __slots__ = ("target", "cov", "means", "tails", "_sensor", "_decimals", "_outcomes")
+    __slots__ = ("target", "cov", "means", "tails", "spread", "_sensor", "_decimals", "_outcomes", "_cells")
 
     def __init__(self, sensor: PositionSensor, target: Any, cov: np.ndarray, means: np.ndarray,
-                 decimals: int) -> None:
+                 decimals: int, spread: np.ndarray | None = None) -> None:
         self.target, self.cov, self.means = target, cov, means
+        self.spread = spread  # per-axis movement of the estimate, when the axes are x and y
         self.tails: dict[int, float] = {}
         self._sensor, self._decimals = sensor, decimals
         self._outcomes: list[Outcome] | None = None
+        self._cells: Cells | None = None
+
+    @property
+    def cells(self) -> Cells | None:
+        """The bins as rectangles of the estimated position (``None`` when the axes are not x and y)."""
+        if self._cells is None and self.spread is not None:
+            self._cells = Cells(self.target, self.spread, self._sensor.inner_edges)
+        return self._cells
 
     @property
     def outcomes(self) -> list[Outcome]:
+        """One outcome per bin, row ``i * n + j``, with its condition (see the module docstring)."""
         if self._outcomes is None:
             s = self._sensor
             cov = GaussianBelief(np.zeros(2), self.cov).cov  # validated once per look
+            cells = self.cells
+            n = len(s.bin_probs)
+            conds: Sequence[Condition | None] = [None] * n if cells is None else cells.conditions
             self._outcomes = [
-                Outcome(p, GaussianBelief._trusted(m, cov, self._decimals), self.target, label)
-                for p, m, label in zip(s.bin_probs, self.means, s.bin_labels)
+                Outcome(p, GaussianBelief._trusted(m, cov, self._decimals), self.target, label, cond)
+                for p, m, label, cond in zip(s.bin_probs, self.means, s.bin_labels, conds)
             ]
         return self._outcomes
+
+    def cut(self, cuts: dict[Any, Any]) -> list[Outcome] | None:
+        """The outcomes with each ``y`` cell's ``x`` bins also cut at ``cuts[condition.discrete]``.
+
+        Every cell between the ``x`` edges and the cuts gets its exact
+        probability (that of its ``x`` cell times its ``y`` bin's ``1/n``: the
+        innovation's axes are independent), the conditional mean of the
+        innovation in it (:func:`~beliefplan.beliefs.discretize.normal_cells`)
+        and the Kalman posterior there, the rule of the look's own bins.  A
+        whole bin keeps its label, the parts of a cut one are
+        ``"bin<ij> part<k>"``.  Keys that name no ``y`` cell of this look are
+        ignored.  ``None`` when the look has no conditions (axes other than x
+        and y).
+        """
+        cells = self.cells
+        if cells is None:
+            return None
+        own = self.outcomes
+        n = len(cells.y_names)
+        first = own[0].belief
+        assert isinstance(first, GaussianBelief)
+        cov = first.cov
+        x0 = cells.target[0]
+        out: list[Outcome] = []
+        for j, name in enumerate(cells.y_names):
+            key = (None, (name,), X)
+            points = cuts.get(key, ())
+            if len(points) == 0:
+                out.extend(own[i * n + j] for i in range(n))
+                continue
+            edges = merge_cuts(cells.x_edges, points)
+            probs, reps = normal_cells(x0, float(cells.spread[0]), edges)
+            lows = np.concatenate([[-np.inf], edges])
+            home = np.atleast_1d(bin_index(cells.x_edges, lows)).tolist() if n > 1 else [0] * lows.size
+            conds = cells.x_conditions(edges, name)
+            part = dict.fromkeys(home, 0)
+            for k, (p, x, i) in enumerate(zip(probs.tolist(), reps.tolist(), home)):
+                o = own[i * n + j]
+                if home.count(i) == 1:
+                    label = o.label
+                else:
+                    label, part[i] = f"{o.label} part{part[i]}", part[i] + 1
+                mean = np.array([x - x0, float(o.belief.mean[1])])
+                post = GaussianBelief._trusted(mean, cov, self._decimals)
+                out.append(Outcome(p * self._sensor.probs[j], post, self.target, label, conds[k]))
+        return out
 
 
 class PositionSensor(SensorModel):
@@ -162,7 +310,9 @@ class PositionSensor(SensorModel):
         post = i_k @ p_cov @ i_k.T + k @ r @ k.T
         post = (post + post.T) / 2.0
         means = ((self.bin_means * sq) @ u.T) @ k.T
-        return Look(self, target, post, means, belief.key_decimals)
+        aligned = np.array_equal(u, np.eye(2)) and k[0, 1] == 0.0 and k[1, 0] == 0.0
+        spread = np.diag(k) * sq if aligned else None
+        return Look(self, target, post, means, belief.key_decimals, spread)
 
     def fuse(self, prior_cov: np.ndarray, target: np.ndarray, z: np.ndarray) -> tuple[str, GaussianBelief]:
         """A real measurement ``z`` at ``target``: the label of its bin and the exact Kalman posterior.

@@ -25,6 +25,7 @@ from beliefplan import (
     GaussianBelief,
     Outcome,
     Problem,
+    Reading,
     Step,
     check_params,
 )
@@ -364,7 +365,10 @@ class LightDark(Problem):
 
         The world is ``(true position, estimated position)``; the estimate is the
         exact Kalman mean of the real measurement, while the plan's branch
-        stands for it with its bin's representative.
+        stands for it with its bin's representative.  The step's reading is
+        the estimate's ``y`` cell and its ``x`` (:meth:`Cells.reading
+        <domains.light_dark.looks.Cells.reading>`), which the plan's executor
+        matches against the branches' conditions; its label is the bin's.
         """
         assert isinstance(belief, GaussianBelief)
         x, est = (np.asarray(w, float) for w in world)
@@ -376,8 +380,64 @@ class LightDark(Problem):
             x = x + rng.multivariate_normal(np.zeros(2), prior_cov - belief.cov)
         z = x + rng.normal(0.0, self.noise_sd(target[0]), size=2)
         label, post = self.position_sensor.fuse(prior_cov, target, z)
+        estimate = target + post.mean
+        cells = self.position_sensor.look(belief, pose, action.target).cells
+        reading = None if cells is None else cells.reading(estimate)
         cost = self.move_cost * self.hop(pose, action.target) + self.look_cost
-        return Step(label, cost, (x, target + post.mean))
+        return Step(label if reading is None else str(reading.label), cost, (x, estimate), reading=reading)
+
+    def reading(self, belief: Belief | None, pose: Any, action: Action, measurement: Any) -> Reading:
+        """The :class:`~beliefplan.Reading` of a real measurement: a position ``z`` (a pair of numbers, m).
+
+        ``z`` is fused by the Kalman update at the plan's node, and the
+        estimate gives the reading (its ``y`` cell's name and its ``x``, as in
+        :meth:`step`).  Anything else (a ``Reading``, a ``(name, value)``
+        pair, ...) is read by :func:`beliefplan.conditions.as_reading`.
+
+        Raises
+        ------
+        InvalidProblem
+            If ``z`` is given at a node without a belief (a plan read from
+            JSON): pass ``Reading(name=<y cell>, value=<estimated x>)`` instead.
+        """
+        m = measurement
+        raw = (isinstance(m, (list, tuple, np.ndarray)) and np.ndim(m) == 1 and len(m) == 2
+               and all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool) for v in m))
+        if not raw:
+            return super().reading(belief, pose, action, m)
+        if not isinstance(belief, GaussianBelief):
+            raise InvalidProblem(f"{_OWNER}: the position measurement {list(m)!r} needs the plan's belief at "
+                                 f"{action.name} (a plan read from JSON has none); pass "
+                                 "Reading(name=<y cell>, value=<estimated x>) instead")
+        z = np.asarray(m, dtype=float)
+        if not np.all(np.isfinite(z)):
+            raise InvalidProblem(f"{_OWNER}: a position measurement must be 2 finite numbers, "
+                                 f"got {list(m)!r}")
+        target = np.asarray(action.target, float)
+        prior_cov = self.position_sensor.prior_cov(belief, pose, action.target)
+        label, post = self.position_sensor.fuse(prior_cov, target, z)
+        cells = self.position_sensor.look(belief, pose, action.target).cells
+        return Reading(label=label) if cells is None else cells.reading(target + post.mean)
+
+    def outcomes_cut(self, belief: Belief, pose: Any, action: Action,
+                     cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome] | None:
+        """The look's outcomes with their ``x`` bins also cut, per ``y`` cell, at ``cuts``.
+
+        ``cuts`` maps an outcome's discrete part ``(None, (<y cell>,), "x")``
+        to points of the estimated ``x``.  Exact, with or without motion
+        noise (the look's prior is then the belief grown by the motion's
+        covariance, a fixed normal): each cell's probability is that of its
+        ``x`` cell times its ``y`` bin's, its posterior the Kalman posterior
+        at the innovation's conditional mean in it, the rule of
+        :meth:`outcomes` (:meth:`Look.cut <domains.light_dark.looks.Look.cut>`).
+        The ``y`` cells cannot be cut (a condition holds one variable's
+        intervals, and ``y`` is in the outcome's name): a key naming another
+        ``y`` cell than the look's own is ignored.  ``None`` for a belief whose
+        look has no conditions (a covariance that is not a multiple of the
+        identity, which this domain never produces).
+        """
+        assert isinstance(belief, GaussianBelief)
+        return self.position_sensor.look(belief, pose, action.target).cut(cuts)
 
     def realized_decision_cost(self, world: Any, pose: Any, decision: Decision) -> float:
         x, est = (np.asarray(w, float) for w in world)
