@@ -24,6 +24,7 @@ The modules, one concept each, from the bottom up:
 * :mod:`.calibrate` -- measuring them on the real look, and the cache;
 * :mod:`.sensor` -- the predicted second look (eq. 1-3) from the calibration;
 * :mod:`.problem` -- :class:`TwoBoxProblem`, built by :meth:`TwoBoxProblem.from_scenario`;
+* :mod:`.robustness` -- a plan made for one robot width, evaluated on others;
 * :mod:`.plots` (the paper's figures) and :mod:`.cli` (``beliefplan two-box-calibrate``).
 """
 

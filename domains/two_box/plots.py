@@ -49,7 +49,9 @@ def plan_paths(plan: Any) -> list[dict[str, Any]]:
             return
         assert isinstance(n, DecisionNode)
         for b in n.branches:
-            walk(b.node, p * b.probability, b.label.split(" ")[0], points + (n.action.target,))
+            reported = b.condition.hypothesis if b.condition is not None else None
+            walk(b.node, p * b.probability, reported or b.label.split(" ")[0],
+                 points + (n.action.target,))
 
     walk(plan.root, 1.0, "", ())
     return sorted(groups.values(), key=lambda g: -g["probability"])

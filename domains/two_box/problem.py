@@ -33,11 +33,15 @@ from beliefplan import (
     Belief,
     Decision,
     InvalidProblem,
+    Outcome,
     Pose,
     Problem,
+    Reading,
     Step,
     ThresholdRule,
 )
+from beliefplan.conditions import as_reading
+from sensors.stereo import StereoPair, StereoRig
 
 from .belief import TwoBoxBelief, belief_from_mixtures
 from .calibrate import load_calibration
@@ -45,8 +49,8 @@ from .calibration import Calibration
 from .costs import TwoBoxCosts
 from .roadmap import Roadmap
 from .scenario import TwoBoxScenario
-from .sensor import TwoBoxSensor
-from .simulation import look
+from .sensor import Prediction, TwoBoxSensor
+from .simulation import Look, look, look_at_pair, render_look
 from .viewpoints import Viewpoints
 from .vision import FirstView, first_view
 
@@ -226,22 +230,117 @@ class TwoBoxProblem(Problem):
 
     def step(self, world: Any, belief: Belief, pose: Pose, action: Action,
              rng: np.random.Generator) -> Step:
-        """Look for real (:func:`~domains.two_box.simulation.look`); report the planned outcome.
+        """Look for real (:func:`~domains.two_box.simulation.look`): the reading and the planned outcome.
 
-        The reported combination's predicted bins (:meth:`TwoBoxSensor.prediction_for`)
-        are matched by the fused distance.  The step's events are the look's
+        The step's :attr:`~beliefplan.Step.reading` is the reported combination
+        and the fused gap ``d`` (what :meth:`reading` makes of the same look, so
+        the executor picks the branch a robot would); its label is that of the
+        predicted bin the reading falls in.  The events are the look's
         (:meth:`~domains.two_box.simulation.Look.events`), and ``"fallback"``
         when the model gave the report no probability.
         """
-        vp = self.viewpoints
-        seen = look(self.scenario, vp.rig_at(vp.index[action.target]), world,
-                    belief, rng)  # type: ignore[arg-type]
-        pr = self.sensor.prediction_for(belief, action, seen.combination)  # type: ignore[arg-type]
+        seen = look(self.scenario, self._rig(action), world, belief, rng)  # type: ignore[arg-type]
+        reading, pr = self._look_reading(belief, action, seen)  # type: ignore[arg-type]
         events = seen.events(world)
         if pr.label != seen.combination:
             events += ("fallback",)
         cost = self.action_cost(belief, pose, action)
-        return Step(pr.labels[pr.classify(seen.distance)], cost, world, events)
+        return Step(pr.labels[pr.classify(seen.distance)], cost, world, events, reading)
+
+    # ------------------------------------------------------------ execution
+    def _rig(self, action: Action) -> StereoRig:
+        vp = self.viewpoints
+        return vp.rig_at(vp.index_of(action.target))
+
+    def _look_reading(self, belief: TwoBoxBelief, action: Action, seen: Look) -> tuple[Reading, Prediction]:
+        """The reading of a look and the predicted outcomes it falls in.
+
+        A report the model gives no probability (the ideal sensor, when the
+        real look errs) reads as the likeliest reported combination
+        (:meth:`TwoBoxSensor.prediction_for`), in the simulation as on a robot.
+        """
+        pr = self.sensor.prediction_for(belief, action, seen.combination)
+        return Reading(name=pr.label, value=seen.distance), pr
+
+    def render_pair(self, world: Any, action: Action, rng: Any = None) -> StereoPair:
+        """The stereo pair a look by ``action`` takes in the true ``world`` (rendered, with image noise).
+
+        What a robot's cameras would give at the viewpoint; pass it to the
+        plan's executor (:meth:`reading`).  ``rng``: seed or Generator of the
+        image noise.
+        """
+        from beliefplan.simulate import as_generator
+
+        return render_look(self.scenario, self._rig(action), world, as_generator(rng))
+
+    def look_at(self, pair: StereoPair, action: Action, belief: Belief) -> Look:
+        """Match and fuse the stereo ``pair`` taken by ``action``: what the look reports.
+
+        :func:`~domains.two_box.simulation.look_at_pair` with the rig at the
+        action's viewpoint; ``belief`` is where the matcher searches (the
+        plan's belief at the node).
+
+        Raises
+        ------
+        InvalidProblem
+            If the pair was not taken from the action's viewpoint.
+        """
+        rig = self._rig(action)
+        if not np.allclose(pair.rig.pose, rig.pose, rtol=0.0, atol=1e-6):
+            raise InvalidProblem(f"the stereo pair was taken at pose {tuple(pair.rig.pose)!r}, "
+                                 f"not at the viewpoint of {action.name!r} ({tuple(rig.pose)!r})")
+        return look_at_pair(self.scenario, rig, pair, belief)  # type: ignore[arg-type]
+
+    def reading(self, belief: Belief | None, pose: Pose, action: Action, measurement: Any) -> Reading:
+        """The reading of a look: the reported combination and the fused gap ``d`` (m).
+
+        ``measurement`` is what the robot has after the look:
+
+        * a :class:`~sensors.stereo.StereoPair` taken at the action's
+          viewpoint: matched and fused here (:meth:`look_at`), as the
+          simulation does (needs the plan's ``belief``, which a plan read
+          from JSON lacks);
+        * a :class:`~domains.two_box.simulation.Look` (a pair already matched);
+        * a :class:`~beliefplan.Reading`, a combination name, a
+          ``(name, d)`` pair or a mapping
+          (:func:`beliefplan.conditions.as_reading`).
+
+        A pair or look whose report the model gives no probability reads as
+        the likeliest report, as in :meth:`step` (only with a ``belief``).
+
+        Raises
+        ------
+        InvalidProblem
+            For anything else, naming it; for a pair taken elsewhere or
+            without a belief.
+        """
+        if isinstance(measurement, StereoPair):
+            if belief is None:
+                raise InvalidProblem(
+                    f"cannot match a stereo pair for {action.name!r} without the plan's belief at the node "
+                    "(a plan read from JSON has none): pass the matched Look or a Reading instead")
+            measurement = self.look_at(measurement, action, belief)
+        if isinstance(measurement, Look):
+            if belief is None:
+                return Reading(name=measurement.combination, value=measurement.distance)
+            return self._look_reading(belief, action, measurement)[0]  # type: ignore[arg-type]
+        try:
+            return as_reading(measurement)
+        except InvalidProblem:
+            raise InvalidProblem(
+                f"cannot read the measurement {measurement!r} of {action.name!r}: expected a StereoPair "
+                "taken at its viewpoint, a Look, a Reading, a combination name such as 'L1-R1', "
+                "a (name, d) pair or a mapping with 'name' and 'value'") from None
+
+    def outcomes_cut(self, belief: Belief, pose: Pose, action: Action,
+                     cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome] | None:
+        """The outcomes with the named reports' gap bins also cut at ``cuts``.
+
+        :meth:`TwoBoxSensor.outcomes_cut`; used by :func:`beliefplan.evaluate`
+        for a plan made for another robot width, whose branches change at
+        other values of ``d``.
+        """
+        return self.sensor.outcomes_cut(belief, pose, action, cuts)
 
     def realized_decision_cost(self, world: Any, pose: Pose, decision: Decision) -> float:
         """Pass: through the gap if it is truly wide enough, else to the gap and then the detour."""

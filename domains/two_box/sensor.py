@@ -20,8 +20,9 @@ of these outcomes (:mod:`domains.two_box.simulation`).
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
+from numbers import Real
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -30,12 +31,15 @@ from beliefplan import (
     Action,
     Belief,
     Condition,
+    InvalidProblem,
     Outcome,
     Pose,
     SensorModel,
     bin_index,
     discretize_fused_mean,
     discretize_normal,
+    fused_mean_cells,
+    normal_cells,
 )
 from sensors.stereo import point_covariances
 
@@ -53,6 +57,8 @@ GAP = "d"
 #: Bins whose every conditional mean lies this many posterior deviations from W
 #: on one side lead to the same decision and are merged into one outcome.
 _MERGE_SIGMAS = 5.0
+#: A cut point this close (relative) to a bin's own edge is that edge.
+_CUT_RTOL = 1e-12
 
 
 class LookStats(NamedTuple):
@@ -110,7 +116,6 @@ class TwoBoxSensor(SensorModel):
         self.scenario = s
         self.viewpoints = viewpoints
         self.calibration = calibration
-        self._index = viewpoints.index
         #: Per first-view hypothesis label, the information (inverse covariance,
         #: section V.A) a look from each allowed viewpoint adds about that point.
         self.information: dict[str, np.ndarray] = {}
@@ -202,7 +207,8 @@ class TwoBoxSensor(SensorModel):
         hit = self._reports[key] = (labels, q)
         return hit
 
-    def predict(self, belief: TwoBoxBelief, action: Action) -> list[Prediction]:
+    def predict(self, belief: TwoBoxBelief, action: Action,
+                cuts: Mapping[str, Sequence[float]] | None = None) -> list[Prediction]:
         """Every reported combination's outcomes at ``action`` (shared by planning and simulation).
 
         Eq. 1-2 over the reports: a look reports combination ``o`` with
@@ -212,14 +218,35 @@ class TwoBoxSensor(SensorModel):
         with the variance the look removes, split into equal-probability bins;
         a wrong report carries no information about the true gap (each bin is
         as likely), so the other hypotheses keep their prior normals.
+
+        Parameters
+        ----------
+        belief : TwoBoxBelief
+        action : Action
+            A look at one of the allowed viewpoints.
+        cuts : mapping, optional
+            Per reported combination, more points of the fused gap ``d`` at
+            which to cut its bins (:meth:`outcomes_cut`): its outcomes are then
+            the cells between the union of its own inner edges and these,
+            each with its exact probability and a representative that keeps
+            :math:`P(gap \\ge W \\mid \\text{cell})` exact
+            (:func:`beliefplan.fused_mean_cells`).
+
+        Raises
+        ------
+        InvalidProblem
+            If ``action`` does not look from an allowed viewpoint, or a cut is
+            not a finite number.
         """
-        i = self._index[action.target]
+        i = self.viewpoints.index_of(action.target)
+        cuts = {} if cuts is None else cuts
         hyps = belief.hypotheses
         by_label = {h.label: k for k, h in enumerate(hyps)}
         look_stats = self.grid_stats(belief)
         report_labels, q = self.report_probs(belief, i)
         joint = np.array([h.weight for h in hyps])[:, None] * q
         totals = joint.sum(axis=0)
+        w = self.scenario.robot_width
         out = []
         for j, lab in enumerate(report_labels):
             total = float(totals[j])
@@ -229,16 +256,22 @@ class TwoBoxSensor(SensorModel):
             k = by_label.get(lab)
             kept = [(m, h._replace(weight=post[m])) for m, h in enumerate(hyps) if post[m] > 0.0]
             if k is None or post[k] <= 0.0:
+                if cuts.get(lab):
+                    raise _Uncuttable(lab)
                 out.append(Prediction(lab, (lab,), (total,),
                                       (TwoBoxBelief.trusted([h for _, h in kept]),), ()))
                 continue
             h = hyps[k]
             st = look_stats[k]
             var1 = float(st.var1[i])
-            if st.split[i]:
+            own: tuple[float, ...] = tuple(st.edges[i].tolist()) if st.split[i] else ()
+            if cuts.get(lab):
+                edges = _union_cuts(own, cuts[lab])
+                probs, reps, shown = _cells(h, var1, edges, w)
+            elif st.split[i]:
                 reps = st.reps[i].tolist()
                 probs = [1.0 / len(reps)] * len(reps)
-                edges = tuple(st.edges[i].tolist())
+                edges = own
                 shown = st.means[i].tolist()
             else:
                 reps, probs, edges, shown = [float(st.single[i])], [1.0], (), [h.gap_mean]
@@ -276,9 +309,73 @@ class TwoBoxSensor(SensorModel):
         Each outcome's condition is the reported combination and the interval
         ``[lo, hi)`` of the fused gap ``d`` (metres) its bin covers.
         """
-        res = []
-        for pr in self.predict(belief, action):  # type: ignore[arg-type]
-            for prob, b, lab, cond in zip(pr.probs, pr.beliefs, pr.labels, pr.conditions()):
-                res.append(Outcome(prob, b, action.target, lab, cond))
-        return res
+        return _as_outcomes(self.predict(belief, action), action)  # type: ignore[arg-type]
 
+    def outcomes_cut(self, belief: Belief, pose: Pose, action: Action,
+                     cuts: Mapping[Any, Sequence[float]]) -> list[Outcome] | None:
+        """:meth:`outcomes` with some reports' bins also cut at given points of ``d``.
+
+        ``cuts`` maps an outcome's :attr:`Condition.discrete` key
+        ``(report, (), "d")`` to points of the fused gap; each such report's
+        bins are split at the union of its own inner edges and those points
+        (:meth:`predict`), every other report's outcomes are unchanged.  What
+        :func:`beliefplan.evaluate` asks for when it runs a plan made for
+        another robot width.  ``None`` when a cut is asked for on a report
+        that carries no information about the gap (a combination the belief
+        does not hold), which has no distribution of ``d`` to cut.
+        """
+        by_report: dict[str, Sequence[float]] = {}
+        for key, points in cuts.items():
+            if (isinstance(key, tuple) and len(key) == 3 and key[1] == () and key[2] == GAP
+                    and isinstance(key[0], str)):
+                by_report[key[0]] = points
+        try:
+            preds = self.predict(belief, action, by_report)  # type: ignore[arg-type]
+        except _Uncuttable:
+            return None
+        return _as_outcomes(preds, action)
+
+
+class _Uncuttable(Exception):
+    """A cut was asked for on a report that tells nothing about the gap (internal)."""
+
+
+def _as_outcomes(preds: Sequence[Prediction], action: Action) -> list[Outcome]:
+    res = []
+    for pr in preds:
+        for prob, b, lab, cond in zip(pr.probs, pr.beliefs, pr.labels, pr.conditions()):
+            res.append(Outcome(prob, b, action.target, lab, cond))
+    return res
+
+
+def _union_cuts(own: Sequence[float], extra: Sequence[float]) -> tuple[float, ...]:
+    """``own`` edges and the ``extra`` points, sorted; extra points within round-off of another dropped."""
+    out = [float(x) for x in own]
+    for x in extra:
+        if isinstance(x, bool) or not isinstance(x, Real) or not math.isfinite(x):
+            raise InvalidProblem(f"a cut point of {GAP!r} must be a finite number, got {x!r}")
+        x = float(x)
+        if not any(x == y or abs(x - y) <= _CUT_RTOL * max(abs(x), abs(y)) for y in out):
+            out.append(x)
+    return tuple(sorted(out))
+
+
+def _cells(h: Hypothesis, var1: float, edges: Sequence[float],
+           threshold: float) -> tuple[list[float], list[float], list[float]]:
+    """The fused gap's cells between ``edges``: probabilities, representatives, conditional means.
+
+    As :meth:`TwoBoxSensor.predict` bins it: the fused mean is
+    :math:`N(\\mu, \\sigma_0^2 - \\sigma_1^2)`; each representative keeps
+    :math:`P(gap \\ge W \\mid \\text{cell})` exact.  A look that removes
+    (almost) nothing measures the prior mean: the cell holding it has all the
+    mass and every representative is the prior mean.
+    """
+    if not var1 < h.gap_var * (1.0 - 1e-12):
+        probs = [0.0] * (len(edges) + 1)
+        probs[int(bin_index(np.asarray(edges), h.gap_mean))] = 1.0
+        same = [h.gap_mean] * len(probs)
+        return probs, same, same
+    sd0 = math.sqrt(h.gap_var)
+    p, reps = fused_mean_cells(h.gap_mean, sd0, math.sqrt(var1), edges, threshold=threshold)
+    _, shown = normal_cells(h.gap_mean, math.sqrt(h.gap_var - var1), edges)
+    return p.tolist(), reps.tolist(), shown.tolist()

@@ -7,9 +7,13 @@ for each feature the LDH matcher runs around the projection of every prior
 hypothesis (the robot does not know which is true).  The matches are fused
 with the prior mixture, pairs failing the Mahalanobis gate of eq. 5 dropped,
 and the hypothesis with the most posterior mass is reported with its fused
-position.  The same look serves the simulation
-(:meth:`domains.two_box.problem.TwoBoxProblem.step`) and the calibration
-(:func:`domains.two_box.calibrate.calibrate`), which counts its reports.
+position.  :func:`render_look` makes the pair and :func:`look_at_pair` matches
+and fuses it; :func:`look` is the two in turn.  A robot has the pair from its
+cameras and runs only the second (through
+:meth:`domains.two_box.problem.TwoBoxProblem.reading`).  The same look serves
+the simulation (:meth:`domains.two_box.problem.TwoBoxProblem.step`) and the
+calibration (:func:`domains.two_box.calibrate.calibrate`), which counts its
+reports.
 """
 
 from __future__ import annotations
@@ -20,13 +24,13 @@ from typing import Any
 import numpy as np
 
 from beliefplan import GaussianBelief, GaussianMixtureBelief
-from sensors.stereo import StereoRig
+from sensors.stereo import StereoPair, StereoRig
 
 from .belief import TwoBoxBelief, cov_matrix
 from .scenario import TwoBoxScenario
-from .vision import measure_view, scene_boxes
+from .vision import measure_view, render_view, scene_boxes
 
-__all__ = ["Look", "look"]
+__all__ = ["Look", "look", "render_look", "look_at_pair"]
 
 
 @dataclass(frozen=True)
@@ -68,22 +72,36 @@ class Look:
         return tuple(out)
 
 
-def look(s: TwoBoxScenario, rig: StereoRig, world: dict[str, Any], belief: TwoBoxBelief,
-         rng: np.random.Generator) -> Look:
-    """The real second look from the posed ``rig`` in the true ``world``: render, match, fuse.
+def render_look(s: TwoBoxScenario, rig: StereoRig, world: dict[str, Any],
+                rng: np.random.Generator) -> StereoPair:
+    """The stereo pair the posed ``rig`` sees in the true ``world``: the first half of :func:`look`.
+
+    The textured boxes are moved so that their feature corners sit where
+    ``world`` puts them and the pair is rendered with the scenario's image
+    noise (the ``match_rows`` band the matcher reads).
+    """
+    boxes = scene_boxes(s, np.subtract(world["left"], s.left_feature),
+                        np.subtract(world["right"], s.right_feature))
+    return render_view(s, rig, boxes, rng)
+
+
+def look_at_pair(s: TwoBoxScenario, rig: StereoRig, pair: StereoPair, belief: TwoBoxBelief) -> Look:
+    """Match and fuse a stereo ``pair`` taken by ``rig``: what the look reports.
+
+    The second half of :func:`look`, and what a robot runs on the pair its
+    cameras took at the viewpoint
+    (:meth:`domains.two_box.problem.TwoBoxProblem.reading` calls it).
 
     Parameters
     ----------
     s : TwoBoxScenario
-        The scene, the renderer's noise, the matcher's range and the gate's confidence.
+        The matcher's range and the gate's confidence.
     rig : StereoRig
-        Posed at the viewpoint (:meth:`domains.two_box.viewpoints.Viewpoints.rig_at`).
-    world : dict
-        A true world (:meth:`TwoBoxBelief.sample`): ``combo``, ``left``, ``right``.
+        Posed at the viewpoint where ``pair`` was taken.
+    pair : StereoPair
+        The pair (rendered by :func:`render_look`, or a real one).
     belief : TwoBoxBelief
         The prior: its hypotheses are where the matcher searches.
-    rng : numpy.random.Generator
-        The image noise.
 
     Returns
     -------
@@ -91,9 +109,6 @@ def look(s: TwoBoxScenario, rig: StereoRig, world: dict[str, Any], belief: TwoBo
         A feature for which no match passes the gate is *lost*: the heaviest
         prior hypothesis is reported with its prior mean.
     """
-    boxes = scene_boxes(s, np.subtract(world["left"], s.left_feature),
-                        np.subtract(world["right"], s.right_feature))
-    pair = None
     reported: list[str] = []
     means: list[np.ndarray] = []
     status: list[str] = []
@@ -107,8 +122,7 @@ def look(s: TwoBoxScenario, rig: StereoRig, world: dict[str, Any], belief: TwoBo
         prior = GaussianMixtureBelief(
             np.array([comps[k][0] for k in labels]),
             [GaussianBelief(comps[k][1], cov_matrix(comps[k][2])) for k in labels], labels)
-        post, pair = measure_view(s, rig, boxes, prior, [comps[k][1] for k in labels], rng,
-                                  pair=pair)
+        post, _ = measure_view(s, rig, [], prior, [comps[k][1] for k in labels], None, pair=pair)
         if post is None:
             k = labels[int(np.argmax([comps[x][0] for x in labels]))]
             reported.append(k)
@@ -126,3 +140,29 @@ def look(s: TwoBoxScenario, rig: StereoRig, world: dict[str, Any], belief: TwoBo
         means.append(np.asarray(post.components[j].mean, dtype=float))
         status.append("split" if sum(v > 1e-3 for v in mass.values()) > 1 else "clean")
     return Look((reported[0], reported[1]), (means[0], means[1]), (status[0], status[1]))
+
+
+def look(s: TwoBoxScenario, rig: StereoRig, world: dict[str, Any], belief: TwoBoxBelief,
+         rng: np.random.Generator) -> Look:
+    """The real second look from the posed ``rig`` in the true ``world``: render, match, fuse.
+
+    :func:`render_look` and then :func:`look_at_pair`.
+
+    Parameters
+    ----------
+    s : TwoBoxScenario
+        The scene, the renderer's noise, the matcher's range and the gate's confidence.
+    rig : StereoRig
+        Posed at the viewpoint (:meth:`domains.two_box.viewpoints.Viewpoints.rig_at`).
+    world : dict
+        A true world (:meth:`TwoBoxBelief.sample`): ``combo``, ``left``, ``right``.
+    belief : TwoBoxBelief
+        The prior: its hypotheses are where the matcher searches.
+    rng : numpy.random.Generator
+        The image noise.
+
+    Returns
+    -------
+    Look
+    """
+    return look_at_pair(s, rig, render_look(s, rig, world, rng), belief)

@@ -21,7 +21,7 @@ from functools import cached_property
 
 import numpy as np
 
-from beliefplan import GaussianMixtureBelief
+from beliefplan import GaussianMixtureBelief, InvalidProblem
 from sensors.stereo import (
     StereoRig,
     heading_towards,
@@ -97,6 +97,21 @@ class Viewpoints:
     @cached_property
     def index(self) -> dict[tuple[float, float], int]:
         return {t: i for i, t in enumerate(self.targets)}
+
+    def index_of(self, target: object) -> int:
+        """Row of :attr:`points` of the allowed viewpoint ``target`` (an action's target).
+
+        Raises
+        ------
+        InvalidProblem
+            If ``target`` is not one of the allowed viewpoints (excluded here,
+            or off this grid: a plan made for another scenario).
+        """
+        try:
+            return self.index[target]  # type: ignore[index]
+        except (KeyError, TypeError):
+            raise InvalidProblem(f"viewpoint {target!r} is not an allowed observation point of this "
+                                 f"two-box problem ({len(self.targets)} allowed)") from None
 
     def rig_at(self, i: int) -> StereoRig:
         """The rig posed at allowed viewpoint ``i`` (a row of :attr:`poses`)."""
