@@ -153,31 +153,6 @@ def check_graph_path(path: str | None) -> None:
         raise UsageError(f"--graph {path!r}: folder {folder!r} does not exist")
 
 
-#: Python's own limit on the digits of an int it turns into text (``sys.get_int_max_str_digits``).
-_INT_DIGITS = 4300
-
-
-def _count_json(n: int) -> int | str:
-    """A node count for JSON: the exact int, or past Python's digit limit a string like ``"1.234e+5000"``."""
-    return n if n.bit_length() * math.log10(2) < _INT_DIGITS - 1 else _approx(n)
-
-
-def _approx(n: int) -> str:
-    """``n`` in scientific notation without turning the whole int into text."""
-    shift = max(n.bit_length() - 64, 0)
-    exponent10 = math.log10(n >> shift) + shift * math.log10(2)
-    e = math.floor(exponent10)
-    mantissa = 10 ** (exponent10 - e)
-    if mantissa >= 9.9995:  # rounds up to 10.000
-        mantissa, e = 1.0, e + 1
-    return f"{mantissa:.3f}e+{e}"
-
-
-def _count_text(n: int) -> str:
-    """A node count for people: ``945``, ``7,788,486,306,473``, or ``about 1.152e+50``."""
-    return f"{n:,}" if n < 10**15 else f"about {_approx(n)}"
-
-
 def is_pomdp_path(target: str) -> bool:
     """Whether the ``plan``/``simulate`` target names a Cassandra POMDP file (suffix in any case).
 
@@ -246,10 +221,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         write_atomically(args.plot, lambda tmp: problem.plot_plan(shown, tmp))
     if graph is not None:
         _write_graph(args.graph, graph)
+    from .policy_graph import count_json, count_text
+
     if args.json:
         out = shown.to_dict()
         if graph is not None:
-            out["policy_graph"] = {k: _count_json(v) for k, v in graph.compression().items()}
+            out["policy_graph"] = {k: count_json(v) for k, v in graph.compression().items()}
         print(dumps(out))
     else:
         print(shown.render(max_depth=args.depth, expand=True))
@@ -258,10 +235,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"nodes expanded {s.nodes_expanded}, memo hits {s.memo_hits}, pruned {s.pruned} "
             f"(mass {s.pruned_mass:.3g}), branch-and-bound cut-offs {s.bb_cutoffs}, {s.seconds:.3f} s"
         )
-        size = (f"size: tree nodes {_count_text(result.tree_size())}, "
-                f"plan nodes {_count_text(sum(1 for _ in result.nodes()))}")
+        size = (f"size: tree nodes {count_text(result.tree_size())}, "
+                f"plan nodes {count_text(sum(1 for _ in result.nodes()))}")
         if graph is not None:
-            size += f", graph nodes {_count_text(graph.graph_nodes)}"
+            size += f", graph nodes {count_text(graph.graph_nodes)}"
         print(size)
         if args.plot:
             print(f"picture written to {args.plot}")

@@ -34,7 +34,7 @@ from .plan import Branch, DecisionNode, LeafNode, Plan, PlanNode
 __all__ = ["Evaluation", "evaluate"]
 
 #: Distinct (plan node, belief, pose) triples an evaluation may visit before it stops with an error.
-MAX_NODES = 2_000_000
+MAX_NODES = 500_000
 _PROBABILITY_TOL = 1e-6
 
 
@@ -116,12 +116,21 @@ def _resolve_action(problem: Problem, belief: Belief, pose: Pose, planned: Actio
                       f"(available: {shown or 'none'})")
 
 
-def _resolve_decision(problem: Problem, belief: Belief, pose: Pose, planned: Decision) -> Decision:
+def _decision_cost(problem: Problem, belief: Belief, pose: Pose, planned: Decision) -> float:
+    """The cost of the plan's final decision, by the problem's own object of that name."""
     final = problem.final_decision(belief, pose)
-    for d in [*problem.decisions(belief, pose), *([final] if final is not None else [])]:
+    offered = [*problem.decisions(belief, pose), *([final] if final is not None else [])]
+    for d in offered:
         if d.name == planned.name:
-            return d
-    return planned  # a decision the problem does not offer now (Fig. 2 b) still has a cost
+            return float(problem.decision_cost(belief, pose, d))
+    # a decision the problem does not offer here (Fig. 2 b forbids "pass") still has a cost,
+    # if the problem knows the decision at all
+    try:
+        return float(problem.decision_cost(belief, pose, planned))
+    except Exception as exc:  # noqa: BLE001 - the domain does not know this decision
+        names = ", ".join(d.name for d in offered) or "none"
+        raise OutsidePlan(f"the plan's decision {planned.name!r} is not one {problem!r} knows at pose "
+                          f"{pose!r} (it offers: {names}; its cost model said: {exc!s:.120})") from None
 
 
 def _cuts(node: DecisionNode) -> dict[Hashable, tuple[float, ...]]:
@@ -243,8 +252,7 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
                 if node.decision is None:
                     memo[key] = (0.0, 1.0 if node.reason in ("pruned", "budget") else 0.0)
                 else:
-                    d = _resolve_decision(problem, b, x, node.decision)
-                    memo[key] = (float(problem.decision_cost(b, x, d)), 0.0)
+                    memo[key] = (_decision_cost(problem, b, x, node.decision), 0.0)
                 stack.pop()
                 continue
             assert isinstance(node, DecisionNode)

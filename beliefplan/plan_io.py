@@ -23,7 +23,7 @@ from .plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
 __all__ = ["plan_from_dict", "load_plan", "MAX_PLAN_BYTES"]
 
 #: Largest plan file :func:`load_plan` reads.
-MAX_PLAN_BYTES = 256 * 2**20
+MAX_PLAN_BYTES = 64 * 2**20
 _CONDITION_KEYS = ("hypothesis", "observation", "variable", "interval", "intervals", "unit")
 
 

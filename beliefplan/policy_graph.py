@@ -14,6 +14,7 @@ probability for each node.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -22,7 +23,32 @@ from .plan import DecisionNode, LeafNode, Plan, PlanNode
 if TYPE_CHECKING:
     import networkx as nx
 
-__all__ = ["PolicyGraph"]
+__all__ = ["PolicyGraph", "count_text", "count_json"]
+
+
+#: Python's own limit on the digits of an int it turns into text (``sys.get_int_max_str_digits``).
+_INT_DIGITS = 4300
+
+
+def count_json(n: int) -> int | str:
+    """A node count for JSON: the exact int, or past Python's digit limit a string like ``"1.234e+5000"``."""
+    return n if n.bit_length() * math.log10(2) < _INT_DIGITS - 1 else approx_count(n)
+
+
+def approx_count(n: int) -> str:
+    """``n`` in scientific notation without turning the whole int into text."""
+    shift = max(n.bit_length() - 64, 0)
+    exponent10 = math.log10(n >> shift) + shift * math.log10(2)
+    e = math.floor(exponent10)
+    mantissa = 10 ** (exponent10 - e)
+    if mantissa >= 9.9995:  # rounds up to 10.000
+        mantissa, e = 1.0, e + 1
+    return f"{mantissa:.3f}e+{e}"
+
+
+def count_text(n: int) -> str:
+    """A node count for people: ``945``, ``7,788,486,306,473``, or ``about 1.152e+50``."""
+    return f"{n:,}" if n < 10**15 else f"about {approx_count(n)}"
 
 
 def _dot_text(s: str) -> str:
@@ -177,14 +203,20 @@ class PolicyGraph(Plan):
         for d, members in rows.items():
             for k, n in enumerate(members):
                 pos[id(n)] = ((k + 0.5) * widest / len(members), -float(d))
-        edges = [(n, b) for n in order if isinstance(n, DecisionNode) for b in n.branches]
-        fig, ax = plt.subplots(figsize=(min(max(6.0, 1.7 * widest), 40.0), min(1.4 * len(rows) + 1, 60.0)))
-        for n, b in edges:
-            (x0, y0), (x1, y1) = pos[id(n)], pos[id(b.node)]
+        # one arrow per (node, next node); the conditions of parallel branches share its label
+        edges: dict[tuple[int, int], list[str]] = {}
+        for n in order:
+            if isinstance(n, DecisionNode):
+                for b in n.branches:
+                    edges.setdefault((id(n), id(b.node)), []).append(f"{b.text}: p={b.probability:.3f}")
+        fig, ax = plt.subplots(figsize=(min(max(9.0, 2.6 * widest), 40.0), min(1.4 * len(rows) + 1, 60.0)))
+        for (i, j), texts in edges.items():
+            (x0, y0), (x1, y1) = pos[i], pos[j]
             ax.annotate("", xy=(x1, y1 + 0.12), xytext=(x0, y0 - 0.12),
                         arrowprops=dict(arrowstyle="->", color="0.55", lw=0.8), zorder=1)
             if len(edges) <= max_labels:
-                ax.text((x0 + x1) / 2, (y0 + y1) / 2, f"{b.text}\np={b.probability:.3f}", fontsize=7,
+                # nearer the head than the tail, so that labels of one node's arrows stand apart
+                ax.text(x0 + 0.62 * (x1 - x0), y0 + 0.62 * (y1 - y0), "\n".join(texts), fontsize=7,
                         ha="center", va="center", bbox=dict(fc="white", ec="none", alpha=0.8), zorder=2)
         for n in order:
             x, y = pos[id(n)]
@@ -196,7 +228,7 @@ class PolicyGraph(Plan):
         ax.set_ylim(-len(rows) + 0.4, 0.6)
         ax.set_axis_off()
         ax.set_title(f"{self.problem_name}: policy graph, {self.graph_nodes} nodes for a tree of "
-                     f"{self.tree_nodes:,}; expected cost {self.expected_cost:.5g}", fontsize=10)
+                     f"{count_text(self.tree_nodes)}; expected cost {self.expected_cost:.5g}", fontsize=10)
         fig.tight_layout()
         if path is not None:
             save_figure(fig, path, dpi=110)

@@ -86,8 +86,13 @@ class _Costs(CostModel):
         return float(belief.probs @ self.m.C[self.m.action_index[action]])
 
     def decision_cost(self, belief: Belief, pose: Pose, decision: Decision) -> float:
-        assert isinstance(belief, DiscreteBelief) and self.m.D is not None
-        return float(belief.probs @ self.m.D[self.m.decision_index[decision]])
+        assert isinstance(belief, DiscreteBelief)
+        m = self.m
+        k = m.decision_index.get(decision) if m.D is not None else None
+        if k is None:
+            known = ", ".join(d.name for d in m.decision_index) or "none: it has no terminal decisions"
+            raise InvalidProblem(f"{m.name!r} has no decision {decision.name!r} (its decisions: {known})")
+        return float(belief.probs @ m.D[k])
 
 
 class DiscretePOMDP(Problem):
