@@ -53,6 +53,17 @@ def _num(x: float) -> str:
     return f"{x:.4g}"
 
 
+def _inside(outer: tuple[Interval, ...], inner: tuple[Interval, ...]) -> bool:
+    """Whether the union ``inner`` lies within the union ``outer`` (ends equal to round-off count)."""
+    return all(any((lo <= a or _close(lo, a)) and (b <= hi or _close(b, hi)) for lo, hi in outer)
+               for a, b in inner)
+
+
+def _meet(p: tuple[Interval, ...], q: tuple[Interval, ...]) -> bool:
+    """Whether the unions ``p`` and ``q`` share more than an end."""
+    return any(max(a, lo) < min(b, hi) and not _close(max(a, lo), min(b, hi)) for a, b in q for lo, hi in p)
+
+
 @dataclass(frozen=True)
 class Condition:
     """The structured part of an outcome or a plan branch.
@@ -72,6 +83,13 @@ class Condition:
         (``((-inf, inf),)`` when there is no variable or it is unrestricted).
     unit : str
         Unit of ``variable``, for display.
+    also : tuple of Condition
+        Ranges of further measured variables that must hold as well (a
+        position measured in ``x`` and ``y``: ``variable="x"`` and
+        ``also=(Condition.interval("y", lo, hi),)``), each with only
+        ``variable``, ``intervals`` and ``unit`` set.  Merging siblings
+        (:meth:`union`) and cutting outcomes act on ``variable``; the
+        ``also`` ranges must then agree.
     """
 
     hypothesis: str | None = None
@@ -79,12 +97,25 @@ class Condition:
     variable: str | None = None
     intervals: tuple[Interval, ...] = _WHOLE
     unit: str = ""
+    also: tuple[Condition, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "observation", tuple(self.observation))
         object.__setattr__(self, "intervals", _normalize(self.intervals))
         if not self.intervals:
             raise InvalidProblem("a condition needs at least one interval")
+        also = tuple(sorted(self.also, key=lambda c: str(c.variable)))
+        names = [c.variable for c in also]
+        for c in also:
+            if not isinstance(c, Condition) or c.variable is None or c.also or c.hypothesis is not None \
+                    or c.observation:
+                raise InvalidProblem(f"'also' must hold ranges of named variables only, got {c!r}")
+        if also and self.variable is None:
+            raise InvalidProblem("a condition with 'also' ranges needs a main variable")
+        if len(set(names)) != len(names) or self.variable in names:
+            raise InvalidProblem(f"each variable may have one range in a condition, got {self.variable!r} "
+                                 f"and also {names}")
+        object.__setattr__(self, "also", also)
 
     # ------------------------------------------------------------ building
     @classmethod
@@ -101,8 +132,17 @@ class Condition:
     # ----------------------------------------------------------- questions
     @property
     def discrete(self) -> tuple[Any, ...]:
-        """The part that sibling branches must share to be merged: hypothesis, observations, variable."""
-        return (self.hypothesis, self.observation, self.variable)
+        """What sibling branches must share to be merged: hypothesis, observations, variable, ``also``."""
+        return (self.hypothesis, self.observation, self.variable, tuple(c.key() for c in self.also))
+
+    def range_of(self, variable: str) -> tuple[Interval, ...]:
+        """The intervals ``variable`` is restricted to (the whole line when it is not restricted)."""
+        if variable == self.variable:
+            return self.intervals
+        for c in self.also:
+            if c.variable == variable:
+                return c.intervals
+        return _WHOLE
 
     @property
     def cuts(self) -> tuple[float, ...]:
@@ -124,15 +164,15 @@ class Condition:
         """Whether every measurement in ``other`` is in this condition (names agree, intervals inside)."""
         if not self._same_names(other):
             return False
-        return all(any((lo <= a or _close(lo, a)) and (b <= hi or _close(b, hi)) for lo, hi in self.intervals)
-                   for a, b in other.intervals)
+        return _inside(self.intervals, other.intervals) and all(
+            _inside(c.intervals, other.range_of(c.variable)) for c in self.also)  # type: ignore[arg-type]
 
     def overlaps(self, other: Condition) -> bool:
         """Whether some measurement is in both (names agree and the intervals meet)."""
         if not (self._same_names(other) or other._same_names(self)):
             return False
-        return any(max(a, lo) < min(b, hi) and not _close(max(a, lo), min(b, hi))
-                   for a, b in other.intervals for lo, hi in self.intervals)
+        return _meet(self.intervals, other.intervals) and all(
+            _meet(c.intervals, other.range_of(c.variable)) for c in self.also)  # type: ignore[arg-type]
 
     def matches(self, reading: Reading) -> bool:
         """Whether the real measurement ``reading`` falls in this condition."""
@@ -141,10 +181,11 @@ class Condition:
             return False
         if self.observation and name not in self.observation and name != "|".join(self.observation):
             return False
-        if self.variable is not None and self.intervals != _WHOLE:
-            if reading.value is None:
-                return False
-            return self.contains_value(reading.value)
+        for var, ivs in ((self.variable, self.intervals), *((c.variable, c.intervals) for c in self.also)):
+            if var is not None and ivs != _WHOLE:
+                v = reading.value_of(var, main=var == self.variable)
+                if v is None or not any(lo <= v < hi for lo, hi in ivs):
+                    return False
         return True
 
     def union(self, other: Condition) -> Condition:
@@ -153,13 +194,15 @@ class Condition:
             raise InvalidProblem(f"cannot merge conditions {self.text()!r} and {other.text()!r}: "
                                  "they differ in hypothesis, observation or variable")
         return Condition(self.hypothesis, self.observation, self.variable,
-                         self.intervals + other.intervals, self.unit or other.unit)
+                         self.intervals + other.intervals, self.unit or other.unit, self.also)
 
     def same_as(self, other: Condition) -> bool:
         """Equal up to round-off in the interval ends."""
         return (self.discrete == other.discrete and len(self.intervals) == len(other.intervals)
                 and all(_close(a, c) and _close(b, d)
-                        for (a, b), (c, d) in zip(self.intervals, other.intervals)))
+                        for (a, b), (c, d) in zip(self.intervals, other.intervals))
+                and len(self.also) == len(other.also)
+                and all(x.same_as(y) for x, y in zip(self.also, other.also)))
 
     def key(self, digits: int = 10) -> tuple[Any, ...]:
         """A hashable form with interval ends rounded to ``digits`` significant digits."""
@@ -174,18 +217,19 @@ class Condition:
             parts.append(self.hypothesis)
         if self.observation:
             parts.append(" or ".join(self.observation))
-        if self.variable is not None and self.intervals != _WHOLE:
-            unit = f" {self.unit}" if self.unit else ""
-            v = self.variable
-            pieces = []
-            for lo, hi in self.intervals:
-                if math.isinf(lo):
-                    pieces.append(f"{v} < {_num(hi)}")
-                elif math.isinf(hi):
-                    pieces.append(f"{v} >= {_num(lo)}")
-                else:
-                    pieces.append(f"{_num(lo)} <= {v} < {_num(hi)}")
-            parts.append(" or ".join(pieces) + unit)
+        for c in (self, *self.also):
+            if c.variable is not None and c.intervals != _WHOLE:
+                unit = f" {c.unit}" if c.unit else ""
+                v = c.variable
+                pieces = []
+                for lo, hi in c.intervals:
+                    if math.isinf(lo):
+                        pieces.append(f"{v} < {_num(hi)}")
+                    elif math.isinf(hi):
+                        pieces.append(f"{v} >= {_num(lo)}")
+                    else:
+                        pieces.append(f"{_num(lo)} <= {v} < {_num(hi)}")
+                parts.append(" or ".join(pieces) + unit)
         return ", ".join(parts) if parts else "any"
 
     def __str__(self) -> str:
@@ -209,6 +253,8 @@ class Condition:
                 out["intervals"] = ivs
             if self.unit:
                 out["unit"] = self.unit
+        if self.also:
+            out["also"] = [c.to_dict() for c in self.also]
         return out
 
     @classmethod
@@ -234,8 +280,11 @@ class Condition:
                 isinstance(iv, (list, tuple)) and len(iv) == 2 for iv in raw):
             raise InvalidProblem(f"intervals must be pairs [lo, hi], got {raw!r}")
         ivs = tuple((num(a), num(b)) for a, b in raw)
+        also = d.get("also", ())
+        if not isinstance(also, (list, tuple)) or not all(isinstance(c, Mapping) for c in also):
+            raise InvalidProblem(f"'also' must be a list of ranges, got {also!r}")
         return cls(hypothesis=d.get("hypothesis"), observation=tuple(obs), variable=d.get("variable"),
-                   intervals=ivs, unit=d.get("unit", ""))
+                   intervals=ivs, unit=d.get("unit", ""), also=tuple(cls.from_dict(c) for c in also))
 
 
 @dataclass(frozen=True)
@@ -258,16 +307,38 @@ class Reading:
     name: str | None = None
     value: float | None = None
     label: str | None = field(default=None, compare=False)
+    values: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.value is not None:
-            if isinstance(self.value, bool) or not isinstance(self.value, Real) or math.isnan(self.value):
-                raise InvalidProblem(f"a reading's value must be a number, got {self.value!r}")
-            object.__setattr__(self, "value", float(self.value))
+            object.__setattr__(self, "value", _real(self.value, "a reading's value"))
+        vals = self.values.items() if isinstance(self.values, Mapping) else self.values
+        try:
+            pairs = tuple(sorted((str(k), _real(v, f"the reading's value of {k!r}")) for k, v in vals))
+        except (TypeError, ValueError) as exc:
+            if isinstance(exc, InvalidProblem):
+                raise
+            raise InvalidProblem(f"a reading's values must map variable names to numbers, got "
+                                 f"{self.values!r}") from None
+        object.__setattr__(self, "values", pairs)
+
+    def value_of(self, variable: str, *, main: bool = True) -> float | None:
+        """The measured value of ``variable``: from :attr:`values`, else :attr:`value` for the main one."""
+        for k, v in self.values:
+            if k == variable:
+                return v
+        return self.value if main else None
 
     def __str__(self) -> str:
-        parts = [p for p in (self.name, None if self.value is None else f"{self.value:.6g}") if p]
+        parts = [p for p in (self.name, None if self.value is None else f"{self.value:.6g}",
+                             *(f"{k}={v:.6g}" for k, v in self.values)) if p]
         return ", ".join(parts) if parts else (self.label or "nothing")
+
+
+def _real(x: Any, what: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, Real) or math.isnan(x):
+        raise InvalidProblem(f"{what} must be a number, got {x!r}")
+    return float(x)
 
 
 def as_reading(measurement: Any) -> Reading:
@@ -287,7 +358,7 @@ def as_reading(measurement: Any) -> Reading:
         return Reading(value=float(m))
     if isinstance(m, Mapping):
         name = m.get("name", m.get("hypothesis", m.get("observation")))
-        return Reading(name=name, value=m.get("value"))
+        return Reading(name=name, value=m.get("value"), values=m.get("values", ()))
     if isinstance(m, tuple) and len(m) == 2 and isinstance(m[0], str):
         return Reading(name=m[0], value=m[1])
     raise InvalidProblem(

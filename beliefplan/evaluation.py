@@ -176,7 +176,7 @@ def _children(problem: Problem, node: DecisionNode, belief: Belief, pose: Pose,
             raise OutsidePlan(
                 f"outcome {straddle.label!r} ({cond.text()}) of {action.name!r} at pose {pose!r} straddles "
                 f"branches of the plan ({'; '.join(b.text for b in node.branches)}), and {problem!r} cannot "
-                "cut its outcomes (it does not implement Problem.outcomes_cut)")
+                "cut its outcomes there (Problem.outcomes_cut returned None)")
         outs, cut = list(cut_outs), True
         found, _ = _match(node, outs)
     out = []

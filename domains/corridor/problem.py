@@ -251,7 +251,9 @@ class Corridor(Problem):
 
     def outcomes_cut(self, belief: Belief, pose: Any, action: Action,
                      cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome]:
-        """The look's outcomes with its bins of ``w`` also cut at ``cuts[(None, (), "w")]``.
+        """The look's outcomes with its bins of ``w`` also cut at the points ``cuts`` gives for ``w``.
+
+        The key is ``Condition.interval("w").discrete``.
 
         Exact for every cut: the cells between the bins' edges and the cuts
         get their probabilities and conditional means, and the Kalman

@@ -48,11 +48,11 @@ divided by the distance to the goal.
 
 Every covariance of the domain is a multiple of the identity, so a bin is a
 rectangle of the estimated position after the look.  An outcome's condition
-names its ``y`` cell as the observation (``"0.587438 <= y < 1.41256 m"``) and
-holds its ``x`` interval as the variable (a condition has one variable); a
-real measurement's reading is the estimate's ``y`` cell and its ``x``
-(:meth:`LightDark.reading` reads a raw position).  :meth:`LightDark.outcomes_cut`
-cuts the ``x`` intervals exactly, but not the ``y`` cells.
+is that rectangle: ``x`` in its interval, and ``y`` in its interval as a
+further range (:attr:`Condition.also`); a real measurement's reading holds
+the estimate's ``x`` and ``y`` (:meth:`LightDark.reading` reads a raw
+position).  :meth:`LightDark.outcomes_cut` cuts the ``x`` intervals exactly,
+but not the ``y`` cells.
 
 Motion noise (``motion_noise``, a standard deviation per square root of unit
 distance) is optional; it grows with the nominal distance.

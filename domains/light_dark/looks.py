@@ -16,13 +16,12 @@ The domain's covariances are all multiples of the identity (an isotropic
 initial belief, measurement noise and motion noise), so the principal axes of
 ``S`` are the x and y axes, and bin ``(i, j)`` is the rectangle of estimated
 positions (target plus posterior mean offset, metres) ``x`` in bin ``i`` and
-``y`` in bin ``j`` (:class:`Cells`).  A :class:`~beliefplan.Condition` holds
-one variable's intervals, so an outcome's condition is written as the
-observation naming its ``y`` cell (``"0.652413 <= y < 1.34759 m"``, ends to 6
-significant digits) and the variable ``x`` in its ``x`` bin: siblings in the
-same ``y`` cell merge along ``x`` (:meth:`beliefplan.Plan.compress`), and a
-real measurement's :class:`~beliefplan.Reading` is the name of its ``y`` cell
-and the value of its ``x`` estimate (:meth:`Cells.reading`).  A look whose
+``y`` in bin ``j`` (:class:`Cells`).  An outcome's
+:class:`~beliefplan.Condition` is that rectangle: the variable ``x`` in its
+``x`` bin and, in :attr:`Condition.also`, ``y`` in its ``y`` bin.  Siblings in
+the same ``y`` cell merge along ``x`` (:meth:`beliefplan.Plan.compress`), and a
+real measurement's :class:`~beliefplan.Reading` holds both coordinates of the
+estimate (``value`` is ``x``, ``values`` has ``y``: :meth:`Cells.reading`).  A look whose
 axes are not x and y (a belief given from outside with an anisotropic
 covariance) has no conditions: its outcomes carry labels only.
 """
@@ -57,21 +56,10 @@ __all__ = ["CACHE_LIMIT", "Cells", "Look", "PositionSensor", "X", "Y", "UNIT"]
 CACHE_LIMIT = 200_000
 #: The variable of an outcome's condition: the estimated abscissa after the look.
 X = "x"
-#: The estimated ordinate, whose cell names an outcome's observation.
+#: The estimated ordinate, the second range of an outcome's condition.
 Y = "y"
 #: Their unit.
 UNIT = "m"
-
-
-def _cell_name(lo: float, hi: float) -> str:
-    """The observation naming the ``y`` cell ``[lo, hi)`` (ends to 6 significant digits)."""
-    if math.isinf(lo) and math.isinf(hi):
-        return f"any {Y}"
-    if math.isinf(lo):
-        return f"{Y} < {hi:.6g} {UNIT}"
-    if math.isinf(hi):
-        return f"{Y} >= {lo:.6g} {UNIT}"
-    return f"{lo:.6g} <= {Y} < {hi:.6g} {UNIT}"
 
 
 class Cells:
@@ -91,8 +79,8 @@ class Cells:
     ----------
     x_edges, y_edges : ndarray (n - 1,)
         Inner bin edges of the estimated ``x`` and ``y``.
-    y_names : tuple of str
-        The observation naming each ``y`` cell.
+    y_cells : tuple of Condition
+        Each ``y`` cell as a range of ``y``.
     conditions : list of Condition
         The condition of bin ``(i, j)`` at row ``i * n + j``.
     """
@@ -103,19 +91,23 @@ class Cells:
         self.x_edges = self.target[0] + spread[0] * inner_edges
         self.y_edges = self.target[1] + spread[1] * inner_edges
         ys = (-math.inf, *self.y_edges.tolist(), math.inf)
-        self.y_names = tuple(_cell_name(ys[j], ys[j + 1]) for j in range(len(ys) - 1))
+        self.y_cells = tuple(Condition.interval(Y, ys[j], ys[j + 1], unit=UNIT) for j in range(len(ys) - 1))
         self.conditions = self.row(self.x_edges)
 
-    def x_conditions(self, edges: np.ndarray, name: str) -> list[Condition]:
-        """``x`` in each cell between ``edges``, in the ``y`` cell ``name``."""
+    def x_conditions(self, edges: np.ndarray, y_cell: Condition) -> list[Condition]:
+        """``x`` in each cell between ``edges``, and ``y`` in ``y_cell``."""
         xs = (-math.inf, *np.asarray(edges, dtype=float).tolist(), math.inf)
-        return [Condition(observation=(name,), variable=X, intervals=((xs[i], xs[i + 1]),), unit=UNIT)
+        return [Condition(variable=X, intervals=((xs[i], xs[i + 1]),), unit=UNIT, also=(y_cell,))
                 for i in range(len(xs) - 1)]
+
+    def key(self, y_cell: Condition) -> Any:
+        """The discrete part (:attr:`Condition.discrete`) of the outcomes in ``y_cell``: what cuts are keyed by."""
+        return Condition(variable=X, also=(y_cell,)).discrete
 
     def row(self, x_edges: np.ndarray) -> list[Condition]:
         """The conditions of every bin ``(i, j)`` with ``x`` cut at ``x_edges``, at row ``i * n + j``."""
-        cols = [self.x_conditions(x_edges, name) for name in self.y_names]
-        return [cols[j][i] for i in range(len(x_edges) + 1) for j in range(len(self.y_names))]
+        cols = [self.x_conditions(x_edges, cell) for cell in self.y_cells]
+        return [cols[j][i] for i in range(len(x_edges) + 1) for j in range(len(self.y_cells))]
 
     def bin_of(self, estimate: Any) -> tuple[int, int]:
         """The bin ``(i, j)`` that the estimated position falls in (bins are ``[lo, hi)``)."""
@@ -123,9 +115,9 @@ class Cells:
         return int(bin_index(self.x_edges, x)), int(bin_index(self.y_edges, y))
 
     def reading(self, estimate: Any) -> Reading:
-        """The :class:`~beliefplan.Reading` of an estimated position: its ``y`` cell's name and its ``x``."""
+        """The :class:`~beliefplan.Reading` of an estimated position: ``x`` as its value, ``y`` in its values."""
         i, j = self.bin_of(estimate)
-        return Reading(name=self.y_names[j], value=float(estimate[0]), label=f"bin{i}{j}")
+        return Reading(value=float(estimate[0]), values={Y: float(estimate[1])}, label=f"bin{i}{j}")
 
 
 class Look:
@@ -191,15 +183,14 @@ class Look:
         if cells is None:
             return None
         own = self.outcomes
-        n = len(cells.y_names)
+        n = len(cells.y_cells)
         first = own[0].belief
         assert isinstance(first, GaussianBelief)
         cov = first.cov
         x0 = cells.target[0]
         out: list[Outcome] = []
-        for j, name in enumerate(cells.y_names):
-            key = (None, (name,), X)
-            points = cuts.get(key, ())
+        for j, cell in enumerate(cells.y_cells):
+            points = cuts.get(cells.key(cell), ())
             if len(points) == 0:
                 out.extend(own[i * n + j] for i in range(n))
                 continue
@@ -207,7 +198,7 @@ class Look:
             probs, reps = normal_cells(x0, float(cells.spread[0]), edges)
             lows = np.concatenate([[-np.inf], edges])
             home = np.atleast_1d(bin_index(cells.x_edges, lows)).tolist() if n > 1 else [0] * lows.size
-            conds = cells.x_conditions(edges, name)
+            conds = cells.x_conditions(edges, cell)
             part = dict.fromkeys(home, 0)
             for k, (p, x, i) in enumerate(zip(probs.tolist(), reps.tolist(), home)):
                 o = own[i * n + j]

@@ -390,15 +390,15 @@ class LightDark(Problem):
         """The :class:`~beliefplan.Reading` of a real measurement: a position ``z`` (a pair of numbers, m).
 
         ``z`` is fused by the Kalman update at the plan's node, and the
-        estimate gives the reading (its ``y`` cell's name and its ``x``, as in
-        :meth:`step`).  Anything else (a ``Reading``, a ``(name, value)``
+        estimate gives the reading (its ``x`` as the value and its ``y`` among
+        the values, as in :meth:`step`).  Anything else (a ``Reading``, a ``(name, value)``
         pair, ...) is read by :func:`beliefplan.conditions.as_reading`.
 
         Raises
         ------
         InvalidProblem
             If ``z`` is given at a node without a belief (a plan read from
-            JSON): pass ``Reading(name=<y cell>, value=<estimated x>)`` instead.
+            JSON): pass ``Reading(value=<estimated x>, values={"y": <estimated y>})`` instead.
         """
         m = measurement
         raw = (isinstance(m, (list, tuple, np.ndarray)) and np.ndim(m) == 1 and len(m) == 2
@@ -408,7 +408,7 @@ class LightDark(Problem):
         if not isinstance(belief, GaussianBelief):
             raise InvalidProblem(f"{_OWNER}: the position measurement {list(m)!r} needs the plan's belief at "
                                  f"{action.name} (a plan read from JSON has none); pass "
-                                 "Reading(name=<y cell>, value=<estimated x>) instead")
+                                 "Reading(value=<estimated x>, values={'y': <estimated y>}) instead")
         z = np.asarray(m, dtype=float)
         if not np.all(np.isfinite(z)):
             raise InvalidProblem(f"{_OWNER}: a position measurement must be 2 finite numbers, "
@@ -423,16 +423,17 @@ class LightDark(Problem):
                      cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome] | None:
         """The look's outcomes with their ``x`` bins also cut, per ``y`` cell, at ``cuts``.
 
-        ``cuts`` maps an outcome's discrete part ``(None, (<y cell>,), "x")``
-        to points of the estimated ``x``.  Exact, with or without motion
+        ``cuts`` maps an outcome's discrete part (:attr:`Condition.discrete`:
+        the variable ``x`` and its ``y`` cell) to points of the estimated ``x``.  Exact, with or without motion
         noise (the look's prior is then the belief grown by the motion's
         covariance, a fixed normal): each cell's probability is that of its
         ``x`` cell times its ``y`` bin's, its posterior the Kalman posterior
         at the innovation's conditional mean in it, the rule of
         :meth:`outcomes` (:meth:`Look.cut <domains.light_dark.looks.Look.cut>`).
-        The ``y`` cells cannot be cut (a condition holds one variable's
-        intervals, and ``y`` is in the outcome's name): a key naming another
-        ``y`` cell than the look's own is ignored.  ``None`` for a belief whose
+        The ``y`` cells are not cut (cuts act on a condition's main variable):
+        a key naming another ``y`` cell than the look's own is ignored, and an
+        evaluation whose plan has other ``y`` cells stops with
+        :class:`~beliefplan.OutsidePlan` naming the outcome.  ``None`` for a belief whose
         look has no conditions (a covariance that is not a multiple of the
         identity, which this domain never produces).
         """

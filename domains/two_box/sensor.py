@@ -315,8 +315,8 @@ class TwoBoxSensor(SensorModel):
                      cuts: Mapping[Any, Sequence[float]]) -> list[Outcome] | None:
         """:meth:`outcomes` with some reports' bins also cut at given points of ``d``.
 
-        ``cuts`` maps an outcome's :attr:`Condition.discrete` key
-        ``(report, (), "d")`` to points of the fused gap; each such report's
+        ``cuts`` maps an outcome's :attr:`Condition.discrete` key (that of
+        ``Condition.interval("d", hypothesis=report)``) to points of the fused gap; each such report's
         bins are split at the union of its own inner edges and those points
         (:meth:`predict`), every other report's outcomes are unchanged.  What
         :func:`beliefplan.evaluate` asks for when it runs a plan made for
@@ -325,9 +325,9 @@ class TwoBoxSensor(SensorModel):
         does not hold), which has no distribution of ``d`` to cut.
         """
         by_report: dict[str, Sequence[float]] = {}
-        for key, points in cuts.items():
-            if (isinstance(key, tuple) and len(key) == 3 and key[1] == () and key[2] == GAP
-                    and isinstance(key[0], str)):
+        for key, points in cuts.items():  # keys of other shapes (other domains' variables) are not ours
+            if isinstance(key, tuple) and key and isinstance(key[0], str) \
+                    and key == Condition.interval(GAP, hypothesis=key[0]).discrete:
                 by_report[key[0]] = points
         try:
             preds = self.predict(belief, action, by_report)  # type: ignore[arg-type]

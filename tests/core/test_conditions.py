@@ -87,3 +87,29 @@ def test_as_reading_takes_what_a_control_loop_has():
             as_reading(bad)
     with pytest.raises(InvalidProblem, match="must be a number"):
         Reading("x", math.nan)
+
+
+def test_a_rectangle_holds_both_ranges():
+    cell = Condition(variable="x", intervals=((0.0, 1.0),), unit="m",
+                     also=(Condition.interval("y", 2.0, 3.0, unit="m"),))
+    assert cell.text() == "0 <= x < 1 m, 2 <= y < 3 m"
+    assert cell.matches(Reading(value=0.5, values={"y": 2.5}))
+    assert not cell.matches(Reading(value=0.5, values={"y": 3.5}))
+    assert not cell.matches(Reading(value=0.5))  # y unknown
+    assert cell.matches(Reading(values={"x": 0.5, "y": 2.0}))
+    wider = Condition(variable="x", intervals=((0.0, 2.0),), also=(Condition.interval("y", 2.0, 4.0),))
+    assert wider.covers(cell) and not cell.covers(wider)
+    other_row = Condition(variable="x", intervals=((0.0, 1.0),), also=(Condition.interval("y", 3.0, 4.0),))
+    assert not cell.overlaps(other_row) and cell.discrete != other_row.discrete
+    right = Condition(variable="x", intervals=((1.0, 2.0),), unit="m",
+                      also=(Condition.interval("y", 2.0, 3.0, unit="m"),))
+    assert cell.union(right).intervals == ((0.0, 2.0),)  # merged along x in the same y row
+    with pytest.raises(InvalidProblem, match="cannot merge"):
+        cell.union(other_row)
+    again = Condition.from_dict(cell.to_dict())
+    assert again.same_as(cell) and again.to_dict()["also"] == [{"variable": "y", "interval": [2.0, 3.0],
+                                                                "unit": "m"}]
+    with pytest.raises(InvalidProblem, match="one range"):
+        Condition(variable="x", also=(Condition.interval("x"),))
+    with pytest.raises(InvalidProblem, match="named variables only"):
+        Condition(variable="x", also=(Condition(hypothesis="H"),))

@@ -194,7 +194,7 @@ class ThresholdProblem(Problem):
 
     def outcomes_cut(self, belief: Any, pose: Hashable, action: Action,
                      cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome]:
-        return self.bins(belief, action, cuts.get((None, (), "y"), ()))
+        return self.bins(belief, action, cuts.get(Condition.interval("y").discrete, ()))
 
 
 @st.composite

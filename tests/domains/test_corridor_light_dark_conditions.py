@@ -68,7 +68,8 @@ def test_every_outcome_has_a_condition_with_variable_and_interval(situation) -> 
             for o in outs:  # the estimate (target + posterior offset) lies in its cell
                 est = np.asarray(a.target) + o.belief.mean
                 assert o.condition.contains_value(float(est[0]))
-                assert o.condition.observation[0].endswith(" m")
+                (y_cell,) = o.condition.also  # the rectangle's other side: y in its cell
+                assert y_cell.variable == "y" and y_cell.unit == "m" and y_cell.contains_value(float(est[1]))
 
 
 def test_the_intervals_of_one_actions_outcomes_tile_the_line(situation) -> None:
@@ -79,7 +80,7 @@ def test_the_intervals_of_one_actions_outcomes_tile_the_line(situation) -> None:
         for o in outs:
             groups.setdefault(o.condition.discrete, []).extend(o.condition.intervals)
         if name.startswith("corridor"):
-            assert list(groups) == [(None, (), "w")]
+            assert list(groups) == [Condition.interval("w").discrete]
         else:  # one group per y cell; the cells' names come from edges that tile y
             n = problem.n_outcomes
             assert len(groups) == n and all(len(v) == n for v in groups.values())
@@ -90,15 +91,19 @@ def test_the_intervals_of_one_actions_outcomes_tile_the_line(situation) -> None:
             assert _tiles(ivs), (name, a, ivs)
 
 
-def _reading_inside(problem, branch_condition: Condition, rng) -> Reading:
-    (lo, hi), = branch_condition.intervals[:1]
+def _inside(interval, rng) -> float:
+    lo, hi = interval
     if not (math.isfinite(lo) or math.isfinite(hi)):
         lo, hi = -10.0, 10.0
     lo = lo if math.isfinite(lo) else hi - 1.0
     hi = hi if math.isfinite(hi) else lo + 1.0
-    v = float(rng.uniform(lo, hi))
-    name = branch_condition.observation[0] if branch_condition.observation else None
-    return Reading(name=name, value=v)
+    return float(rng.uniform(lo, hi))
+
+
+def _reading_inside(problem, branch_condition: Condition, rng) -> Reading:
+    """A reading inside the condition: its variable in its first interval, every ``also`` range too."""
+    others = {c.variable: _inside(c.intervals[0], rng) for c in branch_condition.also}
+    return Reading(value=_inside(branch_condition.intervals[0], rng), values=others)
 
 
 @pytest.mark.parametrize("name", ["corridor", "light-dark"])
@@ -112,15 +117,16 @@ def test_the_executor_fed_a_reading_picks_the_branch_that_holds_its_value(name: 
         for branch in root.branches:
             for iv in branch.when.intervals:
                 cond = Condition(observation=branch.when.observation, variable=branch.when.variable,
-                                 intervals=(iv,), unit=branch.when.unit)
+                                 intervals=(iv,), unit=branch.when.unit, also=branch.when.also)
                 for _ in range(5):
                     r = _reading_inside(problem, cond, rng)
                     assert ex.branch_for(r) is branch
         # readings drawn on the whole line fall in exactly one branch
         for v in rng.normal(float(root.branches[0].when.cuts[0]), 2.0, size=50):
-            names = {b.when.observation[0] if b.when.observation else None for b in root.branches}
-            for nm in names:
-                r = Reading(name=nm, value=float(v))
+            # one y inside each y cell of the branches (corridor: no y)
+            ys = {_inside(b.when.also[0].intervals[0], rng) if b.when.also else None for b in root.branches}
+            for y in ys:
+                r = Reading(value=float(v), values={} if y is None else {"y": y})
                 hits = [b for b in root.branches if b.when.matches(r)]
                 assert len(hits) == 1 and ex.branch_for(r) is hits[0]
                 assert hits[0].when.contains_value(float(v))
@@ -142,7 +148,8 @@ def test_light_dark_executor_reads_a_raw_position_through_the_problem() -> None:
         b = ex.branch_for(z.tolist())
         assert b.when.contains_value(float(est[0]))
         cells = problem.position_sensor.look(root.belief, root.pose, root.action.target).cells
-        assert b.when.observation == (cells.y_names[cells.bin_of(est)[1]],)
+        j = cells.bin_of(est)[1]
+        assert b.when.range_of("y") == cells.y_cells[j].intervals
     with pytest.raises(InvalidProblem, match="needs the plan's belief"):
         problem.reading(None, root.pose, root.action, [1.0, 2.0])
 

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import beliefplan
+from beliefplan.conditions import Condition
 from beliefplan.errors import InvalidProblem, OutsidePlan
 from beliefplan.executor import select
 from beliefplan.plan import DecisionNode, LeafNode
@@ -35,7 +36,7 @@ def compressed(default_plan):
 
 
 def _key(hypothesis):
-    return (hypothesis, (), GAP)
+    return Condition.interval(GAP, hypothesis=hypothesis).discrete
 
 
 # ------------------------------------------------------------------ the compressed plan
