@@ -36,24 +36,28 @@ def plan_paths(plan: Any) -> list[dict[str, Any]]:
     """The plan's possible paths grouped by (surviving hypothesis, decision), with probabilities.
 
     Each entry has ``hypothesis``, ``decision``, ``probability``, ``points`` (the
-    observation points along the path) and ``pose`` (where the final motion starts).
+    observation points along the path), ``pose`` (where the final motion starts)
+    and ``conditions``: the last branch's condition text of every path in the
+    group (one for a compressed plan, as the text rendering prints it).
     """
-    groups: dict[tuple, dict[str, Any]] = defaultdict(lambda: {"probability": 0.0})
+    groups: dict[tuple, dict[str, Any]] = defaultdict(lambda: {"probability": 0.0, "conditions": []})
 
-    def walk(n: Any, p: float, hyp: str, points: tuple) -> None:
+    def walk(n: Any, p: float, hyp: str, text: str, points: tuple) -> None:
         if isinstance(n, LeafNode):
             key = (hyp, None if n.decision is None else n.decision.name, points)
             g = groups[key]
             g.update(hypothesis=hyp, decision=key[1], points=list(points), pose=n.pose)
             g["probability"] += p
+            if text not in g["conditions"]:
+                g["conditions"].append(text)
             return
         assert isinstance(n, DecisionNode)
         for b in n.branches:
             reported = b.condition.hypothesis if b.condition is not None else None
-            walk(b.node, p * b.probability, reported or b.label.split(" ")[0],
+            walk(b.node, p * b.probability, reported or b.label.split(" ")[0], b.text,
                  points + (n.action.target,))
 
-    walk(plan.root, 1.0, "", ())
+    walk(plan.root, 1.0, "", "", ())
     return sorted(groups.values(), key=lambda g: -g["probability"])
 
 
@@ -98,7 +102,9 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
         poly = np.vstack([np.array(pts), tail[1:]])
         off = (k - len(paths) / 2) * 0.012
         ax.plot(poly[:, 0] + off, poly[:, 1], color=colors.get(dec, "gray"), lw=1.6, alpha=0.85)
-        ax.text(0.02, 0.98 - 0.035 * k, f"{pth['hypothesis']} -> {dec}: p = {pth['probability']:.3f}",
+        # the branch's condition as the text prints it; the hypothesis where several bins are drawn as one
+        what = pth["conditions"][0] if len(pth["conditions"]) == 1 else pth["hypothesis"]
+        ax.text(0.02, 0.98 - 0.035 * k, f"{what} -> {dec}: p = {pth['probability']:.3f}",
                 transform=ax.transAxes, fontsize=8.5, va="top", color=colors.get(dec, "gray"),
                 bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
     for pth in paths:
