@@ -127,9 +127,14 @@ def check_plot_path(path: str | None) -> None:
             f"--plot {path!r}: unknown picture format {ext!r}; "
             f"expected one of {', '.join(sorted(supported))}"
         )
+    _check_folder("--plot", path)
+
+
+def _check_folder(flag: str, path: str) -> None:
+    """Refuse an output ``path`` whose folder does not exist (one line, before any work)."""
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
-        raise UsageError(f"--plot {path!r}: folder {folder!r} does not exist")
+        raise UsageError(f"{flag} {path!r}: folder {folder!r} does not exist")
 
 
 def check_graph_path(path: str | None) -> None:
@@ -148,9 +153,7 @@ def check_graph_path(path: str | None) -> None:
             f"--graph {path!r}: unknown extension {ext or '(none)'!r}; expected "
             f"{' or '.join(GRAPH_DOT_SUFFIXES)} (DOT text) or {', '.join(GRAPH_PICTURE_SUFFIXES)} (a picture)"
         )
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise UsageError(f"--graph {path!r}: folder {folder!r} does not exist")
+    _check_folder("--graph", path)
 
 
 def is_pomdp_path(target: str) -> bool:
