@@ -22,7 +22,7 @@ from typing import Any
 
 from .errors import InvalidProblem
 
-__all__ = ["Condition", "Reading", "as_reading"]
+__all__ = ["Condition", "Reading", "as_reading", "same_point"]
 
 Interval = tuple[float, float]
 _WHOLE: tuple[Interval, ...] = ((-math.inf, math.inf),)
@@ -30,7 +30,8 @@ _WHOLE: tuple[Interval, ...] = ((-math.inf, math.inf),)
 _RTOL = 1e-12
 
 
-def _close(a: float, b: float) -> bool:
+def same_point(a: float, b: float) -> bool:
+    """Whether two interval ends are the same point: equal, or finite and within a relative 1e-12."""
     if a == b:
         return True
     return math.isfinite(a) and math.isfinite(b) and abs(a - b) <= _RTOL * max(abs(a), abs(b))
@@ -42,7 +43,7 @@ def _normalize(intervals: Iterable[Interval]) -> tuple[Interval, ...]:
     for lo, hi in sorted((float(a), float(b)) for a, b in intervals):
         if math.isnan(lo) or math.isnan(hi) or not lo < hi:
             raise InvalidProblem(f"an interval [lo, hi) needs lo < hi, got [{lo!r}, {hi!r})")
-        if out and (lo <= out[-1][1] or _close(lo, out[-1][1])):
+        if out and (lo <= out[-1][1] or same_point(lo, out[-1][1])):
             out[-1][1] = max(out[-1][1], hi)
         else:
             out.append([lo, hi])
@@ -55,13 +56,13 @@ def _num(x: float) -> str:
 
 def _inside(outer: tuple[Interval, ...], inner: tuple[Interval, ...]) -> bool:
     """Whether the union ``inner`` lies within the union ``outer`` (ends equal to round-off count)."""
-    return all(any((lo <= a or _close(lo, a)) and (b <= hi or _close(b, hi)) for lo, hi in outer)
+    return all(any((lo <= a or same_point(lo, a)) and (b <= hi or same_point(b, hi)) for lo, hi in outer)
                for a, b in inner)
 
 
 def _meet(p: tuple[Interval, ...], q: tuple[Interval, ...]) -> bool:
     """Whether the unions ``p`` and ``q`` share more than an end."""
-    return any(max(a, lo) < min(b, hi) and not _close(max(a, lo), min(b, hi)) for a, b in q for lo, hi in p)
+    return any(max(a, lo) < min(b, hi) and not same_point(max(a, lo), min(b, hi)) for a, b in q for lo, hi in p)
 
 
 @dataclass(frozen=True)
@@ -199,7 +200,7 @@ class Condition:
     def same_as(self, other: Condition) -> bool:
         """Equal up to round-off in the interval ends."""
         return (self.discrete == other.discrete and len(self.intervals) == len(other.intervals)
-                and all(_close(a, c) and _close(b, d)
+                and all(same_point(a, c) and same_point(b, d)
                         for (a, b), (c, d) in zip(self.intervals, other.intervals))
                 and len(self.also) == len(other.also)
                 and all(x.same_as(y) for x, y in zip(self.also, other.also)))
