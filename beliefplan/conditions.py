@@ -62,7 +62,8 @@ def _inside(outer: tuple[Interval, ...], inner: tuple[Interval, ...]) -> bool:
 
 def _meet(p: tuple[Interval, ...], q: tuple[Interval, ...]) -> bool:
     """Whether the unions ``p`` and ``q`` share more than an end."""
-    return any(max(a, lo) < min(b, hi) and not same_point(max(a, lo), min(b, hi)) for a, b in q for lo, hi in p)
+    return any(max(a, lo) < min(b, hi) and not same_point(max(a, lo), min(b, hi))
+               for a, b in q for lo, hi in p)
 
 
 @dataclass(frozen=True)

@@ -45,8 +45,11 @@ import numpy as np
 from .beliefs import GaussianBelief, discretize_fused_mean, discretize_normal
 from .beliefs._checks import as_array, check_covariance
 from .beliefs.discretize import fused_mean_cells, normal_bin_edges, normal_cells
-from .conditions import Condition, Reading
-from .conditions import same_point  # the tolerance Condition.covers compares interval ends with
+from .conditions import (
+    Condition,
+    Reading,
+    same_point,  # the tolerance Condition.covers compares interval ends with
+)
 from .errors import InvalidBelief, InvalidProblem
 from .interfaces import Outcome
 from .validation import check_number
