@@ -22,8 +22,8 @@ from beliefplan import InvalidProblem, cli
 from beliefplan.beliefs import chi2_gate, discretize_fused_mean, discretize_normal
 from beliefplan.registry import DomainSpec, _describe_from_source
 
-#: Modules that the core and its light commands must not import.
-HEAVY = ("cv2", "matplotlib", "skimage", "scipy.stats")
+#: Modules that the core and its light commands must not import (the sweep extra among them).
+HEAVY = ("cv2", "matplotlib", "skimage", "scipy.stats", "dask", "distributed", "pyarrow", "sklearn")
 #: The domains that import them (or the stereo package).
 HEAVY_DOMAINS = ("domains.two_box.problem", "domains.corridor", "domains.light_dark", "sensors.stereo")
 
