@@ -279,6 +279,7 @@ def cost_curve(rows: Iterable[Mapping[str, Any]], x: str, *, rules: Rules | None
         note = (note + "; " if note else "") + f"{int((~finite).sum())} situations of infinite cost not drawn"
     low.set_yticks(range(len(ticks)))
     low.set_yticklabels(ticks, fontsize=7)
+    fig.subplots_adjust(left=min(0.35, 0.1 + 0.009 * max(len(t) for t in ticks)))  # room for the action names
     low.set_ylim(-0.6, len(ticks) - 0.4)
     low.set_xlabel(x)
     low.set_ylabel("first action")
