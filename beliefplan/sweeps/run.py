@@ -5,17 +5,55 @@ parameters (``beliefplan.make(domain, **params)``; the two-box domain renders
 and matches its own stereo pair) and plans it, and returns the row of
 :mod:`beliefplan.sweeps.store`.  It never raises for a problem that cannot be
 built or planned: the error is the row's.
+
+:func:`sweep` plans every situation of a :class:`~.grid.SweepSpec` that its
+folder does not hold yet, and stores each row as it finishes:
+
+* ``workers=0`` plans in this process, one situation after the other;
+* ``workers=N`` (default: every core) starts a ``LocalCluster`` of ``N``
+  processes with one thread each and no dashboard, and closes it at the end;
+* ``scheduler=ADDRESS`` sends the tasks to a running cluster.
+
+All three give the same rows (but ``seconds``, and the plan's own
+``stats.seconds``).  Rows are appended to ``rows.jsonl`` in the order they
+finish; an interrupted sweep (Ctrl-C, SIGTERM, a dead worker) keeps every row
+that finished, and rerunning the same sweep plans only the rest.  A worker
+that dies while planning a situation (after the scheduler's retries,
+``distributed.scheduler.allowed-failures``) gives that situation an error row.
 """
 
 from __future__ import annotations
 
+import inspect
+import json
+import logging
+import math
+import os
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
-from .store import error_row, situation_id
+from .. import progress
+from ..errors import InvalidProblem, ParseError
+from ..jsonsafe import dumps
+from .grid import SweepSpec
+from .store import (
+    PARQUET_FILE,
+    ROWS_FILE,
+    SPEC_FILE,
+    append_row,
+    error_row,
+    load_jsonl,
+    normalize_row,
+    situation_id,
+    write_parquet,
+)
 
-__all__ = ["plan_situation"]
+__all__ = ["plan_situation", "sweep", "SweepResult", "PROGRESS_FRACTION"]
+
+#: A progress line each time this fraction of the situations more is done (and one at the end).
+PROGRESS_FRACTION = 0.02
 
 
 def plan_situation(domain: str, params: Mapping[str, Any], *, scenario: str | None = None,
@@ -73,3 +111,321 @@ def plan_situation(domain: str, params: Mapping[str, Any], *, scenario: str | No
         return error_row(sid, params, exc, seconds=time.perf_counter() - start)
     row["seconds"] = time.perf_counter() - start
     return row
+
+
+Task = Callable[..., dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`sweep` did.
+
+    Attributes
+    ----------
+    out : str
+        The sweep's folder.
+    rows : list of dict
+        The row of every situation of this sweep, in the order of
+        :meth:`SweepSpec.situations` (those found in ``rows.jsonl`` included).
+    planned : int
+        Situations planned by this run.
+    resumed : int
+        Situations whose rows ``rows.jsonl`` already held.
+    errors : int
+        Rows with ``status="error"`` among ``rows``.
+    seconds : float
+        Wall-clock time of this run.
+    workers : int or str
+        0 (in this process), the number of local worker processes, or the scheduler's address.
+    """
+
+    out: str
+    rows: list[dict[str, Any]] = field(repr=False)
+    planned: int
+    resumed: int
+    errors: int
+    seconds: float
+    workers: int | str
+
+    @property
+    def total(self) -> int:
+        return len(self.rows)
+
+    @property
+    def rows_path(self) -> str:
+        return os.path.join(self.out, ROWS_FILE)
+
+    @property
+    def parquet_path(self) -> str:
+        return os.path.join(self.out, PARQUET_FILE)
+
+    @property
+    def spec_path(self) -> str:
+        return os.path.join(self.out, SPEC_FILE)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The summary that ``beliefplan sweep --json`` prints."""
+        ok = sum(1 for r in self.rows if r["status"] == "ok")
+        return {"out": self.out, "situations": self.total, "planned": self.planned, "resumed": self.resumed,
+                "ok": ok, "errors": self.errors, "seconds": self.seconds, "workers": self.workers,
+                "rows": self.rows_path, "parquet": self.parquet_path, "spec": self.spec_path,
+                "patterns": len({r["pattern"] for r in self.rows if r["pattern"] is not None})}
+
+
+class _Progress:
+    """Progress lines on stderr (:func:`beliefplan.progress.report`): every few per cent and at the end."""
+
+    def __init__(self, total: int, done: int) -> None:
+        self.total, self.done, self.errors = total, done, 0
+        self.every = max(1, math.ceil(PROGRESS_FRACTION * total))
+        self.start = time.monotonic()
+        self.since = 0
+
+    def line(self) -> str:
+        return (f"sweep: {self.done}/{self.total} situations, {self.errors} "
+                f"{'error' if self.errors == 1 else 'errors'}, {time.monotonic() - self.start:.1f} s")
+
+    def row(self, row: Mapping[str, Any]) -> None:
+        self.done += 1
+        self.errors += row["status"] == "error"
+        self.since += 1
+        if self.since >= self.every and self.done < self.total:
+            self.since = 0
+            progress.report(self.line())
+
+    def finish(self) -> None:
+        progress.report(self.line())
+
+
+def _check_domain(spec: SweepSpec) -> None:
+    """Refuse an unknown domain, or a parameter (or ``scenario``) it does not take, before any work."""
+    from ..registry import registry
+
+    reg = registry()
+    dom = reg.get(spec.domain)
+    if dom is None:
+        from ..errors import UnknownDomain
+
+        raise UnknownDomain(f"unknown domain {spec.domain!r}; registered: {', '.join(reg) or '(none)'}")
+    sig = inspect.signature(dom.factory)
+    if any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
+        return
+    names = [p.name for p in spec.params] + (["scenario"] if spec.scenario is not None else [])
+    for name in names:
+        if name not in sig.parameters:
+            raise InvalidProblem(f"domain {spec.domain!r} has no parameter {name!r}; "
+                                 f"parameters: {', '.join(dom.parameters()) or '(none)'}")
+
+
+def _check_out(out: str, spec: SweepSpec) -> None:
+    """Refuse an ``out`` that is a file, in a missing folder, or a sweep of another setting."""
+    parent = os.path.dirname(out)
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise InvalidProblem(f"--out {out!r} is a file; expected a sweep folder (new or to resume)")
+    if not os.path.isdir(parent):
+        raise InvalidProblem(f"--out {out!r}: folder {parent!r} does not exist")
+    path = os.path.join(out, SPEC_FILE)
+    if not os.path.exists(path):
+        return
+    try:
+        with open(path, encoding="utf-8") as f:
+            old = json.loads(f.read())
+        if not isinstance(old, dict):
+            raise ValueError("not a JSON object")
+    except ValueError as exc:
+        raise ParseError(f"not a sweep's description ({exc})", path=path) from None
+    for key in ("domain", "scenario", "horizon"):
+        if old.get(key) != getattr(spec, key):
+            raise InvalidProblem(f"--out {out!r} holds a sweep with {key} {old.get(key)!r}, not "
+                                 f"{getattr(spec, key)!r}; expected the same domain, scenario and horizon "
+                                 "to resume, or a new folder")
+
+
+def _write_spec(out: str, spec: SweepSpec) -> None:
+    from ..plotting import write_atomically
+
+    def write(tmp: str) -> None:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(dumps(spec.to_dict(), indent=2) + "\n")
+
+    write_atomically(os.path.join(out, SPEC_FILE), write)
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def sweep(domain: str, params: Sequence[str] | Mapping[str, Any] = (), *, out: str | os.PathLike[str],
+          scenario: str | os.PathLike[str] | None = None, horizon: int | None = None,
+          samples: int | None = None, seed: int | None = None, workers: int | None = None,
+          scheduler: str | None = None, task: Task = plan_situation) -> SweepResult:
+    """Plan every situation of a sweep and store the rows in the folder ``out``.
+
+    Parameters
+    ----------
+    domain : str
+        A registered domain name.
+    params : list of str or mapping
+        ``NAME=SPEC`` strings (``robot_width=0.50:0.70:0.005``,
+        ``observation_time=0.5,1,2``; :mod:`beliefplan.sweeps.grid`), or a
+        mapping of names to spec strings or lists of values.
+    out : path
+        The sweep's folder (created; its parent must exist).  A folder that
+        holds a sweep of the same domain, scenario and horizon is resumed.
+    scenario : path, optional
+        Passed to every ``make`` as ``scenario=`` (as an absolute path).
+    horizon : int, optional
+        Default: each problem's ``default_horizon``.
+    samples, seed : int, optional
+        ``samples`` random situations drawn with ``seed`` instead of the grid.
+    workers : int, optional
+        0: plan in this process; ``N``: a ``LocalCluster`` of ``N`` processes
+        (default: every core).  Not with ``scheduler``.
+    scheduler : str, optional
+        The address of a running ``dask.distributed`` scheduler.
+    task : callable, optional
+        What plans one situation, with the signature of :func:`plan_situation`
+        (the default) and importable where it runs; for tests and other planners.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    InvalidProblem, UnknownDomain, ParseError
+        Before any work: for a malformed spec (:meth:`SweepSpec.parse`), an
+        unknown domain or parameter, a missing scenario file, bad ``workers``,
+        or an ``out`` that holds a different sweep.
+    KeyboardInterrupt
+        Passed on after the cluster is closed; every finished row is stored.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     r = sweep("tiger", ["accuracy=0.7:0.9:0.1"], horizon=2, out=d + "/s", workers=0)
+    ...     [row["first_action"] for row in r.rows], r.planned
+    (['listen', 'listen', 'listen'], 3)
+    """
+    start = time.monotonic()
+    if scenario is not None:
+        scenario = os.path.abspath(os.fspath(scenario))
+        if not os.path.isfile(scenario):
+            raise InvalidProblem(f"--scenario {scenario!r}: no such file")
+    spec = SweepSpec.parse(domain, params, scenario=scenario, horizon=horizon, samples=samples, seed=seed)
+    if scheduler is not None and workers is not None:
+        raise InvalidProblem(f"--workers {workers} and --scheduler {scheduler!r} exclude each other: "
+                             "the scheduler's cluster has its own workers")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
+        raise InvalidProblem(f"--workers must be a whole number >= 0, got {workers!r}")
+    _check_domain(spec)
+    situations = spec.situations()
+    out = os.path.abspath(os.fspath(out))
+    _check_out(out, spec)
+    os.makedirs(out, exist_ok=True)
+    _write_spec(out, spec)
+
+    rows_path = os.path.join(out, ROWS_FILE)
+    found: dict[str, dict[str, Any]] = {}
+    for row in load_jsonl(rows_path, repair=True):
+        found.setdefault(row["id"], normalize_row(row))
+    ids = [situation_id(domain, s, scenario=spec.scenario, horizon=spec.horizon) for s in situations]
+    todo = [(sid, s) for sid, s in zip(ids, situations) if sid not in found]
+    resumed = len(situations) - len(todo)
+    n_workers: int | str = scheduler if scheduler is not None else (_cores() if workers is None else workers)
+    where = ("in this process" if n_workers == 0 else f"on {scheduler}" if scheduler is not None
+             else f"on {n_workers} local worker{'s' if n_workers != 1 else ''}")
+    progress.report(f"sweep: {len(situations)} situations of {domain}"
+                    + (f", {resumed} already in {rows_path}" if resumed else "")
+                    + (f"; planning {len(todo)} {where}" if todo else ""))
+    meter = _Progress(len(situations), resumed)
+    new: dict[str, dict[str, Any]] = {}
+    with open(rows_path, "a", encoding="utf-8") as f:
+
+        def store(row: dict[str, Any]) -> None:
+            append_row(f, row)
+            row = normalize_row(json.loads(dumps(row)))  # as read_rows gives it back
+            new[row["id"]] = row
+            meter.row(row)
+
+        if not todo:
+            pass
+        elif n_workers == 0:
+            for _, s in todo:
+                store(task(domain, s, scenario=spec.scenario, horizon=spec.horizon))
+        else:
+            _run_distributed(task, spec, todo, store, workers=workers if workers is not None else _cores(),
+                             scheduler=scheduler)
+    meter.finish()
+    rows = {**found, **new}
+    ordered = [rows[sid] for sid in ids]
+    current = set(ids)
+    write_parquet(os.path.join(out, PARQUET_FILE),
+                  ordered + [r for sid, r in rows.items() if sid not in current])
+    return SweepResult(out=out, rows=ordered, planned=len(new), resumed=resumed,
+                       errors=sum(1 for r in ordered if r["status"] == "error"),
+                       seconds=time.monotonic() - start, workers=n_workers)
+
+
+def dask_setup(worker: Any) -> None:
+    """Run in each worker process of a sweep's own ``LocalCluster`` (a dask preload): ignore SIGINT.
+
+    Ctrl-C reaches every process of the terminal's process group; the sweep's
+    process then closes the cluster, which ends the workers, instead of each
+    worker printing its own ``KeyboardInterrupt``.
+    """
+    import signal
+
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the worker process's main thread
+        pass
+
+
+def _run_distributed(task: Task, spec: SweepSpec, todo: list[tuple[str, dict[str, Any]]],
+                     store: Callable[[dict[str, Any]], None], *, workers: int | None,
+                     scheduler: str | None) -> None:
+    """Plan ``todo`` on a new ``LocalCluster`` of ``workers`` processes, or on ``scheduler``.
+
+    ``store`` is called with each row as it finishes.
+    """
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    client = None
+    try:
+        if scheduler is None:
+            # no dashboard; the scheduler's plain HTTP server (health checks) on any free local port
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR,
+                                   scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                                   preload=[__name__])  # dask_setup: the workers leave Ctrl-C to us
+            client = Client(cluster)
+        else:
+            client = Client(scheduler)
+        by_key = {}
+        futures = []
+        for sid, s in todo:
+            fut = client.submit(task, spec.domain, s, scenario=spec.scenario, horizon=spec.horizon,
+                                key=f"beliefplan-sweep-{sid}", pure=False)
+            by_key[fut.key] = (sid, s)
+            futures.append(fut)
+        for fut in as_completed(futures):
+            sid, s = by_key[fut.key]
+            try:
+                row = fut.result()
+            except Exception as exc:  # KilledWorker, or a task that raised
+                row = error_row(sid, s, exc)
+            fut.release()
+            store(row)
+    finally:
+        for closing in (client, cluster):
+            if closing is not None:
+                try:
+                    closing.close()
+                except Exception:  # closing a broken cluster must not hide why it broke
+                    pass

@@ -65,6 +65,7 @@ __all__ = [
     "situation_id",
     "error_row",
     "append_row",
+    "normalize_row",
     "load_jsonl",
     "read_rows",
     "write_parquet",
@@ -107,7 +108,8 @@ def situation_id(domain: str, params: Mapping[str, Any], *, scenario: str | None
     return hashlib.sha1(text.encode("utf-8")).hexdigest()
 
 
-def error_row(id: str, params: Mapping[str, Any], exc: BaseException, *, seconds: float = 0.0) -> dict[str, Any]:
+def error_row(id: str, params: Mapping[str, Any], exc: BaseException, *,
+              seconds: float = 0.0) -> dict[str, Any]:
     """The row of a situation whose building or planning raised ``exc`` (or whose worker died)."""
     lines = str(exc).strip().splitlines()
     message = f"{type(exc).__name__}: {lines[0]}" if lines else type(exc).__name__
@@ -129,7 +131,8 @@ def _number(v: Any) -> Any:
     return v
 
 
-def _normalized(row: Mapping[str, Any]) -> dict[str, Any]:
+def normalize_row(row: Mapping[str, Any]) -> dict[str, Any]:
+    """``row`` with the keys :data:`ROW_FIELDS` in order, and an infinite ``expected_cost`` as a float."""
     out = {k: row.get(k) for k in ROW_FIELDS}
     out["params"] = dict(out["params"] or {})
     for k in _NUMBER_FIELDS:
@@ -205,7 +208,7 @@ def read_rows(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
         raise FileNotFoundError(f"no such file: {path!r}")
     if path.lower().endswith(".parquet"):
         return _read_parquet(path)
-    return [_normalized(r) for r in load_jsonl(path)]
+    return [normalize_row(r) for r in load_jsonl(path)]
 
 
 # ------------------------------------------------------------------ parquet
@@ -241,7 +244,7 @@ def write_parquet(path: str | os.PathLike[str], rows: Iterable[Mapping[str, Any]
 
     from ..plotting import write_atomically
 
-    rows = [_normalized(r) for r in rows]
+    rows = [normalize_row(r) for r in rows]
     names: dict[str, None] = {}
     for r in rows:
         names.update(dict.fromkeys(r["params"]))
@@ -302,5 +305,5 @@ def _read_parquet(path: str) -> list[dict[str, Any]]:
         e = row["expected_cost"]
         if e is not None and math.isnan(e):
             row["expected_cost"] = None
-        rows.append(_normalized(row))
+        rows.append(normalize_row(row))
     return rows
