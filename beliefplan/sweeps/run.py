@@ -407,13 +407,10 @@ def _run_distributed(task: Task, spec: SweepSpec, todo: list[tuple[str, dict[str
             client = Client(cluster)
         else:
             client = Client(scheduler)
-        by_key = {}
-        futures = []
-        for sid, s in todo:
-            fut = client.submit(task, spec.domain, s, scenario=spec.scenario, horizon=spec.horizon,
-                                key=f"beliefplan-sweep-{sid}", pure=False)
-            by_key[fut.key] = (sid, s)
-            futures.append(fut)
+        keys = [f"beliefplan-sweep-{sid}" for sid, _ in todo]
+        by_key = dict(zip(keys, todo))
+        futures = client.map(task, [spec.domain] * len(todo), [s for _, s in todo], key=keys,
+                             scenario=spec.scenario, horizon=spec.horizon)
         for fut in as_completed(futures):
             sid, s = by_key[fut.key]
             try:
