@@ -27,7 +27,6 @@ from or at which measured value they switch share one pattern:
 from __future__ import annotations
 
 import math
-from typing import Any
 
 from ..conditions import Condition
 from ..plan import DecisionNode, LeafNode, Plan, PlanNode
