@@ -6,7 +6,8 @@ possible result that minimizes the expected total cost (their eq. 3).
 
 Everything a domain author or a user needs is importable from here; the
 modules behind the names are listed in ``docs/api.md``.  ``beliefplan.testing``
-(the conformance checks) is imported on first use.
+(the conformance checks) and ``beliefplan.sweep`` (plans for many situations,
+:mod:`beliefplan.sweeps`) are imported on first use.
 """
 
 from __future__ import annotations
@@ -125,6 +126,7 @@ __all__ = [
     "register",
     "registry",
     "simulate",
+    "sweep",
     "testing",
 ]
 
@@ -135,4 +137,8 @@ def __getattr__(name: str) -> object:
         import importlib
 
         return importlib.import_module(".testing", __name__)
+    if name == "sweep":  # the sweep extra's entry (dask is imported only when a sweep runs)
+        from .sweeps.run import sweep
+
+        return sweep
     raise AttributeError(f"module 'beliefplan' has no attribute {name!r}")
