@@ -179,6 +179,31 @@ def _rules_apply(args: Any) -> int:
     return 0
 
 
+def _rows_at(rows: list[dict[str, Any]], at: list[str]) -> list[dict[str, Any]]:
+    """The rows whose parameters have the ``--at NAME=VALUE`` values (numbers to a relative 1e-9)."""
+    import math
+
+    from ..cli import parse_param
+    from ..errors import InvalidProblem
+
+    for text in at:
+        key, value = parse_param(text)
+        seen = sorted({repr(r["params"].get(key)) for r in rows}, key=str)
+        if not any(key in r["params"] for r in rows):
+            raise InvalidProblem(f"--at {text!r}: the sweep has no parameter {key!r}")
+
+        def same(v: Any, value: Any = value) -> bool:
+            if isinstance(v, (int, float)) and isinstance(value, (int, float)) and not isinstance(v, bool):
+                return math.isclose(float(v), float(value), rel_tol=1e-9, abs_tol=1e-12)
+            return bool(v == value)
+
+        rows = [r for r in rows if same(r["params"].get(key))]
+        if not rows:
+            shown = ", ".join(seen[:12]) + (" ..." if len(seen) > 12 else "")
+            raise InvalidProblem(f"--at {text!r}: no situation has {key}={value!r}; its values are {shown}")
+    return rows
+
+
 def _rules_plot(args: Any) -> int:
     from ..cli import check_plot_path
     from .plots import cost_curve, phase_diagram
@@ -193,6 +218,7 @@ def _rules_plot(args: Any) -> int:
 
         raise InvalidProblem(f"--rules {args.rules!r} were fitted to domain {rules.domain!r}, "
                              f"the sweep is of {meta['domain']!r}")
+    rows = _rows_at(rows, args.at or [])
     if args.y is None:
         cost_curve(rows, args.x, rules=rules, path=args.out)
         what = f"cost and decision against {args.x}"
@@ -259,6 +285,9 @@ def add_rules_command(subparsers: Any) -> Any:
                    help="parameter along the vertical axis: a phase diagram (without: cost and decision "
                         "against --x)")
     g.add_argument("--rules", metavar="RULES.json", help="draw the rules' regions and borders")
+    g.add_argument("--at", action="append", metavar="NAME=VALUE",
+                   help="only the situations with this parameter value (repeatable): a slice of a sweep "
+                        "over more parameters than the picture's axes")
     g.add_argument("--out", required=True, metavar="FILE.png", help="the picture (png, pdf, svg, ...)")
     g.set_defaults(func=_rules_plot)
     return p

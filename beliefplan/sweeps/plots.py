@@ -76,9 +76,15 @@ def _order(rows: Sequence[Mapping[str, Any]], rules: Rules | None) -> list[str]:
 
 
 def _labels(order: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> dict[str, str]:
+    """Legend entries ``P<k> (count): pattern``, a long pattern cut to two lines (the rules file has it whole)."""
     counts = {pc.pattern: pc.count for pc in pattern_counts(rows)}
-    return {p: textwrap.fill(f"P{i + 1} ({counts.get(p, 0)}): {p}", _WRAP, subsequent_indent="      ")
-            for i, p in enumerate(order)}
+    out = {}
+    for i, p in enumerate(order):
+        text = f"P{i + 1} ({counts.get(p, 0)}): {p}"
+        if len(text) > 2 * _WRAP - 8:
+            text = text[: 2 * _WRAP - 9] + "..."
+        out[p] = textwrap.fill(text, _WRAP, subsequent_indent="      ")
+    return out
 
 
 def _medians(rows: Sequence[Mapping[str, Any]], rules: Rules, free: Sequence[str]) -> dict[str, float]:
@@ -92,7 +98,7 @@ def _figure(n_patterns_lines: int, width: float, height: float) -> Any:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    legend = 0.22 * n_patterns_lines + 0.4
+    legend = 0.15 * n_patterns_lines + 0.4  # inches: a 7-point legend line and a margin
     return Figure(figsize=(width, height + legend)), legend / (height + legend)
 
 

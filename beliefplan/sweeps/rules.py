@@ -737,7 +737,7 @@ def fit_rules(rows: Iterable[Mapping[str, Any]], meta: Mapping[str, Any], *, max
     if features:
         clf = DecisionTreeClassifier(max_depth=max_depth, random_state=seed).fit(X, y)
         tree = _tree_nodes(clf, features)
-        text = export_text(clf, feature_names=list(features), show_weights=False)
+        text = export_text(clf, feature_names=list(features), show_weights=False, decimals=4)
     else:  # every situation the same: the rule is its most common pattern
         top = pattern_counts(train)[0]
         tree = [{"leaf": top.pattern, "samples": len(train), "counts": {top.pattern: top.count}}]
