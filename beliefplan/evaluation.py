@@ -55,6 +55,13 @@ class Evaluation:
     incomplete_mass : float
         Probability of reaching a leaf that the search pruned or cut off by a
         budget without a decision (valued 0 here: the plan says nothing more).
+    unoffered_mass : float
+        Probability of making a final decision that the problem does not
+        offer at that belief (its :meth:`~beliefplan.Problem.decisions` and
+        :meth:`~beliefplan.Problem.final_decision` do not name it: Fig. 2 b
+        forbids "pass" while the gap may be too narrow).  The decision is
+        still valued by its cost, so a plan that takes forbidden decisions can
+        cost less than the problem's own optimum, which keeps the rule.
     seconds : float
     rewards : bool
         The problem states rewards (``expected_reward`` is then ``-expected_cost``).
@@ -67,6 +74,7 @@ class Evaluation:
     cut_actions: int
     incomplete_mass: float
     seconds: float
+    unoffered_mass: float = 0.0
     rewards: bool = False
     problem_name: str = ""
 
@@ -90,6 +98,7 @@ class Evaluation:
             "nodes": self.nodes,
             "cut_actions": self.cut_actions,
             "incomplete_mass": self.incomplete_mass,
+            "unoffered_mass": self.unoffered_mass,
             "seconds": self.seconds,
         })
 
@@ -116,17 +125,17 @@ def _resolve_action(problem: Problem, belief: Belief, pose: Pose, planned: Actio
                       f"(available: {shown or 'none'})")
 
 
-def _decision_cost(problem: Problem, belief: Belief, pose: Pose, planned: Decision) -> float:
-    """The cost of the plan's final decision, by the problem's own object of that name."""
+def _decision_cost(problem: Problem, belief: Belief, pose: Pose, planned: Decision) -> tuple[float, bool]:
+    """The cost of the plan's final decision, by the problem's own object of that name, and if offered."""
     final = problem.final_decision(belief, pose)
     offered = [*problem.decisions(belief, pose), *([final] if final is not None else [])]
     for d in offered:
         if d.name == planned.name:
-            return float(problem.decision_cost(belief, pose, d))
+            return float(problem.decision_cost(belief, pose, d)), True
     # a decision the problem does not offer here (Fig. 2 b forbids "pass") still has a cost,
     # if the problem knows the decision at all
     try:
-        return float(problem.decision_cost(belief, pose, planned))
+        return float(problem.decision_cost(belief, pose, planned)), False
     except Exception as exc:  # noqa: BLE001 - the domain does not know this decision
         names = ", ".join(d.name for d in offered) or "none"
         raise OutsidePlan(f"the plan's decision {planned.name!r} is not one {problem!r} knows at pose "
@@ -232,12 +241,14 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
     b0 = problem.initial_belief if belief is None else belief
     x0 = problem.initial_pose if pose is None else pose
     g = problem.discount
-    # per (plan node, belief, pose): (expected cost, probability of reaching an incomplete leaf)
-    memo: dict[tuple[int, Belief, Any], tuple[float, float]] = {}
+    # per (plan node, belief, pose): (expected cost, probability of reaching an incomplete leaf,
+    # probability of making a decision the problem does not offer there)
+    memo: dict[tuple[int, Belief, Any], tuple[float, float, float]] = {}
     cut_actions = 0
     # an explicit stack, as plans may be thousands of levels deep; a frame is
-    # [node, belief, pose, key, children (None before expansion), next child, cost sum, action cost, mass sum]
-    stack: list[list[Any]] = [[plan.root, b0, x0, (id(plan.root), b0, x0), None, 0, 0.0, 0.0, 0.0]]
+    # [node, belief, pose, key, children (None before expansion), next child, cost sum, action cost,
+    #  incomplete mass sum, unoffered mass sum]
+    stack: list[list[Any]] = [[plan.root, b0, x0, (id(plan.root), b0, x0), None, 0, 0.0, 0.0, 0.0, 0.0]]
     while stack:
         f = stack[-1]
         node, b, x, key, kids = f[0], f[1], f[2], f[3], f[4]
@@ -250,9 +261,10 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
                                      "(node, belief, pose) triples (max_nodes)")
             if isinstance(node, LeafNode):
                 if node.decision is None:
-                    memo[key] = (0.0, 1.0 if node.reason in ("pruned", "budget") else 0.0)
+                    memo[key] = (0.0, 1.0 if node.reason in ("pruned", "budget") else 0.0, 0.0)
                 else:
-                    memo[key] = (_decision_cost(problem, b, x, node.decision), 0.0)
+                    c, offered = _decision_cost(problem, b, x, node.decision)
+                    memo[key] = (c, 0.0, 0.0 if offered else 1.0)
                 stack.pop()
                 continue
             assert isinstance(node, DecisionNode)
@@ -266,21 +278,23 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
             ck = (id(child), cb, cx)
             v = memo.get(ck)
             if v is None:
-                stack.append([child, cb, cx, ck, None, 0, 0.0, 0.0, 0.0])
+                stack.append([child, cb, cx, ck, None, 0, 0.0, 0.0, 0.0, 0.0])
                 break
             f[6] += p * v[0]
             f[8] += p * v[1]
+            f[9] += p * v[2]
             f[5] += 1
         else:
-            memo[key] = (f[7] + g * f[6], f[8])
+            memo[key] = (f[7] + g * f[6], f[8], f[9])
             stack.pop()
-    cost, incomplete = memo[(id(plan.root), b0, x0)]
+    cost, incomplete, unoffered = memo[(id(plan.root), b0, x0)]
     return Evaluation(
         expected_cost=cost,
         planned_cost=plan.expected_cost,
         nodes=len(memo),
         cut_actions=cut_actions,
         incomplete_mass=incomplete,
+        unoffered_mass=unoffered,
         seconds=time.perf_counter() - t0,
         rewards=problem.rewards,
         problem_name=problem.name,

@@ -76,7 +76,7 @@ def _order(rows: Sequence[Mapping[str, Any]], rules: Rules | None) -> list[str]:
 
 
 def _labels(order: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> dict[str, str]:
-    """Legend entries ``P<k> (count): pattern``, a long pattern cut to two lines (the rules file has it whole)."""
+    """Legend entries ``P<k> (count): pattern``; a long pattern cut to two lines (the rules file has it)."""
     counts = {pc.pattern: pc.count for pc in pattern_counts(rows)}
     out = {}
     for i, p in enumerate(order):

@@ -50,6 +50,8 @@ FORMAT = "beliefplan-rules"
 VERSION = 1
 #: Training situations kept in the rules file per pattern (a sample by the seed beyond that).
 KEEP_PER_PATTERN = 200
+#: A probability of an unoffered decision above this counts (below it is round-off).
+_UNOFFERED_TOL = 1e-12
 #: A regret above this counts as a loss (below it is round-off).
 REGRET_TOL = 1e-9
 #: Failed evaluations listed by name in a summary (all are counted).
@@ -251,6 +253,12 @@ class RegretRow:
         The exact expected cost of the rule's plan there; ``None`` when the
         evaluation failed (``error`` says why).
     error : str or None
+    unoffered : float
+        Probability that the rule's plan makes a final decision the situation
+        does not offer (:attr:`beliefplan.Evaluation.unoffered_mass`: it passes
+        where Fig. 2's rule forbids it there).  Such a plan may cost less than
+        the situation's optimum, which keeps the rule: its regret is then
+        negative, and it is not a plan the situation's robot should follow.
     """
 
     id: str
@@ -261,6 +269,7 @@ class RegretRow:
     optimal_cost: float
     rule_cost: float | None
     error: str | None = None
+    unoffered: float = 0.0
 
     @property
     def regret(self) -> float | None:
@@ -270,7 +279,7 @@ class RegretRow:
         return jsonable({"id": self.id, "params": self.params, "pattern": self.pattern,
                          "predicted": self.predicted, "example": self.example_id,
                          "optimal_cost": self.optimal_cost, "rule_cost": self.rule_cost,
-                         "regret": self.regret, "error": self.error})
+                         "regret": self.regret, "error": self.error, "unoffered": self.unoffered})
 
 
 @dataclass(frozen=True)
@@ -293,6 +302,9 @@ class RegretSummary:
     share_positive : float or None
         Share of the evaluated ones with regret above :data:`REGRET_TOL`.
     rows : tuple of RegretRow
+    unoffered : int
+        Evaluated situations whose rule plan makes, with some probability, a
+        decision the situation does not offer (:attr:`RegretRow.unoffered`).
     """
 
     situations: int
@@ -303,6 +315,7 @@ class RegretSummary:
     min: float | None
     share_positive: float | None
     rows: tuple[RegretRow, ...] = ()
+    unoffered: int = 0
 
     @classmethod
     def of(cls, rows: Sequence[RegretRow]) -> RegretSummary:
@@ -312,13 +325,15 @@ class RegretSummary:
             mean=statistics.fmean(vals) if vals else None, max=max(vals) if vals else None,
             min=min(vals) if vals else None,
             share_positive=sum(v > REGRET_TOL for v in vals) / len(vals) if vals else None,
-            rows=tuple(rows))
+            rows=tuple(rows),
+            unoffered=sum(1 for r in rows if r.regret is not None and r.unoffered > _UNOFFERED_TOL))
 
     def to_dict(self) -> dict[str, Any]:
         failures = [{"id": r.id, "error": r.error} for r in self.rows if r.error is not None]
         return jsonable({"situations": self.situations, "evaluated": self.evaluated, "failed": self.failed,
                          "mean": self.mean, "max": self.max, "min": self.min,
                          "share_positive": self.share_positive, "tolerance": REGRET_TOL,
+                         "unoffered": self.unoffered,
                          "failures": failures[:_LISTED_FAILURES],
                          "rows": [r.to_dict() for r in self.rows]})
 
@@ -327,9 +342,10 @@ class RegretSummary:
         rows = tuple(RegretRow(str(r["id"]), dict(r["params"]), r["pattern"], r["predicted"],
                                str(r["example"]), _float(r["optimal_cost"]),
                                None if r.get("rule_cost") is None else _float(r["rule_cost"]),
-                               r.get("error")) for r in d.get("rows", ()))
+                               r.get("error"), _float(r.get("unoffered", 0.0))) for r in d.get("rows", ()))
         return cls(int(d["situations"]), int(d["evaluated"]), int(d["failed"]), _opt(d.get("mean")),
-                   _opt(d.get("max")), _opt(d.get("min")), _opt(d.get("share_positive")), rows)
+                   _opt(d.get("max")), _opt(d.get("min")), _opt(d.get("share_positive")), rows,
+                   int(d.get("unoffered", 0)))
 
     def text(self) -> str:
         if not self.situations:
@@ -340,6 +356,12 @@ class RegretSummary:
         assert self.mean is not None and self.max is not None and self.share_positive is not None
         out = (f"{head}: mean {self.mean:.6g}, max {self.max:.6g}, "
                f"{100 * self.share_positive:.1f}% above {REGRET_TOL:g}")
+        if self.min is not None and self.min < -REGRET_TOL:
+            out += f", min {self.min:.6g}"
+        if self.unoffered:
+            out += (f"; in {self.unoffered} the rule's plan makes a decision the situation does not "
+                    "offer there (Fig. 2: it passes where the risk rule forbids it), which is how it "
+                    "can cost less than the optimum")
         if self.failed:
             first = next(r for r in self.rows if r.error is not None)
             out += (f"; {self.failed} could not be evaluated (the rule's plan does not fit them; "
@@ -657,11 +679,11 @@ def regret(rules: Rules, rows: Iterable[Mapping[str, Any]]) -> RegretSummary:
         chosen = rules.nearest(params, predicted)
         try:
             ev = evaluate(_problem(rules.domain, params, rules.scenario), plan_from_dict(chosen["plan"]))
-            cost, err = float(ev.expected_cost), None
+            cost, err, unoffered = float(ev.expected_cost), None, float(ev.unoffered_mass)
         except BeliefPlanError as exc:
-            cost, err = None, f"{type(exc).__name__}: {exc}"
+            cost, err, unoffered = None, f"{type(exc).__name__}: {exc}", 0.0
         out.append(RegretRow(str(r["id"]), params, r["pattern"], predicted, str(chosen["id"]),
-                             _float(r["expected_cost"]), cost, err))
+                             _float(r["expected_cost"]), cost, err, unoffered))
     return RegretSummary.of(out)
 
 

@@ -363,3 +363,16 @@ def test_plan_json_errors_name_the_node():
         plan_from_dict(cyc)
     with pytest.raises(beliefplan.InvalidProblem, match="'nodes' list"):
         plan_from_dict({"root": 0})
+
+
+def test_a_decision_the_problem_does_not_offer_is_costed_and_counted():
+    narrow = beliefplan.make("two-box", robot_width=0.55)
+    passing = beliefplan.plan(narrow, horizon=3)
+    assert str(passing.first_action) == "pass"
+    wide = beliefplan.make("two-box", robot_width=0.62)  # Fig. 2 b: the gap may be too narrow to pass
+    ev = beliefplan.evaluate(wide, passing)
+    assert ev.unoffered_mass == pytest.approx(1.0)
+    own = beliefplan.plan(wide, horizon=3)
+    assert beliefplan.evaluate(wide, own).unoffered_mass == 0.0
+    assert beliefplan.evaluate(narrow, passing).unoffered_mass == 0.0
+    assert ev.to_dict()["unoffered_mass"] == pytest.approx(1.0)
