@@ -97,8 +97,11 @@ def test_every_dotted_beliefplan_name_resolves(path):
 
 
 def _core_public_names() -> dict[str, str]:
+    """Public names of the core's modules; ``beliefplan.sweeps`` (the sweep extra) is used by its module names."""
     owner: dict[str, str] = {}
     for info in pkgutil.walk_packages(beliefplan.__path__, "beliefplan."):
+        if info.name.startswith("beliefplan.sweeps"):
+            continue
         module = importlib.import_module(info.name)
         for name in getattr(module, "__all__", ()):
             owner.setdefault(name, info.name)
