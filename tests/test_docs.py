@@ -97,7 +97,7 @@ def test_every_dotted_beliefplan_name_resolves(path):
 
 
 def _core_public_names() -> dict[str, str]:
-    """Public names of the core's modules; ``beliefplan.sweeps`` (the sweep extra) is used by its module names."""
+    """Public names of the core's modules (not ``beliefplan.sweeps``, the sweep extra, used by module)."""
     owner: dict[str, str] = {}
     for info in pkgutil.walk_packages(beliefplan.__path__, "beliefplan."):
         if info.name.startswith("beliefplan.sweeps"):
