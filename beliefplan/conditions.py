@@ -15,7 +15,7 @@ branches), and :meth:`Condition.union` merges sibling branches
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from numbers import Real
 from typing import Any
@@ -212,25 +212,32 @@ class Condition:
         return (*self.discrete, ends)
 
     # ------------------------------------------------------------- display
-    def text(self) -> str:
-        """Readable form: ``"L1-R1, d >= 0.6169 m"``, ``"tiger-left"``, ``"0.2 <= w < 0.4"``."""
+    def text(self, number: Callable[[float], str] = _num, *, compact: bool = False) -> str:
+        """Readable form: ``"L1-R1, d >= 0.6169 m"``, ``"tiger-left"``, ``"0.2 <= w < 0.4"``.
+
+        ``number`` writes an interval end (4 significant digits by default);
+        ``compact`` drops the spaces and units and joins observation names
+        with ``"|"`` (the form :mod:`beliefplan.sweeps.patterns` uses, with
+        the ends written as ``t1``, ``t2``, ...).
+        """
+        sp = "" if compact else " "
         parts = []
         if self.hypothesis is not None:
             parts.append(self.hypothesis)
         if self.observation:
-            parts.append(" or ".join(self.observation))
+            parts.append(("|" if compact else " or ").join(self.observation))
         for c in (self, *self.also):
             if c.variable is not None and c.intervals != _WHOLE:
-                unit = f" {c.unit}" if c.unit else ""
+                unit = f" {c.unit}" if c.unit and not compact else ""
                 v = c.variable
                 pieces = []
                 for lo, hi in c.intervals:
                     if math.isinf(lo):
-                        pieces.append(f"{v} < {_num(hi)}")
+                        pieces.append(f"{v}{sp}<{sp}{number(hi)}")
                     elif math.isinf(hi):
-                        pieces.append(f"{v} >= {_num(lo)}")
+                        pieces.append(f"{v}{sp}>={sp}{number(lo)}")
                     else:
-                        pieces.append(f"{_num(lo)} <= {v} < {_num(hi)}")
+                        pieces.append(f"{number(lo)}{sp}<={sp}{v}{sp}<{sp}{number(hi)}")
                 parts.append(" or ".join(pieces) + unit)
         return ", ".join(parts) if parts else "any"
 

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["jsonable", "dumps"]
+__all__ = ["jsonable", "dumps", "read_json_file"]
 
 
 def jsonable(value: Any) -> Any:
@@ -59,3 +59,35 @@ def dumps(value: Any, **options: Any) -> str:
     '{"stderr": "inf", "ci95": ["-inf", 1.0]}'
     """
     return json.dumps(jsonable(value), allow_nan=False, **options)
+
+
+def read_json_file(path: Any, *, what: str, max_bytes: int) -> Any:
+    """The JSON value in the file ``path`` (a plan, a rules file), read whole.
+
+    Raises
+    ------
+    ParseError
+        Naming the file, for a folder, a file over ``max_bytes`` (checked
+        from its size before reading), one that cannot be read, text that is
+        not UTF-8, or malformed JSON (with its line and column).  ``what``
+        names the content in the messages (``"plan"``).
+    """
+    import os
+
+    from .errors import ParseError
+
+    p = os.fspath(path)
+    try:
+        if os.path.isdir(p):
+            raise ParseError(f"is a folder, not a {what} file", path=p)
+        size = os.path.getsize(p)
+        if size > max_bytes:
+            raise ParseError(f"the {what} file is {size} bytes; at most {max_bytes} are read", path=p)
+        with open(p, encoding="utf-8") as fh:
+            return json.load(fh)
+    except OSError as exc:
+        raise ParseError(f"cannot read the {what}: {exc.strerror or exc}", path=p) from None
+    except UnicodeDecodeError:
+        raise ParseError(f"the {what} file is not UTF-8 text", path=p) from None
+    except json.JSONDecodeError as exc:
+        raise ParseError(f"not JSON: {exc.msg} (column {exc.colno})", line=exc.lineno, path=p) from None

@@ -9,7 +9,6 @@ their name and target; the evaluation finds the problem's own objects by them.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Mapping
@@ -18,6 +17,7 @@ from typing import Any
 from .conditions import Condition
 from .errors import BeliefPlanError, InvalidProblem, ParseError
 from .interfaces import Action, Decision
+from .jsonsafe import read_json_file
 from .plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
 
 __all__ = ["plan_from_dict", "load_plan", "MAX_PLAN_BYTES"]
@@ -138,18 +138,7 @@ def load_plan(path: str | os.PathLike[str]) -> Plan:
     under ``"plan"``.
     """
     p = os.fspath(path)
-    try:
-        size = os.path.getsize(p)
-        if size > MAX_PLAN_BYTES:
-            raise ParseError(f"the plan file is {size} bytes; at most {MAX_PLAN_BYTES} are read", path=p)
-        with open(p, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except OSError as exc:
-        raise ParseError(f"cannot read the plan: {exc.strerror or exc}", path=p) from None
-    except UnicodeDecodeError:
-        raise ParseError("the plan file is not UTF-8 text", path=p) from None
-    except json.JSONDecodeError as exc:
-        raise ParseError(f"not JSON: {exc.msg} (column {exc.colno})", line=exc.lineno, path=p) from None
+    data = read_json_file(p, what="plan", max_bytes=MAX_PLAN_BYTES)
     if isinstance(data, Mapping) and "nodes" not in data and isinstance(data.get("plan"), Mapping):
         data = data["plan"]
     try:

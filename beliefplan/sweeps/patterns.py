@@ -26,8 +26,6 @@ from or at which measured value they switch share one pattern:
 
 from __future__ import annotations
 
-import math
-
 from ..conditions import Condition
 from ..plan import DecisionNode, LeafNode, Plan, PlanNode
 
@@ -40,25 +38,7 @@ def action_kind(name: str, *, poses: bool = False) -> str:
 
 
 def _shape(c: Condition, names: dict[float, str]) -> str:
-    parts = []
-    if c.hypothesis is not None:
-        parts.append(c.hypothesis)
-    if c.observation:
-        parts.append("|".join(c.observation))
-    for r in (c, *c.also):
-        if r.variable is None or r.intervals == ((-math.inf, math.inf),):
-            continue
-        v = r.variable
-        pieces = []
-        for lo, hi in r.intervals:
-            if math.isinf(lo):
-                pieces.append(f"{v}<{names[hi]}")
-            elif math.isinf(hi):
-                pieces.append(f"{v}>={names[lo]}")
-            else:
-                pieces.append(f"{names[lo]}<={v}<{names[hi]}")
-        parts.append(" or ".join(pieces))
-    return ", ".join(parts) if parts else "any"
+    return c.text(names.__getitem__, compact=True)
 
 
 def _node(n: PlanNode, poses: bool, depth: int, max_depth: int | None) -> str:

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import BeliefPlanError, InvalidProblem, ParseError
-from ..jsonsafe import dumps, jsonable
+from ..jsonsafe import dumps, jsonable, read_json_file
 from ..plan import Plan
 from ..plan_io import plan_from_dict
 
@@ -601,24 +601,9 @@ class Rules:
         ParseError
             Naming the file, for one that cannot be read, is not JSON or not rules.
         """
-        import json
 
         p = os.fspath(path)
-        try:
-            if os.path.isdir(p):
-                raise ParseError("is a folder, not a rules file", path=p)
-            size = os.path.getsize(p)
-            if size > _MAX_RULES_BYTES:
-                raise ParseError(f"the rules file is {size} bytes; at most {_MAX_RULES_BYTES} are read",
-                                 path=p)
-            with open(p, encoding="utf-8") as fh:
-                data = json.load(fh)
-        except OSError as exc:
-            raise ParseError(f"cannot read the rules: {exc.strerror or exc}", path=p) from None
-        except UnicodeDecodeError:
-            raise ParseError("the rules file is not UTF-8 text", path=p) from None
-        except json.JSONDecodeError as exc:
-            raise ParseError(f"not JSON: {exc.msg} (column {exc.colno})", line=exc.lineno, path=p) from None
+        data = read_json_file(p, what="rules", max_bytes=_MAX_RULES_BYTES)
         try:
             return cls.from_dict(data)
         except InvalidProblem as exc:
