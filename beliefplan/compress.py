@@ -24,7 +24,7 @@ import math
 from collections.abc import Hashable, Iterator
 from typing import Any
 
-from .plan import Branch, DecisionNode, LeafNode, PlanNode
+from .plan_nodes import Branch, DecisionNode, LeafNode, PlanNode
 
 __all__ = ["COST_DIGITS", "compress_root", "share_root", "post_order", "reach_probabilities", "tree_size"]
 

@@ -29,7 +29,7 @@ from typing import Any
 from .conditions import Reading, as_reading
 from .errors import OutsidePlan
 from .interfaces import Action, Decision
-from .plan import Branch, DecisionNode, LeafNode, Plan, PlanNode
+from .plan_nodes import Branch, DecisionNode, LeafNode, PlanNode
 
 __all__ = ["Executor", "ExecutedStep"]
 
@@ -48,9 +48,9 @@ class Executor:
 
     Parameters
     ----------
-    plan : Plan
+    plan : Plan or PolicyGraph
         Any plan: as searched, compressed, a policy graph, or read from JSON
-        (:func:`beliefplan.load_plan`).
+        (:func:`beliefplan.load_plan`); only its ``root`` is read.
     problem : Problem, optional
         Turns raw measurements into readings through
         :meth:`~beliefplan.Problem.reading` (a two-box look's stereo pair).
@@ -62,7 +62,7 @@ class Executor:
     history : list of ExecutedStep
     """
 
-    def __init__(self, plan: Plan, problem: Any = None) -> None:
+    def __init__(self, plan: Any, problem: Any = None) -> None:
         self.plan = plan
         self.problem = problem
         self.node: PlanNode = plan.root

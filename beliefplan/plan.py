@@ -11,13 +11,13 @@ the tree as text, as a :mod:`networkx` graph and as JSON-safe dictionaries.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
-from .conditions import Condition
 from .errors import InvalidProblem
-from .interfaces import Action, Belief, Decision, Pose
+from .interfaces import Action
 from .jsonsafe import jsonable
+from .plan_nodes import Branch, DecisionNode, LeafNode, PlanNode, PlanStats
 
 if TYPE_CHECKING:  # networkx is imported by Plan.to_networkx only (start-up time)
     import networkx as nx
@@ -26,122 +26,6 @@ if TYPE_CHECKING:  # networkx is imported by Plan.to_networkx only (start-up tim
     from .policy_graph import PolicyGraph
 
 __all__ = ["LeafNode", "Branch", "DecisionNode", "PlanNode", "PlanStats", "Plan", "jsonable"]
-
-
-@dataclass(frozen=True, eq=False)
-class LeafNode:
-    """Where a branch ends.
-
-    Attributes
-    ----------
-    reason : str
-        ``"decided"`` -- the termination test made a final decision (Fig. 2 a/c);
-        ``"best-decision"`` -- deciding now was cheaper than observing again;
-        ``"horizon"`` -- no steps left (the best decision, if any, is taken);
-        ``"pruned"`` -- the outcome's probability was under the pruning threshold;
-        ``"budget"`` -- the node or time budget ran out.
-    bound : float
-        Bound on ``|expected_cost - optimum|`` at this node.
-    """
-
-    belief: Belief | None  # None in a plan read from JSON
-    pose: Pose
-    horizon: int
-    expected_cost: float
-    decision: Decision | None
-    reason: str
-    bound: float = 0.0
-
-
-@dataclass(frozen=True, eq=False)
-class Branch:
-    """One predicted outcome of an action: its probability, label, subplan and condition.
-
-    ``condition`` is the outcome's :class:`~beliefplan.Condition` (``None``
-    when the domain gave only a label); :attr:`when` always gives one.
-    """
-
-    probability: float
-    label: str
-    node: PlanNode
-    condition: Condition | None = None
-
-    @property
-    def when(self) -> Condition:
-        """The branch's condition: the outcome's, or the label's observation names."""
-        if self.condition is not None:
-            return self.condition
-        c = self.__dict__.get("_from_label")
-        if c is None:  # made once: executors and simulations ask at every step
-            c = Condition.from_label(self.label)
-            object.__setattr__(self, "_from_label", c)
-        return c
-
-    @property
-    def text(self) -> str:
-        """The condition as people read it (the label when the domain gave no structure)."""
-        c = self.condition
-        return self.label if c is None else c.text()
-
-
-@dataclass(frozen=True, eq=False)
-class DecisionNode:
-    """The action chosen at a pose and belief, and what to do after each outcome."""
-
-    belief: Belief | None  # None in a plan read from JSON
-    pose: Pose
-    horizon: int
-    expected_cost: float
-    action: Action
-    action_cost: float
-    branches: tuple[Branch, ...]
-    bound: float = 0.0
-
-
-PlanNode = LeafNode | DecisionNode
-
-
-@dataclass
-class PlanStats:
-    """What a search did.
-
-    Attributes
-    ----------
-    nodes_expanded : int
-        Decision nodes whose options were evaluated.
-    leaves : int
-        Leaf nodes created.
-    memo_hits : int
-        Transposition-table hits.
-    pruned : int
-        Outcome branches not expanded because their probability was under the threshold.
-    pruned_mass : float
-        Sum over pruned branches of their path probability from the root.
-    bb_cutoffs : int
-        Actions abandoned by branch-and-bound.
-    actions_evaluated : int
-        Action evaluations (hill-climbing evaluates fewer than exhaustive search).
-    seconds : float
-        Wall-clock time of the search.
-    budget_exhausted : bool
-        Whether the node or time budget stopped the search early.
-    hill_climbed : bool
-        Whether hill-climbing restricted the actions tried (a viewpoint graph existed).
-    """
-
-    nodes_expanded: int = 0
-    leaves: int = 0
-    memo_hits: int = 0
-    pruned: int = 0
-    pruned_mass: float = 0.0
-    bb_cutoffs: int = 0
-    actions_evaluated: int = 0
-    seconds: float = 0.0
-    budget_exhausted: bool = False
-    hill_climbed: bool = False
-
-    def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
 
 
 @dataclass(frozen=True)
@@ -250,7 +134,8 @@ class Plan:
         """The plan as a policy graph: equivalent sub-plans anywhere in it shared as one node.
 
         See :class:`~beliefplan.policy_graph.PolicyGraph` (a DAG, like a
-        finite-state controller, with ``to_networkx``, ``to_dot`` and ``plot``).
+        finite-state controller, with ``to_networkx``, ``to_dot`` and ``plot``;
+        it reads, runs and evaluates as the plan it holds).
         """
         from .policy_graph import PolicyGraph
 

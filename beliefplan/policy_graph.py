@@ -5,20 +5,26 @@ trees of millions of nodes that are a few hundred distinct sub-plans.
 :meth:`Plan.policy_graph` merges every class of equivalent sub-plans
 (:mod:`beliefplan.compress`) into one node, so the plan becomes a DAG whose
 nodes are controller states: an action, and one edge per condition to the
-next state.  A :class:`PolicyGraph` is a :class:`~beliefplan.Plan` (it runs,
-evaluates, renders and serializes like one); its nodes' expected costs and
-edge probabilities are the means over the tree nodes they stand for,
-weighted by how often those are reached, and its :attr:`reach` gives that
-probability for each node.
+next state.  A :class:`PolicyGraph` holds that DAG as a
+:class:`~beliefplan.Plan` (:attr:`PolicyGraph.plan`) and reads like it: it
+runs, evaluates, renders and serializes as its plan does (its other
+attributes are the plan's).  Its nodes' expected costs and edge probabilities
+are the means over the tree nodes they stand for, weighted by how often those
+are reached, and its :attr:`reach` gives that probability for each node.
+
+This module works on plan nodes (:mod:`beliefplan.plan_nodes`) and takes any
+plan by what it has (``root``, ``compress``, ``nodes``), so that
+:mod:`beliefplan.plan` can offer :meth:`Plan.policy_graph` without a circle
+of imports.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any
 
-from .plan import DecisionNode, LeafNode, Plan, PlanNode
+from .plan_nodes import DecisionNode, LeafNode, PlanNode
 
 if TYPE_CHECKING:
     import networkx as nx
@@ -55,12 +61,14 @@ def _dot_text(s: str) -> str:
     return s.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
 
 
-@dataclass(frozen=True)
-class PolicyGraph(Plan):
+class PolicyGraph:
     """The policy graph of a plan (see the module docstring).
 
     Attributes
     ----------
+    plan : Plan
+        The graph as a plan: its root is the DAG's, its expected cost, bound,
+        statistics and name are those of the plan it was made from.
     tree_nodes : int
         Nodes of the plan unfolded into a tree.
     plan_nodes : int
@@ -69,20 +77,30 @@ class PolicyGraph(Plan):
         ``id(node) -> probability`` of reaching each graph node from the root.
     """
 
-    tree_nodes: int = 0
-    plan_nodes: int = 0
-    reach: dict[int, float] = field(default_factory=dict, repr=False, compare=False)
+    def __init__(self, plan: Any, *, tree_nodes: int, plan_nodes: int, reach: dict[int, float]) -> None:
+        self.plan = plan
+        self.tree_nodes = tree_nodes
+        self.plan_nodes = plan_nodes
+        self.reach = reach
 
     @classmethod
-    def of(cls, plan: Plan) -> PolicyGraph:
+    def of(cls, plan: Any) -> PolicyGraph:
         """The policy graph of ``plan`` (siblings merged first, then equal sub-plans shared)."""
         from .compress import reach_probabilities, share_root, tree_size
 
         root, _ = share_root(plan.compress().root)
-        return cls(root=root, expected_cost=plan.expected_cost, bound=plan.bound, stats=plan.stats,
-                   options=plan.options, rewards=plan.rewards, problem_name=plan.problem_name,
-                   discount=plan.discount, tree_nodes=tree_size(plan.root),
+        return cls(replace(plan, root=root, _cache={}), tree_nodes=tree_size(plan.root),
                    plan_nodes=sum(1 for _ in plan.nodes()), reach=reach_probabilities(root))
+
+    def __getattr__(self, name: str) -> Any:
+        # root, expected_cost, render, to_dict, executor, nodes, ...: the graph reads as its plan
+        if name == "plan":  # not set yet (while unpickling)
+            raise AttributeError(name)
+        return getattr(self.plan, name)
+
+    def __repr__(self) -> str:
+        return (f"PolicyGraph({self.plan.problem_name!r}, graph_nodes={self.graph_nodes}, "
+                f"tree_nodes={self.tree_nodes}, expected_cost={self.plan.expected_cost!r})")
 
     @property
     def graph_nodes(self) -> int:
