@@ -172,18 +172,32 @@ class SweepResult:
                 "patterns": len({r["pattern"] for r in self.rows if r["pattern"] is not None})}
 
 
+#: Characters of the progress bar.
+_BAR = 20
+
+
 class _Progress:
     """Progress lines on stderr (:func:`beliefplan.progress.report`): every few per cent and at the end."""
 
     def __init__(self, total: int, done: int) -> None:
         self.total, self.done, self.errors = total, done, 0
+        self.first = done  # resumed rows
         self.every = max(1, math.ceil(PROGRESS_FRACTION * total))
         self.start = time.monotonic()
         self.since = 0
 
     def line(self) -> str:
-        return (f"sweep: {self.done}/{self.total} situations, {self.errors} "
-                f"{'error' if self.errors == 1 else 'errors'}, {time.monotonic() - self.start:.1f} s")
+        """``sweep: [#####---------------]  25% 300/1200 situations, 0 errors, 30.1 s, about 90 s left``."""
+        share = self.done / self.total if self.total else 1.0
+        filled = round(_BAR * share)
+        elapsed = time.monotonic() - self.start
+        fresh = self.done - self.first  # planned in this run: what the pace is measured on
+        left = ""
+        if 0 < fresh and self.done < self.total:
+            left = f", about {elapsed / fresh * (self.total - self.done):.0f} s left"
+        return (f"sweep: [{'#' * filled}{'-' * (_BAR - filled)}] {100 * share:3.0f}% "
+                f"{self.done}/{self.total} situations, {self.errors} "
+                f"{'error' if self.errors == 1 else 'errors'}, {elapsed:.1f} s{left}")
 
     def row(self, row: Mapping[str, Any]) -> None:
         self.done += 1
