@@ -7,6 +7,11 @@ allowed viewpoint (:func:`domains.two_box.calibrate.calibrate`), prints a
 summary and writes the calibration where ``beliefplan plan two-box`` finds it
 (the cache, or ``--out``).  Loaded through the entry-point group
 ``beliefplan.commands``.
+
+``beliefplan two-box figures --out DIR [--scenario FILE.toml] [--param
+key=value ...] [--only fig4,fig7] [--viewpoint X,Z] [--json]`` draws the paper's
+figures of the experiment (:mod:`domains.two_box.figures`) as ``DIR/figN.png``
+(entry point ``two-box``).
 """
 
 from __future__ import annotations
@@ -16,10 +21,12 @@ import os
 import sys
 from typing import Any
 
+import numpy as np
+
 from beliefplan.cli import UsageError, check_plot_path, nonneg_int, parse_param, positive_int
 from beliefplan.errors import InvalidProblem
 
-__all__ = ["add_command", "handler"]
+__all__ = ["add_command", "handler", "add_two_box_command", "figures_handler"]
 
 
 def _writable(path: str | None, what: str) -> None:
@@ -80,4 +87,83 @@ def add_command(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE", help="draw the wrong-report map to FILE")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=handler)
+    return p
+
+
+def _out_folder(path: str) -> str:
+    """``--out``: an existing folder, or one to create in an existing folder."""
+    full = os.path.abspath(path)
+    if os.path.isdir(full):
+        return path
+    if os.path.exists(full):
+        raise UsageError(f"--out {path!r}: not a folder")
+    parent = os.path.dirname(full)
+    if not os.path.isdir(parent):
+        raise UsageError(f"--out {path!r}: folder {parent!r} does not exist")
+    return path
+
+
+def _viewpoint(text: str | None) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        x, z = (float(p) for p in parts)
+    except ValueError:
+        raise UsageError(f"--viewpoint expects X,Z in metres, got {text!r}") from None
+    if not (np.isfinite(x) and np.isfinite(z)):
+        raise UsageError(f"--viewpoint expects finite X,Z, got {text!r}")
+    return x, z
+
+
+def figures_handler(args: argparse.Namespace) -> int:
+    """Run ``two-box figures``; return the exit code (0)."""
+    import json
+
+    from beliefplan.progress import quiet, report
+
+    from .figures import figure_names, write_figures
+    from .problem import TwoBoxProblem
+    from .scenario import load_scenario
+
+    try:
+        names = figure_names(args.only)
+    except InvalidProblem as exc:
+        raise UsageError(f"--only: {exc}") from None
+    viewpoint = _viewpoint(args.viewpoint)
+    params: dict[str, Any] = dict(parse_param(t) for t in args.param or ())
+    s = load_scenario(args.scenario, **params)
+    _out_folder(args.out)
+    with quiet(args.json):  # a plug-in's own flags are not seen by the core's --json switch
+        report("two-box figures: rendering and matching the first look")
+        problem = TwoBoxProblem.from_scenario(s)
+        os.makedirs(args.out, exist_ok=True)
+        written = write_figures(problem, args.out, only=names, viewpoint=viewpoint)
+    stdout = getattr(args, "stdout", None) or sys.stdout
+    if args.json:
+        stdout.write(json.dumps(written) + "\n")
+    else:
+        stdout.write("".join(f"{p}\n" for p in written))
+    return 0
+
+
+def add_two_box_command(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``two-box`` (with its sub-command ``figures``) to an argparse ``subparsers`` object."""
+    p = subparsers.add_parser("two-box", help="the two-box experiment: the paper's figures",
+                              description="The paper's two-box experiment (section VI).")
+    sub = p.add_subparsers(dest="two_box_command", metavar="SUBCOMMAND")
+    sub.required = True
+    f = sub.add_parser(
+        "figures", help="draw Figs. 4, 6, 7, 8, 10, 11 and 12 as PNG files",
+        description="Draw the paper's figures of the two-box experiment into a folder, "
+        "one PNG each (DIR/fig4.png, ...).")
+    f.add_argument("--out", required=True, metavar="DIR",
+                   help="folder to write to (created if its parent exists)")
+    f.add_argument("--scenario", metavar="FILE.toml", help="scenario file (default: the paper's)")
+    f.add_argument("--param", action="append", metavar="KEY=VALUE", help="scenario value (repeatable)")
+    f.add_argument("--only", metavar="FIGS", help="comma-separated figures, e.g. fig4,fig7 (default: all)")
+    f.add_argument("--viewpoint", metavar="X,Z",
+                   help="where Fig. 10 looks from (default: the plan's first look)")
+    f.add_argument("--json", action="store_true", help="print the files written as a JSON list")
+    f.set_defaults(func=figures_handler)
     return p
