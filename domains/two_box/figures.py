@@ -28,7 +28,7 @@ from beliefplan.plotting import save_figure  # noqa: E402
 from beliefplan.progress import report  # noqa: E402
 
 from .belief import cov_matrix  # noqa: E402
-from .plots import _world, plan_paths, plot_plan  # noqa: E402
+from .plots import draw_world, plan_paths, plot_plan  # noqa: E402
 
 __all__ = ["FIGURES", "figure_names", "write_figures", "plan_look", "fig4", "fig6", "fig7",
            "fig8", "fig10", "fig11", "fig12"]
@@ -84,7 +84,7 @@ def fig4(problem: Any, path: str, **_: Any) -> None:
         im = ax.imshow(data * 1000, origin="lower", cmap="gray_r", aspect="equal",
                        extent=(xs[0], xs[-1], zs[0], zs[-1]))
         fig.colorbar(im, ax=ax, shrink=0.8, label=f"{what} (mm)")
-        _world(ax, problem)
+        draw_world(ax, problem)
         ax.plot(*np.array([h.left_mean, h.right_mean]).T, "r.", ms=8, zorder=6)
         ax.set_xlim(xs[0], xs[-1])
         ax.set_ylim(min(zs[0], s.start_z - 0.2), max(zs[-1], s.destination_z + 0.3))
@@ -351,7 +351,7 @@ def fig11(problem: Any, path: str, **_: Any) -> None:
     s = problem.scenario
     vp = problem.viewpoints
     fig, ax = plt.subplots(figsize=(7.5, 8.5))
-    _world(ax, problem)
+    draw_world(ax, problem)
     ax.scatter(*vp.grid_points.T, marker=".", c="tab:blue", s=8, alpha=0.5, label="search grid")
     amb = vp.ambiguous
     if amb.any():

@@ -21,7 +21,7 @@ from beliefplan.plotting import save_figure  # noqa: E402
 
 from .belief import cov_matrix  # noqa: E402
 
-__all__ = ["plot_plan", "plot_uncertainty_map", "plot_distributions", "plot_calibration",
+__all__ = ["draw_world", "plot_plan", "plot_uncertainty_map", "plot_distributions", "plot_calibration",
            "plan_paths", "wrong_report_probability"]
 
 
@@ -61,7 +61,8 @@ def plan_paths(plan: Any) -> list[dict[str, Any]]:
     return sorted(groups.values(), key=lambda g: -g["probability"])
 
 
-def _world(ax: Any, problem: Any) -> None:
+def draw_world(ax: Any, problem: Any) -> None:
+    """The scenario on ``ax``: boxes, passage, start, destination (shared by the plan and the figures)."""
     s = problem.scenario
     for side in ("left", "right"):
         x0, x1 = getattr(s, f"{side}_box_x_min"), getattr(s, f"{side}_box_x_max")
@@ -79,7 +80,7 @@ def _world(ax: Any, problem: Any) -> None:
 def plot_plan(problem: Any, plan: Any, path: str) -> None:
     """Fig. 12: boxes, destination, passageway, search area, excluded areas, observation points, paths."""
     fig, ax = plt.subplots(figsize=(7.5, 8.5))
-    _world(ax, problem)
+    draw_world(ax, problem)
     vp = problem.viewpoints
     g = vp.grid_points
     amb, occ = vp.ambiguous, vp.occluded | vp.invisible
@@ -139,7 +140,7 @@ def plot_uncertainty_map(problem: Any, path: str, *, hypothesis: str = "L1-R1") 
     im = ax.imshow(um.width95 * 1000, origin="lower", cmap="gray_r",
                    extent=(xs[0], xs[-1], zs[0], zs[-1]), aspect="equal")
     fig.colorbar(im, ax=ax, label="95 % width of the fused distance (mm)")
-    _world(ax, problem)
+    draw_world(ax, problem)
     ax.set_title(f"Fig. 4: distance uncertainty after a second look ({hypothesis})", fontsize=10)
     ax.set_ylim(zs[0], max(zs[-1], s.destination_z + 0.3))
     _save(fig, path)
@@ -199,7 +200,7 @@ def plot_calibration(problem: Any, path: str, *, plan: Any = None) -> None:
     for x, z, e in zip(*vp.points.T, err):
         ax.text(x, z, f"{100 * e:.0f}", ha="center", va="center", fontsize=6,
                 color="white" if e > 0.3 else "black", zorder=5)
-    _world(ax, problem)
+    draw_world(ax, problem)
     if plan is not None:
         for pth in plan_paths(plan):
             for p in pth["points"]:
