@@ -25,7 +25,10 @@ The modules, one concept each, from the bottom up:
 * :mod:`.sensor` -- the predicted second look (eq. 1-3) from the calibration;
 * :mod:`.problem` -- :class:`TwoBoxProblem`, built by :meth:`TwoBoxProblem.from_scenario`;
 * :mod:`.robustness` -- a plan made for one robot width, evaluated on others;
-* :mod:`.plots` (the paper's figures) and :mod:`.cli` (``beliefplan two-box-calibrate``).
+* :mod:`.bins_study` -- the expected cost and the plan as the measurement bins grow;
+* :mod:`.plots` (the plan and the maps), :mod:`.figures` (Figs. 4, 6, 7, 8, 10, 11, 12:
+  ``beliefplan two-box figures``) and :mod:`.cli` (``beliefplan two-box-calibrate``,
+  ``beliefplan two-box``).
 """
 
 from __future__ import annotations
