@@ -1,0 +1,246 @@
+"""The numbers the docs state about the two-box first view, computed from the code.
+
+``docs/two-box.md`` quotes what the default scenario's first look gives: the
+matcher's hypotheses for the two corners (disparity, weight, position), the
+joint belief over their combinations, and how many grid points the
+exclusion tests remove.  Typed by hand, they drifted from the code; here
+they are rendered from :func:`domains.two_box.make_two_box` into blocks
+between markers in the docs::
+
+    <!-- generated: NAME (python -m domains.two_box.doc_numbers) -->
+    ...
+    <!-- end generated: NAME -->
+
+``python -m domains.two_box.doc_numbers`` rewrites the blocks in place
+(atomically); ``--check`` changes nothing and exits 1, naming each stale
+block, when the docs differ from what the code gives.  Prose outside the
+markers is never touched.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from beliefplan.plotting import write_atomically
+
+__all__ = [
+    "BLOCKS",
+    "DOCS",
+    "Block",
+    "StaleBlock",
+    "first_view_hypotheses",
+    "first_view_combinations",
+    "viewpoint_exclusions",
+    "render_blocks",
+    "stale_blocks",
+    "rewrite",
+    "main",
+]
+
+#: The docs folder of this checkout.
+DOCS = Path(__file__).resolve().parents[2] / "docs"
+
+COMMAND = "python -m domains.two_box.doc_numbers"
+
+
+def first_view_hypotheses(problem: Any) -> str:
+    """The LDH hypotheses of both corners from the start: disparity, weight, triangulated position."""
+    v = problem.view
+    rows = ["| feature | hypothesis | disparity (px) | weight | position (x, z) m |", "|---|---|---|---|---|"]
+    for name, feature, mix in (("left corner", v.left, v.left_mixture),
+                               ("right corner", v.right, v.right_mixture)):
+        # the mixture holds the hypotheses by weight, as the feature does when sorted so
+        hyps = sorted(feature.hypotheses, key=lambda h: -h[1])
+        for (disp, _), label, w, comp in zip(hyps, mix.labels, mix.weights, mix.components):
+            x, z = comp.mean
+            rows.append(f"| {name} | {label} | {disp:.2f} | {w:.3f} | ({x:.3f}, {z:.3f}) |")
+    s = problem.scenario
+    head = (f"Matched on row {v.left.row} of the {s.match_rows}-row band (columns {v.left.col} "
+            f"and {v.right.col} of the left image); render seed {s.render_seed}.")
+    return head + "\n\n" + "\n".join(rows)
+
+
+def first_view_combinations(problem: Any) -> str:
+    """The joint belief after the first look: each combination's weight, gap normal and P(gap >= W)."""
+    b = problem.initial_belief
+    w = problem.scenario.robot_width
+    rows = [f"| combination | weight | gap (m), mean ± sd | P(gap >= {w:g} m) |", "|---|---|---|---|"]
+    for h in b.hypotheses:
+        rows.append(f"| {h.label} | {h.weight:.3f} | {h.gap_mean:.4f} ± {math.sqrt(h.gap_var):.4f} "
+                    f"| {h.p_pass(w):.3f} |")
+    rows.append(f"| all | 1 | | **{b.p_pass(w):.3f}** |")
+    return "\n".join(rows)
+
+
+def _grid_map(vp: Any) -> str:
+    shape = (len(vp.zs), len(vp.xs))
+    amb, occ, inv = (m.reshape(shape) for m in (vp.ambiguous, vp.occluded, vp.invisible))
+    lines = []
+    for r in range(shape[0] - 1, -1, -1):  # far rows (towards the boxes) on top
+        cells = ("A" if amb[r, c] else "O" if occ[r, c] else "I" if inv[r, c] else "."
+                 for c in range(shape[1]))
+        lines.append(f"z = {vp.zs[r]:5.2f}  " + " ".join(cells))
+    lines.append(f"x = {vp.xs[0]:g} .. {vp.xs[-1]:g} (left to right)")
+    return "\n".join(lines)
+
+
+def viewpoint_exclusions(problem: Any) -> str:
+    """How many grid points each exclusion test removes, and where (a map of the grid)."""
+    s, vp = problem.scenario, problem.viewpoints
+    amb, occ, inv = (np.asarray(m, bool) for m in (vp.ambiguous, vp.occluded, vp.invisible))
+    first_occ = occ & ~amb
+    first_inv = inv & ~amb & ~occ
+    n, nz, nx = len(vp.grid_points), len(vp.zs), len(vp.xs)
+    depth = s.rig_baseline * s.rig_focal_px / s.disparity_max
+    rows = [
+        "| excluded because a look | points | of them, not already counted above |",
+        "|---|---|---|",
+        f"| may not resolve the correspondences (worst case, {s.confidence * 100:g} %) "
+        f"| {int(amb.sum())} | {int(amb.sum())} |",
+        f"| may have a feature hidden by the other box | {int(occ.sum())} | {int(first_occ.sum())} |",
+        f"| may see a feature out of view or out of the disparity range "
+        f"({s.disparity_min:g}-{s.disparity_max:g} px) | {int(inv.sum())} | {int(first_inv.sum())} |",
+        f"| **allowed** | **{int(vp.allowed.sum())} of {n}** | |",
+    ]
+    text = (f"Default grid: {nx} x {nz} = {n} points, spacing {s.search_spacing:g} m. "
+            f"A hypothesis nearer than f b / disparity_max = {depth:.2f} m (depth in the rig "
+            f"frame) has a disparity above {s.disparity_max:g} px.\n\n")
+    legend = ("\n\nWhere (A: may not resolve; O: occluded; I: out of view or range; "
+              ". allowed; the start is at "
+              f"({s.start_x:g}, {s.start_z:g})):\n\n```\n{_grid_map(vp)}\n```")
+    return text + "\n".join(rows) + legend
+
+
+@dataclass(frozen=True)
+class Block:
+    """A generated block: its marker name, the doc it lives in, and what renders it."""
+
+    name: str
+    doc: str
+    render: Callable[[Any], str]
+
+
+#: Every generated block, in the order they appear.
+BLOCKS: tuple[Block, ...] = (
+    Block("first-view-hypotheses", "two-box.md", first_view_hypotheses),
+    Block("first-view-combinations", "two-box.md", first_view_combinations),
+    Block("viewpoint-exclusions", "two-box.md", viewpoint_exclusions),
+)
+
+
+@dataclass(frozen=True)
+class StaleBlock:
+    """A block whose text in the docs differs from what the code gives (``found`` None: no markers)."""
+
+    doc: str
+    name: str
+    expected: str
+    found: str | None
+
+
+def _pattern(name: str) -> re.Pattern[str]:
+    n = re.escape(name)
+    return re.compile(rf"(<!-- generated: {n} \([^)]*\) -->\n)(.*?)(<!-- end generated: {n} -->)", re.S)
+
+
+def _body(text: str) -> str:
+    return f"\n{text.strip()}\n\n"
+
+
+def render_blocks(problem: Any = None) -> dict[str, str]:
+    """Block name -> its text from ``problem`` (default: ``make_two_box()``)."""
+    if problem is None:
+        from . import make_two_box
+
+        problem = make_two_box()
+    return {b.name: b.render(problem).strip() for b in BLOCKS}
+
+
+def _found(doc_text: str, name: str) -> str | None:
+    m = _pattern(name).search(doc_text)
+    return None if m is None else m.group(2).strip()
+
+
+def stale_blocks(docs: str | os.PathLike[str] = DOCS,
+                 rendered: dict[str, str] | None = None) -> list[StaleBlock]:
+    """The blocks of ``docs`` that differ from the code (or whose markers are missing)."""
+    rendered = render_blocks() if rendered is None else rendered
+    out = []
+    for b in BLOCKS:
+        text = Path(docs, b.doc).read_text(encoding="utf-8")
+        found = _found(text, b.name)
+        if found != rendered[b.name]:
+            out.append(StaleBlock(b.doc, b.name, rendered[b.name], found))
+    return out
+
+
+def rewrite(docs: str | os.PathLike[str] = DOCS,
+            rendered: dict[str, str] | None = None) -> list[StaleBlock]:
+    """Rewrite every stale block in place (each file atomically); return the ones rewritten.
+
+    Raises
+    ------
+    KeyError
+        If a block's markers are missing from its doc (nothing is written then).
+    """
+    rendered = render_blocks() if rendered is None else rendered
+    stale = stale_blocks(docs, rendered)
+    missing = [f"{s.doc}: {s.name}" for s in stale if s.found is None]
+    if missing:
+        raise KeyError(f"no markers for the generated block(s) {', '.join(missing)}")
+    for doc in sorted({s.doc for s in stale}):
+        path = Path(docs, doc)
+        text = path.read_text(encoding="utf-8")
+        for s in stale:
+            if s.doc == doc:
+                body = _body(s.expected)
+                text = _pattern(s.name).sub(lambda m, body=body: m.group(1) + body + m.group(3),
+                                            text, count=1)
+
+        def write(tmp: str, text: str = text) -> None:
+            Path(tmp).write_text(text, encoding="utf-8")
+
+        write_atomically(path, write)
+    return stale
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m domains.two_box.doc_numbers [--check] [--docs DIR]``."""
+    ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true",
+                    help="change nothing; exit 1 and name the stale blocks if the docs differ from the code")
+    ap.add_argument("--docs", default=str(DOCS), help="the docs folder (default: this checkout's)")
+    args = ap.parse_args(argv)
+    if args.check:
+        stale = stale_blocks(args.docs)
+        for s in stale:
+            what = "has no markers" if s.found is None else "is stale"
+            print(f"{s.doc}: generated block {s.name!r} {what}; the code gives:\n{s.expected}\n",
+                  file=sys.stderr)
+        if stale:
+            print(f"run `{COMMAND}` to rewrite them", file=sys.stderr)
+        return 1 if stale else 0
+    try:
+        done = rewrite(args.docs)
+    except KeyError as e:
+        print(f"{COMMAND}: error: {e.args[0]}", file=sys.stderr)
+        return 2
+    for s in done:
+        print(f"rewrote {s.doc}: {s.name}")
+    if not done:
+        print("every generated block is current")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
