@@ -269,12 +269,10 @@ class Condition:
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Condition:
         """Inverse of :meth:`to_dict` (``"inf"``/``"-inf"`` strings read as infinities)."""
+        from .jsonsafe import number
+
         def num(x: Any) -> float:
-            if isinstance(x, str) and x in ("inf", "-inf"):
-                return float(x)
-            if isinstance(x, bool) or not isinstance(x, Real):
-                raise InvalidProblem(f"an interval end must be a number or 'inf'/'-inf', got {x!r}")
-            return float(x)
+            return number(x, "an interval end", null_ok=False)
 
         obs = d.get("observation", ())
         if isinstance(obs, str):

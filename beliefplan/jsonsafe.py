@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["jsonable", "dumps", "read_json_file"]
+__all__ = ["jsonable", "dumps", "read_json_file", "number"]
 
 
 def jsonable(value: Any) -> Any:
@@ -59,6 +59,23 @@ def dumps(value: Any, **options: Any) -> str:
     '{"stderr": "inf", "ci95": ["-inf", 1.0]}'
     """
     return json.dumps(jsonable(value), allow_nan=False, **options)
+
+
+def number(value: Any, what: str, *, null_ok: bool = True) -> float:
+    """A number read back from JSON written by :func:`jsonable`: ``"inf"``/``"-inf"`` and ``null`` included.
+
+    ``null`` is NaN (where ``null_ok``); anything else that is not a real
+    number raises :class:`~beliefplan.InvalidProblem` naming ``what`` and the value.
+    """
+    if isinstance(value, str) and value in ("inf", "-inf"):
+        return float(value)
+    if value is None and null_ok:
+        return math.nan
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        from .errors import InvalidProblem
+
+        raise InvalidProblem(f"{what} must be a number or 'inf'/'-inf', got {value!r}")
+    return float(value)
 
 
 def read_json_file(path: Any, *, what: str, max_bytes: int) -> Any:

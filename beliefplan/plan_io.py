@@ -17,6 +17,7 @@ from typing import Any
 from .conditions import Condition
 from .errors import BeliefPlanError, InvalidProblem, ParseError
 from .interfaces import Action, Decision
+from .jsonsafe import number as _number
 from .jsonsafe import read_json_file
 from .plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
 
@@ -25,16 +26,6 @@ __all__ = ["plan_from_dict", "load_plan", "MAX_PLAN_BYTES"]
 #: Largest plan file :func:`load_plan` reads.
 MAX_PLAN_BYTES = 64 * 2**20
 _CONDITION_KEYS = ("hypothesis", "observation", "variable", "interval", "intervals", "unit")
-
-
-def _number(x: Any, what: str) -> float:
-    if isinstance(x, str) and x in ("inf", "-inf"):
-        return float(x)
-    if x is None:
-        return math.nan
-    if isinstance(x, bool) or not isinstance(x, (int, float)):
-        raise InvalidProblem(f"{what} must be a number, got {x!r}")
-    return float(x)
 
 
 def _hashable(x: Any) -> Any:

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import BeliefPlanError, InvalidProblem, ParseError
-from ..jsonsafe import dumps, jsonable, read_json_file
+from ..jsonsafe import dumps, jsonable, number, read_json_file
 from ..plan import Plan
 from ..plan_io import plan_from_dict
 
@@ -370,9 +370,7 @@ class RegretSummary:
 
 
 def _float(x: Any) -> float:
-    if isinstance(x, str) and x in ("inf", "-inf"):
-        return float(x)
-    return math.nan if x is None else float(x)
+    return number(x, "a number of the rules file")
 
 
 def _opt(x: Any) -> float | None:
