@@ -102,6 +102,23 @@ def _figure(n_patterns_lines: int, width: float, height: float) -> Any:
     return Figure(figsize=(width, height + legend)), legend / (height + legend)
 
 
+def _rules_take(rules: Rules | None, names: Sequence[str]) -> None:
+    """Refuse an axis the rules do not use (one line, naming the parameter and those they take)."""
+    for k in names:
+        if rules is not None and k not in rules.parameters:
+            raise InvalidProblem(f"the rules do not use parameter {k!r}; they take "
+                                 f"{', '.join(rules.parameters) or '(none)'}")
+
+
+def _setup(rows: Sequence[Mapping[str, Any]], rules: Rules | None, width: float,
+           height: float) -> tuple[list[str], dict[str, Any], dict[str, str], Any, float]:
+    """The patterns in legend order, their colours and labels, and a figure with room for the legend."""
+    order = _order(rows, rules)
+    labels = _labels(order, rows)
+    fig, bottom = _figure(sum(labels[p].count("\n") + 1 for p in order), width, height)
+    return order, _palette(order), labels, fig, bottom
+
+
 def _save(fig: Any, path: str | os.PathLike[str] | None) -> None:
     if path is None:
         return
@@ -152,16 +169,8 @@ def phase_diagram(rows: Iterable[Mapping[str, Any]], x: str, y: str, *, rules: R
         raise InvalidProblem(f"--x and --y must be two different parameters, got {x!r} twice")
     _check_axis(rows, x, "--x")
     _check_axis(rows, y, "--y")
-    if rules is not None:
-        for k in (x, y):
-            if k not in rules.parameters:
-                raise InvalidProblem(f"the rules do not use parameter {k!r}; they take "
-                                     f"{', '.join(rules.parameters) or '(none)'}")
-    order = _order(rows, rules)
-    colors = _palette(order)
-    labels = _labels(order, rows)
-    lines = sum(labels[p].count("\n") + 1 for p in order)
-    fig, bottom = _figure(lines, 8.0, 6.0)
+    _rules_take(rules, (x, y))
+    order, colors, labels, fig, bottom = _setup(rows, rules, 8.0, 6.0)
     ax = fig.add_subplot(1, 1, 1)
     xs = np.array([float(r["params"][x]) for r in rows])
     ys = np.array([float(r["params"][y]) for r in rows])
@@ -220,14 +229,8 @@ def cost_curve(rows: Iterable[Mapping[str, Any]], x: str, *, rules: Rules | None
     """
     rows = ok_rows(rows)
     _check_axis(rows, x, "--x")
-    if rules is not None and x not in rules.parameters:
-        raise InvalidProblem(f"the rules do not use parameter {x!r}; they take "
-                             f"{', '.join(rules.parameters) or '(none)'}")
-    order = _order(rows, rules)
-    colors = _palette(order)
-    labels = _labels(order, rows)
-    lines = sum(labels[p].count("\n") + 1 for p in order)
-    fig, bottom = _figure(lines, 8.0, 7.0)
+    _rules_take(rules, (x,))
+    order, colors, labels, fig, bottom = _setup(rows, rules, 8.0, 7.0)
     top, low = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
     xs = np.array([float(r["params"][x]) for r in rows])
     cost = np.array([float(r["expected_cost"]) if r.get("expected_cost") is not None else math.nan
