@@ -238,11 +238,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             f"nodes expanded {s.nodes_expanded}, memo hits {s.memo_hits}, pruned {s.pruned} "
             f"(mass {s.pruned_mass:.3g}), branch-and-bound cut-offs {s.bb_cutoffs}, {s.seconds:.3f} s"
         )
-        size = (f"size: tree nodes {count_text(result.tree_size())}, "
-                f"plan nodes {count_text(sum(1 for _ in result.nodes()))}")
-        if graph is not None:
-            size += f", graph nodes {count_text(graph.graph_nodes)}"
-        print(size)
+        # the graph counted the tree and the plan already; without one, count them here
+        sizes = graph.compression() if graph is not None else {
+            "tree_nodes": result.tree_size(), "plan_nodes": sum(1 for _ in result.nodes())}
+        print("size: " + ", ".join(f"{k.replace('_', ' ')} {count_text(v)}" for k, v in sizes.items()))
         if args.plot:
             print(f"picture written to {args.plot}")
         if args.graph:
