@@ -350,7 +350,8 @@ def sweep(domain: str, params: Sequence[str] | Mapping[str, Any] = (), *, out: s
     ids = [situation_id(domain, s, scenario=spec.scenario, horizon=spec.horizon) for s in situations]
     todo = [(sid, s) for sid, s in zip(ids, situations) if sid not in found]
     resumed = len(situations) - len(todo)
-    n_workers: int | str = scheduler if scheduler is not None else (_cores() if workers is None else workers)
+    local = _cores() if workers is None else workers  # a LocalCluster's processes (unused with a scheduler)
+    n_workers: int | str = scheduler if scheduler is not None else local
     where = ("in this process" if n_workers == 0 else f"on {scheduler}" if scheduler is not None
              else f"on {n_workers} local worker{'s' if n_workers != 1 else ''}")
     progress.report(f"sweep: {len(situations)} situations of {domain}"
@@ -366,14 +367,11 @@ def sweep(domain: str, params: Sequence[str] | Mapping[str, Any] = (), *, out: s
             new[row["id"]] = row
             meter.row(row)
 
-        if not todo:
-            pass
-        elif n_workers == 0:
+        if todo and n_workers == 0:
             for _, s in todo:
                 store(task(domain, s, scenario=spec.scenario, horizon=spec.horizon))
-        else:
-            _run_distributed(task, spec, todo, store, workers=workers if workers is not None else _cores(),
-                             scheduler=scheduler)
+        elif todo:
+            _run_distributed(task, spec, todo, store, workers=local, scheduler=scheduler)
     meter.finish()
     rows = {**found, **new}
     ordered = [rows[sid] for sid in ids]
