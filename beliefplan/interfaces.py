@@ -395,6 +395,17 @@ class Problem:
         """
         return None
 
+    def notes(self) -> Sequence[str]:
+        """What the model leaves out or approximates that a reader of its plans should know.
+
+        One sentence each; :func:`beliefplan.plan` copies them to
+        :attr:`Plan.notes`, which :meth:`Plan.render` prints under the
+        plan's first line and :meth:`Plan.to_dict` writes as ``"notes"``
+        (e.g. two-box names the correspondence hypotheses a
+        ``max_hypotheses`` cap dropped).  Default: none.
+        """
+        return ()
+
     def reading(self, belief: Belief | None, pose: Pose, action: Action, measurement: Any) -> Reading:
         """The :class:`~beliefplan.Reading` a real ``measurement`` made by ``action`` gives.
 

@@ -47,6 +47,10 @@ class Plan:
     rewards : bool
         Whether the problem states rewards (``expected_reward`` is then defined).
     problem_name : str
+    discount : float
+    notes : tuple of str
+        What the problem's model leaves out or approximates
+        (:meth:`Problem.notes <beliefplan.Problem.notes>`), printed with the plan.
     """
 
     root: PlanNode
@@ -57,6 +61,7 @@ class Plan:
     rewards: bool = False
     problem_name: str = ""
     discount: float = 1.0
+    notes: tuple[str, ...] = ()
     _cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -170,7 +175,8 @@ class Plan:
         lines = [
             f"plan for {self.problem_name or 'problem'}: expected cost {self.expected_cost:.6g}"
             + (f" (reward {self.expected_reward:.6g})" if self.rewards else "")
-            + (f", bound {self.bound:.3g}" if self.bound else ", exact" if self.exact else "")
+            + (f", bound {self.bound:.3g}" if self.bound else ", exact" if self.exact else ""),
+            *(f"note: {n}" for n in self.notes),
         ]
 
         def leaf_text(n: LeafNode) -> str:
@@ -246,6 +252,7 @@ class Plan:
             "first_action": None if self.first_action is None else self.first_action.name,
             "bound": jsonable(self.bound),
             "exact": self.exact,
+            "notes": list(self.notes),
             "stats": jsonable(self.stats.as_dict()),
             "root": 0,
             "nodes": nodes,

@@ -119,7 +119,15 @@ def plan_from_dict(d: Mapping[str, Any]) -> Plan:
     stats = PlanStats(**{k: v for k, v in (d.get("stats") or {}).items() if k in fields})
     return Plan(root=built[root_id], expected_cost=_number(d.get("expected_cost"), "expected_cost"),
                 bound=_number(d.get("bound", 0.0), "bound"), stats=stats, options=None,
-                rewards=d.get("expected_reward") is not None, problem_name=str(d.get("problem", "")))
+                rewards=d.get("expected_reward") is not None, problem_name=str(d.get("problem", "")),
+                notes=_notes(d.get("notes", [])))
+
+
+def _notes(value: Any) -> tuple[str, ...]:
+    """The plan's ``notes``: a list of strings."""
+    if not isinstance(value, list) or not all(isinstance(n, str) for n in value):
+        raise InvalidProblem(f"the plan's 'notes' must be a list of strings, got {value!r:.80}")
+    return tuple(value)
 
 
 def load_plan(path: str | os.PathLike[str]) -> Plan:

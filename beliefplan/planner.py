@@ -586,4 +586,5 @@ def plan(
         rewards=problem.rewards,
         problem_name=problem.name,
         discount=problem.discount,
+        notes=tuple(str(n) for n in problem.notes()),
     )

@@ -162,6 +162,11 @@ class TwoBoxProblem(Problem):
         """Fig. 2 a/c: pass or detour without looking again; ``None`` in case b."""
         return self.rule.final_decision(belief.p_pass(self.scenario.robot_width))  # type: ignore
 
+    def notes(self) -> Sequence[str]:
+        """The correspondence hypotheses the scenario's ``max_hypotheses`` dropped, if any (Fig. 7)."""
+        text = self.view.dropped_text()
+        return () if text is None else (text,)
+
     @cached_property
     def _graph(self) -> nx.Graph:
         g = nx.Graph()

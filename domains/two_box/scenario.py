@@ -59,6 +59,8 @@ MAX_TEXELS = 4_096
 MAX_DISPARITIES = 256
 #: Largest scenario file read (a scenario is a few hundred bytes).
 MAX_SCENARIO_BYTES = 1 << 20
+#: Largest ``max_hypotheses`` cap: the belief holds the product of both features' counts.
+MAX_HYPOTHESES = 16
 #: Largest seed: every seed up to it is exact as a float (check_number converts).
 _MAX_SEED = 10**9
 
@@ -97,6 +99,7 @@ LIMITS: dict[str, dict[str, float]] = {
     "disparity_min": {"ge": 1, "le": 4095},
     "disparity_max": {"ge": 1, "le": 4095},
     "match_rows": {"ge": 1, "le": 480},
+    "max_hypotheses": {"ge": 0, "le": MAX_HYPOTHESES},
     "calibration_worlds": {"ge": 0, "le": 256},
     "calibration_seed": {"ge": 0, "le": _MAX_SEED},
 }
@@ -202,6 +205,11 @@ class TwoBoxScenario:
     match_rows : int
         Rows of the band around the middle row that is rendered and matched
         (the world is planar, so every row sees the same scene).
+    max_hypotheses : int
+        Most correspondence hypotheses kept per feature, heaviest first (the
+        rest are dropped and the kept weights renormalized; the plan output
+        names what was dropped).  ``0`` (the default) keeps every cluster the
+        LDH accepts (Fig. 7): the right corner's window has three.
     calibration_worlds : int
         Worlds per correspondence combination with which the second look is
         calibrated on the real matcher (:mod:`domains.two_box.calibration`): the
@@ -255,6 +263,7 @@ class TwoBoxScenario:
     disparity_min: int = 20
     disparity_max: int = 90
     match_rows: int = 24
+    max_hypotheses: int = 0
     calibration_worlds: int = 16
     calibration_seed: int = 0
 

@@ -14,7 +14,8 @@ the hypotheses' weights (Fig. 7).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import cv2
@@ -31,6 +32,7 @@ __all__ = [
     "outline_boxes",
     "render_view",
     "match_feature",
+    "cap_hypotheses",
     "first_view",
     "FirstView",
     "measure_view",
@@ -112,15 +114,21 @@ def _subpixel_column(img: np.ndarray, row: int, col: int, blur: float = 0.8) -> 
     return col + float(np.clip(off, -0.5, 0.5))
 
 
+def _cap(s: TwoBoxScenario) -> int | None:
+    """The matcher's ``max_hypotheses`` for the scenario (``0``: every accepted cluster)."""
+    return s.max_hypotheses or None
+
+
 def match_feature(
     s: TwoBoxScenario, pair: StereoPair, point: Any, **kwargs: Any
 ) -> tuple[Feature, float]:
-    """LDH hypotheses (at most two) of the feature nearest the projection of ``point``.
+    """Every LDH hypothesis of the feature nearest the projection of ``point``.
 
     The matcher runs on a crop of the columns that can hold the feature and its
     partners (disparity is unchanged by a common crop), which makes it several
-    times faster.  Returns the feature (in full-image columns) and the sub-pixel
-    column of its left edge.
+    times faster.  Returns the feature (in full-image columns, with every
+    accepted cluster: :func:`cap_hypotheses` applies the scenario's
+    ``max_hypotheses``) and the sub-pixel column of its left edge.
     """
     row, colf = pair.corner_pixel(point)
     col = int(round(colf))
@@ -128,10 +136,25 @@ def match_feature(
     c0, c1 = max(0, col - s.disparity_max - 30), min(w, col + 30)
     f = feature_hypotheses(
         pair.left[:, c0:c1], pair.right[:, c0:c1], row, col - c0,
-        disparity_range=(s.disparity_min, s.disparity_max), max_hypotheses=2, **kwargs,
+        disparity_range=(s.disparity_min, s.disparity_max), max_hypotheses=None, **kwargs,
     )
     f = replace(f, col=f.col + c0)
     return f, _subpixel_column(pair.left, row, f.col)
+
+
+def cap_hypotheses(feature: Feature, cap: int | None) -> tuple[Feature, tuple[tuple[float, float], ...]]:
+    """The feature with its ``cap`` heaviest hypotheses renormalized, and the dropped ones.
+
+    The dropped ``(disparity, weight)`` pairs carry their weights before the
+    cap (the share of the votes the kept ones no longer account for).
+    ``cap=None`` keeps every hypothesis.
+    """
+    hyps = feature.hypotheses
+    if cap is None or len(hyps) <= cap:
+        return feature, ()
+    kept, dropped = hyps[:cap], hyps[cap:]
+    total = sum(w for _, w in kept)
+    return replace(feature, hypotheses=tuple((d, w / total) for d, w in kept)), tuple(dropped)
 
 
 def match_near(
@@ -149,7 +172,7 @@ def match_near(
     if c1 - c0 < 8:
         return []
     res = match(pair.left[:, c0:c1], pair.right[:, c0:c1],
-                disparity_range=(s.disparity_min, s.disparity_max), max_hypotheses=2)
+                disparity_range=(s.disparity_min, s.disparity_max), max_hypotheses=_cap(s))
     sel = np.nonzero((res.rows == row) & (np.abs(res.cols + c0 - col) <= radius))[0]
     out = []
     for i in sel:
@@ -189,6 +212,18 @@ class FirstView:
     left_mixture: GaussianMixtureBelief
     right_mixture: GaussianMixtureBelief
     look_at: tuple[float, float]
+    #: Per feature (``"L"``, ``"R"``), the ``(disparity, weight)`` hypotheses the
+    #: scenario's ``max_hypotheses`` dropped (weights before the cap); empty: none.
+    dropped: Mapping[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
+
+    def dropped_text(self) -> str | None:
+        """One line naming the dropped hypotheses and their share of the votes; ``None`` if none."""
+        parts = [f"{name}: disparity {d:.2f} px (weight {w:.3f})"
+                 for name, hyps in self.dropped.items() for d, w in hyps]
+        if not parts:
+            return None
+        return ("max_hypotheses dropped " + "; ".join(parts)
+                + " (the kept hypotheses are renormalized: the plan ignores them)")
 
 
 def start_rig(s: TwoBoxScenario, *, band: bool = True) -> tuple[StereoRig, tuple[float, float]]:
@@ -208,17 +243,20 @@ def first_view(s: TwoBoxScenario) -> FirstView:
     """
     rig, look = start_rig(s)
     pair = render_view(s, rig, scene_boxes(s), s.render_seed)
-    mixtures, feats = [], []
+    mixtures, feats, dropped = [], [], {}
     for name, point in (("L", s.left_feature), ("R", s.right_feature)):
         if not rig.visible(point):
             raise InvalidProblem(f"the {name} feature {point} is not in both images from the start")
         f, xl = match_feature(s, pair, point)
+        f, lost = cap_hypotheses(f, _cap(s))
+        if lost:
+            dropped[name] = lost
         if not f.hypotheses:
             raise InvalidProblem(f"the LDH matcher found no hypothesis for the {name} feature")
         feats.append(f)
         labels = tuple(f"{name}{i + 1}" for i in range(len(f.hypotheses)))
         mixtures.append(feature_components(f, xl, rig, labels))
-    return FirstView(rig, pair, feats[0], feats[1], mixtures[0], mixtures[1], look)
+    return FirstView(rig, pair, feats[0], feats[1], mixtures[0], mixtures[1], look, dropped)
 
 
 def measure_view(

@@ -366,7 +366,7 @@ def test_plan_json_errors_name_the_node():
 
 
 def test_a_decision_the_problem_does_not_offer_is_costed_and_counted():
-    narrow = beliefplan.make("two-box", robot_width=0.55)
+    narrow = beliefplan.make("two-box", robot_width=0.45)  # narrower than every hypothesis gap
     passing = beliefplan.plan(narrow, horizon=3)
     assert str(passing.first_action) == "pass"
     wide = beliefplan.make("two-box", robot_width=0.62)  # Fig. 2 b: the gap may be too narrow to pass
