@@ -32,23 +32,50 @@ def test_registered_and_described():
 
 
 def test_fig12_structure(default_plan):
+    """One look, then a decision per reported combination (Fig. 12), over every accepted
+    cluster: L1-L2 x R1-R3.  The narrow L2-R3 gap (R3 at disparity 68.09 px) detours."""
     root = default_plan.root
     assert isinstance(root, DecisionNode) and root.action.name.startswith("look@")
     assert all(isinstance(b.node, LeafNode) for b in root.branches), "one observation only"
     assert math.isclose(sum(b.probability for b in root.branches), 1.0, abs_tol=1e-9)
     pairs = {(b.label.split(" ")[0], b.node.decision.name) for b in root.branches}
     assert pairs == {("L1-R1", "pass"), ("L1-R1", "detour"), ("L1-R2", "pass"),
+                     ("L1-R3", "pass"), ("L2-R1", "pass"), ("L2-R2", "pass"),
+                     ("L2-R3", "detour")}
+    assert len(plan_paths(default_plan)) == 7
+    assert default_plan.expected_cost == pytest.approx(7.88632, abs=5e-6)
+    assert default_plan.notes == (), "nothing is dropped by default"
+
+
+def test_a_cap_of_two_reproduces_fig12(problem, default_plan):
+    """``max_hypotheses=2`` (the old default) drops R3 and gives back Fig. 12: one look, five
+    branches, expected cost 7.84098 (7.88632 over every cluster), and a note naming R3.
+    (Its calibration is not shipped: about a minute the first time, then cached.)"""
+    p = make_two_box(max_hypotheses=2)
+    plan = beliefplan.plan(p, horizon=p.scenario.horizon)
+    assert plan.expected_cost == pytest.approx(7.84098, abs=5e-6)
+    assert plan.expected_cost < default_plan.expected_cost
+    root = plan.root
+    assert root.action == default_plan.root.action
+    assert all(isinstance(b.node, LeafNode) for b in root.branches)
+    pairs = {(b.label.split(" ")[0], b.node.decision.name) for b in root.branches}
+    assert pairs == {("L1-R1", "pass"), ("L1-R1", "detour"), ("L1-R2", "pass"),
                      ("L2-R1", "pass"), ("L2-R2", "pass")}
-    assert len(plan_paths(default_plan)) == 5
+    assert len(plan_paths(plan)) == 5
+    assert int(p.viewpoints.allowed.sum()) == 53
+    assert int(problem.viewpoints.allowed.sum()) == 27  # more hypotheses, more ambiguous views
+    assert len(plan.notes) == 1 and "R: disparity 68.09 px (weight 0.169)" in plan.notes[0]
 
 
 def test_json_labels_outcomes_and_leaves(default_plan):
     d = json.loads(json.dumps(default_plan.to_dict()))
     nodes = d["nodes"]
     outs = nodes[d["root"]]["outcomes"]
-    assert {o["label"].split(" ")[0] for o in outs} == {"L1-R1", "L1-R2", "L2-R1", "L2-R2"}
+    assert {o["label"].split(" ")[0] for o in outs} == {f"L{i}-R{j}" for i in (1, 2)
+                                                      for j in (1, 2, 3)}
     assert {nodes[o["node"]]["decision"] for o in outs} == {"pass", "detour"}
     assert all(o["label"].split(" ")[1].startswith("d=") for o in outs)
+    assert d["notes"] == []
 
 
 def test_decisions_follow_fig2(problem, default_plan):
@@ -131,18 +158,47 @@ def test_exclusion_areas(problem, default_plan):
     assert offered == allowed
 
 
+def _vote_shares(feature):
+    """The weights the matcher's votes give: each accepted cluster's votes over all accepted."""
+    votes = sorted((c.votes for c in feature.clusters if c.accepted), reverse=True)
+    return [v / sum(votes) for v in votes]
+
+
 def test_weights_come_from_the_matcher(problem):
     b = problem.initial_belief
     wl = dict(zip(problem.view.left_mixture.labels, problem.view.left_mixture.weights))
     wr = dict(zip(problem.view.right_mixture.labels, problem.view.right_mixture.weights))
     for h in b.hypotheses:
         assert math.isclose(h.weight, wl[h.left] * wr[h.right], rel_tol=1e-12)
-    lw = [f[1] for f in problem.view.left.hypotheses]
-    assert len(lw) == 2 and not math.isclose(lw[0], 0.5)
+    # every accepted cluster is a hypothesis, weighted by its share of the accepted votes:
+    # left 39 and 25 votes (of 64), right 39, 25 and 13 (of 77; R3 at disparity 68.09 px)
+    left, right = _vote_shares(problem.view.left), _vote_shares(problem.view.right)
+    assert len(left) == 2 and len(right) == 3 and not math.isclose(left[0], 0.5)
+    assert [w for _, w in problem.view.left.hypotheses] == pytest.approx(left, rel=1e-12)
+    assert [w for _, w in problem.view.right.hypotheses] == pytest.approx(right, rel=1e-12)
+    assert right == pytest.approx([39 / 77, 25 / 77, 13 / 77], rel=1e-12)
+    assert problem.view.right.hypotheses[2][0] == pytest.approx(68.09, abs=0.005)
+    expected = {f"L{i + 1}-R{j + 1}": wi * wj for i, wi in enumerate(left)
+                for j, wj in enumerate(right)}
+    assert {h.label: h.weight for h in b.hypotheses} == pytest.approx(expected, rel=1e-12)
+    assert problem.view.dropped == {}
+    # other stripes, other clusters: other labels and weights, again the matcher's votes
     other = make_two_box(stripe_count=2.5, calibration_worlds=0)  # weights only: no calibration
-    assert [h.label for h in other.initial_belief.hypotheses] == [h.label for h in b.hypotheses]
-    assert not np.allclose([h.weight for h in other.initial_belief.hypotheses],
-                           [h.weight for h in b.hypotheses])
+    ol, orr = _vote_shares(other.view.left), _vote_shares(other.view.right)
+    assert (len(ol), len(orr)) != (len(left), len(right))
+    assert {h.label: h.weight for h in other.initial_belief.hypotheses} == pytest.approx(
+        {f"L{i + 1}-R{j + 1}": wi * wj for i, wi in enumerate(ol) for j, wj in enumerate(orr)},
+        rel=1e-12)
+    # capped at two per feature, both have the labels of Fig. 12 but other weights
+    capped = make_two_box(max_hypotheses=2, calibration_worlds=0)
+    other2 = make_two_box(stripe_count=2.5, max_hypotheses=2, calibration_worlds=0)
+    labels = [h.label for h in capped.initial_belief.hypotheses]
+    assert labels == ["L1-R1", "L1-R2", "L2-R1", "L2-R2"]
+    assert [h.label for h in other2.initial_belief.hypotheses] == labels
+    assert not np.allclose([h.weight for h in other2.initial_belief.hypotheses],
+                           [h.weight for h in capped.initial_belief.hypotheses])
+    # the cap keeps the two heaviest clusters, renormalized: right 39 and 25 of 64
+    assert [w for _, w in capped.view.right.hypotheses] == pytest.approx([39 / 64, 25 / 64])
 
 
 def test_scenario_toml_and_errors(tmp_path):
