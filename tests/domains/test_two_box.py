@@ -43,7 +43,7 @@ def test_fig12_structure(default_plan):
                      ("L1-R3", "pass"), ("L2-R1", "pass"), ("L2-R2", "pass"),
                      ("L2-R3", "detour")}
     assert len(plan_paths(default_plan)) == 7
-    assert default_plan.expected_cost == pytest.approx(7.88632, abs=5e-6)
+    assert math.isclose(default_plan.expected_cost, 7.886319695840825, rel_tol=1e-12)
     assert default_plan.notes == (), "nothing is dropped by default"
 
 
@@ -53,7 +53,7 @@ def test_a_cap_of_two_reproduces_fig12(problem, default_plan):
     (Its calibration is not shipped: about a minute the first time, then cached.)"""
     p = make_two_box(max_hypotheses=2)
     plan = beliefplan.plan(p, horizon=p.scenario.horizon)
-    assert plan.expected_cost == pytest.approx(7.84098, abs=5e-6)
+    assert math.isclose(plan.expected_cost, 7.8409822956194954, rel_tol=1e-12)  # as before the change
     assert plan.expected_cost < default_plan.expected_cost
     root = plan.root
     assert root.action == default_plan.root.action

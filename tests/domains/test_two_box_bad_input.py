@@ -287,7 +287,10 @@ def test_the_shipped_calibration_comes_before_a_broken_cache(tmp_path, monkeypat
     assert p.calibration.fingerprint == Calibration.load(DEFAULT_CALIBRATION_PATH).fingerprint
     assert path.read_bytes() == b"\xff garbage"  # not even read
     plan = beliefplan.plan(p, horizon=s.horizon)
-    assert math.isclose(plan.expected_cost, 7.8409822956194954, rel_tol=1e-12)
+    # the default plan over every accepted cluster (7.8409822956194954 with max_hypotheses=2,
+    # test_two_box.py::test_a_cap_of_two_reproduces_fig12)
+    assert math.isclose(plan.expected_cost, 7.886319695840825, rel_tol=1e-12)
+    assert plan.notes == ()
 
 
 def test_a_cache_that_cannot_be_written_is_one_warning(row_problem, tmp_path, monkeypatch, capsys,

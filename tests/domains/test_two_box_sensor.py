@@ -40,10 +40,16 @@ def test_default_scenario_uses_the_shipped_calibration(problem):
     shipped = Calibration.load(DEFAULT_CALIBRATION_PATH)
     assert cal.fingerprint == shipped.fingerprint
     assert cal.worlds_per_combination == problem.scenario.calibration_worlds
-    # every allowed viewpoint was calibrated on 16 worlds per combination
-    assert len(cal.points) == len(problem.viewpoints.points)
+    # every allowed viewpoint (27) was calibrated on 16 worlds per combination, and there are
+    # six combinations (L1-L2 x R1-R3): 96 looks per viewpoint and feature
+    assert len(cal.points) == len(problem.viewpoints.points) == 27
+    assert cal.labels == (("L1", "L2"), ("R1", "R2", "R3"))
+    combos = len(problem.initial_belief.hypotheses)
+    assert combos == len(cal.labels[0]) * len(cal.labels[1]) == 6
     for side in (0, 1):
-        assert np.all(cal.counts[side].sum(axis=(1, 2)) == 4 * cal.worlds_per_combination)
+        k = len(cal.labels[side])
+        assert cal.counts[side].shape == (27, k, k)
+        assert np.all(cal.counts[side].sum(axis=(1, 2)) == combos * cal.worlds_per_combination)
     text = describe(cal)
     assert "wrong" in text and "viewpoints" in text
 
@@ -199,7 +205,8 @@ def test_calibrate_is_deterministic_and_round_trips(tmp_path):
     assert seen[-1] == (n, n)
     for side in (0, 1):
         assert np.array_equal(a.counts[side], b.counts[side])
-        assert a.counts[side].sum() == n * 4 * 2
+        # n viewpoints x 6 combinations (L1-L2 x R1-R3) x 2 worlds each
+        assert a.counts[side].sum() == n * len(p.initial_belief.hypotheses) * 2 == n * 6 * 2
     f = tmp_path / "cal.json"
     a.save(f)
     c = Calibration.load(f)
