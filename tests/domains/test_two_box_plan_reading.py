@@ -40,11 +40,16 @@ def _key(hypothesis):
 
 
 # ------------------------------------------------------------------ the compressed plan
-def test_the_compressed_plan_looks_once_and_has_five_branches(problem, default_plan, compressed):
+COMBINATIONS = {f"L{i}-R{j}" for i in (1, 2) for j in (1, 2, 3)}  # every accepted cluster
+
+
+def test_the_compressed_plan_looks_once_and_has_seven_branches(problem, default_plan, compressed):
+    """One look, then a decision per reported combination: two for L1-R1 (cut at the robot
+    width), one for each of the five others."""
     root = compressed.root
     assert isinstance(root, DecisionNode) and root.action.name.startswith("look@")
     assert all(isinstance(b.node, LeafNode) for b in root.branches), "one look only"
-    assert len(root.branches) == 5
+    assert len(root.branches) == 7
     assert math.isclose(sum(b.probability for b in root.branches), 1.0, abs_tol=1e-12)
     assert compressed.expected_cost == pytest.approx(default_plan.expected_cost, abs=1e-12)
     again = root.action_cost + sum(b.probability * b.node.expected_cost for b in root.branches)
@@ -55,9 +60,14 @@ def test_the_compressed_plan_looks_once_and_has_five_branches(problem, default_p
         c = b.condition
         assert c is not None and c.variable == GAP and c.unit == "m"
         by.setdefault(c.hypothesis, []).append((c.intervals, b.node.decision.name))
-    assert set(by) == {"L1-R1", "L1-R2", "L2-R1", "L2-R2"}
-    for h in ("L1-R2", "L2-R1", "L2-R2"):
+    assert set(by) == COMBINATIONS
+    for h in ("L1-R2", "L1-R3", "L2-R1", "L2-R2"):
         assert by[h] == [(((-math.inf, math.inf),), "pass")]
+    # R3 (disparity 68.09 px) with L2 makes the gap narrower than the robot: detour, unmeasured
+    assert by["L2-R3"] == [(((-math.inf, math.inf),), "detour")]
+    narrow = next(h for h in problem.initial_belief.hypotheses if h.label == "L2-R3")
+    assert narrow.gap_mean == pytest.approx(0.495, abs=5e-4)
+    assert narrow.gap_mean < problem.scenario.robot_width
     (lo_ivs, lo_dec), (hi_ivs, hi_dec) = sorted(by["L1-R1"])
     (a, t), = lo_ivs
     (t2, b), = hi_ivs
@@ -70,7 +80,8 @@ def test_the_compressed_plan_looks_once_and_has_five_branches(problem, default_p
 def test_compressed_json_has_the_structured_fields_on_every_outcome(compressed):
     d = json.loads(json.dumps(compressed.to_dict()))
     outs = [o for n in d["nodes"] if n["type"] == "decision" for o in n["outcomes"]]
-    assert len(outs) == 5
+    assert len(outs) == 7
+    assert {o["hypothesis"] for o in outs} == COMBINATIONS
     for o in outs:
         assert {"hypothesis", "variable", "interval", "unit"} <= set(o), o
         assert o["variable"] == "d" and o["unit"] == "m" and len(o["interval"]) == 2
@@ -103,7 +114,7 @@ def test_a_step_reads_the_report_and_the_fused_gap(problem, default_plan):
         st = problem.step(world, b, pose, action, rng)
         r = st.reading
         assert r is not None and r.label is None, "structured readings only"
-        assert r.name in {"L1-R1", "L1-R2", "L2-R1", "L2-R2"} and 0.3 < r.value < 2.0
+        assert r.name in COMBINATIONS and 0.3 < r.value < 2.0
         pr = problem.sensor.prediction_for(b, action, r.name)
         k = pr.classify(r.value)
         assert st.label == pr.labels[k] and pr.conditions()[k].matches(r)
@@ -117,7 +128,7 @@ def test_simulating_the_compressed_plan_is_simulating_the_plan(problem, default_
     assert full.events == comp.events
     assert comp.planned_cost == default_plan.expected_cost
     assert abs(comp.z_score) < 4.0, comp.to_dict()
-    assert sum(comp.leaf_counts.values()) == 40 and len(comp.leaf_counts) <= 5
+    assert sum(comp.leaf_counts.values()) == 40 and len(comp.leaf_counts) <= 7
 
 
 def test_a_rendered_pair_picks_the_branch_the_simulation_picks(problem, compressed):
