@@ -53,15 +53,23 @@ def two_box_files(tmp_path_factory):
 
 
 # ----------------------------------------------------------------- plan: text
-def test_two_box_plan_prints_five_branches_with_their_conditions(capsys):
+#: The reported combinations after L1-R1, in the plan's order, and what the plan does on each
+#: (every accepted LDH cluster: L2-R3, with R3 at disparity 68.09 px, is a narrow gap).
+OTHERS = ["L1-R2", "L1-R3", "L2-R1", "L2-R2", "L2-R3"]
+OTHER_DECISIONS = ["pass", "pass", "pass", "pass", "detour"]
+
+
+def test_two_box_plan_prints_seven_branches_with_their_conditions(capsys):
     text = run(capsys, "plan", "two-box").stdout
     conds = [m["cond"] for m in root_branches(text)]
-    assert len(conds) == 5, text
+    assert len(conds) == 7, text
     low = re.fullmatch(r"L1-R1, d < ([0-9.]+) m", conds[0])
     high = re.fullmatch(r"L1-R1, d >= ([0-9.]+) m", conds[1])
     assert low and high, conds
     assert low[1] == high[1]  # the two L1-R1 branches meet at one threshold
-    assert conds[2:] == ["L1-R2", "L2-R1", "L2-R2"]
+    assert conds[2:] == OTHERS
+    assert [m["what"] for m in root_branches(text)] == ["detour", "pass", *OTHER_DECISIONS]
+    assert "note:" not in text  # the default drops no hypothesis
     assert sum(float(m["p"]) for m in root_branches(text)) == pytest.approx(1.0, abs=1e-3)
     assert re.search(r"^size: tree nodes \d+, plan nodes \d+$", text, flags=re.M), text
 
@@ -73,7 +81,7 @@ def test_two_box_plan_expanded_shows_the_six_l1_r1_bins(capsys):
     assert len(l1r1) == 6, text
     assert l1r1[0].startswith("L1-R1, d < ") and l1r1[-1].startswith("L1-R1, d >= ")
     assert all(re.fullmatch(r"L1-R1, [0-9.]+ <= d < [0-9.]+ m", c) for c in l1r1[1:-1]), l1r1
-    assert conds[6:] == ["L1-R2", "L2-R1", "L2-R2"]
+    assert conds[6:] == OTHERS
 
 
 # ----------------------------------------------------------------- plan: JSON
@@ -81,14 +89,17 @@ def test_two_box_json_branches_carry_the_condition_fields(two_box_files):
     d = strict_json(two_box_files["compressed"].read_text(encoding="utf-8"))
     assert "policy_graph" not in d  # only with --graph
     outcomes = d["nodes"][d["root"]]["outcomes"]
-    assert [o["hypothesis"] for o in outcomes] == ["L1-R1", "L1-R1", "L1-R2", "L2-R1", "L2-R2"]
+    assert [o["hypothesis"] for o in outcomes] == ["L1-R1", "L1-R1", *OTHERS]
+    assert d["notes"] == []
+    assert [d["nodes"][o["node"]]["decision"] for o in outcomes] == ["detour", "pass",
+                                                                     *OTHER_DECISIONS]
     for o in outcomes:
         assert o["variable"] == "d" and o["unit"] == "m" and len(o["interval"]) == 2, o
     low, high = outcomes[0], outcomes[1]
     assert low["interval"][0] == "-inf" and high["interval"][1] == "inf"
     assert low["interval"][1] == high["interval"][0]
     for o in outcomes[2:]:
-        assert o["interval"] == ["-inf", "inf"]  # the other reports pass whatever the gap
+        assert o["interval"] == ["-inf", "inf"]  # the other reports decide whatever the gap
     assert sum(o["probability"] for o in outcomes) == pytest.approx(1.0, abs=1e-9)
     expanded = strict_json(two_box_files["expanded"].read_text(encoding="utf-8"))
     bins = expanded["nodes"][expanded["root"]]["outcomes"]
