@@ -97,13 +97,30 @@ def test_random_pomdp_patterns_are_stable_under_compress_and_json(spec, horizon:
     assert pattern(plan_from_dict(plan.to_dict())) == p
 
 
+# Over every accepted LDH cluster (the default) the right corner has R3 too, and L2-R3 is a
+# gap of 0.495 m: the robots for which it matters look and detour on it.
 @pytest.mark.parametrize("width, expected", [
-    (0.60, "pass"),  # narrow: passes without looking
-    (0.61, "look -> {L1-R1, d<t1: detour; else: pass}"),  # the paper's case: detour only if measured narrow
-    (0.62, "look -> {L1-R1: detour; else: pass}"),  # wide: detour whenever the boxes are L1-R1
+    (0.48, "pass"),  # narrow: passes without looking
+    (0.55, "look -> {L2-R3: detour; else: pass}"),  # detour only on the narrow L2-R3 gap
+    # the paper's case: detour if L1-R1 is measured narrow, and on L2-R3
+    (0.61, "look -> {L1-R1, d<t1: detour; L2-R3: detour; else: pass}"),
+    (0.62, "look -> {L1-R1: detour; L2-R3: detour; else: pass}"),  # wide: L1-R1 detours too
 ])
 def test_two_box_patterns_at_a_few_widths(width: float, expected: str) -> None:
     p = beliefplan.make("two-box", robot_width=width)
+    plan = beliefplan.plan(p, horizon=p.default_horizon)
+    assert pattern(plan) == expected
+    assert pattern(plan_from_dict(plan.compress().to_dict())) == expected
+
+
+@pytest.mark.parametrize("width, expected", [
+    (0.60, "pass"),  # narrow: passes without looking
+    (0.61, "look -> {L1-R1, d<t1: detour; else: pass}"),  # the paper's case (Fig. 12)
+    (0.62, "look -> {L1-R1: detour; else: pass}"),  # wide: detour whenever the boxes are L1-R1
+])
+def test_two_box_patterns_with_two_hypotheses_per_corner(width: float, expected: str) -> None:
+    """``max_hypotheses=2`` (the old default, R3 dropped) gives the old patterns back."""
+    p = beliefplan.make("two-box", robot_width=width, max_hypotheses=2)
     plan = beliefplan.plan(p, horizon=p.default_horizon)
     assert pattern(plan) == expected
     assert pattern(plan_from_dict(plan.compress().to_dict())) == expected
