@@ -179,7 +179,12 @@ class TwoBoxScenario:
     outcome_bins : int
         Equal-probability bins of the predicted fused distance per reported
         hypothesis (:func:`beliefplan.beliefs.discretize_fused_mean`); even, so
-        that no bin sits exactly at the prior mean.
+        that no bin sits exactly at the prior mean.  The default 24 is where
+        the calibrated cost has converged to 0.001 s of 64 bins, and where the
+        plan stops passing on readings whose finer bins forbid it (Fig. 2);
+        6 bins give the paper's Fig. 12 shape but cost 0.014 s less than the
+        converged model by passing where the risk rule forbids it with
+        probability 0.013 (docs/two-box.md, "How many measurement bins").
     horizon : int
         Most observations the planner considers.
     confidence : float
@@ -249,7 +254,7 @@ class TwoBoxScenario:
     time_per_meter: float = 1.0
     observation_time: float = 1.0
     delta: float = 0.05
-    outcome_bins: int = 6
+    outcome_bins: int = 24
     horizon: int = 3
     confidence: float = 0.99
     stripe_period_px: float = 10.0
