@@ -3,12 +3,15 @@
 A look's fused gap ``d`` is a continuous measurement; the planner sees it
 through ``outcome_bins`` equal-probability bins per reported combination
 (:func:`beliefplan.discretize_fused_mean`), so the plan's shape may be an
-artefact of that number: with the calibrated sensor 4 bins look twice, 6 bins
-give Fig. 12 (one look) and 8 bins look up to three times.  :func:`bins_study`
-plans the default scenario at its horizon for every bin count, with the ideal
-sensor of the paper (``calibration_worlds=0``) and the calibrated one, and
-:func:`convergence` finds the bin count from which the cost stays within a
-tolerance of the finest.
+artefact of that number: with the calibrated sensor 6 bins give the paper's
+Fig. 12 shape (one look), 8 bins look a second time in a band of readings,
+4 bins up to three times.  :func:`bins_study` plans the default scenario at
+its horizon for every bin count, with the ideal sensor of the paper
+(``calibration_worlds=0``) and the calibrated one, and evaluates every plan
+exactly on the finest bins (its regret there, and how often it makes a
+decision the finer bins do not offer); :func:`convergence` finds the bin
+count from which the cost stays within a tolerance of the finest.  The
+scenario's default (24) comes from this study.
 
 Finer bins are not a monotone improvement here.  The bins for ``n`` and
 ``2n`` are nested (the edges for ``n`` are every other edge for ``2n``), so
@@ -25,9 +28,11 @@ readings the continuous rule would forbid).
 
 Run ``python -m domains.two_box.bins_study`` for the tables and the verdict.
 
->>> rows = bins_study([6], sensors=("calibrated",))
->>> round(rows[0].expected_cost, 5), rows[0].looks_worst
-(7.84098, 1)
+>>> rows = bins_study([6, 24], sensors=("calibrated",))
+>>> [(r.bins, round(r.expected_cost, 5), r.looks_worst) for r in rows]
+[(6, 7.88632, 1), (24, 7.90113, 2)]
+>>> round(rows[0].unoffered_on_finest, 4), round(rows[1].unoffered_on_finest, 4)
+(0.0131, 0.0)
 """
 
 from __future__ import annotations
@@ -81,6 +86,13 @@ class BinsRow:
         :func:`beliefplan.sweeps.patterns.pattern` of the plan.
     seconds : float
         Time of the search alone (s), not of building the problem.
+    on_finest : float
+        The plan's exact expected time on the problem with the study's finest
+        bins (:func:`beliefplan.evaluate`; NaN until :func:`bins_study` fills it).
+    unoffered_on_finest : float
+        Probability that the plan, on the finest bins, makes a decision that
+        problem does not offer: a pass where :math:`P(gap \\ge W)` of the finer
+        bin is below :math:`1 - \\delta` (Fig. 2's risk rule broken).
     """
 
     sensor: str
@@ -94,6 +106,8 @@ class BinsRow:
     first_action: str
     pattern: str
     seconds: float
+    on_finest: float = math.nan
+    unoffered_on_finest: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -204,16 +218,20 @@ def bins_study(bins: Iterable[int] = DEFAULT_BINS, *, sensors: Sequence[str] = t
     rows = []
     for sensor in sensors:
         _sensor(sensor)
+        plans = {n: _plan(sensor, n, scenario, overrides) for n in ns}
+        finest_problem = plans[max(ns)][0] if ns else None
         for n in ns:
-            _, plan = _plan(sensor, n, scenario, overrides)
+            plan = plans[n][1]
             compressed = plan.compress()
             likeliest, worst, expected = _looks(compressed.root)
             root = compressed.root
             again = (sum(b.probability for b in root.branches if isinstance(b.node, DecisionNode))
                      if isinstance(root, DecisionNode) else 0.0)
             first = "stop" if plan.first_action is None else plan.first_action.name
+            ev = beliefplan.evaluate(finest_problem, compressed)
             rows.append(BinsRow(sensor, n, plan.expected_cost, plan.exact, likeliest, worst,
-                                expected, again, first, pattern(compressed), plan.stats.seconds))
+                                expected, again, first, pattern(compressed), plan.stats.seconds,
+                                ev.expected_cost, ev.unoffered_mass))
     return rows
 
 
@@ -271,16 +289,28 @@ def _letters(rows: Sequence[BinsRow]) -> dict[str, str]:
     return names
 
 
-def bins_table(rows: Sequence[BinsRow]) -> str:
-    """The rows as a Markdown table, the patterns named by letters and listed under it."""
+def bins_table(rows: Sequence[BinsRow], *, seconds: bool = True) -> str:
+    """The rows as a Markdown table, the patterns named by letters and listed under it.
+
+    "On the finest" is the plan's exact cost on the study's finest bins and
+    its regret there (against the finest bins' own optimum); "unoffered" is
+    the probability that it passes where the finer bins forbid it (Fig. 2).
+    ``seconds=False`` leaves out the planning times (they vary from run to
+    run; the docs' generated block has none).
+    """
     names = _letters(rows)
-    out = ["| sensor | bins | expected cost (s) | exact | looks (likeliest) | looks (worst) "
-           "| E[looks] | P(look again) | first | pattern | plan (s) |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    finest = {s: max((r for r in rows if r.sensor == s), key=lambda r: r.bins).expected_cost
+              for s in dict.fromkeys(r.sensor for r in rows)}
+    head = ("| sensor | bins | expected cost (s) | exact | looks (likeliest) | looks (worst) "
+            "| E[looks] | P(look again) | first | pattern | on the finest (s) | regret there (s) "
+            "| unoffered there |")
+    out = [head + (" plan (s) |" if seconds else ""), "|---" * (13 + seconds) + "|"]
     for r in rows:
         out.append(f"| {r.sensor} | {r.bins} | {r.expected_cost:.5f} | {'yes' if r.exact else 'no'} "
                    f"| {r.looks_likeliest} | {r.looks_worst} | {r.expected_looks:.3f} "
-                   f"| {r.p_look_again:.3f} | {r.first_action} | {names[r.pattern]} | {r.seconds:.2f} |")
+                   f"| {r.p_look_again:.3f} | {r.first_action} | {names[r.pattern]} "
+                   f"| {r.on_finest:.5f} | {r.on_finest - finest[r.sensor]:+.5f} "
+                   f"| {r.unoffered_on_finest:.4f} |" + (f" {r.seconds:.2f} |" if seconds else ""))
     out.append("")
     out += [f"* {name}: `{p}`" for p, name in names.items()]
     return "\n".join(out)
@@ -298,8 +328,15 @@ def nesting_table(rows: Sequence[NestingRow]) -> str:
 
 
 def verdict(rows: Sequence[BinsRow], tolerances: Sequence[float] = TOLERANCES, *,
-            default_bins: int = 6) -> str:
-    """The convergence verdict: per sensor and tolerance, and the default's error against the finest."""
+            default_bins: int | None = None) -> str:
+    """The convergence verdict: per sensor and tolerance, and the default's error against the finest.
+
+    ``default_bins``: the scenario's default ``outcome_bins`` unless given.
+    """
+    if default_bins is None:
+        from .scenario import TwoBoxScenario
+
+        default_bins = TwoBoxScenario.outcome_bins
     lines = []
     for sensor in dict.fromkeys(r.sensor for r in rows):
         mine = sorted((r for r in rows if r.sensor == sensor), key=lambda r: r.bins)
@@ -311,7 +348,9 @@ def verdict(rows: Sequence[BinsRow], tolerances: Sequence[float] = TOLERANCES, *
                          else f"not within {tol:g} s below {finest.bins} bins")
         default = next((r for r in mine if r.bins == default_bins), None)
         err = ("" if default is None else
-               f"; {default_bins} bins: {default.expected_cost - finest.expected_cost:+.5f} s")
+               f"; the default {default_bins} bins: {default.expected_cost - finest.expected_cost:+.5f} s, "
+               f"its plan on the finest bins {default.on_finest - finest.expected_cost:+.5f} s "
+               f"with unoffered mass {default.unoffered_on_finest:.4f}")
         lines.append(f"{sensor}: finest {finest.bins} bins {finest.expected_cost:.5f} s; "
                      + ", ".join(parts) + err)
     return "\n".join(lines)

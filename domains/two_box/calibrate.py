@@ -5,7 +5,9 @@ render, LDH matcher, eq.-5 gate) from every allowed viewpoint on
 ``worlds_per_combination`` worlds per correspondence combination drawn from
 the initial belief, the same worlds at every viewpoint (common random
 numbers), and counts per feature which hypothesis the look reported against
-which was true: a :class:`~domains.two_box.calibration.Calibration`.
+which was true (with ``motion_noise`` > 0 each look is made from a pose off by
+the error of the straight move from the start to the viewpoint:
+:func:`domains.two_box.simulation.look_from`): a :class:`~domains.two_box.calibration.Calibration`.
 :func:`load_calibration` finds the one a scenario needs (the shipped file, the
 cache, or computed now and cached); the ``two-box-calibrate`` command
 (:mod:`domains.two_box.cli`) writes one.
@@ -20,6 +22,7 @@ any look) is refused: ``two-box-calibrate`` runs it with progress and caches it.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -33,8 +36,13 @@ from beliefplan.progress import report
 
 from .belief import TwoBoxBelief
 from .calibration import DEFAULT_CALIBRATION_PATH, Calibration, scenario_fingerprint
+
+#: The shipped calibrations, read before the cache: the default scenario's, and that of
+#: the default with two hypotheses per corner (``max_hypotheses=2``, the paper's Fig. 7-8).
+SHIPPED_CALIBRATION_PATHS = (DEFAULT_CALIBRATION_PATH,
+                             DEFAULT_CALIBRATION_PATH.with_name("two-hypotheses-calibration.json"))
 from .scenario import TwoBoxScenario
-from .simulation import look
+from .simulation import look, look_from
 from .viewpoints import Viewpoints
 
 __all__ = ["calibrate", "load_calibration", "cache_path", "print_progress", "estimated_seconds",
@@ -70,7 +78,11 @@ def _calibrate_point(i: int) -> tuple[int, np.ndarray, np.ndarray, dict[str, int
     status: dict[str, int] = {}
     for j, w in enumerate(worlds):
         rng = np.random.default_rng([seed, 1, i, j])
-        res = look(s, rig, w, belief, rng)
+        if s.motion_noise > 0:  # from a pose off by the error of the move from the start
+            pv = s.motion_noise ** 2 * math.dist((s.start_x, s.start_z), viewpoints.points[i])
+            res = look_from(s, rig, w, belief, rng, rng.normal(0.0, math.sqrt(pv), 2), pv)
+        else:
+            res = look(s, rig, w, belief, rng)
         tl, tr = w["combo"].split("-")
         cl[labels[0].index(tl), labels[0].index(res.reported[0])] += 1
         cr[labels[1].index(tr), labels[1].index(res.reported[1])] += 1
@@ -258,8 +270,9 @@ def load_calibration(
 ) -> Calibration:
     """The calibration of the scenario's viewpoints: shipped, cached, or computed now and cached.
 
-    The shipped file (``data/default-calibration.json``) serves every scenario
-    whose looks are those of the default (costs, robot width, delta, a finer
+    The shipped files (:data:`SHIPPED_CALIBRATION_PATHS`: ``data/default-calibration.json``,
+    and ``data/two-hypotheses-calibration.json`` for ``max_hypotheses=2``) serve every scenario
+    whose looks are those of the default (or of that variant) (costs, robot width, delta, a finer
     grid: viewpoints off the calibrated grid take the nearest calibrated point,
     as long as :meth:`Calibration.covers` them); it is read first, so that no
     cache file stands in the default scenario's way.
@@ -292,7 +305,7 @@ def load_calibration(
     points = viewpoints.points
     cached = cache_path(s, viewpoints, *want)
     base: Calibration | None = None
-    for path in (DEFAULT_CALIBRATION_PATH, cached):
+    for path in (*SHIPPED_CALIBRATION_PATHS, cached):
         cal = _usable(path, fp, want, belief, cached=path == cached)
         if cal is None:
             continue

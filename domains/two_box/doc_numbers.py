@@ -1,11 +1,12 @@
-"""The numbers the docs state about the two-box first view, computed from the code.
+"""The numbers the docs state about the two-box domain, computed from the code.
 
-``docs/two-box.md`` quotes what the default scenario's first look gives: the
-matcher's hypotheses for the two corners (disparity, weight, position), the
-joint belief over their combinations, and how many grid points the
-exclusion tests remove.  Typed by hand, they drifted from the code; here
-they are rendered from :func:`domains.two_box.make_two_box` into blocks
-between markers in the docs::
+``docs/two-box.md`` quotes what the default scenario gives: the matcher's
+hypotheses for the two corners (disparity, weight, position), the joint
+belief over their combinations, how many grid points the exclusion tests
+remove, the calibration's error rates, the default plan (also in the README
+and ``docs/plans.md``) and the bin-count study.  Typed by hand, they drifted
+from the code; here they are rendered from :func:`domains.two_box.make_two_box`
+into blocks between markers in the docs::
 
     <!-- generated: NAME (python -m domains.two_box.doc_numbers) -->
     ...
@@ -14,7 +15,8 @@ between markers in the docs::
 ``python -m domains.two_box.doc_numbers`` rewrites the blocks in place
 (atomically); ``--check`` changes nothing and exits 1, naming each stale
 block, when the docs differ from what the code gives.  Prose outside the
-markers is never touched.
+markers is never touched.  The bin-count study takes about a minute
+(``slow`` blocks); ``--fast`` leaves it out.
 """
 
 from __future__ import annotations
@@ -41,6 +43,10 @@ __all__ = [
     "first_view_hypotheses",
     "first_view_combinations",
     "viewpoint_exclusions",
+    "default_plan",
+    "calibration_summary",
+    "robustness_block",
+    "bins_study_block",
     "render_blocks",
     "stale_blocks",
     "rewrite",
@@ -121,20 +127,73 @@ def viewpoint_exclusions(problem: Any) -> str:
     return text + "\n".join(rows) + legend
 
 
+def default_plan(problem: Any) -> str:
+    """What ``beliefplan plan two-box`` prints: the default plan, compressed, and its notes."""
+    import beliefplan
+
+    plan = beliefplan.plan(problem, horizon=problem.default_horizon)
+    return f"```\n{plan.render()}\n```"
+
+
+def calibration_summary(problem: Any) -> str:
+    """The calibrated second look's error rates over the allowed viewpoints and at the planned one."""
+    import beliefplan
+
+    cal = problem.calibration
+    if cal is None:
+        return "The default scenario has no calibration (the ideal sensor)."
+    rates = cal.error_rates()
+    plan = beliefplan.plan(problem, horizon=problem.default_horizon)
+    first = plan.first_action
+    at = ""
+    if first is not None and first.target is not None and first.target in problem.viewpoints.index:
+        at = f", and {100 * rates[cal.nearest(first.target)]:.1f} % at the planned point {first.name}"
+    return (f"Over the {len(rates)} calibrated viewpoints the calibrated probability that a look "
+            f"reports a wrong combination ranges from {100 * rates.min():.1f} % to "
+            f"{100 * rates.max():.1f} % (median {100 * float(np.median(rates)):.1f} %){at}; "
+            f"{cal.worlds_per_combination} worlds per combination and viewpoint, seed {cal.seed}.")
+
+
+def robustness_block(problem: Any) -> str:
+    """The plan for 0.61 m evaluated on 0.55-0.65 m (:mod:`domains.two_box.robustness`)."""
+    from .robustness import robustness, robustness_table
+
+    return robustness_table(robustness())
+
+
+def bins_study_block(problem: Any) -> str:
+    """The bin-count study (:mod:`domains.two_box.bins_study`) without its planning times."""
+    from .bins_study import bins_study, bins_table, nested_check, nesting_table, verdict
+
+    rows = bins_study()
+    return (bins_table(rows, seconds=False) + "\n\nThe verdict (the smallest bin count from which "
+            "every cost stays within the tolerance of the finest; then the default's error):\n\n"
+            f"```\n{verdict(rows)}\n```\n\nNested bin counts (the coarse plan evaluated exactly on "
+            f"the finer bins):\n\n{nesting_table(nested_check())}")
+
+
 @dataclass(frozen=True)
 class Block:
     """A generated block: its marker name, the doc it lives in, and what renders it."""
 
     name: str
-    doc: str
+    doc: str  # relative to the docs folder (``../README.md``: the README)
     render: Callable[[Any], str]
+    slow: bool = False  # takes about a minute (left out by ``--fast``)
 
 
-#: Every generated block, in the order they appear.
+#: Every generated block, in the order they appear.  A name may appear in
+#: several docs (the default plan); it is rendered once.
 BLOCKS: tuple[Block, ...] = (
+    Block("default-plan", "../README.md", default_plan),
+    Block("default-plan", "plans.md", default_plan),
+    Block("default-plan", "two-box.md", default_plan),
+    Block("calibration-summary", "two-box.md", calibration_summary),
     Block("first-view-hypotheses", "two-box.md", first_view_hypotheses),
     Block("first-view-combinations", "two-box.md", first_view_combinations),
     Block("viewpoint-exclusions", "two-box.md", viewpoint_exclusions),
+    Block("robustness", "two-box.md", robustness_block, slow=True),
+    Block("bins-study", "two-box.md", bins_study_block, slow=True),
 )
 
 
@@ -157,13 +216,21 @@ def _body(text: str) -> str:
     return f"\n{text.strip()}\n\n"
 
 
-def render_blocks(problem: Any = None) -> dict[str, str]:
-    """Block name -> its text from ``problem`` (default: ``make_two_box()``)."""
+def _blocks(slow: bool) -> list[Block]:
+    return [b for b in BLOCKS if slow or not b.slow]
+
+
+def render_blocks(problem: Any = None, *, slow: bool = True) -> dict[str, str]:
+    """Block name -> its text from ``problem`` (default: ``make_two_box()``); ``slow=False``: fast ones."""
     if problem is None:
         from . import make_two_box
 
         problem = make_two_box()
-    return {b.name: b.render(problem).strip() for b in BLOCKS}
+    out: dict[str, str] = {}
+    for b in _blocks(slow):
+        if b.name not in out:
+            out[b.name] = b.render(problem).strip()
+    return out
 
 
 def _found(doc_text: str, name: str) -> str | None:
@@ -177,6 +244,8 @@ def stale_blocks(docs: str | os.PathLike[str] = DOCS,
     rendered = render_blocks() if rendered is None else rendered
     out = []
     for b in BLOCKS:
+        if b.name not in rendered:
+            continue
         text = Path(docs, b.doc).read_text(encoding="utf-8")
         found = _found(text, b.name)
         if found != rendered[b.name]:
@@ -220,9 +289,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--check", action="store_true",
                     help="change nothing; exit 1 and name the stale blocks if the docs differ from the code")
     ap.add_argument("--docs", default=str(DOCS), help="the docs folder (default: this checkout's)")
+    ap.add_argument("--fast", action="store_true",
+                    help="leave out the slow blocks (the bin-count study, about a minute)")
     args = ap.parse_args(argv)
+    rendered = render_blocks(slow=not args.fast)
     if args.check:
-        stale = stale_blocks(args.docs)
+        stale = stale_blocks(args.docs, rendered)
         for s in stale:
             what = "has no markers" if s.found is None else "is stale"
             print(f"{s.doc}: generated block {s.name!r} {what}; the code gives:\n{s.expected}\n",
@@ -231,7 +303,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"run `{COMMAND}` to rewrite them", file=sys.stderr)
         return 1 if stale else 0
     try:
-        done = rewrite(args.docs)
+        done = rewrite(args.docs, rendered)
     except KeyError as e:
         print(f"{COMMAND}: error: {e.args[0]}", file=sys.stderr)
         return 2

@@ -21,33 +21,66 @@ from domains.two_box.bins_study import (
 
 @pytest.fixture(scope="module")
 def rows() -> list[BinsRow]:
-    return bins_study([4, 6], sensors=("ideal", "calibrated"))
+    return bins_study([4, 6, 24], sensors=("ideal", "calibrated"))
 
 
 def test_rows_are_finite_and_exact(rows):
-    assert [(r.sensor, r.bins) for r in rows] == [("ideal", 4), ("ideal", 6),
-                                                   ("calibrated", 4), ("calibrated", 6)]
+    assert [(r.sensor, r.bins) for r in rows] == [("ideal", 4), ("ideal", 6), ("ideal", 24),
+                                                   ("calibrated", 4), ("calibrated", 6),
+                                                   ("calibrated", 24)]
     for r in rows:
         assert math.isfinite(r.expected_cost) and r.exact
         assert 1 <= r.looks_likeliest <= r.looks_worst <= 3
         assert 1.0 <= r.expected_looks <= r.looks_worst
         assert 0.0 <= r.p_look_again <= 1.0
         assert r.pattern.startswith("look -> ") and r.first_action.startswith("look@")
+        assert 0.0 <= r.unoffered_on_finest <= 1.0
 
 
-def test_six_calibrated_bins_are_the_default_plan(rows):
+def test_the_default_is_the_24_calibrated_bins(rows):
     default = make_two_box()
+    assert default.scenario.outcome_bins == 24
     plan = beliefplan.plan(default, horizon=default.default_horizon)
+    row = next(r for r in rows if (r.sensor, r.bins) == ("calibrated", 24))
+    assert abs(row.expected_cost - plan.expected_cost) < 1e-9
+    assert row.looks_worst == 2 and 0.0 < row.p_look_again < 0.1
+
+
+def test_a_one_look_plan_on_the_finest_bins_keeps_its_cost_but_may_break_the_risk_rule(rows):
+    """After one look the plan decides, and a decision's cost is linear in P(gap >= W), which the
+    finer cells split exactly (a martingale): the cost on the finest bins is the plan's own.  (A
+    plan that looks again is not: its second look's sub-plan meets other posteriors.)  What
+    changes is whether its passes are still allowed there: 6 calibrated bins (Fig. 12's shape)
+    pass on 1.3 % of the probability where the finer bins forbid it.
+    """
+    for r in rows:
+        assert math.isfinite(r.on_finest)
+        if r.looks_worst == 1:
+            assert abs(r.on_finest - r.expected_cost) < 1e-9, r
     six = next(r for r in rows if (r.sensor, r.bins) == ("calibrated", 6))
-    assert abs(six.expected_cost - plan.expected_cost) < 1e-9
-    assert abs(six.expected_cost - 7.84098) < 1e-5
-    assert six.looks_worst == 1 and six.p_look_again == 0.0
+    assert six.unoffered_on_finest > 0.01
+    finest = next(r for r in rows if (r.sensor, r.bins) == ("calibrated", 24))
+    assert finest.unoffered_on_finest == 0.0
 
 
-def test_the_brief_s_shapes(rows):
-    """4 calibrated bins look twice; 6 ideal bins look twice (7.789)."""
-    by = {(r.sensor, r.bins): r for r in rows}
+@pytest.mark.slow
+def test_24_calibrated_bins_have_converged_to_a_millisecond():
+    """The claim of the scenario's docstring: from 24 bins every cost is within 0.001 s of 64 bins."""
+    rows = bins_study([24, 32, 48, 64], sensors=("calibrated",))
+    finest = rows[-1]
+    for r in rows:
+        assert abs(r.expected_cost - finest.expected_cost) < 1e-3, r
+        assert abs(r.on_finest - finest.expected_cost) < 1e-3, r
+        assert r.unoffered_on_finest < 1e-3, r
+    assert convergence(rows, 1e-3) == {"calibrated": 24}
+
+
+def test_the_brief_s_shapes_under_the_old_two_hypothesis_default():
+    """With two hypotheses per corner (the default before): 4 calibrated bins look twice (7.930),
+    6 calibrated bins are Fig. 12 (7.841), 6 ideal bins look twice (7.789)."""
+    by = {(r.sensor, r.bins): r for r in bins_study([4, 6], max_hypotheses=2)}
     assert by["calibrated", 4].looks_worst == 2 and abs(by["calibrated", 4].expected_cost - 7.930) < 5e-4
+    assert by["calibrated", 6].looks_worst == 1 and abs(by["calibrated", 6].expected_cost - 7.84098) < 1e-5
     assert by["ideal", 6].looks_worst == 2 and abs(by["ideal", 6].expected_cost - 7.789) < 5e-4
 
 
@@ -74,7 +107,7 @@ def test_convergence_and_verdict():
     assert convergence(rows, 0.0) == {"s": None}  # 32 is off: only the finest itself
     assert convergence(rows, 0.2) == {"s": 4}
     text = verdict(rows, (0.005,), default_bins=8)
-    assert "within 0.005 s from 16 bins" in text and "8 bins: -0.10000 s" in text
+    assert "within 0.005 s from 16 bins" in text and "the default 8 bins: -0.10000 s" in text
     assert "| s | 4 | 8.00000 |" in bins_table(rows) and "* A: `look -> pass`" in bins_table(rows)
 
 
