@@ -8,9 +8,11 @@ Two features measured as normals :math:`P_1, P_2` (section V.A) are
     P(d) = \\iint_{\\|x_1 - x_2\\| = d} P_1(x_1) P_2(x_2) \\, dx_1 \\, dx_2 .
 
 It is computed here by linearization (:func:`distance_distribution_linear`, a
-normal :math:`d`) or on discretized distributions
-(:func:`distance_distribution_grid`); :func:`prob_distance_at_least` answers
-Fig. 2's question "is the pass wide enough?", also for mixtures.  The spread
+normal :math:`d`), on discretized distributions
+(:func:`distance_distribution_grid`), or, for the tail that Fig. 2 needs, to
+quadrature precision (:func:`distance_sf`: no linearization, so it keeps the
+triangulation bias that makes :math:`d` skewed); :func:`prob_distance_at_least`
+answers Fig. 2's question "is the pass wide enough?", also for mixtures.  The spread
 that the paper maps in Fig. 4 is the largest minus the smallest distance over
 the ``k_sigma`` support ellipses (:func:`distance_support_width`), computed
 exactly from the support function of their Minkowski sum
@@ -33,6 +35,7 @@ __all__ = [
     "distance_distribution_grid",
     "distance_extremes",
     "distance_support_width",
+    "distance_sf",
     "prob_distance_at_least",
 ]
 
@@ -65,6 +68,79 @@ def distance_distribution_linear(b1: GaussianBelief, b2: GaussianBelief) -> tupl
         raise InvalidProblem("the two means coincide; linearization of the distance is undefined")
     g = delta / dist
     return dist, float(g @ (b1.cov + b2.cov) @ g)
+
+
+def distance_sf(mean: Any, cov: Any, W: float) -> tuple[float, float]:
+    """:math:`P(\\|v\\| \\ge W)` and :math:`P(\\|v\\| < W)` for a 2-D normal :math:`v \\sim N(\\mu, C)`.
+
+    ``v`` is the difference of two features, :math:`x_1 - x_2`, with
+    :math:`C = C_1 + C_2` (eq. 4 without linearization).  In the frame of
+    :math:`u = \\mu / \\|\\mu\\|` and its normal, :math:`v = (a, b)` with
+    :math:`b \\sim N(0, C_{bb})` and :math:`a \\mid b` normal, so
+
+    .. math::
+
+        P(\\|v\\| < W) = \\int_{-W}^{W} \\phi_b(b) \\,
+            P\\bigl(|a| < \\sqrt{W^2 - b^2} \\mid b\\bigr) \\, db ,
+
+    a one-dimensional integral (:func:`scipy.integrate.quad`, to about 1e-12
+    absolute).  Both tails are returned, each computed directly, so that the
+    smaller one keeps its relative precision (a pass probability of
+    :math:`1 - 10^{-9}` stays distinguishable from 1).
+
+    Unlike :func:`distance_distribution_linear`, this keeps the curvature of
+    the norm: the spread of :math:`v` across :math:`u` only lengthens it,
+    so :math:`\\|v\\|` is skewed to the right (its mean exceeds
+    :math:`\\|\\mu\\|` by about :math:`C_{bb} / 2\\|\\mu\\|`).  For an
+    isotropic :math:`C = \\sigma^2 I`, :math:`\\|v\\|/\\sigma` is Rice
+    distributed (:data:`scipy.stats.rice`; tested).
+
+    Raises
+    ------
+    InvalidProblem
+        If ``W`` is not positive and finite, or ``cov`` is not a symmetric
+        positive definite 2 x 2 matrix.
+
+    Examples
+    --------
+    >>> sf, cdf = distance_sf([3.0, 0.0], [[1.0, 0.0], [0.0, 1.0]], 3.0)
+    >>> round(sf, 6), round(sf + cdf, 12)   # above 0.5: the norm's curvature
+    (0.56748, 1.0)
+    """
+    from scipy import integrate
+
+    mu = np.asarray(mean, dtype=float).reshape(2)
+    c = np.asarray(cov, dtype=float).reshape(2, 2)
+    if not (isinstance(W, (int, float)) and math.isfinite(W) and W > 0):
+        raise InvalidProblem(f"the width W must be a positive finite number, got {W!r}")
+    if not (np.all(np.isfinite(c)) and np.allclose(c, c.T) and np.linalg.eigvalsh(c)[0] > 0):
+        raise InvalidProblem(f"cov must be a symmetric positive definite 2 x 2 matrix, got {c.tolist()!r}")
+    d = float(np.linalg.norm(mu))
+    u = mu / d if d > 0 else np.array([1.0, 0.0])
+    rot = np.array([u, [-u[1], u[0]]])
+    cr = rot @ c @ rot.T
+    caa, cab, cbb = float(cr[0, 0]), float(cr[0, 1]), float(cr[1, 1])
+    sb = math.sqrt(cbb)
+    slope, sa = cab / cbb, math.sqrt(max(caa - cab * cab / cbb, 0.0))
+
+    def inside(b: float) -> float:  # density of b times P(|a| < r(b) | b)
+        r = math.sqrt(max(W * W - b * b, 0.0))
+        m = d + slope * b
+        p = stats.norm.cdf((r - m) / sa) - stats.norm.cdf((-r - m) / sa) if sa > 0 else float(abs(m) < r)
+        return float(stats.norm.pdf(b / sb) / sb * max(p, 0.0))
+
+    def outside(b: float) -> float:  # density of b times P(|a| >= r(b) | b), for |b| < W
+        r = math.sqrt(max(W * W - b * b, 0.0))
+        m = d + slope * b
+        p = stats.norm.sf((r - m) / sa) + stats.norm.cdf((-r - m) / sa) if sa > 0 else float(abs(m) >= r)
+        return float(stats.norm.pdf(b / sb) / sb * p)
+
+    # |b| >= W is outside whatever a is; beyond 40 sd of b the density is below 1e-340
+    lim = min(W, 40.0 * sb)
+    opts = {"epsabs": 1e-14, "epsrel": 1e-12, "limit": 200, "points": [0.0]}
+    cdf = integrate.quad(inside, -lim, lim, **opts)[0]
+    sf = integrate.quad(outside, -lim, lim, **opts)[0] + 2.0 * float(stats.norm.sf(lim / sb))
+    return min(max(sf, 0.0), 1.0), min(max(cdf, 0.0), 1.0)
 
 
 def _support_points(b: GaussianBelief, n: int, k_sigma: float) -> tuple[np.ndarray, np.ndarray]:
@@ -207,15 +283,16 @@ def prob_distance_at_least(
     Mixtures are handled component pair by component pair, weighted by the
     product of the weights.  ``method="linear"`` uses
     :func:`distance_distribution_linear` (a normal :math:`d`), ``"grid"`` uses
-    :func:`distance_distribution_grid` with ``grid_options``.
+    :func:`distance_distribution_grid` with ``grid_options``, ``"exact"``
+    uses :func:`distance_sf` (no linearization; quadrature precision).
 
     Raises
     ------
     InvalidProblem
         For an unknown ``method`` or a belief that is neither a normal nor a mixture.
     """
-    if method not in ("linear", "grid"):
-        raise InvalidProblem(f"method must be 'linear' or 'grid', got {method!r}")
+    if method not in ("linear", "grid", "exact"):
+        raise InvalidProblem(f"method must be 'linear', 'grid' or 'exact', got {method!r}")
     m1, m2 = _as_mixture(b1), _as_mixture(b2)
     total = 0.0
     for w1, c1 in zip(m1.weights, m1.components, strict=True):
@@ -223,6 +300,8 @@ def prob_distance_at_least(
             if method == "linear":
                 mean, var = distance_distribution_linear(c1, c2)
                 p = float(stats.norm.sf(W, loc=mean, scale=math.sqrt(var)))
+            elif method == "exact":
+                p = distance_sf(np.asarray(c1.mean) - np.asarray(c2.mean), c1.cov + c2.cov, W)[0]
             else:
                 d, pr = distance_distribution_grid(c1, c2, **grid_options)
                 p = float(pr[d >= W].sum())
