@@ -26,15 +26,31 @@ def default_plan(problem):
     return beliefplan.plan(problem, horizon=problem.scenario.horizon)
 
 
+@pytest.fixture(scope="module")
+def six_bins_plan():
+    """The one-look plan of Fig. 12's shape: 6 measurement bins (the default before the bin-count
+    study of docs/two-box.md chose 24) over every accepted cluster."""
+    p = make_two_box(outcome_bins=6)
+    return beliefplan.plan(p, horizon=p.scenario.horizon)
+
+
+def _leaves(node):
+    """Every leaf under ``node`` (a plan node), depth first."""
+    if isinstance(node, LeafNode):
+        return [node]
+    return [leaf for b in node.branches for leaf in _leaves(b.node)]
+
+
 def test_registered_and_described():
     spec = beliefplan.registry()["two-box"]
     assert "pass" in spec.description and "detour" in spec.description
 
 
-def test_fig12_structure(default_plan):
-    """One look, then a decision per reported combination (Fig. 12), over every accepted
-    cluster: L1-L2 x R1-R3.  The narrow L2-R3 gap (R3 at disparity 68.09 px) detours."""
-    root = default_plan.root
+def test_fig12_structure_over_every_cluster_with_six_bins(six_bins_plan):
+    """With 6 bins: one look, then a decision per reported combination (Fig. 12), over every
+    accepted cluster: L1-L2 x R1-R3.  The narrow L2-R3 gap (R3 at disparity 68.09 px) detours."""
+    plan = six_bins_plan
+    root = plan.root
     assert isinstance(root, DecisionNode) and root.action.name.startswith("look@")
     assert all(isinstance(b.node, LeafNode) for b in root.branches), "one observation only"
     assert math.isclose(sum(b.probability for b in root.branches), 1.0, abs_tol=1e-9)
@@ -42,21 +58,60 @@ def test_fig12_structure(default_plan):
     assert pairs == {("L1-R1", "pass"), ("L1-R1", "detour"), ("L1-R2", "pass"),
                      ("L1-R3", "pass"), ("L2-R1", "pass"), ("L2-R2", "pass"),
                      ("L2-R3", "detour")}
-    assert len(plan_paths(default_plan)) == 7
-    assert math.isclose(default_plan.expected_cost, 7.886319695840825, rel_tol=1e-12)
+    assert len(plan_paths(plan)) == 7
+    assert math.isclose(plan.expected_cost, 7.886319695840825, rel_tol=1e-12)
+    assert plan.notes == (), "nothing is dropped by default"
+
+
+def test_the_default_plan_looks_again_on_l1_r1_readings_in_a_band(problem, default_plan,
+                                                                   six_bins_plan):
+    """24 bins (the default): one look; for L1-R1 readings in a band just above the robot width
+    a second look from the same other viewpoint, else a decision per reported combination.  The
+    finer bins cost 7.90113, more than the 6 bins' 7.88632, which pass on readings finer bins
+    show to be too risky (docs/two-box.md, "How many measurement bins")."""
+    root = default_plan.root
+    assert isinstance(root, DecisionNode) and root.action.name.startswith("look@")
+    assert root.action == six_bins_plan.root.action
+    assert math.isclose(sum(b.probability for b in root.branches), 1.0, abs_tol=1e-9)
+    assert {b.label.split(" ")[0] for b in root.branches} == {f"L{i}-R{j}" for i in (1, 2)
+                                                             for j in (1, 2, 3)}
+    again = [b for b in root.branches if isinstance(b.node, DecisionNode)]
+    assert again, "some readings call for a second look"
+    for b in root.branches:
+        if isinstance(b.node, LeafNode):
+            continue
+        assert b.label.startswith("L1-R1"), b.label  # only the ambiguous gap is measured again
+        second = b.node
+        assert second.action.name.startswith("look@") and second.action != root.action
+        assert all(isinstance(c.node, LeafNode) for c in second.branches), "two looks at most"
+        assert math.isclose(sum(c.probability for c in second.branches), 1.0, abs_tol=1e-9)
+        assert {c.node.decision.name for c in second.branches} == {"pass", "detour"}
+    assert len({b.node.action for b in again}) == 1
+    # the looks again are between the readings that detour and those that pass
+    l1r1 = [b for b in root.branches if b.label.startswith("L1-R1")]
+    kinds = ["look" if isinstance(b.node, DecisionNode) else b.node.decision.name for b in l1r1]
+    assert kinds[0] == "detour" and kinds[-1] == "pass" and "look" in kinds
+    assert kinds == sorted(kinds, key=["detour", "look", "pass"].index), kinds
+    for b in root.branches:
+        if not b.label.startswith("L1-R1"):
+            assert isinstance(b.node, LeafNode)
+            want = "detour" if b.label.startswith("L2-R3") else "pass"
+            assert b.node.decision.name == want, b.label
+    assert math.isclose(default_plan.expected_cost, 7.901133924812025, rel_tol=1e-12)
+    assert default_plan.expected_cost > six_bins_plan.expected_cost
     assert default_plan.notes == (), "nothing is dropped by default"
 
 
-def test_a_cap_of_two_reproduces_fig12(problem, default_plan):
-    """``max_hypotheses=2`` (the old default) drops R3 and gives back Fig. 12: one look, five
-    branches, expected cost 7.84098 (7.88632 over every cluster), and a note naming R3.
-    (Its calibration is not shipped: about a minute the first time, then cached.)"""
-    p = make_two_box(max_hypotheses=2)
+def test_a_cap_of_two_and_six_bins_reproduce_fig12(problem, six_bins_plan):
+    """``max_hypotheses=2, outcome_bins=6`` (the old defaults) drop R3 and give back Fig. 12: one
+    look, five branches, expected cost 7.84098 (7.88632 over every cluster), and a note naming
+    R3.  (Its calibration is shipped beside the default's.)"""
+    p = make_two_box(max_hypotheses=2, outcome_bins=6)
     plan = beliefplan.plan(p, horizon=p.scenario.horizon)
     assert math.isclose(plan.expected_cost, 7.8409822956194954, rel_tol=1e-12)  # as before the change
-    assert plan.expected_cost < default_plan.expected_cost
+    assert plan.expected_cost < six_bins_plan.expected_cost
     root = plan.root
-    assert root.action == default_plan.root.action
+    assert root.action == six_bins_plan.root.action
     assert all(isinstance(b.node, LeafNode) for b in root.branches)
     pairs = {(b.label.split(" ")[0], b.node.decision.name) for b in root.branches}
     assert pairs == {("L1-R1", "pass"), ("L1-R1", "detour"), ("L1-R2", "pass"),
@@ -73,17 +128,31 @@ def test_json_labels_outcomes_and_leaves(default_plan):
     outs = nodes[d["root"]]["outcomes"]
     assert {o["label"].split(" ")[0] for o in outs} == {f"L{i}-R{j}" for i in (1, 2)
                                                       for j in (1, 2, 3)}
-    assert {nodes[o["node"]]["decision"] for o in outs} == {"pass", "detour"}
+    # a root outcome ends in a decision or in a second look whose outcomes all do
+    decisions = set()
+    for o in outs:
+        n = nodes[o["node"]]
+        if n["type"] == "decision":
+            assert n["action"].startswith("look@")
+            kids = [nodes[c["node"]] for c in n["outcomes"]]
+            assert {k["type"] for k in kids} == {"leaf"}
+            decisions |= {k["decision"] for k in kids}
+        else:
+            decisions.add(n["decision"])
+    assert decisions == {"pass", "detour"}
     assert all(o["label"].split(" ")[1].startswith("d=") for o in outs)
     assert d["notes"] == []
 
 
-def test_decisions_follow_fig2(problem, default_plan):
+def test_decisions_follow_fig2(problem, default_plan, six_bins_plan):
+    """Every leaf of the plan, after one look or two, passes only where Fig. 2 allows it."""
     w, delta = problem.scenario.robot_width, problem.scenario.delta
-    for b in default_plan.root.branches:
-        p = b.node.belief.p_pass(w)
-        if b.node.decision.name == "pass":
-            assert p >= 1 - delta
+    for plan in (default_plan, six_bins_plan):
+        leaves = _leaves(plan.root)
+        assert {leaf.decision.name for leaf in leaves} == {"pass", "detour"}
+        for leaf in leaves:
+            if leaf.decision.name == "pass":
+                assert leaf.belief.p_pass(w) >= 1 - delta
     p0 = problem.initial_belief.p_pass(w)
     assert delta < p0 < 1 - delta, "the first look alone must not decide"
 
@@ -267,7 +336,7 @@ def _check_simulation(problem, plan, episodes: int) -> None:
     assert c.get("resolved-true", 0) >= 0.9 * episodes
     # one count per look of each kind: status and correctness per feature, the combination
     looks = c.get("resolved-true", 0) + c.get("resolved-wrong", 0)
-    assert looks >= episodes  # the default plan looks once in every episode
+    assert looks >= episodes  # the default plan looks once or twice in every episode
     for side in ("left", "right"):
         assert sum(c.get(f"{side} {st}", 0) for st in ("clean", "split", "lost")) == looks
         assert c.get(f"{side} right", 0) + c.get(f"{side} wrong", 0) == looks
