@@ -69,7 +69,9 @@ _PLANNING_ONLY = frozenset({
 def scenario_fingerprint(s: TwoBoxScenario) -> str:
     """Hash of every scenario value a look depends on (not the grid, the costs or W)."""
     items = sorted((f.name, repr(getattr(s, f.name))) for f in fields(s)
-                   if f.name not in _PLANNING_ONLY)
+                   if f.name not in _PLANNING_ONLY
+                   # looks from perturbed poses (docs/motion.md); 0 keeps the paper's fingerprints
+                   and not (f.name == "motion_noise" and s.motion_noise == 0))
     blob = json.dumps([CALIBRATION_VERSION, items]).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 

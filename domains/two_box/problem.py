@@ -16,6 +16,12 @@ Bounds
     Admissible lower bounds for branch-and-bound, from the final-motion bound
     :math:`F(b, x)` (:meth:`~domains.two_box.costs.TwoBoxCosts.final_motion_bound`)
     and the martingale property of the sensor model.
+Motion noise
+    With ``motion_noise`` > 0 the pass probability is that of
+    :math:`gap - W \\ge 2|e_{lat}|` from the decision's pose
+    (:meth:`~domains.two_box.costs.TwoBoxCosts.p_pass`), a look's P2 carries
+    the pose error (:mod:`domains.two_box.sensor`) and the simulation samples
+    it (:meth:`TwoBoxProblem.step`); ``docs/motion.md``.
 """
 
 from __future__ import annotations
@@ -50,7 +56,7 @@ from .costs import TwoBoxCosts
 from .roadmap import Roadmap
 from .scenario import TwoBoxScenario
 from .sensor import Prediction, TwoBoxSensor
-from .simulation import Look, look, look_at_pair, render_look
+from .simulation import Look, look, look_at_pair, look_at_uncertain_pose, look_from, render_look
 from .viewpoints import Viewpoints
 from .vision import FirstView, first_view
 
@@ -155,17 +161,31 @@ class TwoBoxProblem(Problem):
         return [a for a in self.all_actions if a.target[1] >= z0 and a.target != pose]
 
     def decisions(self, belief: Belief, pose: Pose) -> Sequence[Decision]:
-        """Fig. 2: "pass" only when :math:`P(gap \\ge W) \\ge 1 - \\delta`; "detour" always."""
-        return self.rule.decisions(belief.p_pass(self.scenario.robot_width))  # type: ignore
+        """Fig. 2: "pass" only when :math:`P(gap \\ge W) \\ge 1 - \\delta`; "detour" always.
+
+        With motion noise :math:`P(gap - 2|e_{lat}| \\ge W)` from ``pose``
+        (:meth:`~domains.two_box.costs.TwoBoxCosts.p_pass`).
+        """
+        return self.rule.decisions(self.costs.p_pass(belief, pose))
 
     def final_decision(self, belief: Belief, pose: Pose) -> Decision | None:
         """Fig. 2 a/c: pass or detour without looking again; ``None`` in case b."""
-        return self.rule.final_decision(belief.p_pass(self.scenario.robot_width))  # type: ignore
+        return self.rule.final_decision(self.costs.p_pass(belief, pose))
 
     def notes(self) -> Sequence[str]:
-        """The correspondence hypotheses the scenario's ``max_hypotheses`` dropped, if any (Fig. 7)."""
+        """What the model leaves out: dropped hypotheses (Fig. 7) and, with motion noise, its approximations."""
         text = self.view.dropped_text()
-        return () if text is None else (text,)
+        out = [] if text is None else [text]
+        k = self.scenario.motion_noise
+        if k > 0:
+            out.append(
+                f"motion noise {k:g} m/sqrt(m): a look's two corners are fused jointly with the "
+                "pose error they share (exact for one look); a later look treats its pose error "
+                "as independent of the corners fused before (it is not), the look's quantization "
+                "and its calibrated reports are those of the nominal pose, and the pass test uses "
+                "the dead-reckoned error with no re-localization against the boxes, independent "
+                "of the fused gap (docs/motion.md)")
+        return tuple(out)
 
     @cached_property
     def _graph(self) -> nx.Graph:
@@ -192,7 +212,7 @@ class TwoBoxProblem(Problem):
         near = acts[int(np.argmin(np.linalg.norm(vp.points[idx] - np.asarray(pose), axis=1)))]
         hyps = belief.hypotheses  # type: ignore[attr-defined]
         k = max(range(len(hyps)), key=lambda k: hyps[k].weight)
-        var = self.sensor.grid_stats(belief)[k].var1[idx]  # type: ignore[arg-type]
+        var = self.sensor.grid_stats(belief, pose)[k].var1[idx]  # type: ignore[arg-type]
         best = acts[int(np.argmin(var))]
         return (near, best)
 
@@ -230,8 +250,19 @@ class TwoBoxProblem(Problem):
 
     # ------------------------------------------------------------ simulation
     def sample_world(self, rng: np.random.Generator) -> dict[str, Any]:
-        """Which combination is true and the true corners, drawn from the initial belief."""
-        return self.initial_belief.sample(rng)
+        """Which combination is true and the true corners, drawn from the initial belief.
+
+        With motion noise also the robot's position error (``pose_error``,
+        zero at the start) and the standard normal ``final_leg`` that scales
+        the error of the final leg to the gap
+        (:meth:`~domains.two_box.costs.TwoBoxCosts.realized_decision_cost`);
+        without, the draws are the paper's, unchanged.
+        """
+        world = self.initial_belief.sample(rng)
+        if self.scenario.motion_noise > 0:
+            world["pose_error"] = np.zeros(2)
+            world["final_leg"] = rng.standard_normal(2)
+        return world
 
     def step(self, world: Any, belief: Belief, pose: Pose, action: Action,
              rng: np.random.Generator) -> Step:
@@ -243,9 +274,23 @@ class TwoBoxProblem(Problem):
         predicted bin the reading falls in.  The events are the look's
         (:meth:`~domains.two_box.simulation.Look.events`), and ``"fallback"``
         when the model gave the report no probability.
+
+        With motion noise the move to the viewpoint adds
+        :math:`N(0, k^2 |x - y| I)` to the world's ``pose_error``; the pair is
+        rendered from the true pose and matched at the believed one
+        (:func:`~domains.two_box.simulation.look_from`); the returned world
+        carries the new error.
         """
-        seen = look(self.scenario, self._rig(action), world, belief, rng)  # type: ignore[arg-type]
-        reading, pr = self._look_reading(belief, action, seen)  # type: ignore[arg-type]
+        k = self.scenario.motion_noise
+        if k > 0:
+            dist = math.dist(pose, action.target)
+            err = np.asarray(world["pose_error"]) + rng.normal(0.0, k * math.sqrt(dist), 2)
+            world = {**world, "pose_error": err}
+            seen = look_from(self.scenario, self._rig(action), world, belief, rng,  # type: ignore
+                             err, self._pose_var(belief, pose, action))
+        else:
+            seen = look(self.scenario, self._rig(action), world, belief, rng)  # type: ignore[arg-type]
+        reading, pr = self._look_reading(belief, action, seen, pose)  # type: ignore[arg-type]
         events = seen.events(world)
         if pr.label != seen.combination:
             events += ("fallback",)
@@ -257,14 +302,20 @@ class TwoBoxProblem(Problem):
         vp = self.viewpoints
         return vp.rig_at(vp.index_of(action.target))
 
-    def _look_reading(self, belief: TwoBoxBelief, action: Action, seen: Look) -> tuple[Reading, Prediction]:
+    def _pose_var(self, belief: Belief, pose: Pose, action: Action) -> float:
+        """Position-error variance per axis at the action's viewpoint after the move from ``pose``."""
+        k = self.scenario.motion_noise
+        return belief.pose_var + k * k * math.dist(pose, action.target)  # type: ignore[attr-defined]
+
+    def _look_reading(self, belief: TwoBoxBelief, action: Action, seen: Look,
+                      pose: Pose = None) -> tuple[Reading, Prediction]:
         """The reading of a look and the predicted outcomes it falls in.
 
         A report the model gives no probability (the ideal sensor, when the
         real look errs) reads as the likeliest reported combination
         (:meth:`TwoBoxSensor.prediction_for`), in the simulation as on a robot.
         """
-        pr = self.sensor.prediction_for(belief, action, seen.combination)
+        pr = self.sensor.prediction_for(belief, action, seen.combination, pose=pose)
         return Reading(name=pr.label, value=seen.distance), pr
 
     def render_pair(self, world: Any, action: Action, rng: Any = None) -> StereoPair:
@@ -290,11 +341,15 @@ class TwoBoxProblem(Problem):
         InvalidProblem
             If the pair was not taken from the action's viewpoint.
         """
+        return look_at_pair(self.scenario, self._pair_rig(pair, action), pair, belief)  # type: ignore[arg-type]
+
+    def _pair_rig(self, pair: StereoPair, action: Action) -> StereoRig:
+        """The rig at the action's viewpoint, checking that ``pair`` was taken there."""
         rig = self._rig(action)
         if not np.allclose(pair.rig.pose, rig.pose, rtol=0.0, atol=1e-6):
             raise InvalidProblem(f"the stereo pair was taken at pose {tuple(pair.rig.pose)!r}, "
                                  f"not at the viewpoint of {action.name!r} ({tuple(rig.pose)!r})")
-        return look_at_pair(self.scenario, rig, pair, belief)  # type: ignore[arg-type]
+        return rig
 
     def reading(self, belief: Belief | None, pose: Pose, action: Action, measurement: Any) -> Reading:
         """The reading of a look: the reported combination and the fused gap ``d`` (m).
@@ -324,11 +379,16 @@ class TwoBoxProblem(Problem):
                 raise InvalidProblem(
                     f"cannot match a stereo pair for {action.name!r} without the plan's belief at the node "
                     "(a plan read from JSON has none): pass the matched Look or a Reading instead")
-            measurement = self.look_at(measurement, action, belief)
+            if self.scenario.motion_noise > 0:  # matched and fused allowing for the pose error
+                measurement = look_at_uncertain_pose(self.scenario, self._pair_rig(measurement, action),
+                                                     measurement,
+                                                     belief, self._pose_var(belief, pose, action))  # type: ignore
+            else:
+                measurement = self.look_at(measurement, action, belief)
         if isinstance(measurement, Look):
             if belief is None:
                 return Reading(name=measurement.combination, value=measurement.distance)
-            return self._look_reading(belief, action, measurement)[0]  # type: ignore[arg-type]
+            return self._look_reading(belief, action, measurement, pose)[0]  # type: ignore[arg-type]
         try:
             return as_reading(measurement)
         except InvalidProblem:

@@ -87,6 +87,7 @@ LIMITS: dict[str, dict[str, float]] = {
     "delta": {"gt": 0.0, "lt": 0.5},
     "outcome_bins": {"ge": 1, "le": 64},
     "horizon": {"ge": 0, "le": 6},
+    "motion_noise": {"ge": 0.0, "le": 1.0},
     "confidence": {"gt": 0.0, "lt": 1.0},
     "stripe_period_px": {"gt": 0.0, "le": 1e4},
     "stripe_count": {"gt": 0.0, "le": 1e3},
@@ -187,6 +188,15 @@ class TwoBoxScenario:
         probability 0.013 (docs/two-box.md, "How many measurement bins").
     horizon : int
         Most observations the planner considers.
+    motion_noise : float
+        Dead-reckoning noise :math:`k` (m per square-root metre): every metre
+        the robot drives adds an isotropic position error of variance
+        :math:`k^2` m^2 per axis, so after a path of length ``L`` from
+        the start the error is :math:`N(0, k^2 L I_2)` (a random walk in
+        distance; no heading error).  It enters P2 of a look (section III) and
+        the pass test (the robot fits when :math:`gap - W \\ge 2 |e_{lat}|`);
+        ``docs/motion.md``.  ``0`` (the default) is the paper's section VI:
+        uncertainty of motion negligible.
     confidence : float
         Confidence of the Mahalanobis tests (eq. 5): the worst-case exclusion
         test of Figs. 9-10 and the gating of fused measurements.
@@ -256,6 +266,7 @@ class TwoBoxScenario:
     delta: float = 0.05
     outcome_bins: int = 24
     horizon: int = 3
+    motion_noise: float = 0.0
     confidence: float = 0.99
     stripe_period_px: float = 10.0
     stripe_count: float = 1.5

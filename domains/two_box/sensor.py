@@ -15,6 +15,24 @@ so that :math:`P(gap \\ge W)` is a martingale over every look.  A wrong report
 tells nothing about the true gap: every bin is as likely and the other
 hypotheses keep their prior normals.  The simulation maps a real look to one
 of these outcomes (:mod:`domains.two_box.simulation`).
+
+Motion noise (section III: "P2 is calculated considering such uncertainty")
+---------------------------------------------------------------------------
+With ``motion_noise`` :math:`k > 0` the robot arrives at viewpoint ``y`` with a
+position error :math:`e \\sim N(0, v_y I_2)`, :math:`v_y = v_x + k^2 |x - y|`
+(``v`` is the belief's ``pose_var``; 0 at the start, whose look defines the
+frame).  It triangulates with its believed pose, so both corners it measures
+are shifted by the same :math:`-e`: P2 of the pair ``(L, R)`` is
+:math:`\\begin{pmatrix} Q_L + v_y I & v_y I \\\\ v_y I & Q_R + v_y I \\end{pmatrix}`
+(``Q``: the quantization covariance of section V.A).  The two corners are
+fused jointly with that P2 (a 4-d Kalman update: exact for the linear
+Gaussian model, and the common shift cancels from the gap as it should);
+the posterior keeps the corners' cross-covariance.  The pass test becomes
+:math:`gap - W \\ge 2 |e_{lat}|` with the error the robot will have at the gap
+(:func:`~domains.two_box.belief.pass_probability`), and the bins' representatives
+keep that probability exact (:func:`motion_cells`), so :math:`P(pass)` stays a
+martingale over a look made at a given pose.  ``docs/motion.md`` lists what
+is approximated.
 """
 
 from __future__ import annotations
@@ -39,17 +57,18 @@ from beliefplan import (
     discretize_fused_mean,
     discretize_normal,
     fused_mean_cells,
+    normal_bin_edges,
     normal_cells,
 )
 from sensors.stereo import point_covariances
 
-from .belief import Hypothesis, TwoBoxBelief, cov_matrix, cov_tuple
+from .belief import Hypothesis, TwoBoxBelief, cov_matrix, cov_tuple, pass_probability
 from .calibration import Calibration
 from .scenario import TwoBoxScenario
 from .viewpoints import Viewpoints
 from .vision import FirstView
 
-__all__ = ["TwoBoxSensor", "Prediction", "LookStats", "GAP"]
+__all__ = ["TwoBoxSensor", "Prediction", "LookStats", "GAP", "motion_cells", "pass_inverse"]
 
 #: The measured variable of a look's outcome: the fused gap between the boxes (metres).
 GAP = "d"
@@ -59,6 +78,11 @@ GAP = "d"
 _MERGE_SIGMAS = 5.0
 #: A cut point this close (relative) to a bin's own edge is that edge.
 _CUT_RTOL = 1e-12
+#: Gauss-Legendre nodes per bin of the fused mean (motion noise: the bins'
+#: average pass probabilities are integrated numerically).
+_GL_NODES = 64
+#: The infinite end bins are integrated to this many spreads from the mean.
+_GL_TAIL = 12.0
 
 
 class LookStats(NamedTuple):
@@ -72,6 +96,9 @@ class LookStats(NamedTuple):
     single: np.ndarray  # (v,) the one representative when the bins are merged
     split: np.ndarray  # (v,) bool: bins kept apart
     means: np.ndarray  # (v, n) conditional mean of the fused distance per bin (labels)
+    plr: np.ndarray | None = None  # (v, 2, 2) fused cross-covariance Cov(L, R) (motion noise)
+    pose_var: np.ndarray | None = None  # (v,) position-error variance at each viewpoint
+    lateral_var: np.ndarray | None = None  # (v,) sideways error variance at the gap from there
 
 
 @dataclass(frozen=True)
@@ -127,14 +154,88 @@ class TwoBoxSensor(SensorModel):
                 self.information[lab] = np.linalg.inv(covs) if len(poses) else covs
         self._reports: dict[tuple[Any, ...], tuple[list[str], np.ndarray]] = {}
         self._stats: dict[Hashable, LookStats] = {}
+        #: Where the robot passes: the centre between the features (as the roadmap's ``gap``).
+        (a, b), (c, d) = s.left_feature, s.right_feature
+        self.gap_point = np.array([(a + c) / 2.0, (b + d) / 2.0])
+        self.start = (s.start_x, s.start_z)
 
-    def grid_stats(self, belief: TwoBoxBelief) -> list[LookStats]:
+    def motion_vars(self, belief: TwoBoxBelief, pose: Pose | None) -> tuple[np.ndarray, np.ndarray]:
+        """Position-error variance at every viewpoint after the move from ``pose``, and at the gap from there.
+
+        :math:`v_y = v_b + k^2 |x - y|` (per axis; ``v_b`` the belief's
+        ``pose_var``) and :math:`v_y + k^2 |y - g|`, the variance of the
+        sideways error when the robot then drives to the gap ``g`` and passes.
+        ``pose`` ``None``: the start.
+        """
+        k2 = self.scenario.motion_noise ** 2
+        pts = self.viewpoints.points
+        x = np.asarray(self.start if pose is None else pose, dtype=float)
+        pv = belief.pose_var + k2 * np.linalg.norm(pts - x, axis=-1)
+        return pv, pv + k2 * np.linalg.norm(pts - self.gap_point, axis=-1)
+
+    def grid_stats(self, belief: TwoBoxBelief, pose: Pose | None = None) -> list[LookStats]:
         """Per hypothesis, at every allowed viewpoint at once: what a look there predicts.
 
         One vectorized call scores the whole grid (the hot path of the search);
-        results are cached per hypothesis (weights do not enter).
+        results are cached per hypothesis (weights do not enter).  ``pose``
+        (default: the start) is where the robot moves from: with motion noise
+        the look's P2 and the pass test depend on the path.
         """
+        if self.scenario.motion_noise > 0:
+            pv, lv = self.motion_vars(belief, pose)
+            ctx = (belief.pose_var, tuple(self.start if pose is None else pose))
+            return [self._motion_stats(h, pv, lv, ctx) for h in belief.hypotheses]
         return [self._hyp_stats(h) for h in belief.hypotheses]
+
+    def _motion_stats(self, h: Hypothesis, pv: np.ndarray, lv: np.ndarray,
+                      ctx: Hashable) -> LookStats:
+        """:meth:`_hyp_stats` with a pose error: the corners fused jointly with P2's common shift."""
+        key = (h, ctx)
+        hit = self._stats.get(key)
+        if hit is not None:
+            return hit
+        s, info = self.scenario, self.information
+        nv = len(pv)
+        prior = np.zeros((4, 4))
+        prior[:2, :2], prior[2:, 2:] = cov_matrix(h.left_cov), cov_matrix(h.right_cov)
+        prior[:2, 2:] = np.reshape(h.lr_cov, (2, 2))
+        prior[2:, :2] = prior[:2, 2:].T
+        eye = np.eye(2)
+        p2 = np.zeros((nv, 4, 4))
+        p2[:, :2, :2] = np.linalg.inv(info[h.left])
+        p2[:, 2:, 2:] = np.linalg.inv(info[h.right])
+        p2 += pv[:, None, None] * np.block([[eye, eye], [eye, eye]])
+        # Kalman update with H = I: P - P (P + P2)^-1 P
+        post = prior - prior @ np.linalg.solve(prior + p2, np.broadcast_to(prior, p2.shape))
+        post = 0.5 * (post + np.swapaxes(post, -1, -2))
+        g = h.direction
+        a = np.concatenate([-g, g])
+        var1 = np.einsum("i,nij,j->n", a, post, a)
+        n, w = s.outcome_bins, s.robot_width
+        mu, var0 = h.gap_mean, h.gap_var
+        informative = var1 < var0 * (1.0 - 1e-12)
+        reps = np.full((nv, n), mu)
+        edges = np.full((nv, max(n - 1, 0)), mu)
+        single = np.full(nv, mu)
+        split = np.zeros(nv, dtype=bool)
+        spread = np.sqrt(np.maximum(var0 - var1, 0.0))
+        if informative.any():
+            m = informative
+            edges[m] = mu + spread[m, None] * normal_bin_edges(n)[1:-1]
+            _, reps[m], avg = motion_cells(mu, var0, var1[m], lv[m], edges[m], w)
+            p0 = pass_probability(mu, var0, w, lv[m])
+            single[m] = pass_inverse(np.asarray(p0)[:, None], var1[m, None], w, lv[m, None])[:, 0]
+            tail = math.erfc(_MERGE_SIGMAS / math.sqrt(2.0)) / 2.0
+            split[m] = ~(np.all(avg >= 1.0 - tail, axis=1) | np.all(avg <= tail, axis=1))
+        if n == 1:
+            split[:] = False
+        means = mu + spread[:, None] * discretize_normal(0.0, 1.0, n)[1]
+        hit = LookStats(post[:, :2, :2], post[:, 2:, 2:], var1, reps, edges, single, split, means,
+                        post[:, :2, 2:], pv, lv)
+        if len(self._stats) > 65536:
+            self._stats.clear()
+        self._stats[key] = hit
+        return hit
 
     def _hyp_stats(self, h: Hypothesis) -> LookStats:
         key = (h.label, h.left_mean, h.left_cov, h.right_mean, h.right_cov, h.gap_mean, h.gap_var)
@@ -208,7 +309,8 @@ class TwoBoxSensor(SensorModel):
         return hit
 
     def predict(self, belief: TwoBoxBelief, action: Action,
-                cuts: Mapping[str, Sequence[float]] | None = None) -> list[Prediction]:
+                cuts: Mapping[str, Sequence[float]] | None = None, *,
+                pose: Pose | None = None) -> list[Prediction]:
         """Every reported combination's outcomes at ``action`` (shared by planning and simulation).
 
         Eq. 1-2 over the reports: a look reports combination ``o`` with
@@ -231,6 +333,9 @@ class TwoBoxSensor(SensorModel):
             each with its exact probability and a representative that keeps
             :math:`P(gap \\ge W \\mid \\text{cell})` exact
             (:func:`beliefplan.fused_mean_cells`).
+        pose : tuple, optional
+            Where the robot moves from to make the look (default: the start);
+            it matters only with motion noise (:meth:`grid_stats`).
 
         Raises
         ------
@@ -242,7 +347,9 @@ class TwoBoxSensor(SensorModel):
         cuts = {} if cuts is None else cuts
         hyps = belief.hypotheses
         by_label = {h.label: k for k, h in enumerate(hyps)}
-        look_stats = self.grid_stats(belief)
+        look_stats = self.grid_stats(belief, pose)
+        moving = self.scenario.motion_noise > 0
+        pose_var = float(look_stats[0].pose_var[i]) if moving else 0.0  # type: ignore[index]
         report_labels, q = self.report_probs(belief, i)
         joint = np.array([h.weight for h in hyps])[:, None] * q
         totals = joint.sum(axis=0)
@@ -259,7 +366,7 @@ class TwoBoxSensor(SensorModel):
                 if cuts.get(lab):
                     raise _Uncuttable(lab)
                 out.append(Prediction(lab, (lab,), (total,),
-                                      (TwoBoxBelief.trusted([h for _, h in kept]),), ()))
+                                      (TwoBoxBelief.trusted([h for _, h in kept], pose_var),), ()))
                 continue
             h = hyps[k]
             st = look_stats[k]
@@ -267,7 +374,8 @@ class TwoBoxSensor(SensorModel):
             own: tuple[float, ...] = tuple(st.edges[i].tolist()) if st.split[i] else ()
             if cuts.get(lab):
                 edges = _union_cuts(own, cuts[lab])
-                probs, reps, shown = _cells(h, var1, edges, w)
+                lat = float(st.lateral_var[i]) if moving else 0.0  # type: ignore[index]
+                probs, reps, shown = _cells(h, var1, edges, w, lat)
             elif st.split[i]:
                 reps = st.reps[i].tolist()
                 probs = [1.0 / len(reps)] * len(reps)
@@ -283,22 +391,26 @@ class TwoBoxSensor(SensorModel):
             base = Hypothesis(label=h.label, weight=post[k], left=h.left, right=h.right,
                               left_mean=h.left_mean, left_cov=pl, right_mean=h.right_mean,
                               right_cov=pr, gap_mean=h.gap_mean, gap_var=var1)
+            if moving:
+                base = base._replace(lr_cov=tuple(float(x) for x in st.plr[i].ravel()))  # type: ignore
             beliefs = []
             for r in reps:
                 fused = base._replace(gap_mean=r)
-                beliefs.append(TwoBoxBelief.trusted([fused if m == k else x for m, x in kept]))
+                beliefs.append(TwoBoxBelief.trusted([fused if m == k else x for m, x in kept],
+                                                    pose_var))
             out.append(Prediction(lab, tuple(labels), tuple(total * x for x in probs),
                                   tuple(beliefs), edges))
         return out
 
-    def prediction_for(self, belief: TwoBoxBelief, action: Action, reported: str) -> Prediction:
+    def prediction_for(self, belief: TwoBoxBelief, action: Action, reported: str, *,
+                       pose: Pose | None = None) -> Prediction:
         """The predicted outcomes of ``action`` that a real look reporting ``reported`` falls in.
 
         A report the model gives no probability (the ideal sensor, when the real
         look errs) takes the likeliest reported combination instead; the
         returned :attr:`Prediction.label` then differs from ``reported``.
         """
-        preds = {pr.label: pr for pr in self.predict(belief, action)}
+        preds = {pr.label: pr for pr in self.predict(belief, action, pose=pose)}
         if reported not in preds:
             reported = max(preds, key=lambda c: sum(preds[c].probs))
         return preds[reported]
@@ -309,7 +421,7 @@ class TwoBoxSensor(SensorModel):
         Each outcome's condition is the reported combination and the interval
         ``[lo, hi)`` of the fused gap ``d`` (metres) its bin covers.
         """
-        return _as_outcomes(self.predict(belief, action), action)  # type: ignore[arg-type]
+        return _as_outcomes(self.predict(belief, action, pose=pose), action)  # type: ignore[arg-type]
 
     def outcomes_cut(self, belief: Belief, pose: Pose, action: Action,
                      cuts: Mapping[Any, Sequence[float]]) -> list[Outcome] | None:
@@ -330,7 +442,7 @@ class TwoBoxSensor(SensorModel):
                     and key == Condition.interval(GAP, hypothesis=key[0]).discrete:
                 by_report[key[0]] = points
         try:
-            preds = self.predict(belief, action, by_report)  # type: ignore[arg-type]
+            preds = self.predict(belief, action, by_report, pose=pose)  # type: ignore[arg-type]
         except _Uncuttable:
             return None
         return _as_outcomes(preds, action)
@@ -360,8 +472,8 @@ def _union_cuts(own: Sequence[float], extra: Sequence[float]) -> tuple[float, ..
     return tuple(sorted(out))
 
 
-def _cells(h: Hypothesis, var1: float, edges: Sequence[float],
-           threshold: float) -> tuple[list[float], list[float], list[float]]:
+def _cells(h: Hypothesis, var1: float, edges: Sequence[float], threshold: float,
+           lateral_var: float = 0.0) -> tuple[list[float], list[float], list[float]]:
     """The fused gap's cells between ``edges``: probabilities, representatives, conditional means.
 
     As :meth:`TwoBoxSensor.predict` bins it: the fused mean is
@@ -376,6 +488,87 @@ def _cells(h: Hypothesis, var1: float, edges: Sequence[float],
         same = [h.gap_mean] * len(probs)
         return probs, same, same
     sd0 = math.sqrt(h.gap_var)
-    p, reps = fused_mean_cells(h.gap_mean, sd0, math.sqrt(var1), edges, threshold=threshold)
+    if lateral_var > 0:
+        p, reps, _ = motion_cells(h.gap_mean, h.gap_var, np.array([var1]), np.array([lateral_var]),
+                                  np.asarray(edges, dtype=float)[None], threshold)
+        p, reps = p[0], reps[0]
+    else:
+        p, reps = fused_mean_cells(h.gap_mean, sd0, math.sqrt(var1), edges, threshold=threshold)
     _, shown = normal_cells(h.gap_mean, math.sqrt(h.gap_var - var1), edges)
     return p.tolist(), reps.tolist(), shown.tolist()
+
+
+def pass_inverse(p: np.ndarray, var1: np.ndarray, width: float, lateral_var: np.ndarray) -> np.ndarray:
+    """The gap mean ``r`` with :math:`P(N(r, \\sigma_1^2) - 2|e| \\ge W) = p`, :math:`e \\sim N(0, s^2)`.
+
+    :func:`~domains.two_box.belief.pass_probability` is :math:`F(h) = \\Phi(h) -
+    2T(h, \\alpha)`, :math:`h = (r - W) / \\sqrt{\\sigma_1^2 + 4s^2}`, increasing in
+    ``h`` (:math:`F'(h) = 2\\phi(h)\\Phi(\\alpha h)`): bisection in ``h`` (broadcast
+    over the arrays; ``lateral_var`` > 0).
+    """
+    from scipy.special import ndtr, owens_t
+
+    p, var1, lv = np.broadcast_arrays(np.asarray(p, float), np.asarray(var1, float),
+                                      np.asarray(lateral_var, float))
+    alpha = 2.0 * np.sqrt(lv / var1)
+    lo, hi = np.full(p.shape, -40.0), np.full(p.shape, 40.0)
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        below = ndtr(mid) - 2.0 * owens_t(mid, alpha) < p
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    return width + 0.5 * (lo + hi) * np.sqrt(var1 + 4.0 * lv)
+
+
+def motion_cells(mean: float, var0: float, var1: np.ndarray, lateral_var: np.ndarray,
+                 edges: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cells of the fused gap mean with representatives that keep the motion pass test exact.
+
+    The fused mean is :math:`m \\sim N(\\mu, \\sigma_0^2 - \\sigma_1^2)`; given
+    ``m`` the gap is :math:`N(m, \\sigma_1^2)` and the pass probability
+    :math:`f(m) = P(gap - 2|e| \\ge W)`, :math:`e \\sim N(0, s^2)`.  Each cell's
+    representative :math:`r_k` solves :math:`f(r_k) = E[f(m) \\mid m \\in
+    \\text{cell}_k]` (:func:`pass_inverse`), the conditional mean integrated by
+    Gauss-Legendre on each cell (end cells to 12 spreads): so
+    :math:`\\sum_k P_k f(r_k) = f_0`, the prior pass probability, to the
+    quadrature's accuracy (:math:`\\sim 10^{-13}`): the martingale of eq. 1-2
+    with the motion pass test.  Vectorized over viewpoints.
+
+    Parameters
+    ----------
+    mean, var0 : float
+        The prior gap normal.
+    var1, lateral_var : ndarray (v,)
+        The fused gap variance and the sideways error variance at the gap.
+    edges : ndarray (v, c)
+        Inner cell edges on ``m`` (sorted).
+    width : float
+        W.
+
+    Returns
+    -------
+    probs, reps, avg : ndarray (v, c + 1)
+        Cell probabilities, representatives, and the cells' mean pass probabilities.
+    """
+    from scipy.special import ndtr
+
+    var1 = np.asarray(var1, float)
+    lv = np.asarray(lateral_var, float)
+    tau = np.sqrt(np.maximum(var0 - var1, 0.0))[:, None]
+    lo, hi = mean - _GL_TAIL * tau, mean + _GL_TAIL * tau
+    inner = np.clip(edges, lo, hi)
+    ends = np.concatenate([lo, inner, hi], axis=1)  # (v, c + 2)
+    cdf = ndtr((np.concatenate([np.full_like(lo, -np.inf), edges, np.full_like(hi, np.inf)], 1)
+                - mean) / tau)
+    probs = np.diff(cdf, axis=1)
+    x, wq = np.polynomial.legendre.leggauss(_GL_NODES)
+    a, b = ends[:, :-1, None], ends[:, 1:, None]
+    m = 0.5 * (a + b) + 0.5 * (b - a) * x  # (v, c + 1, q)
+    dens = np.exp(-0.5 * ((m - mean) / tau[..., None]) ** 2) * 0.5 * (b - a) * wq
+    f = pass_probability(m, var1[:, None, None], width, lv[:, None, None])
+    mass = dens.sum(-1)
+    # a cell beyond the integrated range (only a far cut makes one) takes f at its middle
+    f_mid = pass_probability(0.5 * (a + b)[..., 0], var1[:, None], width, lv[:, None])
+    avg = np.where(mass > 0, (dens * f).sum(-1) / np.where(mass > 0, mass, 1.0), f_mid)
+    avg = np.clip(avg, 0.0, 1.0)
+    reps = pass_inverse(avg, var1[:, None], width, lv[:, None])
+    return probs, reps, avg

@@ -14,11 +14,17 @@ cameras and runs only the second (through
 the simulation (:meth:`domains.two_box.problem.TwoBoxProblem.step`) and the
 calibration (:func:`domains.two_box.calibrate.calibrate`), which counts its
 reports.
+
+With motion noise (``docs/motion.md``) the robot reaches a viewpoint with a
+position error: :func:`look_from` renders the pair from the true, perturbed
+pose while the robot matches and triangulates with the nominal pose it
+believes, and then fuses the two corners jointly with the pose covariance
+(:func:`refuse_with_pose`), as the planner's P2 says.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -30,7 +36,8 @@ from .belief import TwoBoxBelief, cov_matrix
 from .scenario import TwoBoxScenario
 from .vision import measure_view, render_view, scene_boxes
 
-__all__ = ["Look", "look", "render_look", "look_at_pair"]
+__all__ = ["Look", "look", "render_look", "look_at_pair", "look_from", "look_at_uncertain_pose",
+           "refuse_with_pose"]
 
 
 @dataclass(frozen=True)
@@ -166,3 +173,111 @@ def look(s: TwoBoxScenario, rig: StereoRig, world: dict[str, Any], belief: TwoBo
     Look
     """
     return look_at_pair(s, rig, render_look(s, rig, world, rng), belief)
+
+
+def _measured_point(rig: StereoRig, fused: np.ndarray, prior_mean: np.ndarray,
+                    prior_cov: np.ndarray) -> np.ndarray:
+    """The triangulated point whose fusion with the prior gave ``fused`` (:meth:`GaussianBelief.update`).
+
+    :math:`m = (P^{-1} + Q^{-1})^{-1}(P^{-1}\\mu + Q^{-1}y)` gives
+    :math:`y = m + Q P^{-1}(m - \\mu)`, with :math:`Q` the rig's covariance at
+    ``y`` itself (fixed-point iteration; ``Q`` varies slowly with ``y``).
+    """
+    y = np.asarray(fused, dtype=float)
+    pinv_d = np.linalg.solve(prior_cov, y - prior_mean)
+    for _ in range(8):
+        y = fused + rig.point_covariance(y) @ pinv_d
+    return y
+
+
+def refuse_with_pose(rig: StereoRig, seen: Look, belief: TwoBoxBelief, pose_var: float,
+                     matched_var: float = 0.0) -> Look:
+    """Fuse a look's two corners jointly with the pose error's covariance (the planner's P2).
+
+    :func:`look_at_pair` fuses each corner alone with its quantization
+    covariance ``Q``.  From an uncertain pose both measurements carry the same
+    shift :math:`-e`, :math:`e \\sim N(0, v I)`: the measured points are
+    recovered from the fused ones (:func:`_measured_point`) and fused again
+    with the reported combination's joint prior (corner covariances and their
+    cross-covariance) and the measurement covariance
+    :math:`\\begin{pmatrix} Q_L + vI & vI \\\\ vI & Q_R + vI \\end{pmatrix}`
+    (a lost corner is not measured).  The reported labels and statuses are kept.
+    ``matched_var`` is what was added to the prior's corner covariances when
+    the pair was matched (:func:`look_at_uncertain_pose`): the measured points
+    are recovered with that prior.
+    """
+    if pose_var <= 0:
+        return seen
+    hyps = belief.hypotheses
+    combo = next((h for h in hyps if (h.left, h.right) == seen.reported), None)
+    left = combo or next(h for h in hyps if h.left == seen.reported[0])
+    right = combo or next(h for h in hyps if h.right == seen.reported[1])
+    mean = np.concatenate([left.left_mean, right.right_mean])
+    prior = np.zeros((4, 4))
+    prior[:2, :2], prior[2:, 2:] = cov_matrix(left.left_cov), cov_matrix(right.right_cov)
+    if combo is not None:
+        prior[:2, 2:] = np.reshape(combo.lr_cov, (2, 2))
+        prior[2:, :2] = prior[:2, 2:].T
+    sides = [k for k in (0, 1) if seen.status[k] != "lost"]
+    if not sides:
+        return seen
+    idx = np.concatenate([[2 * k, 2 * k + 1] for k in sides])
+    ys, qs = [], []
+    for k in sides:
+        block = prior[2 * k:2 * k + 2, 2 * k:2 * k + 2] + matched_var * np.eye(2)
+        y = _measured_point(rig, seen.means[k], mean[2 * k:2 * k + 2], block)
+        ys.append(y)
+        qs.append(rig.point_covariance(y))
+    r = np.full((len(idx), len(idx)), 0.0)
+    for a in range(len(sides)):
+        for b in range(len(sides)):
+            r[2 * a:2 * a + 2, 2 * b:2 * b + 2] = pose_var * np.eye(2) + (qs[a] if a == b else 0.0)
+    ph = prior[:, idx]
+    post = mean + ph @ np.linalg.solve(prior[np.ix_(idx, idx)] + r, np.concatenate(ys) - mean[idx])
+    return Look(seen.reported, (post[:2], post[2:]), seen.status)
+
+
+def look_from(s: TwoBoxScenario, rig: StereoRig, world: dict[str, Any], belief: TwoBoxBelief,
+              rng: np.random.Generator, pose_error: Any, pose_var: float) -> Look:
+    """The real look from a pose off by ``pose_error``: rendered there, matched and fused at ``rig``.
+
+    The pair is rendered from the rig shifted by ``pose_error`` (the true pose;
+    the heading is kept: the model has no heading error), then handed to the
+    matcher as if taken at ``rig`` (the pose the robot believes it is at), so
+    every triangulated point is off by :math:`-e`; the corners are then fused
+    with the pose covariance ``pose_var`` (:func:`refuse_with_pose`).
+
+    Parameters
+    ----------
+    s, rig, world, belief, rng
+        As :func:`look`; ``rig`` is posed at the nominal viewpoint.
+    pose_error : array_like (2,)
+        The true position error :math:`e` (m).
+    pose_var : float
+        Its variance per axis as the robot knows it.
+    """
+    x, z, heading = rig.pose
+    ex, ez = (float(v) for v in pose_error)
+    pair = render_look(s, rig.with_pose((x + ex, z + ez, heading)), world, rng)
+    return look_at_uncertain_pose(s, rig, replace(pair, rig=rig), belief, pose_var)
+
+
+def look_at_uncertain_pose(s: TwoBoxScenario, rig: StereoRig, pair: StereoPair,
+                           belief: TwoBoxBelief, pose_var: float) -> Look:
+    """:func:`look_at_pair` for a pair taken where the robot is only known to within ``pose_var``.
+
+    The matcher's Mahalanobis gate (eq. 5) and the hypotheses' weights must
+    allow for the pose error: the pair is matched against the prior with
+    ``pose_var`` added to every corner covariance (the marginal of one corner's
+    measurement is :math:`N(\\mu, P + vI + Q)`), then both corners are fused
+    jointly with the exact prior (:func:`refuse_with_pose`).  ``pose_var`` 0:
+    :func:`look_at_pair`.
+    """
+    if pose_var <= 0:
+        return look_at_pair(s, rig, pair, belief)
+    add = (pose_var, 0.0, pose_var)
+    wide = TwoBoxBelief.trusted(
+        [h._replace(left_cov=tuple(np.add(h.left_cov, add)), right_cov=tuple(np.add(h.right_cov, add)))
+         for h in belief.hypotheses], belief.pose_var)
+    seen = look_at_pair(s, rig, pair, wide)
+    return refuse_with_pose(rig, seen, belief, pose_var, matched_var=pose_var)
