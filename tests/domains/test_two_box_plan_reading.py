@@ -43,23 +43,40 @@ def _key(hypothesis):
 COMBINATIONS = {f"L{i}-R{j}" for i in (1, 2) for j in (1, 2, 3)}  # every accepted cluster
 
 
-def test_the_compressed_plan_looks_once_and_has_seven_branches(problem, default_plan, compressed):
-    """One look, then a decision per reported combination: two for L1-R1 (cut at the robot
-    width), one for each of the five others."""
+def _leaf_or_look(node):
+    return node.decision.name if isinstance(node, LeafNode) else "look"
+
+
+def _l1_r1_cells(branches):
+    """The L1-R1 branches' (interval, what follows) in the order of the gap, checked contiguous
+    from -inf to +inf."""
+    cells = sorted((b.condition.intervals, _leaf_or_look(b.node)) for b in branches
+                   if b.condition.hypothesis == "L1-R1")
+    ivs = [iv for (iv,), _ in cells]
+    assert ivs[0][0] == -math.inf and ivs[-1][1] == math.inf
+    assert all(p[1] == q[0] for p, q in zip(ivs, ivs[1:])), ivs
+    return ivs, [k for _, k in cells]
+
+
+def test_the_compressed_plan_looks_again_on_l1_r1_readings_in_a_band(problem, default_plan,
+                                                                     compressed):
+    """One look, then a decision per reported combination, except for L1-R1 readings in a band
+    just above the robot width (24 bins): those look again from one other viewpoint, and
+    decide there for every report.  L1-R1 detours below the band and passes above it."""
+    w = problem.scenario.robot_width
     root = compressed.root
     assert isinstance(root, DecisionNode) and root.action.name.startswith("look@")
-    assert all(isinstance(b.node, LeafNode) for b in root.branches), "one look only"
-    assert len(root.branches) == 7
     assert math.isclose(sum(b.probability for b in root.branches), 1.0, abs_tol=1e-12)
     assert compressed.expected_cost == pytest.approx(default_plan.expected_cost, abs=1e-12)
     again = root.action_cost + sum(b.probability * b.node.expected_cost for b in root.branches)
     assert again == pytest.approx(compressed.expected_cost, abs=1e-12)
+    assert compressed.tree_size() < default_plan.tree_size()
 
     by = {}
     for b in root.branches:
         c = b.condition
         assert c is not None and c.variable == GAP and c.unit == "m"
-        by.setdefault(c.hypothesis, []).append((c.intervals, b.node.decision.name))
+        by.setdefault(c.hypothesis, []).append((c.intervals, _leaf_or_look(b.node)))
     assert set(by) == COMBINATIONS
     for h in ("L1-R2", "L1-R3", "L2-R1", "L2-R2"):
         assert by[h] == [(((-math.inf, math.inf),), "pass")]
@@ -67,21 +84,38 @@ def test_the_compressed_plan_looks_once_and_has_seven_branches(problem, default_
     assert by["L2-R3"] == [(((-math.inf, math.inf),), "detour")]
     narrow = next(h for h in problem.initial_belief.hypotheses if h.label == "L2-R3")
     assert narrow.gap_mean == pytest.approx(0.495, abs=5e-4)
-    assert narrow.gap_mean < problem.scenario.robot_width
-    (lo_ivs, lo_dec), (hi_ivs, hi_dec) = sorted(by["L1-R1"])
-    (a, t), = lo_ivs
-    (t2, b), = hi_ivs
-    assert a == -math.inf and b == math.inf and t == t2
-    assert (lo_dec, hi_dec) == ("detour", "pass")
-    # the plan passes on L1-R1 only when the fused gap is measured wider than the robot
-    assert problem.scenario.robot_width < t < problem.scenario.robot_width + 0.02
+    assert narrow.gap_mean < w
+
+    ivs, kinds = _l1_r1_cells(root.branches)
+    assert kinds[0] == "detour" and kinds[-1] == "pass" and set(kinds[1:-1]) == {"look"}, kinds
+    band = (ivs[0][1], ivs[-1][0])
+    # the plan looks again on L1-R1 only when the fused gap is measured a little wider than
+    # the robot, and passes unseen again above that
+    assert w < band[0] < band[1] < w + 0.02
+    seconds = [b.node for b in root.branches if isinstance(b.node, DecisionNode)]
+    assert len({n.action for n in seconds}) == 1 and seconds[0].action != root.action
+    for n in seconds:
+        assert all(isinstance(c.node, LeafNode) for c in n.branches), "two looks at most"
+        assert math.isclose(sum(c.probability for c in n.branches), 1.0, abs_tol=1e-12)
+        assert {c.condition.hypothesis for c in n.branches} == COMBINATIONS
+        assert n.expected_cost == pytest.approx(
+            n.action_cost + sum(c.probability * c.node.expected_cost for c in n.branches),
+            abs=1e-12)
+        (lo, t), (t2, hi) = _l1_r1_cells(n.branches)[0]
+        assert _l1_r1_cells(n.branches)[1] == ["detour", "pass"]
+        # after two looks the gap is known better: the plan passes closer to the robot width
+        assert w < t < band[0]
 
 
 def test_compressed_json_has_the_structured_fields_on_every_outcome(compressed):
     d = json.loads(json.dumps(compressed.to_dict()))
-    outs = [o for n in d["nodes"] if n["type"] == "decision" for o in n["outcomes"]]
-    assert len(outs) == 7
-    assert {o["hypothesis"] for o in outs} == COMBINATIONS
+    looks = [n for n in d["nodes"] if n["type"] == "decision"]
+    outs = [o for n in looks for o in n["outcomes"]]
+    assert len(outs) == sum(len(n.branches) for n in compressed.nodes()
+                            if isinstance(n, DecisionNode))
+    assert len(looks) > 1, "the default looks again for some readings"
+    for n in looks:
+        assert {o["hypothesis"] for o in n["outcomes"]} == COMBINATIONS
     for o in outs:
         assert {"hypothesis", "variable", "interval", "unit"} <= set(o), o
         assert o["variable"] == "d" and o["unit"] == "m" and len(o["interval"]) == 2
@@ -128,7 +162,8 @@ def test_simulating_the_compressed_plan_is_simulating_the_plan(problem, default_
     assert full.events == comp.events
     assert comp.planned_cost == default_plan.expected_cost
     assert abs(comp.z_score) < 4.0, comp.to_dict()
-    assert sum(comp.leaf_counts.values()) == 40 and len(comp.leaf_counts) <= 7
+    leaves = sum(1 for n in compressed.nodes() if isinstance(n, LeafNode))
+    assert sum(comp.leaf_counts.values()) == 40 and len(comp.leaf_counts) <= leaves
 
 
 def test_a_rendered_pair_picks_the_branch_the_simulation_picks(problem, compressed):
@@ -143,7 +178,9 @@ def test_a_rendered_pair_picks_the_branch_the_simulation_picks(problem, compress
         want = select(root, st.reading)
         pair = problem.render_pair(world, action, np.random.default_rng(100 + e))
         ex = compressed.executor(problem)
-        assert ex.observe(pair) is want.node.decision
+        # a decision, or the second look of an L1-R1 reading in the band
+        nxt = want.node.decision if isinstance(want.node, LeafNode) else want.node.action
+        assert ex.observe(pair) is nxt
         assert ex.history[-1].branch is want and ex.history[-1].reading == st.reading
         ex.reset()
         ex.observe(problem.look_at(pair, action, b))  # the matched pair, as a Look
@@ -229,6 +266,18 @@ def test_cutting_at_the_own_edges_reproduces_the_outcomes(problem, default_plan)
     """
     w = problem.scenario.robot_width
     x0 = problem.initial_pose
+    n = problem.scenario.outcome_bins
+
+    def mean_tol(h, tail):
+        # The representative is t + s1 * ndtri(q) with q = P(gap < W, bin) / P(bin), the
+        # numerator a difference of two bivariate normal CDF values near 1, each rounded to
+        # about eps = 2.2e-16.  So q carries an absolute error of about n * eps (P(bin) = 1/n),
+        # and in the tail ndtri turns it into s1 * n * eps / (|z| q) on the mean.  Relative to
+        # that scale, s1 / q, the two computations agree to 1e-15 * n (measured: 24 bins, L1-R1,
+        # q = 1.1e-7, s1 = 1.5 mm differ by 1.5e-11 m, 20 times below this tolerance; 6 bins
+        # differed by at most 3.5e-13 m, so abs=1e-12 passed with 6 bins but not with 24).
+        return 1e-12 + 1e-15 * n * math.sqrt(h.gap_var) / tail
+
     for b, a in _cases(problem, default_plan):
         outs = problem.outcomes(b, x0, a)
         cuts = {}
@@ -246,8 +295,9 @@ def test_cutting_at_the_own_edges_reproduces_the_outcomes(problem, default_plan)
                 assert (g.label, g.gap_var) == (h.label, h.gap_var)
                 assert g.weight == pytest.approx(h.weight, abs=1e-12)
                 assert g.p_pass(w) == pytest.approx(h.p_pass(w), abs=1e-12)
-                if _tail(h, w) >= 1e-7:
-                    assert g.gap_mean == pytest.approx(h.gap_mean, abs=1e-12)
+                tail = _tail(h, w)
+                if tail >= 1e-7:
+                    assert g.gap_mean == pytest.approx(h.gap_mean, abs=mean_tol(h, tail))
 
 
 def test_cut_points_within_round_off_of_an_edge_add_no_cell(problem, default_plan):
