@@ -40,7 +40,16 @@ from .ambiguity import (
     worst_case_resolves,
 )
 from .covariance import QUANTIZATION_SIGMA, fuse_views, fused_covariance, inverse_2x2, local_covariance
-from .disparity_histogram import EdgeMap, candidate_volume, check_pair, disparity_histograms, edge_map
+from .disparity_histogram import (
+    Candidates,
+    EdgeMap,
+    candidate_pairs,
+    candidate_volume,
+    check_pair,
+    disparity_histograms,
+    edge_map,
+    pair_histograms,
+)
 from .distance import (
     distance_distribution_grid,
     distance_distribution_linear,
@@ -60,6 +69,7 @@ __all__ = [
     "TEXTURES",
     "AmbiguityResult",
     "Box",
+    "Candidates",
     "Cluster",
     "EdgeMap",
     "Feature",
@@ -69,6 +79,7 @@ __all__ = [
     "StereoRig",
     "UncertaintyMap",
     "accepted_hypotheses",
+    "candidate_pairs",
     "candidate_volume",
     "check_pair",
     "disparity_histograms",
@@ -89,6 +100,7 @@ __all__ = [
     "mahalanobis_test",
     "match",
     "occludes",
+    "pair_histograms",
     "point_covariances",
     "prob_distance_at_least",
     "render_pair",

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import cv2
 import numpy as np
@@ -32,7 +32,19 @@ from beliefplan.errors import ImageError
 from .limits import check_pixels
 from .match_options import MatchOptions
 
-__all__ = ["check_pair", "EdgeMap", "edge_map", "candidate_volume", "disparity_histograms"]
+__all__ = [
+    "check_pair",
+    "EdgeMap",
+    "edge_map",
+    "Candidates",
+    "candidate_pairs",
+    "candidate_volume",
+    "disparity_histograms",
+    "pair_histograms",
+]
+
+#: Candidate pairs tested at a time by :func:`candidate_pairs` (bounds its temporaries).
+PAIR_CHUNK = 2**20
 
 
 # ------------------------------------------------------------ validation
@@ -129,42 +141,112 @@ def edge_map(img: np.ndarray, opt: MatchOptions) -> EdgeMap:
     mask[:, 0] = False
     mask[:, -1] = False
     den = left - 2 * ax + right
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sub = np.where(den < 0, 0.5 * (left - right) / den, 0.0)
-    sub = np.clip(np.nan_to_num(sub), -0.5, 0.5).astype(np.float32)
+    sub = np.zeros_like(ax)  # the parabola's vertex where it has one (den < 0), else 0
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        np.divide(0.5 * (left - right), den, out=sub, where=den < 0)
+    np.clip(sub, -0.5, 0.5, out=sub)
     return EdgeMap(mask, mag, angle.astype(np.float32), sub)
+
+
+class Candidates(NamedTuple):
+    """The candidate pairs of an image (or a band of rows), one entry per pair.
+
+    Attributes
+    ----------
+    rows, cols : ndarray of int32, shape (n,)
+        Left pixel of each pair; the pairs are in row-major order of these
+        pixels (several pairs of one pixel in increasing disparity).
+    bins : ndarray of int32, shape (n,)
+        Disparity index of each pair (disparity ``opt.disparity_range[0] + bins``).
+    shape : (int, int)
+        Height and width of the image the pairs belong to.
+    n_disparities : int
+        Number of disparity bins.
+    """
+
+    rows: np.ndarray
+    cols: np.ndarray
+    bins: np.ndarray
+    shape: tuple[int, int]
+    n_disparities: int
+
+    def volume(self) -> np.ndarray:
+        """The pairs as a boolean volume (n_disp, H, W) (:func:`candidate_volume`)."""
+        cand = np.zeros((self.n_disparities, *self.shape), dtype=bool)
+        cand[self.bins, self.rows, self.cols] = True
+        return cand
+
+
+def candidate_pairs(el: EdgeMap, er: EdgeMap, opt: MatchOptions) -> Candidates:
+    """Every candidate pair of the left and right edge features, as a list.
+
+    Right pixel ``(r, c - d)`` is a candidate of left ``(r, c)`` when both
+    are edge features, their contrasts differ by at most ``opt.contrast_tol``
+    (relative) and their gradient directions by at most ``opt.angle_tol``;
+    ``d`` runs over ``opt.disparity_range``.  Only the right edges on the same
+    row within the range are tested: a prefix count of the right edge map
+    gives, for each left edge, the slice of right edges between columns
+    ``c - hi`` and ``c - lo`` (the pairs are tested :data:`PAIR_CHUNK` at a
+    time).  Each row is matched on its own, so the pairs of a band of rows
+    (:meth:`EdgeMap.band`) are those of the whole image in that band.
+    """
+    lo, hi = opt.disparity_range
+    h, w = el.mask.shape
+    lkey = np.flatnonzero(el.mask)
+    rkey = np.flatnonzero(er.mask)
+    rcol = rkey % w
+    # first right edge at or after each flat pixel index
+    before = np.zeros(h * w + 1, dtype=np.int32 if h * w < 2**31 else np.intp)
+    np.cumsum(er.mask.ravel(), out=before[1:])
+    lrow, lcol = np.divmod(lkey, w)
+    start = before[lrow * w + np.maximum(0, lcol - min(hi, w - 1))]
+    stop = before[np.where(lcol >= lo, lkey - lo + 1, lrow * w)]
+    count = np.maximum(stop - start, 0)
+    mag_l, ang_l = el.mag.ravel()[lkey], el.angle.ravel()[lkey]
+    mag_r, ang_r = er.mag.ravel()[rkey], er.angle.ravel()[rkey]
+    ends = np.cumsum(count)
+    keys, bins = [], []
+    a = 0
+    while a < lkey.size:
+        # left edges a:b, at most PAIR_CHUNK pairs (or one edge)
+        b = max(a + 1, int(np.searchsorted(ends, (ends[a - 1] if a else 0) + PAIR_CHUNK, "right")))
+        n = count[a:b]
+        li = np.repeat(np.arange(a, b), n)
+        # each left edge's right edges from the last (the smallest disparity) back
+        ri = np.repeat(stop[a:b] - 1 + ends[a:b] - n, n) - np.arange(ends[a - 1] if a else 0, ends[b - 1])
+        x, y = mag_l[li], mag_r[ri]
+        keep = np.flatnonzero(np.abs(x - y) <= opt.contrast_tol * np.maximum(x, y))
+        li, ri = li[keep], ri[keep]
+        dang = np.abs(np.mod(ang_l[li] - ang_r[ri] + np.pi, 2 * np.pi) - np.pi)
+        keep = np.flatnonzero(dang <= opt.angle_tol)
+        li, ri = li[keep], ri[keep]
+        keys.append(lkey[li])
+        bins.append(lcol[li] - rcol[ri] - lo)
+        a = b
+    key = _stack(keys) if keys else np.zeros(0, np.intp)
+    d = _stack(bins) if bins else np.zeros(0, np.intp)
+    rows, cols = np.divmod(key, w)
+    small = np.int32 if h * w < 2**31 else np.intp
+    return Candidates(rows.astype(small), cols.astype(small), d.astype(small), (h, w), hi - lo + 1)
+
+
+def _stack(parts: list[np.ndarray]) -> np.ndarray:
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
 def candidate_volume(el: EdgeMap, er: EdgeMap, opt: MatchOptions) -> np.ndarray:
     """Boolean volume (n_disp, H, W): right pixel (r, c - d) is a candidate of left (r, c).
 
-    A candidate is a right edge feature on the same row whose contrast differs
-    by at most ``opt.contrast_tol`` (relative) and whose gradient direction
-    differs by at most ``opt.angle_tol``; disparity ``d`` runs over
-    ``opt.disparity_range``.  Works on the list of left edge pixels, one
-    vectorized pass per disparity; disparities of ``W`` or more have no
-    partner in the image and stay empty.  Each row is matched on its own, so
-    the volume of a band of rows (:meth:`EdgeMap.band`) is that band of the
-    whole image's volume.
+    The pairs of :func:`candidate_pairs` as a volume: a candidate is a right
+    edge feature on the same row whose contrast differs by at most
+    ``opt.contrast_tol`` (relative) and whose gradient direction differs by
+    at most ``opt.angle_tol``; disparity ``d`` runs over
+    ``opt.disparity_range``.  Disparities of ``W`` or more have no partner in
+    the image and stay empty.  Each row is matched on its own, so the volume
+    of a band of rows (:meth:`EdgeMap.band`) is that band of the whole
+    image's volume.
     """
-    lo, hi = opt.disparity_range
-    h, w = el.mask.shape
-    cand = np.zeros((hi - lo + 1, h, w), dtype=bool)
-    r, c = np.nonzero(el.mask)
-    mag_l, ang_l = el.mag[r, c], el.angle[r, c]
-    for k, d in enumerate(range(lo, min(hi, w - 1) + 1)):
-        cr = c - d
-        ok = cr >= 0
-        rr, cc, crr = r[ok], c[ok], cr[ok]
-        ok2 = er.mask[rr, crr]
-        rr, cc, crr = rr[ok2], cc[ok2], crr[ok2]
-        a = mag_l[ok][ok2]
-        b = er.mag[rr, crr]
-        good = np.abs(a - b) <= opt.contrast_tol * np.maximum(a, b)
-        dang = np.abs(np.mod(ang_l[ok][ok2] - er.angle[rr, crr] + np.pi, 2 * np.pi) - np.pi)
-        good &= dang <= opt.angle_tol
-        cand[k, rr[good], cc[good]] = True
-    return cand
+    return candidate_pairs(el, er, opt).volume()
 
 
 def disparity_histograms(
@@ -191,3 +273,54 @@ def disparity_histograms(
         )
         out[:, k] = box[rows, cols]
     return np.rint(out)
+
+
+def pair_histograms(
+    cand: Candidates, rows: np.ndarray, cols: np.ndarray, opt: MatchOptions
+) -> np.ndarray:
+    """LDH (n_features, n_disp) of windows centered on the features, from the pairs.
+
+    The same histograms as :func:`disparity_histograms` of ``cand.volume()``
+    (bin ``k`` of feature ``i`` counts the candidates at disparity index ``k``
+    in the ``opt.window`` around pixel ``(rows[i], cols[i])``), without the
+    volume.  In row-major order, the features of one row whose window holds
+    a given candidate are consecutive, so each candidate adds one to a run of
+    features per window row: one ``+1`` at the run's start and one ``-1``
+    after its end, summed up along the features.
+    """
+    wh, ww = opt.window
+    h, w = cand.shape
+    nd = cand.n_disparities
+    rows, cols = np.asarray(rows, dtype=np.intp), np.asarray(cols, dtype=np.intp)
+    key = rows * w + cols
+    uniq, inverse = np.unique(key, return_inverse=True)
+    nf = uniq.size
+    # a window (rows r - wh//2 .., cols c - ww//2 ..) holds the candidate
+    # (cr, cc) when r is in cr - above .. cr + below and c in cc - right .. cc + left
+    above, below = wh - 1 - wh // 2, wh // 2
+    right, left = ww - 1 - ww // 2, ww // 2
+    # first feature at or after each flat pixel index, with `above` rows of
+    # no feature above the image and `below` rows below it
+    pixels = (above + h + below) * w
+    is_feature = np.zeros(pixels, dtype=bool)
+    is_feature[uniq + above * w] = True
+    before = np.zeros(pixels + 1, dtype=np.int32 if nf < 2**31 else np.intp)
+    np.cumsum(is_feature, out=before[1:])
+    # bin-major, so that the sum along the features runs over contiguous memory
+    diff = np.zeros(nd * (nf + 1), dtype=np.int32)
+    for s in range(0, cand.rows.size, PAIR_CHUNK):  # bounds the temporaries
+        rows_s = cand.rows[s:s + PAIR_CHUNK].astype(np.intp)
+        cols_s = cand.cols[s:s + PAIR_CHUNK].astype(np.intp)
+        row0 = (rows_s + above) * w
+        first = row0 + np.maximum(cols_s - right, 0)
+        after = row0 + np.minimum(cols_s + left, w - 1) + 1
+        base = cand.bins[s:s + PAIR_CHUNK].astype(np.intp) * (nf + 1)
+        for dr in range(-above, below + 1):
+            np.add.at(diff, before[first + dr * w] + base, np.int32(1))
+            np.add.at(diff, before[after + dr * w] + base, np.int32(-1))
+    counts = np.cumsum(diff.reshape(nd, nf + 1), axis=1, dtype=np.int32)[:, :nf]
+    hist = np.empty((nf, nd), dtype=np.float32)
+    hist[...] = counts.T
+    if nf == key.size and np.all(key[1:] > key[:-1]):
+        return hist
+    return hist[inverse.ravel()]

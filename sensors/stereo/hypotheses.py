@@ -82,6 +82,34 @@ class Feature:
         return len(self.hypotheses) == 1
 
 
+_EMPTY_TABLE_KEYS = ("feature", "lo", "hi", "votes", "peak", "has_candidate", "accepted", "chosen")
+
+#: Largest ``max_gap`` closed by shifted masks (beyond, by running minima and maxima).
+_SHIFT_GAP = 3
+
+
+def _close_gaps(mask: np.ndarray, max_gap: int) -> np.ndarray:
+    """``mask`` with every interior run of at most ``max_gap`` False cells of a row set True.
+
+    A cell is filled when the nearest True cells on its left (``a`` cells
+    away) and on its right (``b`` cells away) have ``a + b - 1 <= max_gap``.
+    """
+    nf, nd = mask.shape
+    if max_gap <= 0 or nd < 3:
+        return mask
+    if max_gap <= _SHIFT_GAP:
+        fill = np.zeros_like(mask)
+        for a in range(1, max_gap + 1):
+            for b in range(1, max_gap + 2 - a):
+                if a + b < nd:  # cells j with j - a >= 0 and j + b < nd
+                    fill[:, a:nd - b] |= mask[:, :nd - a - b] & mask[:, a + b:]
+        return mask | fill
+    idx = np.arange(nd)
+    last = np.maximum.accumulate(np.where(mask, idx, -1), axis=1)
+    nxt = np.minimum.accumulate(np.where(mask, idx, nd)[:, ::-1], axis=1)[:, ::-1]
+    return mask | ((last >= 0) & (nxt < nd) & (nxt - last - 1 <= max_gap))
+
+
 def _cluster_table(hist: np.ndarray, cand: np.ndarray, opt: MatchOptions) -> dict[str, np.ndarray]:
     """Vectorized cluster analysis of many histograms (n_features, n_disp).
 
@@ -89,75 +117,81 @@ def _cluster_table(hist: np.ndarray, cand: np.ndarray, opt: MatchOptions) -> dic
     bin (and at least one vote); runs of non-empty bins separated by at most
     ``max_gap`` empty bins form one cluster.  A cluster "contains" a candidate
     of the feature if the candidate lies within ``candidate_tolerance`` bins of
-    it.  Returns one entry per cluster: ``feature``, ``lo``, ``hi`` (bin
-    indices), ``votes``, ``peak``, ``has_candidate``, ``accepted`` and
-    ``chosen`` (the feature's candidate nearest the peak, -1 if none).
+    it (the nearest such cluster, the left one first on a tie).  Returns one
+    entry per cluster, features in order and each feature's clusters in order
+    of disparity: ``feature``, ``lo``, ``hi`` (bin indices), ``votes``,
+    ``peak`` (the last of the fullest bins), ``has_candidate``, ``accepted``
+    and ``chosen`` (the feature's candidate nearest the peak, the lower on a
+    tie; -1 if none).
+
+    The clusters are found from where the runs start and end; only the
+    non-empty bins and the own candidates are visited one by one.
     """
     nf, nd = hist.shape
     if nf == 0 or nd == 0:
         e = np.zeros(0, dtype=int)
-        return {k: e for k in ("feature", "lo", "hi", "votes", "peak", "has_candidate",
-                               "accepted", "chosen")}
+        return {k: e for k in _EMPTY_TABLE_KEYS}
     top = hist.max(axis=1, keepdims=True)
-    mask = hist >= np.maximum(1.0, opt.bin_fraction * top)
-    if opt.max_gap > 0:  # close interior gaps of at most max_gap empty bins
-        idx = np.arange(nd)
-        last = np.maximum.accumulate(np.where(mask, idx, -1), axis=1)
-        nxt = np.minimum.accumulate(np.where(mask, idx, nd)[:, ::-1], axis=1)[:, ::-1]
-        mask = mask | ((last >= 0) & (nxt < nd) & (nxt - last - 1 <= opt.max_gap))
-    prev = np.zeros_like(mask)
-    prev[:, 1:] = mask[:, :-1]
-    run = np.cumsum(mask & ~prev, axis=1) * mask  # 0 = no cluster, 1.. = cluster id
+    mask = _close_gaps(hist >= np.maximum(1.0, opt.bin_fraction * top), opt.max_gap)
+    # the runs of each row, from where a row padded with an empty bin in front changes
     stride = nd + 1
-    keyfull = np.where(mask, np.arange(nf)[:, None] * stride + run, -1)
-    sel = mask.ravel()
-    key_m = keyfull.ravel()[sel]
-    hist_m = hist.ravel()[sel]
-    bins_m = np.tile(np.arange(nd), nf)[sel]
-    size = nf * stride
-    votes = np.bincount(key_m, weights=hist_m, minlength=size)
-    lo = np.full(size, nd)
-    np.minimum.at(lo, key_m, bins_m)
-    hi = np.full(size, -1)
-    np.maximum.at(hi, key_m, bins_m)
-    order = np.lexsort((hist_m, key_m))  # peak: the last of each key by votes
-    ks = key_m[order]
-    last = np.ones(ks.size, dtype=bool)
-    last[:-1] = ks[1:] != ks[:-1]
-    peak = np.full(size, -1)
-    peak[ks[last]] = bins_m[order][last]
-    # assign each own candidate to the cluster it falls in, or one within tolerance
-    assigned = keyfull.copy()
+    padded = np.zeros(nf * stride + 1, dtype=bool)
+    padded[:-1].reshape(nf, stride)[:, 1:] = mask
+    change = np.flatnonzero(padded[1:] != padded[:-1])
+    feature, lo = np.divmod(change[0::2] + 1, stride)  # one entry per cluster, row-major
+    lo -= 1
+    hi = change[1::2] % stride - 1
+    length = hi - lo + 1
+    first = np.zeros(feature.size, dtype=np.intp)  # of each cluster among the non-empty bins
+    np.cumsum(length[:-1], out=first[1:])
+    # the non-empty bins run cluster by cluster in row-major order
+    cells = np.flatnonzero(mask)
+    hist_m = np.ravel(hist)[cells]
+    cluster_m = np.repeat(np.arange(feature.size), length)
+    votes = np.bincount(cluster_m, weights=hist_m, minlength=feature.size)
+    if feature.size:
+        fullest = np.maximum.reduceat(hist_m, first)
+        at_max = np.where(hist_m == fullest[cluster_m], np.arange(hist_m.size), -1)
+        peak = np.maximum.reduceat(at_max, first) - first + lo
+    else:
+        peak = np.zeros(0, dtype=np.intp)
+    # the cluster each own candidate falls in, or the nearest within tolerance
+    cluster_of = np.full(nf * nd, -1, dtype=np.intp)
+    cluster_of[cells] = cluster_m
+    cf, cbin = np.divmod(np.flatnonzero(cand), nd)
+
+    def cluster_at(b: np.ndarray) -> np.ndarray:
+        """Cluster holding bin ``b`` of the candidate's feature, -1 if none."""
+        inside = (b >= 0) & (b < nd)
+        return np.where(inside, cluster_of[cf * nd + np.clip(b, 0, nd - 1)], -1)
+
+    assigned = cluster_at(cbin)
     for t in range(1, opt.candidate_tolerance + 1):
-        from_left = np.full_like(keyfull, -1)
-        from_left[:, t:] = keyfull[:, :-t] if t < nd else -1
-        from_right = np.full_like(keyfull, -1)
-        from_right[:, :-t] = keyfull[:, t:] if t < nd else -1
-        near = np.where(from_left >= 0, from_left, from_right)
-        assigned = np.where(assigned >= 0, assigned, near)
-    cf, cbin = np.nonzero(cand & (assigned >= 0))
-    ckey = assigned[cf, cbin]
-    has_cand = np.bincount(ckey, minlength=size) > 0
+        todo = assigned < 0
+        if not todo.any():
+            break
+        near = cluster_at(cbin - t)
+        near = np.where(near >= 0, near, cluster_at(cbin + t))
+        assigned = np.where(todo, near, assigned)
+    has = assigned >= 0
+    ckey, cb = assigned[has], cbin[has]
+    has_cand = np.bincount(ckey, minlength=feature.size) > 0
     exists = votes > 0
-    exists[np.arange(nf) * stride] = False
     biggest = np.zeros(nf)
-    np.maximum.at(biggest, np.arange(size) // stride, np.where(exists, votes, 0.0))
+    np.maximum.at(biggest, feature[exists], votes[exists])
     accepted = (
         exists
         & has_cand
         & (votes >= opt.min_cluster_votes)
-        & (votes >= opt.min_cluster_fraction * np.repeat(biggest, stride))
+        & (votes >= opt.min_cluster_fraction * biggest[feature])
     )
-    chosen = np.full(size, -1)
-    dist = np.abs(cbin - peak[ckey])
-    order = np.lexsort((dist, ckey))
-    ck, cb = ckey[order], cbin[order]
-    first = np.ones(ck.size, dtype=bool)
-    first[1:] = ck[1:] != ck[:-1]
-    chosen[ck[first]] = cb[first]
+    # the candidate nearest the peak, the lower on a tie: the least of dist * nd + bin
+    nearest = np.full(feature.size, nd * nd + nd, dtype=np.intp)
+    np.minimum.at(nearest, ckey, np.abs(cb - peak[ckey]) * nd + cb)
+    chosen = np.where(has_cand, nearest % nd, -1)
     keys = np.nonzero(exists)[0]
     return {
-        "feature": keys // stride,
+        "feature": feature[keys],
         "lo": lo[keys],
         "hi": hi[keys],
         "votes": votes[keys],

@@ -25,18 +25,23 @@ nearest a pixel.  The thresholds are a :class:`~sensors.stereo.match_options.Mat
 from __future__ import annotations
 
 import operator
+import os
 import time
+from collections import deque
 from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, NamedTuple
 
+import cv2
 import numpy as np
 
 from beliefplan.errors import InvalidProblem
 
 from . import limits
-from .disparity_histogram import EdgeMap, candidate_volume, check_pair, disparity_histograms, edge_map
+from .disparity_histogram import EdgeMap, candidate_pairs, check_pair, edge_map, pair_histograms
 from .hypotheses import Feature, accepted_hypotheses, feature_clusters
 from .match_options import MatchOptions
 
@@ -44,6 +49,9 @@ __all__ = ["MatchResult", "match", "feature_hypotheses"]
 
 #: A progress callback: ``progress(rows_done, rows_total)``, called after each band of rows.
 Progress = Callable[[int, int], None]
+
+#: Candidate cells (rows x columns x disparities) from which :func:`match` uses threads by default.
+PARALLEL_CELLS = 2**22
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,6 +72,8 @@ class MatchResult:
     seconds : float
         Wall time of the matching.
     options : MatchOptions
+    threads : int
+        Threads the match ran in (see :func:`match`).
     """
 
     rows: np.ndarray
@@ -77,6 +87,7 @@ class MatchResult:
     disparities: np.ndarray
     seconds: float
     options: MatchOptions
+    threads: int = 1
 
     def __len__(self) -> int:
         return int(self.rows.size)
@@ -223,22 +234,75 @@ def _match_band(
 ) -> _Band:
     """Match the features of rows ``r0:r1`` (or the ``positions`` in them), steps 1-4.
 
-    The candidate volume is computed for the band and the rows its windows
-    reach, which is that band of the whole image's volume: the result is the
-    one of matching the whole image.
+    The candidate pairs are found for the band and the rows its windows
+    reach, which are those of the whole image in these rows: the result is
+    the one of matching the whole image.
     """
-    h = el.mask.shape[0]
+    h, w = el.mask.shape
     wh = opt.window[0]
     a, b = max(0, r0 - wh // 2), min(h, r1 + wh - 1 - wh // 2)
-    cand = candidate_volume(el.band(a, b), er.band(a, b), opt)
+    pairs = candidate_pairs(el.band(a, b), er.band(a, b), opt)
+    nd = pairs.n_disparities
+    key = pairs.rows * w + pairs.cols  # in row-major order
     if positions is None:
-        rows, cols = np.nonzero(cand[:, r0 - a:r1 - a].any(axis=0))
-        rows = rows + r0
+        lead = np.ones(key.size, dtype=bool)
+        lead[1:] = key[1:] != key[:-1]
+        mine = (pairs.rows >= r0 - a) & (pairs.rows < r1 - a)
+        rows, cols = pairs.rows[lead & mine], pairs.cols[lead & mine]
+        rows = rows + a
     else:
         rows, cols = positions
-    hist = disparity_histograms(cand, rows - a, cols, opt)
-    own = cand[:, rows - a, cols].T
+    hist = pair_histograms(pairs, rows - a, cols, opt)
+    # own candidates: the pairs at each feature's pixel
+    fkey = (rows - a) * w + cols
+    order = np.argsort(fkey, kind="stable")
+    at = np.searchsorted(fkey[order], key)
+    at_ok = at < fkey.size
+    at = np.where(at_ok, at, 0)
+    at_ok &= fkey[order][at] == key if fkey.size else False
+    own = np.zeros((rows.size, nd), dtype=bool)
+    own[order[at[at_ok]], pairs.bins[at_ok]] = True
     return _Band(rows, cols, hist, own, *_hypotheses(hist, own, opt))
+
+
+def _threads(threads: int | None, shape: tuple[int, int], opt: MatchOptions) -> int:
+    """The number of threads of a match: ``threads``, or by default OpenCV's for a large one.
+
+    By default a match of fewer than :data:`PARALLEL_CELLS` candidate cells
+    (rows x columns x disparities) runs in the calling thread, a larger one
+    in as many threads as OpenCV uses (``cv2.getNumThreads()``).
+    """
+    if threads is None:
+        lo, hi = opt.disparity_range
+        if shape[0] * shape[1] * (hi - lo + 1) < PARALLEL_CELLS:
+            return 1
+        return max(1, min(cv2.getNumThreads(), os.cpu_count() or 1))
+    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1:
+        raise InvalidProblem(f"threads must be a whole number >= 1 or None, got {threads!r}")
+    return int(threads)
+
+
+def _in_order(
+    pool: ThreadPoolExecutor,
+    el: EdgeMap,
+    er: EdgeMap,
+    opt: MatchOptions,
+    bands: list[tuple[int, int]],
+    ahead: int,
+) -> Iterator[_Band]:
+    """The bands matched in ``pool``, in order, at most ``ahead`` of them submitted at a time."""
+    queue: deque[Future[_Band]] = deque()
+    todo = iter(bands)
+    for r0, r1 in todo:
+        queue.append(pool.submit(_match_band, el, er, opt, r0, r1, None))
+        if len(queue) >= ahead:
+            break
+    while queue:
+        band = queue.popleft().result()
+        for r0, r1 in todo:
+            queue.append(pool.submit(_match_band, el, er, opt, r0, r1, None))
+            break
+        yield band
 
 
 def _run(
@@ -248,6 +312,7 @@ def _run(
     positions: tuple[np.ndarray, np.ndarray] | None,
     t0: float,
     progress: Progress | None = None,
+    threads: int | None = 1,
 ) -> MatchResult:
     lf, rf = check_pair(left, right)
     h = lf.shape[0]
@@ -255,28 +320,42 @@ def _run(
     if positions is None:
         limits.check_match_size(lf.shape, opt)
         step = limits.band_rows(lf.shape, opt)
+        n_threads = _threads(threads, lf.shape, opt)
+        if n_threads > 1:
+            # as many bands at a time as threads, of equal heights, together
+            # about as large as one band of a single thread
+            n_bands = -(-h // max(1, step // n_threads))
+            n_bands = n_threads * -(-n_bands // n_threads)
+            step = max(1, opt.window[0], -(-h // n_bands))
         bands = [(r0, min(h, r0 + step)) for r0 in range(0, h, step)]
     else:
+        n_threads = 1
         bands = [(int(positions[0].min()), int(positions[0].max()) + 1)] if positions[0].size else []
         limits.check_match_size(lf.shape, opt, rows=sum(r1 - r0 for r0, r1 in bands))
-    el, er = edge_map(lf, opt), edge_map(rf, opt)
     parts: dict[str, list[np.ndarray]] = {k: [] for k in _Band._fields}
     n_features = n_hypotheses = 0
-    for r0, r1 in bands:
-        band = _match_band(el, er, opt, r0, r1, positions)
-        n_hypotheses += band.feature.size
-        if n_hypotheses > limits.MAX_HYPOTHESES:
-            raise InvalidProblem(
-                f"the match found more than {limits.MAX_HYPOTHESES:,} hypotheses (MAX_HYPOTHESES, "
-                f"docs/stereo.md#limits) by row {r1} of {h}, a repetitive texture: use a narrower "
-                f"disparity_range than {opt.disparity_range!r} or set max_hypotheses"
-            )
-        for k, v in band._replace(feature=band.feature + n_features)._asdict().items():
-            parts[k].append(v)
-        n_features += band.rows.size
-        del band
-        if progress is not None:
-            progress(r1, h)
+    with ThreadPoolExecutor(n_threads) if n_threads > 1 else nullcontext() as pool:
+        if pool is None:
+            el, er = edge_map(lf, opt), edge_map(rf, opt)
+            done: Iterator[_Band] = (_match_band(el, er, opt, r0, r1, positions) for r0, r1 in bands)
+        else:
+            el, er = pool.map(edge_map, (lf, rf), (opt, opt))
+            done = _in_order(pool, el, er, opt, bands, n_threads)
+        for (_, r1), band in zip(bands, done, strict=True):
+            n_hypotheses += band.feature.size
+            if n_hypotheses > limits.MAX_HYPOTHESES:
+                raise InvalidProblem(
+                    f"the match found more than {limits.MAX_HYPOTHESES:,} hypotheses "
+                    f"(MAX_HYPOTHESES, docs/stereo.md#limits) by row {r1} of {h}, a repetitive "
+                    f"texture: use a narrower disparity_range than {opt.disparity_range!r} or set "
+                    f"max_hypotheses"
+                )
+            for k, v in band._replace(feature=band.feature + n_features)._asdict().items():
+                parts[k].append(v)
+            n_features += band.rows.size
+            del band
+            if progress is not None:
+                progress(r1, h)
     if not bands:
         for k, v in _Band.empty(hi - lo + 1)._asdict().items():
             parts[k].append(v)
@@ -297,6 +376,7 @@ def _run(
         disparities=np.arange(lo, hi + 1),
         seconds=time.perf_counter() - t0,
         options=opt,
+        threads=n_threads,
     )
 
 
@@ -306,6 +386,7 @@ def match(
     *,
     options: MatchOptions | None = None,
     progress: Progress | None = None,
+    threads: int | None = None,
     **kwargs: Any,
 ) -> MatchResult:
     """Match all edge features of a rectified grayscale pair by LDH.
@@ -322,6 +403,12 @@ def match(
         Called as ``progress(rows_done, rows_total)`` after each band of rows
         (the matcher works on bands of about :data:`~.limits.BAND_CELLS`
         candidate cells); nothing is reported without it.
+    threads : int, optional
+        Bands of rows matched at a time, each in its own thread (the two edge
+        maps too).  By default a pair of fewer than :data:`PARALLEL_CELLS`
+        candidate cells is matched in the calling thread, a larger one with
+        OpenCV's thread count (``cv2.getNumThreads()``).  The result does not
+        depend on it.
 
     Returns
     -------
@@ -334,15 +421,17 @@ def match(
         For images of different sizes, empty, non-2-D, non-numeric or with NaN,
         or larger than :data:`~.limits.MAX_PIXELS`.
     InvalidProblem
-        For bad options (:class:`MatchOptions`), a disparity range that no
-        pixel can reach, or a match larger than the limits of
+        For bad options (:class:`MatchOptions`) or ``threads``, a disparity
+        range that no pixel can reach, or a match larger than the limits of
         :func:`~.limits.check_match_size` (checked before any work).
 
     Notes
     -----
     The image is matched in bands of rows, each with the rows its windows
     reach, so the memory needed grows with the features found, not with the
-    whole candidate volume (rows x cols x disparities).
+    whole candidate volume (rows x cols x disparities).  With ``n`` threads
+    the bands are ``n`` times smaller, so the bands in flight together hold
+    no more cells than one band of a single thread.
 
     Examples
     --------
@@ -355,7 +444,7 @@ def match(
     True
     """
     t0 = time.perf_counter()
-    return _run(left, right, _options(options, kwargs), None, t0, progress)
+    return _run(left, right, _options(options, kwargs), None, t0, progress, threads)
 
 
 def feature_hypotheses(
@@ -394,7 +483,8 @@ def feature_hypotheses(
         raise InvalidProblem(f"pixel ({row}, {col}) is outside the {h}x{w} image")
     limits.check_match_size(lf.shape, opt, rows=1)
     el, er = edge_map(lf, opt), edge_map(rf, opt)
-    has = np.asarray(candidate_volume(el.band(row, row + 1), er.band(row, row + 1), opt)[:, 0].any(axis=0))
+    has = np.zeros(w, dtype=bool)
+    has[candidate_pairs(el.band(row, row + 1), er.band(row, row + 1), opt).cols] = True
     c0, c1 = max(0, col - search_radius), min(w, col + search_radius + 1)
     near = np.nonzero(has[c0:c1])[0] + c0
     if near.size == 0:
