@@ -20,7 +20,8 @@ import beliefplan
 from beliefplan import cli as cli_module
 from beliefplan.cli import main
 
-BRANCH = re.compile(r"^  p=(?P<p>[0-9.]+) (?P<cond>.+?) -> (?P<what>\S+)")
+#: A root branch: its decision, or nothing after the arrow when a second look follows indented.
+BRANCH = re.compile(r"^  p=(?P<p>[0-9.]+) (?P<cond>.+?) ->(?: (?P<what>\S+)|$)")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -35,6 +36,11 @@ def run(capsys, *argv: str) -> subprocess.CompletedProcess:
 
 def root_branches(text: str) -> list[re.Match[str]]:
     return [m for m in map(BRANCH.match, text.splitlines()) if m]
+
+
+def what(m: re.Match[str]) -> str:
+    """A root branch's decision, or ``look`` when it looks again."""
+    return m["what"] or "look"
 
 
 @pytest.fixture(scope="module")
@@ -59,8 +65,10 @@ OTHERS = ["L1-R2", "L1-R3", "L2-R1", "L2-R2", "L2-R3"]
 OTHER_DECISIONS = ["pass", "pass", "pass", "pass", "detour"]
 
 
-def test_two_box_plan_prints_seven_branches_with_their_conditions(capsys):
-    text = run(capsys, "plan", "two-box").stdout
+def test_two_box_plan_with_six_bins_prints_seven_branches_with_their_conditions(capsys):
+    """The one-look plan of 6 bins (the default before the bin-count study): L1-R1 cut once."""
+    text = run(capsys, "plan", "two-box", "--param", "outcome_bins=6").stdout
+    assert "expected cost 7.88632, exact" in text
     conds = [m["cond"] for m in root_branches(text)]
     assert len(conds) == 7, text
     low = re.fullmatch(r"L1-R1, d < ([0-9.]+) m", conds[0])
@@ -68,42 +76,99 @@ def test_two_box_plan_prints_seven_branches_with_their_conditions(capsys):
     assert low and high, conds
     assert low[1] == high[1]  # the two L1-R1 branches meet at one threshold
     assert conds[2:] == OTHERS
-    assert [m["what"] for m in root_branches(text)] == ["detour", "pass", *OTHER_DECISIONS]
-    assert "note:" not in text  # the default drops no hypothesis
+    assert [what(m) for m in root_branches(text)] == ["detour", "pass", *OTHER_DECISIONS]
     assert sum(float(m["p"]) for m in root_branches(text)) == pytest.approx(1.0, abs=1e-3)
+
+
+def _l1_r1_band(conds: list[str]) -> list[tuple[float, float]]:
+    """The L1-R1 conditions as (low, high) on the gap, checked to meet end to end."""
+    cells = []
+    for c in conds:
+        m = (re.fullmatch(r"L1-R1, d < ([0-9.]+) m", c)
+             or re.fullmatch(r"L1-R1, ([0-9.]+) <= d < ([0-9.]+) m", c)
+             or re.fullmatch(r"L1-R1, d >= ([0-9.]+) m", c))
+        assert m, c
+        ends = [float(x) for x in m.groups()]
+        cells.append((-math.inf, *ends) if " d < " in c and "<=" not in c else
+                     (*ends, math.inf) if ">=" in c else tuple(ends))
+    assert cells[0][0] == -math.inf and cells[-1][1] == math.inf
+    assert all(p[1] == q[0] for p, q in zip(cells, cells[1:])), conds
+    return cells
+
+
+def test_two_box_plan_prints_its_branches_and_the_second_looks(capsys):
+    """24 bins (the default): L1-R1 detours below a band of readings, looks again inside it and
+    passes above it; every other report decides at once; a second look decides for every
+    report, indented under its branch."""
+    text = run(capsys, "plan", "two-box").stdout
+    assert text.startswith("plan for two-box: expected cost 7.90113, exact\n"), text
+    branches = root_branches(text)
+    conds = [m["cond"] for m in branches]
+    l1r1 = [m for m in branches if m["cond"].startswith("L1-R1")]
+    assert branches[:len(l1r1)] == l1r1, "L1-R1 first, in the order of the gap"
+    cells = _l1_r1_band([m["cond"] for m in l1r1])
+    kinds = [what(m) for m in l1r1]
+    assert kinds[0] == "detour" and kinds[-1] == "pass" and set(kinds[1:-1]) == {"look"}, text
+    assert 0.61 < cells[1][0] < cells[-1][0] < 0.63  # a band just above the robot width
+    assert conds[len(l1r1):] == OTHERS
+    assert [what(m) for m in branches[len(l1r1):]] == OTHER_DECISIONS
+    assert "note:" not in text  # the default drops no hypothesis
+    assert sum(float(m["p"]) for m in branches) == pytest.approx(1.0, abs=1e-3)
+    # under each look branch: the second look, then its decisions, one level deeper
+    lines = text.splitlines()
+    looks = [i for i, line in enumerate(lines) if BRANCH.match(line) and line.endswith("->")]
+    assert len(looks) == len(kinds) - 2
+    for i in looks:
+        assert re.match(r"^    look@\(-?[0-9.]+,-?[0-9.]+\)  \[cost ", lines[i + 1]), lines[i + 1]
+        second = [re.match(r"^      p=[0-9.]+ (.+?) -> (pass|detour)\b", line)
+                  for line in lines[i + 2:i + 2 + 7 + 1]]
+        assert all(second[:-1]) and not second[-1], lines[i:i + 10]  # two L1-R1 cells, five others
+        assert [m[1].split(",")[0] for m in second[:-1]][2:] == OTHERS
     assert re.search(r"^size: tree nodes \d+, plan nodes \d+$", text, flags=re.M), text
 
 
-def test_two_box_plan_expanded_shows_the_six_l1_r1_bins(capsys):
+def test_two_box_plan_expanded_shows_every_l1_r1_bin(capsys):
     text = run(capsys, "plan", "two-box", "--expand").stdout
     conds = [m["cond"] for m in root_branches(text)]
     l1r1 = [c for c in conds if c.startswith("L1-R1")]
-    assert len(l1r1) == 6, text
+    assert len(l1r1) == beliefplan.make("two-box").scenario.outcome_bins == 24, text
     assert l1r1[0].startswith("L1-R1, d < ") and l1r1[-1].startswith("L1-R1, d >= ")
     assert all(re.fullmatch(r"L1-R1, [0-9.]+ <= d < [0-9.]+ m", c) for c in l1r1[1:-1]), l1r1
-    assert conds[6:] == OTHERS
+    _l1_r1_band(l1r1)
+    assert conds[24:] == OTHERS
 
 
 # ----------------------------------------------------------------- plan: JSON
 def test_two_box_json_branches_carry_the_condition_fields(two_box_files):
     d = strict_json(two_box_files["compressed"].read_text(encoding="utf-8"))
     assert "policy_graph" not in d  # only with --graph
-    outcomes = d["nodes"][d["root"]]["outcomes"]
-    assert [o["hypothesis"] for o in outcomes] == ["L1-R1", "L1-R1", *OTHERS]
+    nodes = d["nodes"]
+    outcomes = nodes[d["root"]]["outcomes"]
+    hyps = [o["hypothesis"] for o in outcomes]
+    n = hyps.count("L1-R1")
+    assert hyps == ["L1-R1"] * n + OTHERS and n >= 3
     assert d["notes"] == []
-    assert [d["nodes"][o["node"]]["decision"] for o in outcomes] == ["detour", "pass",
-                                                                     *OTHER_DECISIONS]
-    for o in outcomes:
+    kinds = [nodes[o["node"]].get("decision") or "look" for o in outcomes]
+    assert kinds[0] == "detour" and kinds[n - 1] == "pass" and set(kinds[1:n - 1]) == {"look"}
+    assert kinds[n:] == OTHER_DECISIONS
+    for i, o in enumerate(outcomes):
         assert o["variable"] == "d" and o["unit"] == "m" and len(o["interval"]) == 2, o
-    low, high = outcomes[0], outcomes[1]
-    assert low["interval"][0] == "-inf" and high["interval"][1] == "inf"
-    assert low["interval"][1] == high["interval"][0]
-    for o in outcomes[2:]:
+        if kinds[i] == "look":  # a second look: a decision for every report
+            second = nodes[o["node"]]
+            assert second["type"] == "decision" and second["action"].startswith("look@")
+            assert {nodes[c["node"]]["type"] for c in second["outcomes"]} == {"leaf"}
+            assert {c["hypothesis"] for c in second["outcomes"]} == {"L1-R1", *OTHERS}
+            assert sum(c["probability"] for c in second["outcomes"]) == pytest.approx(1.0,
+                                                                                      abs=1e-9)
+    l1r1 = outcomes[:n]
+    assert l1r1[0]["interval"][0] == "-inf" and l1r1[-1]["interval"][1] == "inf"
+    assert all(p["interval"][1] == q["interval"][0] for p, q in zip(l1r1, l1r1[1:]))
+    for o in outcomes[n:]:
         assert o["interval"] == ["-inf", "inf"]  # the other reports decide whatever the gap
     assert sum(o["probability"] for o in outcomes) == pytest.approx(1.0, abs=1e-9)
     expanded = strict_json(two_box_files["expanded"].read_text(encoding="utf-8"))
     bins = expanded["nodes"][expanded["root"]]["outcomes"]
-    assert [o["hypothesis"] for o in bins].count("L1-R1") == 6
+    assert [o["hypothesis"] for o in bins].count("L1-R1") == 24
     assert d["expected_cost"] == pytest.approx(expanded["expected_cost"], abs=1e-12)
 
 
