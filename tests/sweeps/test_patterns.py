@@ -98,14 +98,24 @@ def test_random_pomdp_patterns_are_stable_under_compress_and_json(spec, horizon:
 
 
 # Over every accepted LDH cluster (the default) the right corner has R3 too, and L2-R3 is a
-# gap of 0.495 m: the robots for which it matters look and detour on it.
+# gap of 0.495 m: the robots for which it matters look and detour on it.  With 24 bins (the
+# default) the paper's width looks a second time on L1-R1 readings in a band of three bins just
+# above the width; the second look passes on L1-R1 measured wide enough, and on the other reports
+# where the fused belief allows it (more of them after the widest band bin).
+_SECOND_LOOK = "look -> {L1-R1, d>=t1: pass; L1-R2: pass; L2-R2: pass; else: detour}"
+_SECOND_LOOK_WIDE = "look -> {L1-R1, d<t1: detour; L2-R3: detour; else: pass}"
+_AT_061 = ("look -> {L1-R1, d<t1: detour; "
+           f"L1-R1, t1<=d<t2: {_SECOND_LOOK}; L1-R1, t2<=d<t3: {_SECOND_LOOK}; "
+           f"L1-R1, t3<=d<t4: {_SECOND_LOOK_WIDE}; L2-R3: detour; else: pass}}")
+
+
 @pytest.mark.parametrize("width, expected", [
     (0.48, "pass"),  # narrow: passes without looking
     (0.55, "look -> {L2-R3: detour; else: pass}"),  # detour only on the narrow L2-R3 gap
-    # the paper's case: detour if L1-R1 is measured narrow, and on L2-R3
-    (0.61, "look -> {L1-R1, d<t1: detour; L2-R3: detour; else: pass}"),
+    # the paper's case: detour if L1-R1 is measured narrow, look again in a band, and on L2-R3
+    (0.61, _AT_061),
     (0.62, "look -> {L1-R1: detour; L2-R3: detour; else: pass}"),  # wide: L1-R1 detours too
-])
+], ids=["0.48-pass", "0.55-look", "0.61-look-twice", "0.62-look"])
 def test_two_box_patterns_at_a_few_widths(width: float, expected: str) -> None:
     p = beliefplan.make("two-box", robot_width=width)
     plan = beliefplan.plan(p, horizon=p.default_horizon)
@@ -118,9 +128,11 @@ def test_two_box_patterns_at_a_few_widths(width: float, expected: str) -> None:
     (0.61, "look -> {L1-R1, d<t1: detour; else: pass}"),  # the paper's case (Fig. 12)
     (0.62, "look -> {L1-R1: detour; else: pass}"),  # wide: detour whenever the boxes are L1-R1
 ])
-def test_two_box_patterns_with_two_hypotheses_per_corner(width: float, expected: str) -> None:
-    """``max_hypotheses=2`` (the old default, R3 dropped) gives the old patterns back."""
-    p = beliefplan.make("two-box", robot_width=width, max_hypotheses=2)
+def test_two_box_patterns_with_two_hypotheses_per_corner_and_six_bins(width: float,
+                                                                      expected: str) -> None:
+    """``max_hypotheses=2, outcome_bins=6`` (the old defaults: R3 dropped, 6 bins) give the old
+    one-look patterns back."""
+    p = beliefplan.make("two-box", robot_width=width, max_hypotheses=2, outcome_bins=6)
     plan = beliefplan.plan(p, horizon=p.default_horizon)
     assert pattern(plan) == expected
     assert pattern(plan_from_dict(plan.compress().to_dict())) == expected
