@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import beliefplan
-from beliefplan import DETOUR, PASS, DecisionNode, InvalidProblem, ParseError
+from beliefplan import DETOUR, PASS, DecisionNode, InvalidProblem, LeafNode, ParseError
 from domains.two_box import TwoBoxProblem, make_two_box
 from domains.two_box.calibrate import calibrate
 from domains.two_box.calibration import (
@@ -179,9 +179,19 @@ def _check_bounds_on_the_exact_plan(p, horizon: int) -> None:
     assert full.stats.actions_evaluated < exact.stats.actions_evaluated
 
 
-def test_bounds_are_admissible_on_the_exact_plan():
-    """Horizon 3 over the five coarse viewpoints with x <= 0, z <= 1 (they hold the coarse grid's
-    best look); the whole coarse grid (about 8 s) is marked slow."""
+@pytest.mark.parametrize("bins, horizon", [(6, 3), (24, 2)])
+def test_bounds_are_admissible_on_the_exact_plan(bins, horizon):
+    """Over the five coarse viewpoints with x <= 0, z <= 1 (they hold the coarse grid's best
+    look): two looks with 6 bins (1 s), one look with the default's 24 (0.5 s; two looks with 24
+    bins take 12 s, and the whole coarse grid longer: both marked slow).  The bounds rest on the
+    martingale of P(pass) over the bins, which holds for any number of them."""
+    _check_bounds_on_the_exact_plan(
+        make_two_box(search_spacing=0.5, search_x_min=-1.0, search_x_max=0.0,
+                     search_z_min=0.0, search_z_max=1.0, outcome_bins=bins), horizon)
+
+
+@pytest.mark.slow
+def test_bounds_are_admissible_on_the_exact_plan_with_24_bins_and_two_looks():
     _check_bounds_on_the_exact_plan(
         make_two_box(search_spacing=0.5, search_x_min=-1.0, search_x_max=0.0,
                      search_z_min=0.0, search_z_max=1.0), 3)
@@ -256,7 +266,9 @@ def test_a_wrong_report_can_change_the_decision(problem):
     hyps = {h.label: h for h in wide[0].node.belief.hypotheses}
     assert 0.0 < hyps["L1-R1"].weight < 0.1
     assert wide[0].node.belief.p_pass(w) < 1.0 - 1e-6
-    assert any(b.node.decision == DETOUR for b in plan.root.branches)
+    # a root branch ends in a decision, or (24 bins, L1-R1 in a band) in a second look
+    assert any(isinstance(b.node, LeafNode) and b.node.decision == DETOUR
+               for b in plan.root.branches)
 
 
 _SMALL = ["--param", "search_x_min=-1.0", "--param", "search_x_max=0.0",
