@@ -82,22 +82,30 @@ def test_branch_and_bound_never_changes_a_pomdp_result(spec: Any, h: int, memo: 
 
 @pytest.mark.parametrize("width", [0.615, 0.62])
 def test_two_box_defaults_find_the_exhaustive_optimum(width: float) -> None:
-    """The cases of issue 9: default options returned the detour (8.2439)."""
+    """The cases of issue 9: default options returned the detour (8.2439).
+
+    Hill-climbing (not the two-box default) is checked on 6 measurement bins: with the default's
+    24 each climb values many more outcomes (about 10 s instead of 1 s per width), and what
+    issue 9 broke, climbs compared against their own value, does not depend on the bin count."""
     p = beliefplan.make("two-box", robot_width=width)
     h = p.default_horizon
     default = beliefplan.plan(p, horizon=h)
     exhaustive = beliefplan.plan(p, horizon=h, hill_climb=False)
-    climbed = beliefplan.plan(p, horizon=h, hill_climb=True)
     assert default.expected_cost == pytest.approx(exhaustive.expected_cost, abs=TOL)
-    assert climbed.expected_cost == pytest.approx(exhaustive.expected_cost, abs=TOL)
     assert exhaustive.expected_cost < 8.2  # a look first, not the immediate detour
+    six = beliefplan.make("two-box", robot_width=width, outcome_bins=6)
+    climbed = beliefplan.plan(six, horizon=h, hill_climb=True)
+    exhaustive_six = beliefplan.plan(six, horizon=h, hill_climb=False)
+    assert climbed.expected_cost == pytest.approx(exhaustive_six.expected_cost, abs=TOL)
+    assert exhaustive_six.expected_cost < 8.2
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("width", [0.615, 0.62])
 def test_two_box_climb_is_the_same_without_branch_and_bound(width: float) -> None:
-    """About 7 s each: without branch-and-bound every climb values every neighbour in full."""
-    p = beliefplan.make("two-box", robot_width=width)
+    """About 7 s each: without branch-and-bound every climb values every neighbour in full
+    (on 6 measurement bins, as above)."""
+    p = beliefplan.make("two-box", robot_width=width, outcome_bins=6)
     h = p.default_horizon
     with_bb = beliefplan.plan(p, horizon=h, hill_climb=True)
     without = beliefplan.plan(p, horizon=h, hill_climb=True, branch_and_bound=False)
