@@ -276,8 +276,8 @@ def disparity_histograms(
 
 
 def pair_histograms(
-    cand: Candidates, rows: np.ndarray, cols: np.ndarray, opt: MatchOptions
-) -> np.ndarray:
+    cand: Candidates, rows: np.ndarray, cols: np.ndarray, opt: MatchOptions, *, top: bool = False
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """LDH (n_features, n_disp) of windows centered on the features, from the pairs.
 
     The same histograms as :func:`disparity_histograms` of ``cand.volume()``
@@ -287,6 +287,10 @@ def pair_histograms(
     a given candidate are consecutive, so each candidate adds one to a run of
     features per window row: one ``+1`` at the run's start and one ``-1``
     after its end, summed up along the features.
+
+    With ``top=True`` returns ``(hist, top)``, ``top`` each histogram's
+    largest bin, ``hist.max(axis=1, keepdims=True)`` (found while the sums
+    are still bin by bin, where it is cheaper).
     """
     wh, ww = opt.window
     h, w = cand.shape
@@ -321,6 +325,11 @@ def pair_histograms(
     counts = np.cumsum(diff.reshape(nd, nf + 1), axis=1, dtype=np.int32)[:, :nf]
     hist = np.empty((nf, nd), dtype=np.float32)
     hist[...] = counts.T
-    if nf == key.size and np.all(key[1:] > key[:-1]):
+    if not (nf == key.size and np.all(key[1:] > key[:-1])):
+        hist = hist[inverse.ravel()]
+    if not top:
         return hist
-    return hist[inverse.ravel()]
+    most = np.zeros((nf, 1), dtype=np.float32)
+    if nf and nd:
+        most[:, 0] = counts.max(axis=0)
+    return hist, most[inverse.ravel()]

@@ -110,7 +110,9 @@ def _close_gaps(mask: np.ndarray, max_gap: int) -> np.ndarray:
     return mask | ((last >= 0) & (nxt < nd) & (nxt - last - 1 <= max_gap))
 
 
-def _cluster_table(hist: np.ndarray, cand: np.ndarray, opt: MatchOptions) -> dict[str, np.ndarray]:
+def _cluster_table(
+    hist: np.ndarray, cand: np.ndarray, opt: MatchOptions, top: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
     """Vectorized cluster analysis of many histograms (n_features, n_disp).
 
     A bin is non-empty when it holds at least ``bin_fraction`` of the largest
@@ -131,7 +133,8 @@ def _cluster_table(hist: np.ndarray, cand: np.ndarray, opt: MatchOptions) -> dic
     if nf == 0 or nd == 0:
         e = np.zeros(0, dtype=int)
         return {k: e for k in _EMPTY_TABLE_KEYS}
-    top = hist.max(axis=1, keepdims=True)
+    if top is None:
+        top = hist.max(axis=1, keepdims=True)
     mask = _close_gaps(hist >= np.maximum(1.0, opt.bin_fraction * top), opt.max_gap)
     # the runs of each row, from where a row padded with an empty bin in front changes
     stride = nd + 1
@@ -234,7 +237,7 @@ def feature_clusters(
 
 
 def accepted_hypotheses(
-    hist: np.ndarray, cand: np.ndarray, opt: MatchOptions
+    hist: np.ndarray, cand: np.ndarray, opt: MatchOptions, *, top: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Hypotheses of many features: ``(feature_index, disparity_index, weight, offsets)``.
 
@@ -249,6 +252,9 @@ def accepted_hypotheses(
     cand : ndarray of bool, shape (n_features, n_disp)
         Each feature's own candidate disparities.
     opt : MatchOptions
+    top : ndarray, shape (n_features, 1), optional
+        ``hist.max(axis=1, keepdims=True)`` if already known
+        (:func:`~sensors.stereo.disparity_histogram.pair_histograms` gives it).
 
     Returns
     -------
@@ -261,7 +267,7 @@ def accepted_hypotheses(
         Hypotheses of feature ``i`` are ``offsets[i]:offsets[i+1]``.
     """
     nf = hist.shape[0]
-    t = _cluster_table(hist, cand, opt)
+    t = _cluster_table(hist, cand, opt, top)
     acc = t["accepted"]
     feat, chosen, v = t["feature"][acc], t["chosen"][acc], t["votes"][acc]
     total = np.bincount(feat, weights=v, minlength=nf)

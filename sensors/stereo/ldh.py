@@ -170,7 +170,7 @@ def _options(options: MatchOptions | None, kwargs: dict[str, Any]) -> MatchOptio
 
 
 def _hypotheses(
-    hist: np.ndarray, own: np.ndarray, opt: MatchOptions
+    hist: np.ndarray, own: np.ndarray, opt: MatchOptions, top: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`accepted_hypotheses` in chunks of features: ``(feature, chosen, weight)``.
 
@@ -182,7 +182,9 @@ def _hypotheses(
     n = max(1, limits.HYPOTHESIS_CELLS // max(1, hist.shape[1]))
     parts = []
     for s in range(0, max(1, hist.shape[0]), n):
-        feat, chosen, weight, _ = accepted_hypotheses(hist[s:s + n], own[s:s + n], opt)
+        feat, chosen, weight, _ = accepted_hypotheses(
+            hist[s:s + n], own[s:s + n], opt, top=None if top is None else top[s:s + n]
+        )
         parts.append((feat + s, chosen, weight))
     feat, chosen, weight = (_stack(list(p)) for p in zip(*parts, strict=True))
     return feat, chosen, weight
@@ -252,7 +254,7 @@ def _match_band(
         rows = rows + a
     else:
         rows, cols = positions
-    hist = pair_histograms(pairs, rows - a, cols, opt)
+    hist, top = pair_histograms(pairs, rows - a, cols, opt, top=True)
     # own candidates: the pairs at each feature's pixel
     fkey = (rows - a) * w + cols
     order = np.argsort(fkey, kind="stable")
@@ -262,7 +264,7 @@ def _match_band(
     at_ok &= fkey[order][at] == key if fkey.size else False
     own = np.zeros((rows.size, nd), dtype=bool)
     own[order[at[at_ok]], pairs.bins[at_ok]] = True
-    return _Band(rows, cols, hist, own, *_hypotheses(hist, own, opt))
+    return _Band(rows, cols, hist, own, *_hypotheses(hist, own, opt, top))
 
 
 def _threads(threads: int | None, shape: tuple[int, int], opt: MatchOptions) -> int:

@@ -173,12 +173,18 @@ def test_histograms_count_the_candidates_in_each_window(seed, window):
     rows, cols = np.nonzero(cand.any(axis=0))
     ref = loop_histograms(cand, rows, cols, window)
     np.testing.assert_array_equal(pair_histograms(pairs, rows, cols, opt), ref)
+    hist, top = pair_histograms(pairs, rows, cols, opt, top=True)
+    np.testing.assert_array_equal(hist, ref)
+    np.testing.assert_array_equal(top, ref.max(axis=1, keepdims=True))
     np.testing.assert_array_equal(disparity_histograms(cand, rows, cols, opt), ref)
     # any pixels, in any order and repeated, also those without a candidate
     rng = np.random.default_rng(seed)
     r = rng.integers(0, lf.shape[0], 30)
     c = rng.integers(0, lf.shape[1], 30)
-    np.testing.assert_array_equal(pair_histograms(pairs, r, c, opt), loop_histograms(cand, r, c, window))
+    ref = loop_histograms(cand, r, c, window)
+    np.testing.assert_array_equal(pair_histograms(pairs, r, c, opt), ref)
+    np.testing.assert_array_equal(pair_histograms(pairs, r, c, opt, top=True)[1],
+                                  ref.max(axis=1, keepdims=True))
 
 
 def _random_histograms(rng, kind, nf, nd):
