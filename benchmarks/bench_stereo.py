@@ -1,10 +1,17 @@
 """Benchmark of sensors.stereo: the motorcycle validation and the Fig. 4 map.
 
-Run ``python benchmarks/bench_stereo.py`` from the repository root.  It prints
+Run ``python benchmarks/bench_stereo.py`` from the repository root
+(``--repeats N``, ``--json PATH``).  It prints
 
-* the LDH matcher on the Middlebury motorcycle pair (scikit-image): fraction
-  of features with one hypothesis, fraction whose top hypothesis is within
-  1 px of the truth, ms per pair, and OpenCV StereoSGBM at the same pixels;
+* the LDH matcher on the Middlebury motorcycle pair (scikit-image) and on its
+  mirror image (both images flipped left-right, left and right swapped):
+  fraction of features with one hypothesis, fraction whose top hypothesis is
+  within 1 px of the truth, ms per pair, and OpenCV StereoSGBM at the same
+  pixels, the two matchers timed in turn (LDH, SGBM, LDH, SGBM, ...);
+* a side-by-side summary of both pairs: times, their ratio, accuracies, the
+  threads of each matcher, and PASS/FAIL against the goal of issue 13
+  (LDH no slower than SGBM, top hypothesis within 1 px on at least 85 % of
+  the features with known truth);
 * the Fig. 4 uncertainty map on a 100 x 100 viewpoint grid, vectorized
   (:func:`sensors.stereo.uncertainty_map`) against a naive per-viewpoint
   Python loop written here, timed A B A B; medians and their ratio.
@@ -12,6 +19,8 @@ Run ``python benchmarks/bench_stereo.py`` from the repository root.  It prints
 
 from __future__ import annotations
 
+import argparse
+import json
 import math
 import os
 import statistics
@@ -51,11 +60,61 @@ def naive_map(f1, f2, xs, zs, rig, *, k_sigma=3.0, n_angles=360):
     return width, width95
 
 
-def main() -> None:
-    print("== LDH matcher on the Middlebury motorcycle pair (skimage.data.stereo_motorcycle)")
-    rep = motorcycle_report(repeats=5)
-    for k, v in rep.items():
-        print(f"  {k:32s} {v:.4f}" if isinstance(v, float) else f"  {k:32s} {v}")
+#: The goal of issue 13: LDH time / SGBM time at most this, and this accuracy at least.
+GOAL_RATIO = 1.0
+GOAL_ACCURACY = 0.85
+
+
+def summary(reports: list[dict]) -> list[str]:
+    """The side-by-side lines of the matcher reports, with PASS/FAIL against the goal."""
+    lines = [
+        f"  {'pair':18s} {'LDH ms':>8s} {'SGBM ms':>8s} {'ratio':>6s} {'LDH acc':>8s} "
+        f"{'SGBM acc':>8s} {'LDH acc*':>8s}  verdict",
+    ]
+    for r in reports:
+        fast = r["time_ratio"] <= GOAL_RATIO
+        good = r["frac_top_within_1px"] >= GOAL_ACCURACY
+        verdict = "PASS" if fast and good else "FAIL"
+        why = [] if fast else [f"ratio > {GOAL_RATIO:g}"]
+        why += [] if good else [f"accuracy < {GOAL_ACCURACY:.0%}"]
+        lines.append(
+            f"  {r['pair']:18s} {r['ms_per_pair']:8.1f} {r['sgbm_ms']:8.1f} {r['time_ratio']:6.2f} "
+            f"{r['frac_top_within_1px']:8.3f} {r['sgbm_frac_within_1px']:8.3f} "
+            f"{r['frac_top_within_1px_matched']:8.3f}  {verdict}"
+            + (f" ({', '.join(why)})" if why else "")
+        )
+    r = reports[0]
+    lines.append(
+        f"  threads: LDH {r['threads']}, SGBM cv2.getNumThreads() = {r['cv2_threads']}; "
+        f"os.cpu_count() = {os.cpu_count()}; load average {os.getloadavg()[0]:.2f}"
+    )
+    lines.append(
+        "  acc = top hypothesis within 1 px of the truth over the features with known truth "
+        "(none counts as a miss; SGBM: invalid counts as a miss); acc* = over those with a "
+        f"hypothesis; goal: ratio <= {GOAL_RATIO:g} and acc >= {GOAL_ACCURACY:.0%}"
+    )
+    return lines
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=7, help="runs of each matcher (medians)")
+    ap.add_argument("--json", metavar="PATH", help="also write the matcher reports here")
+    args = ap.parse_args(argv)
+    reports = []
+    for mirror in (False, True):
+        which = "its mirror image" if mirror else "the Middlebury motorcycle pair"
+        print(f"== LDH matcher on {which} (skimage.data.stereo_motorcycle)")
+        rep = motorcycle_report(repeats=args.repeats, mirror=mirror)
+        reports.append(rep)
+        for k, v in rep.items():
+            print(f"  {k:32s} {v:.4f}" if isinstance(v, float) else f"  {k:32s} {v}")
+    print(f"== LDH against StereoSGBM, side by side (medians of {args.repeats} runs each, in turn)")
+    for line in summary(reports):
+        print(line)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(reports, fh, indent=2)
 
     print("== Fig. 4 uncertainty map, 100 x 100 viewpoints")
     rig = StereoRig()

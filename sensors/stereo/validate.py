@@ -7,6 +7,13 @@ runs :func:`~sensors.stereo.ldh.match` on the grayscale pair with the
 disparity range of the finite ``D`` and compares it, at the same feature
 pixels, with OpenCV's dense semi-global matcher ``cv2.StereoSGBM``.
 
+The mirror image of the pair (``mirror=True``, :func:`motorcycle_pair`) is
+again a stereo pair: both images flipped left-right, the flipped right image
+as the left one.  Its truth is the disparity of the right view, obtained by
+moving each known left disparity to its right pixel (rounded to the nearest
+column; where two land on one pixel the larger, nearer one wins; pixels that
+get none are unknown), flipped.
+
 Run ``python -m sensors.stereo.validate`` to print the report.
 """
 
@@ -23,7 +30,48 @@ import numpy as np
 from .ldh import match
 from .match_options import MatchOptions
 
-__all__ = ["motorcycle_report", "sgbm_disparity"]
+__all__ = ["motorcycle_pair", "motorcycle_report", "right_view_disparity", "sgbm_disparity"]
+
+
+def right_view_disparity(truth: np.ndarray) -> np.ndarray:
+    """The disparity map of the right view from that of the left one (``+inf`` where unknown).
+
+    Left pixel ``(r, c)`` of finite disparity ``D`` is right pixel
+    ``(r, round(c - D))``; of several landing on one right pixel the largest
+    disparity (the nearest surface, which hides the others) is kept.
+    """
+    truth = np.asarray(truth, dtype=float)
+    h, w = truth.shape
+    rows, cols = np.nonzero(np.isfinite(truth))
+    d = truth[rows, cols]
+    cr = np.rint(cols - d).astype(int)
+    ok = (cr >= 0) & (cr < w)
+    out = np.full(h * w, -np.inf)
+    np.maximum.at(out, rows[ok] * w + cr[ok], d[ok])
+    out[np.isneginf(out)] = np.inf
+    return out.reshape(h, w)
+
+
+def motorcycle_pair(*, mirror: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The motorcycle pair as grayscale ``(left, right, truth)``, or its mirror image.
+
+    With ``mirror=True`` the left image is the flipped right one, the right
+    image the flipped left one, and the truth the flipped
+    :func:`right_view_disparity`: left pixel ``(r, c)`` still matches right
+    pixel ``(r, c - truth[r, c])``.
+    """
+    from skimage import data
+
+    left_rgb, right_rgb, truth = data.stereo_motorcycle()
+    left = cv2.cvtColor(np.ascontiguousarray(left_rgb), cv2.COLOR_RGB2GRAY)
+    right = cv2.cvtColor(np.ascontiguousarray(right_rgb), cv2.COLOR_RGB2GRAY)
+    if not mirror:
+        return left, right, np.asarray(truth, dtype=float)
+    return (
+        np.ascontiguousarray(right[:, ::-1]),
+        np.ascontiguousarray(left[:, ::-1]),
+        np.ascontiguousarray(right_view_disparity(truth)[:, ::-1]),
+    )
 
 
 def sgbm_disparity(
@@ -52,14 +100,25 @@ def sgbm_disparity(
 
 
 def motorcycle_report(
-    *, repeats: int = 3, options: MatchOptions | None = None, **kwargs: Any
-) -> dict[str, float]:
+    *,
+    repeats: int = 3,
+    mirror: bool = False,
+    threads: int | None = None,
+    options: MatchOptions | None = None,
+    **kwargs: Any,
+) -> dict[str, Any]:
     """Accuracy and speed of the LDH matcher and of StereoSGBM on the motorcycle pair.
 
     Parameters
     ----------
     repeats : int
-        Timings are the median of this many runs.
+        Timings are the median of this many runs of each matcher, run in
+        turn (LDH, SGBM, LDH, SGBM, ...) so that both see the same load.
+    mirror : bool
+        Use the mirror image of the pair (:func:`motorcycle_pair`).
+    threads : int, optional
+        Passed to :func:`~sensors.stereo.ldh.match` (by default as many as
+        OpenCV uses for this pair).
     options, **kwargs
         Passed to :func:`~sensors.stereo.ldh.match` (the disparity range is
         set from the data unless given).
@@ -68,26 +127,28 @@ def motorcycle_report(
     -------
     dict
         ``features`` (count), ``frac_one_hypothesis``, ``frac_top_within_1px``
-        (over features with finite truth and at least one hypothesis counted
-        as a miss when none), ``frac_truth_among_hypotheses``, ``ms_per_pair``,
+        (over features with finite truth, counted as a miss when without a
+        hypothesis), ``frac_top_within_1px_matched`` (over those with at least
+        one hypothesis), ``frac_truth_among_hypotheses``, ``ms_per_pair``,
         ``sgbm_frac_within_1px`` (same pixels; invalid SGBM pixels count as
-        misses), ``sgbm_valid_fraction``, ``sgbm_ms``, ``disparity_lo``,
-        ``disparity_hi``, ``image_shape``.
+        misses), ``sgbm_valid_fraction``, ``sgbm_ms``, ``time_ratio``
+        (``ms_per_pair / sgbm_ms``), ``threads`` (of the LDH match),
+        ``cv2_threads`` (``cv2.getNumThreads()``, those of SGBM),
+        ``disparity_lo``, ``disparity_hi``, ``image_shape``, ``pair``
+        (``"motorcycle"`` or ``"motorcycle-mirror"``).
     """
-    from skimage import data
-
-    left_rgb, right_rgb, truth = data.stereo_motorcycle()
-    left = cv2.cvtColor(np.ascontiguousarray(left_rgb), cv2.COLOR_RGB2GRAY)
-    right = cv2.cvtColor(np.ascontiguousarray(right_rgb), cv2.COLOR_RGB2GRAY)
+    left, right, truth = motorcycle_pair(mirror=mirror)
     finite = np.isfinite(truth)
     lo = max(0, int(math.floor(float(truth[finite].min()))) - 1)
     hi = int(math.ceil(float(truth[finite].max()))) + 1
     kwargs.setdefault("disparity_range", (lo, hi))
-    times, res = [], None
+    times, sg_times, res, sg = [], [], None, None
     for _ in range(max(1, repeats)):
-        res = match(left, right, options=options, **kwargs)
+        res = match(left, right, options=options, threads=threads, **kwargs)
         times.append(res.seconds)
-    assert res is not None
+        sg, s = sgbm_disparity(left, right, kwargs["disparity_range"])
+        sg_times.append(s)
+    assert res is not None and sg is not None
     t = truth[res.rows, res.cols]
     has_t = np.isfinite(t)
     nh = res.n_hypotheses
@@ -98,27 +159,28 @@ def motorcycle_report(
     fi = np.repeat(np.arange(len(res)), nh)
     hit = np.abs(res.hyp_disparity - t[fi]) <= 1.0
     among[fi[hit]] = True
-    sg_times, sg = [], None
-    for _ in range(max(1, repeats)):
-        sg, s = sgbm_disparity(left, right, kwargs["disparity_range"])
-        sg_times.append(s)
-    assert sg is not None
     sgv = sg[res.rows, res.cols]
     with np.errstate(invalid="ignore"):
         sg_ok = np.abs(sgv - t) <= 1.0
     m = has_t
+    ms, sgbm_ms = 1000.0 * float(np.median(times)), 1000.0 * float(np.median(sg_times))
     return {
+        "pair": "motorcycle-mirror" if mirror else "motorcycle",
         "features": int(len(res)),
         "features_with_truth": int(m.sum()),
         "frac_one_hypothesis": float(np.mean(nh == 1)),
         "frac_no_hypothesis": float(np.mean(nh == 0)),
         "frac_top_within_1px": float(np.mean(top_ok[m])),
+        "frac_top_within_1px_matched": float(np.mean(top_ok[m & (nh > 0)])),
         "frac_truth_among_hypotheses": float(np.mean(among[m])),
         "frac_unique_and_correct": float(np.mean(((nh == 1) & top_ok)[m])),
-        "ms_per_pair": 1000.0 * float(np.median(times)),
+        "ms_per_pair": ms,
         "sgbm_frac_within_1px": float(np.mean(sg_ok[m])),
         "sgbm_valid_fraction": float(np.mean(np.isfinite(sgv[m]))),
-        "sgbm_ms": 1000.0 * float(np.median(sg_times)),
+        "sgbm_ms": sgbm_ms,
+        "time_ratio": ms / sgbm_ms,
+        "threads": res.threads,
+        "cv2_threads": int(cv2.getNumThreads()),
         "disparity_lo": float(kwargs["disparity_range"][0]),
         "disparity_hi": float(kwargs["disparity_range"][1]),
         "image_shape": f"{left.shape[0]}x{left.shape[1]}",
