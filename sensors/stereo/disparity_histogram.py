@@ -322,7 +322,9 @@ def pair_histograms(
         for dr in range(-above, below + 1):
             np.add.at(diff, before[first + dr * w] + base, np.int32(1))
             np.add.at(diff, before[after + dr * w] + base, np.int32(-1))
-    counts = np.cumsum(diff.reshape(nd, nf + 1), axis=1, dtype=np.int32)[:, :nf]
+    counts = diff.reshape(nd, nf + 1)
+    np.cumsum(counts, axis=1, out=counts)  # in place: no second array to page in
+    counts = counts[:, :nf]
     hist = np.empty((nf, nd), dtype=np.float32)
     hist[...] = counts.T
     if not (nf == key.size and np.all(key[1:] > key[:-1])):

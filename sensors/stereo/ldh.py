@@ -256,14 +256,18 @@ def _match_band(
         rows, cols = positions
     hist, top = pair_histograms(pairs, rows - a, cols, opt, top=True)
     # own candidates: the pairs at each feature's pixel
-    fkey = (rows - a) * w + cols
-    order = np.argsort(fkey, kind="stable")
-    at = np.searchsorted(fkey[order], key)
-    at_ok = at < fkey.size
-    at = np.where(at_ok, at, 0)
-    at_ok &= fkey[order][at] == key if fkey.size else False
     own = np.zeros((rows.size, nd), dtype=bool)
-    own[order[at[at_ok]], pairs.bins[at_ok]] = True
+    if positions is None:  # the features are the pixels of the pairs, in the same order
+        feature = np.cumsum(lead & mine) - 1
+        own[feature[mine], pairs.bins[mine]] = True
+    else:
+        fkey = (rows - a) * w + cols
+        order = np.argsort(fkey, kind="stable")
+        at = np.searchsorted(fkey[order], key)
+        at_ok = at < fkey.size
+        at = np.where(at_ok, at, 0)
+        at_ok &= fkey[order][at] == key if fkey.size else False
+        own[order[at[at_ok]], pairs.bins[at_ok]] = True
     return _Band(rows, cols, hist, own, *_hypotheses(hist, own, opt, top))
 
 
