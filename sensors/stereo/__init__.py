@@ -54,6 +54,7 @@ from .distance import (
     distance_distribution_grid,
     distance_distribution_linear,
     distance_extremes,
+    distance_sf,
     distance_support_width,
     prob_distance_at_least,
 )
@@ -86,6 +87,7 @@ __all__ = [
     "distance_distribution_grid",
     "distance_distribution_linear",
     "distance_extremes",
+    "distance_sf",
     "distance_support_width",
     "edge_map",
     "false_positions",
