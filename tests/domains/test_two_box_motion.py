@@ -299,7 +299,7 @@ def test_cli_param(capsys):
 
 # ------------------------------------------------------------------ plan against simulation
 @pytest.mark.slow
-@pytest.mark.parametrize("k", [0.0, 0.01, 0.02])
+@pytest.mark.parametrize("k", [0.0, 0.002, 0.003, 0.01])
 def test_plan_and_simulation_agree(paper, k):
     """The planned expected cost is within 4 standard errors of the simulated mean.
 
