@@ -45,7 +45,7 @@ def cov_tuple(c: np.ndarray) -> tuple[float, float, float]:
 
 
 def pass_probability(mean: Any, var: Any, width: float, lateral_var: Any = 0.0) -> Any:
-    """:math:`P(X - 2|e| \\ge W)` for :math:`X \\sim N(\\mu, \\sigma^2)`, :math:`e \\sim N(0, s^2)` independent.
+    """:math:`P(X - 2|e| \\ge W)`, :math:`X \\sim N(\\mu, \\sigma^2)`, :math:`e \\sim N(0, s^2)` independent.
 
     The robot of width ``W`` drives for the centre of a gap ``X`` wide and ends
     ``e`` to the side (``lateral_var`` :math:`= s^2`): it fits when both
@@ -59,8 +59,10 @@ def pass_probability(mean: Any, var: Any, width: float, lateral_var: Any = 0.0) 
 
     Examples
     --------
-    >>> round(float(pass_probability(0.7, 0.01, 0.6)), 6), round(float(pass_probability(0.7, 0.01, 0.6, 1e-4)), 6)
-    (0.841345, 0.797995)
+    >>> round(float(pass_probability(0.7, 0.01, 0.6)), 6)
+    0.841345
+    >>> round(float(pass_probability(0.7, 0.01, 0.6, 1e-4)), 6)
+    0.797995
     """
     lv = np.asarray(lateral_var, dtype=float)
     if not np.any(lv > 0):

@@ -66,10 +66,13 @@ class TwoBoxCosts(CostModel):
         k = self.s.motion_noise
         if k == 0:
             return 0.0
-        return belief.pose_var + k * k * math.dist(pose, self.gap_point)  # type: ignore[attr-defined]
+        return belief.pose_var + k * k * math.dist(pose, self.gap_point)  # type: ignore[attr-defined,arg-type]
 
     def p_pass(self, belief: Belief, pose: Pose) -> float:
-        """:math:`P(gap - 2|e_{lat}| \\ge W)` for a pass from ``pose`` (Fig. 2's :math:`P(gap \\ge W)` at k = 0)."""
+        """:math:`P(gap - 2|e_{lat}| \\ge W)` for a pass from ``pose``.
+
+        At k = 0 it is Fig. 2's :math:`P(gap \\ge W)`, computed as before.
+        """
         lv = self.lateral_var(belief, pose)
         if lv == 0:
             return belief.p_pass(self.s.robot_width)  # type: ignore[attr-defined]

@@ -173,7 +173,7 @@ class TwoBoxProblem(Problem):
         return self.rule.final_decision(self.costs.p_pass(belief, pose))
 
     def notes(self) -> Sequence[str]:
-        """What the model leaves out: dropped hypotheses (Fig. 7) and, with motion noise, its approximations."""
+        """What the model leaves out: dropped hypotheses (Fig. 7); with motion noise, its approximations."""
         text = self.view.dropped_text()
         out = [] if text is None else [text]
         k = self.scenario.motion_noise
@@ -283,7 +283,7 @@ class TwoBoxProblem(Problem):
         """
         k = self.scenario.motion_noise
         if k > 0:
-            dist = math.dist(pose, action.target)
+            dist = math.dist(pose, action.target)  # type: ignore[arg-type]
             err = np.asarray(world["pose_error"]) + rng.normal(0.0, k * math.sqrt(dist), 2)
             world = {**world, "pose_error": err}
             seen = look_from(self.scenario, self._rig(action), world, belief, rng,  # type: ignore
@@ -305,7 +305,7 @@ class TwoBoxProblem(Problem):
     def _pose_var(self, belief: Belief, pose: Pose, action: Action) -> float:
         """Position-error variance per axis at the action's viewpoint after the move from ``pose``."""
         k = self.scenario.motion_noise
-        return belief.pose_var + k * k * math.dist(pose, action.target)  # type: ignore[attr-defined]
+        return belief.pose_var + k * k * math.dist(pose, action.target)  # type: ignore[attr-defined,arg-type]
 
     def _look_reading(self, belief: TwoBoxBelief, action: Action, seen: Look,
                       pose: Pose = None) -> tuple[Reading, Prediction]:

@@ -183,7 +183,7 @@ class TwoBoxSensor(SensorModel):
         """
         if self.scenario.motion_noise > 0:
             pv, lv = self.motion_vars(belief, pose)
-            ctx = (belief.pose_var, tuple(self.start if pose is None else pose))
+            ctx: Hashable = (belief.pose_var, tuple(self.start if pose is None else pose))  # type: ignore[arg-type]
             return [self._motion_stats(h, pv, lv, ctx) for h in belief.hypotheses]
         return [self._hyp_stats(h) for h in belief.hypotheses]
 

@@ -177,7 +177,7 @@ def test_pass_probability_is_a_martingale_over_every_look(paper):
     prob = with_noise(paper, 0.02)
     b, x = prob.initial_belief, prob.initial_pose
     k2 = 0.02 ** 2
-    for level in range(2):
+    for _ in range(2):
         for a in prob.actions(b, x)[::3]:
             y = a.target
             outs = prob.sensor.outcomes(b, x, a)
@@ -250,7 +250,7 @@ def test_joint_refusion_recovers_the_measurement(paper):
         world = b.sample(np.random.default_rng(seed))
         seen = look(paper.scenario, rig, world, b, np.random.default_rng(seed + 10))
         again = refuse_with_pose(rig, seen, b, 1e-16)
-        for m, n, st in zip(seen.means, again.means, seen.status):
+        for m, n in zip(seen.means, again.means):
             np.testing.assert_allclose(n, m, atol=1e-9)
 
 
@@ -295,6 +295,19 @@ def test_cli_param(capsys):
                  "calibration_worlds=0"]) == 0
     out = capsys.readouterr().out
     assert "motion noise 0.05" in out and "expected cost" in out
+
+
+def test_motion_study_rows():
+    """The study's row at k = 0: the paper's plan shape and cost, and a simulated mean."""
+    from domains.two_box.motion_study import format_table, motion_study
+
+    (row,) = motion_study([0.0], episodes=4, seed=1)
+    assert (row.first, row.looks, row.paths) == ("look@(-0.50,0.50)", 1, 7)
+    assert abs(row.expected_cost - PAPER_COST) < 5e-6 and math.isfinite(row.mean_cost)
+    (dry,) = motion_study([0.0], episodes=0, nominal=True)
+    assert math.isnan(dry.mean_cost) and dry.expected_cost == row.expected_cost
+    table = format_table([row, dry])
+    assert table.count("\n") == 3 and "| 0 | look@(-0.50,0.50) | 1 | 7 |" in table
 
 
 # ------------------------------------------------------------------ plan against simulation
