@@ -128,22 +128,26 @@ def edge_map(img: np.ndarray, opt: MatchOptions) -> EdgeMap:
     mag = cv2.magnitude(gx, gy)
     angle = np.arctan2(gy, gx)
     ax = np.abs(gx)
-    left = np.zeros_like(ax)
-    right = np.zeros_like(ax)
+    left = np.empty_like(ax)
+    right = np.empty_like(ax)
+    left[:, 0] = 0
     left[:, 1:] = ax[:, :-1]
+    right[:, -1] = 0
     right[:, :-1] = ax[:, 1:]
-    mask = (
-        (ax >= left)
-        & (ax > right)
-        & (mag >= opt.min_contrast)
-        & (ax >= math.cos(opt.max_slant) * mag)
-    )
+    mask = (ax >= left) & (ax > right)
+    mask &= mag >= opt.min_contrast
+    mask &= ax >= math.cos(opt.max_slant) * mag
     mask[:, 0] = False
     mask[:, -1] = False
     den = left - 2 * ax + right
-    sub = np.zeros_like(ax)  # the parabola's vertex where it has one (den < 0), else 0
+    # the parabola's vertex where it has one (den < 0), else 0; the quotient is
+    # taken everywhere and the other pixels zeroed by a masked copy (a select
+    # by np.where or divide(where=) is several times slower)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        np.divide(0.5 * (left - right), den, out=sub, where=den < 0)
+        vertex = np.subtract(left, right, out=left)
+        vertex *= 0.5
+        vertex /= den
+    sub = cv2.copyTo(vertex, (den < 0).view(np.uint8))
     np.clip(sub, -0.5, 0.5, out=sub)
     return EdgeMap(mask, mag, angle.astype(np.float32), sub)
 

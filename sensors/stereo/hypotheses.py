@@ -84,32 +84,6 @@ class Feature:
 
 _EMPTY_TABLE_KEYS = ("feature", "lo", "hi", "votes", "peak", "has_candidate", "accepted", "chosen")
 
-#: Largest ``max_gap`` closed by shifted masks (beyond, by running minima and maxima).
-_SHIFT_GAP = 3
-
-
-def _close_gaps(mask: np.ndarray, max_gap: int) -> np.ndarray:
-    """``mask`` with every interior run of at most ``max_gap`` False cells of a row set True.
-
-    A cell is filled when the nearest True cells on its left (``a`` cells
-    away) and on its right (``b`` cells away) have ``a + b - 1 <= max_gap``.
-    """
-    nf, nd = mask.shape
-    if max_gap <= 0 or nd < 3:
-        return mask
-    if max_gap <= _SHIFT_GAP:
-        fill = np.zeros_like(mask)
-        for a in range(1, max_gap + 1):
-            for b in range(1, max_gap + 2 - a):
-                if a + b < nd:  # cells j with j - a >= 0 and j + b < nd
-                    fill[:, a:nd - b] |= mask[:, :nd - a - b] & mask[:, a + b:]
-        return mask | fill
-    idx = np.arange(nd)
-    last = np.maximum.accumulate(np.where(mask, idx, -1), axis=1)
-    nxt = np.minimum.accumulate(np.where(mask, idx, nd)[:, ::-1], axis=1)[:, ::-1]
-    return mask | ((last >= 0) & (nxt < nd) & (nxt - last - 1 <= max_gap))
-
-
 def _cluster_table(
     hist: np.ndarray, cand: np.ndarray, opt: MatchOptions, top: np.ndarray | None = None
 ) -> dict[str, np.ndarray]:
@@ -126,8 +100,13 @@ def _cluster_table(
     and ``chosen`` (the feature's candidate nearest the peak, the lower on a
     tie; -1 if none).
 
-    The clusters are found from where the runs start and end; only the
-    non-empty bins and the own candidates are visited one by one.
+    Only two passes touch every bin (the threshold and the list of the
+    non-empty bins); the rest works on that list (a few percent of the bins
+    of a real image's histograms): two non-empty bins of a row are in one
+    cluster when at most ``max_gap`` bins lie between them, a cluster's votes
+    are the sum of its bins, the closed gaps included (summed in the order
+    of the bins), and each own candidate finds its cluster by a binary
+    search among the clusters' first bins.
     """
     nf, nd = hist.shape
     if nf == 0 or nd == 0:
@@ -135,64 +114,76 @@ def _cluster_table(
         return {k: e for k in _EMPTY_TABLE_KEYS}
     if top is None:
         top = hist.max(axis=1, keepdims=True)
-    mask = _close_gaps(hist >= np.maximum(1.0, opt.bin_fraction * top), opt.max_gap)
-    # the runs of each row, from where a row padded with an empty bin in front changes
-    stride = nd + 1
-    padded = np.zeros(nf * stride + 1, dtype=bool)
-    padded[:-1].reshape(nf, stride)[:, 1:] = mask
-    change = np.flatnonzero(padded[1:] != padded[:-1])
-    feature, lo = np.divmod(change[0::2] + 1, stride)  # one entry per cluster, row-major
-    lo -= 1
-    hi = change[1::2] % stride - 1
-    length = hi - lo + 1
-    first = np.zeros(feature.size, dtype=np.intp)  # of each cluster among the non-empty bins
-    np.cumsum(length[:-1], out=first[1:])
-    # the non-empty bins run cluster by cluster in row-major order
-    cells = np.flatnonzero(mask)
-    hist_m = np.ravel(hist)[cells]
-    cluster_m = np.repeat(np.arange(feature.size), length)
-    votes = np.bincount(cluster_m, weights=hist_m, minlength=feature.size)
-    if feature.size:
-        fullest = np.maximum.reduceat(hist_m, first)
-        at_max = np.where(hist_m == fullest[cluster_m], np.arange(hist_m.size), -1)
-        peak = np.maximum.reduceat(at_max, first) - first + lo
+    cells = np.flatnonzero(hist >= np.maximum(1.0, opt.bin_fraction * top))  # row-major
+    if cells.size == 0:
+        e = np.zeros(0, dtype=int)
+        return {k: e for k in _EMPTY_TABLE_KEYS}
+    flat = np.ravel(hist)
+    row, col = np.divmod(cells, nd)
+    # empty bins between each non-empty bin and the next one of its cluster
+    gap = col[1:] - col[:-1] - 1
+    join = (row[1:] == row[:-1]) & (gap <= opt.max_gap)
+    start = np.ones(cells.size, dtype=bool)
+    start[1:] = ~join
+    first = np.flatnonzero(start)  # of each cluster, among the non-empty bins
+    last = np.empty_like(first)
+    last[:-1] = first[1:] - 1
+    last[-1] = cells.size - 1
+    n_clusters = first.size
+    cluster = np.cumsum(start) - 1  # of each non-empty bin
+    feature, lo, hi = row[first], col[first], col[last]
+    # votes: every bin of the cluster, the gaps included, in order of the bins
+    fill = np.zeros(cells.size, dtype=np.intp)
+    fill[:-1] = np.where(join, gap, 0)
+    if fill.any():
+        n = fill + 1
+        at = np.repeat(cells, n)
+        at += np.arange(at.size) - np.repeat(np.cumsum(n) - n, n)
+        votes = np.bincount(np.repeat(cluster, n), weights=flat[at], minlength=n_clusters)
     else:
-        peak = np.zeros(0, dtype=np.intp)
-    # the cluster each own candidate falls in, or the nearest within tolerance
-    cluster_of = np.full(nf * nd, -1, dtype=np.intp)
-    cluster_of[cells] = cluster_m
-    cf, cbin = np.divmod(np.flatnonzero(cand), nd)
-
-    def cluster_at(b: np.ndarray) -> np.ndarray:
-        """Cluster holding bin ``b`` of the candidate's feature, -1 if none."""
-        inside = (b >= 0) & (b < nd)
-        return np.where(inside, cluster_of[cf * nd + np.clip(b, 0, nd - 1)], -1)
-
-    assigned = cluster_at(cbin)
-    for t in range(1, opt.candidate_tolerance + 1):
-        todo = assigned < 0
-        if not todo.any():
-            break
-        near = cluster_at(cbin - t)
-        near = np.where(near >= 0, near, cluster_at(cbin + t))
-        assigned = np.where(todo, near, assigned)
+        votes = np.bincount(cluster, weights=flat[cells], minlength=n_clusters)
+    # peak: the last of the fullest non-empty bins (a gap bin is below every one of them)
+    value = flat[cells]
+    fullest = np.maximum.reduceat(value, first)
+    peak = np.maximum.reduceat(np.where(value == fullest[cluster], col, -1), first)
+    # the cluster each own candidate falls in, or the nearest within tolerance (left on a tie)
+    lo_key, hi_key = feature * nd + lo, feature * nd + hi
+    ckey = np.flatnonzero(cand)
+    cf = ckey // nd
+    left = np.searchsorted(lo_key, ckey, "right") - 1  # last cluster starting at or before
+    right = left + 1
+    left_ok = left >= 0
+    left_c = np.where(left_ok, left, 0)
+    right_ok = right < n_clusters
+    right_c = np.where(right_ok, right, 0)
+    far = nd + opt.candidate_tolerance + 1
+    d_left = np.where(left_ok & (feature[left_c] == cf), np.maximum(ckey - hi_key[left_c], 0), far)
+    d_right = np.where(right_ok & (feature[right_c] == cf), lo_key[right_c] - ckey, far)
+    tol = opt.candidate_tolerance
+    assigned = np.where(
+        (d_left <= tol) & (d_left <= d_right), left_c, np.where(d_right <= tol, right_c, -1)
+    )
     has = assigned >= 0
-    ckey, cb = assigned[has], cbin[has]
-    has_cand = np.bincount(ckey, minlength=feature.size) > 0
+    ck, cb = assigned[has], ckey[has] - cf[has] * nd
+    has_cand = np.bincount(ck, minlength=n_clusters) > 0
     exists = votes > 0
-    biggest = np.zeros(nf)
-    np.maximum.at(biggest, feature[exists], votes[exists])
+    groups = np.flatnonzero(np.concatenate(([True], feature[1:] != feature[:-1])))
+    biggest = np.maximum.reduceat(np.where(exists, votes, 0.0), groups)
+    biggest = np.repeat(biggest, np.diff(np.append(groups, n_clusters)))
     accepted = (
         exists
         & has_cand
         & (votes >= opt.min_cluster_votes)
-        & (votes >= opt.min_cluster_fraction * biggest[feature])
+        & (votes >= opt.min_cluster_fraction * biggest)
     )
     # the candidate nearest the peak, the lower on a tie: the least of dist * nd + bin
-    nearest = np.full(feature.size, nd * nd + nd, dtype=np.intp)
-    np.minimum.at(nearest, ckey, np.abs(cb - peak[ckey]) * nd + cb)
+    nearest = np.full(n_clusters, nd * nd + nd, dtype=np.intp)
+    np.minimum.at(nearest, ck, np.abs(cb - peak[ck]) * nd + cb)
     chosen = np.where(has_cand, nearest % nd, -1)
-    keys = np.nonzero(exists)[0]
+    if exists.all():
+        keys = slice(None)
+    else:
+        keys = np.nonzero(exists)[0]
     return {
         "feature": feature[keys],
         "lo": lo[keys],
