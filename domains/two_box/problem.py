@@ -182,9 +182,10 @@ class TwoBoxProblem(Problem):
                 f"motion noise {k:g} m/sqrt(m): a look's two corners are fused jointly with the "
                 "pose error they share (exact for one look); a later look treats its pose error "
                 "as independent of the corners fused before (it is not), the look's quantization "
-                "and its calibrated reports are those of the nominal pose, and the pass test uses "
-                "the dead-reckoned error with no re-localization against the boxes, independent "
-                "of the fused gap (docs/motion.md)")
+                "is that of the nominal pose and its calibrated reports those of a look reached "
+                "straight from the start, and the pass test uses the dead-reckoned error with no "
+                "re-localization against the boxes, independent of the fused gap (docs/motion.md); "
+                "no heading error")
         return tuple(out)
 
     @cached_property
