@@ -198,16 +198,37 @@ def candidate_pairs(el: EdgeMap, er: EdgeMap, opt: MatchOptions) -> Candidates:
     h, w = el.mask.shape
     lkey = np.flatnonzero(el.mask)
     rkey = np.flatnonzero(er.mask)
+    ang_l, ang_r = el.angle.ravel()[lkey], er.angle.ravel()[rkey]
+    # the right edges in groups that a left edge tests apart: the gradient's
+    # sign along the row when no pair of opposite signs can pass the angle test
+    if _split_by_sign(opt):
+        group_l = (np.abs(ang_l) > np.pi / 2).astype(np.intp)
+        group_r = np.abs(ang_r) > np.pi / 2
+        order = np.argsort(group_r, kind="stable")
+        rkey, ang_r = rkey[order], ang_r[order]
+        masks = [er.mask.ravel().copy(), er.mask.ravel().copy()]
+        masks[0][rkey[group_r[order]]] = False
+        masks[1][rkey[~group_r[order]]] = False
+    else:
+        group_l = np.zeros(lkey.size, dtype=np.intp)
+        masks = [er.mask.ravel()]
     rcol = rkey % w
-    # first right edge at or after each flat pixel index
-    before = np.zeros(h * w + 1, dtype=np.int32 if h * w < 2**31 else np.intp)
-    np.cumsum(er.mask.ravel(), out=before[1:])
+    # first right edge of each group at or after each flat pixel index, the
+    # groups one after the other (numbered as in rkey)
+    size = h * w + 1
+    before = np.zeros(len(masks) * size, dtype=np.int32 if len(masks) * size < 2**31 else np.intp)
+    offset = 0
+    for g, mask in enumerate(masks):
+        np.cumsum(mask, out=before[g * size + 1:(g + 1) * size])
+        before[g * size:(g + 1) * size] += offset
+        offset = int(before[(g + 1) * size - 1])
     lrow, lcol = np.divmod(lkey, w)
-    start = before[lrow * w + np.maximum(0, lcol - min(hi, w - 1))]
-    stop = before[np.where(lcol >= lo, lkey - lo + 1, lrow * w)]
+    base = group_l * size
+    start = before[base + lrow * w + np.maximum(0, lcol - min(hi, w - 1))]
+    stop = before[base + np.where(lcol >= lo, lkey - lo + 1, lrow * w)]
     count = np.maximum(stop - start, 0)
-    mag_l, ang_l = el.mag.ravel()[lkey], el.angle.ravel()[lkey]
-    mag_r, ang_r = er.mag.ravel()[rkey], er.angle.ravel()[rkey]
+    mag_l = el.mag.ravel()[lkey]
+    mag_r = er.mag.ravel()[rkey]
     ends = np.cumsum(count)
     keys, bins = [], []
     a = 0
@@ -215,13 +236,23 @@ def candidate_pairs(el: EdgeMap, er: EdgeMap, opt: MatchOptions) -> Candidates:
         # left edges a:b, at most PAIR_CHUNK pairs (or one edge)
         b = max(a + 1, int(np.searchsorted(ends, (ends[a - 1] if a else 0) + PAIR_CHUNK, "right")))
         n = count[a:b]
-        li = np.repeat(np.arange(a, b), n)
+        li = _repeat(np.arange(a, b), n)
         # each left edge's right edges from the last (the smallest disparity) back
-        ri = np.repeat(stop[a:b] - 1 + ends[a:b] - n, n) - np.arange(ends[a - 1] if a else 0, ends[b - 1])
+        ri = _repeat(stop[a:b] - 1 + ends[a:b] - n, n)
+        ri -= np.arange(ends[a - 1] if a else 0, ends[b - 1])
         x, y = mag_l[li], mag_r[ri]
-        keep = np.flatnonzero(np.abs(x - y) <= opt.contrast_tol * np.maximum(x, y))
+        # |x - y| <= tol * max(x, y) and the angle test, in place (the same float32 operations)
+        diff = np.subtract(x, y, out=x)
+        np.abs(diff, out=diff)
+        most = np.maximum(mag_l[li], y, out=y)
+        most *= opt.contrast_tol
+        keep = np.flatnonzero(diff <= most)
         li, ri = li[keep], ri[keep]
-        dang = np.abs(np.mod(ang_l[li] - ang_r[ri] + np.pi, 2 * np.pi) - np.pi)
+        dang = np.subtract(ang_l[li], ang_r[ri])
+        dang += np.pi
+        np.mod(dang, 2 * np.pi, out=dang)
+        dang -= np.pi
+        np.abs(dang, out=dang)
         keep = np.flatnonzero(dang <= opt.angle_tol)
         li, ri = li[keep], ri[keep]
         keys.append(lkey[li])
@@ -236,6 +267,34 @@ def candidate_pairs(el: EdgeMap, er: EdgeMap, opt: MatchOptions) -> Candidates:
 
 def _stack(parts: list[np.ndarray]) -> np.ndarray:
     return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
+def _repeat(values: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """``np.repeat(values, counts)`` for integers, as a running sum of the steps between runs.
+
+    Several times faster than ``np.repeat`` with per-element counts: one
+    scatter of the differences at the runs' starts and one ``cumsum``.
+    """
+    keep = counts > 0
+    values, counts = values[keep], counts[keep]
+    out = np.zeros(int(counts.sum()), dtype=np.result_type(values.dtype, np.intp))
+    if out.size:
+        starts = np.cumsum(counts[:-1])
+        out[0] = values[0]
+        out[starts] = np.diff(values)
+        np.cumsum(out, out=out)
+    return out
+
+
+def _split_by_sign(opt: MatchOptions) -> bool:
+    """True when no two edges whose gradients point opposite ways along the row can be a pair.
+
+    An edge's gradient is within ``max_slant`` of the row, so two of opposite
+    signs differ by at least ``pi - 2 max_slant``; with ``angle_tol`` below
+    that (by a margin far above the float32 error of the angles) such a pair
+    always fails the angle test, and :func:`candidate_pairs` does not test it.
+    """
+    return opt.angle_tol < math.pi - 2.0 * opt.max_slant - 1e-3
 
 
 def candidate_volume(el: EdgeMap, er: EdgeMap, opt: MatchOptions) -> np.ndarray:

@@ -84,6 +84,52 @@ class Feature:
 
 _EMPTY_TABLE_KEYS = ("feature", "lo", "hi", "votes", "peak", "has_candidate", "accepted", "chosen")
 
+def _integral(x: np.ndarray, most: float) -> bool:
+    """True when ``x`` holds whole numbers in ``0..most`` (so that they fit an int64 key)."""
+    return bool(x.size) and float(x.min()) >= 0 and float(x.max()) <= most and bool(
+        np.array_equal(x, np.floor(x))
+    )
+
+
+def _last_fullest(
+    value: np.ndarray, col: np.ndarray, group: np.ndarray, first: np.ndarray, last: np.ndarray,
+    nd: int,
+) -> np.ndarray:
+    """The ``col`` of the last largest ``value`` of each run of equal ``group`` (starting at ``first``).
+
+    For whole-number values (the counts of a histogram) it is the running
+    maximum of the key ``group * span + value * nd + col`` read at the end of
+    each run (one pass; ``ufunc.reduceat`` costs about ten times more per run
+    and holds the interpreter lock); otherwise two ``reduceat``.
+    """
+    n = int(first.size)
+    span = (float(value.max()) + 1.0) * nd if value.size else 1.0
+    if _integral(value, 2.0**40) and n * span < 2.0**62:
+        key = group * np.int64(span) + value.astype(np.int64) * nd + col
+        return np.maximum.accumulate(key)[last] % nd
+    fullest = np.maximum.reduceat(value, first)
+    return np.maximum.reduceat(np.where(value == fullest[group], col, -1), first)
+
+
+def _group_max(x: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """The largest ``x`` of each run starting at ``first`` (``np.maximum.reduceat(x, first)``).
+
+    Whole numbers take the running maximum of ``run * span + x`` (as
+    :func:`_last_fullest`).
+    """
+    n = int(first.size)
+    span = float(x.max()) + 1.0 if x.size else 1.0
+    if _integral(x, 2.0**40) and n * span < 2.0**62:
+        run = np.zeros(x.size, dtype=np.int64)
+        run[first[1:]] = 1
+        np.cumsum(run, out=run)
+        run *= np.int64(span)
+        run += x.astype(np.int64)
+        last = np.append(first[1:] - 1, x.size - 1)
+        return (np.maximum.accumulate(run)[last] % np.int64(span)).astype(x.dtype)
+    return np.maximum.reduceat(x, first)
+
+
 def _cluster_table(
     hist: np.ndarray, cand: np.ndarray, opt: MatchOptions, top: np.ndarray | None = None
 ) -> dict[str, np.ndarray]:
@@ -144,8 +190,7 @@ def _cluster_table(
         votes = np.bincount(cluster, weights=flat[cells], minlength=n_clusters)
     # peak: the last of the fullest non-empty bins (a gap bin is below every one of them)
     value = flat[cells]
-    fullest = np.maximum.reduceat(value, first)
-    peak = np.maximum.reduceat(np.where(value == fullest[cluster], col, -1), first)
+    peak = _last_fullest(value, col, cluster, first, last, nd)
     # the cluster each own candidate falls in, or the nearest within tolerance (left on a tie)
     lo_key, hi_key = feature * nd + lo, feature * nd + hi
     ckey = np.flatnonzero(cand)
@@ -168,8 +213,9 @@ def _cluster_table(
     has_cand = np.bincount(ck, minlength=n_clusters) > 0
     exists = votes > 0
     groups = np.flatnonzero(np.concatenate(([True], feature[1:] != feature[:-1])))
-    biggest = np.maximum.reduceat(np.where(exists, votes, 0.0), groups)
-    biggest = np.repeat(biggest, np.diff(np.append(groups, n_clusters)))
+    biggest = np.repeat(
+        _group_max(np.where(exists, votes, 0.0), groups), np.diff(np.append(groups, n_clusters))
+    )
     accepted = (
         exists
         & has_cand
@@ -263,8 +309,13 @@ def accepted_hypotheses(
     feat, chosen, v = t["feature"][acc], t["chosen"][acc], t["votes"][acc]
     total = np.bincount(feat, weights=v, minlength=nf)
     weight = v / total[feat] if feat.size else v
-    order = np.lexsort((-weight, feat))
-    feat, chosen, weight = feat[order], chosen[order], weight[order]
+    # heaviest first within each feature (stable); most features have one hypothesis
+    count = np.bincount(feat, minlength=nf)
+    several = np.flatnonzero(count[feat] > 1)
+    if several.size:
+        order = np.arange(feat.size)
+        order[several] = several[np.lexsort((-weight[several], feat[several]))]
+        feat, chosen, weight = feat[order], chosen[order], weight[order]
     if opt.max_hypotheses is not None:
         rank = np.arange(feat.size) - np.searchsorted(feat, feat)
         keep = rank < opt.max_hypotheses
