@@ -217,13 +217,18 @@ class TwoBoxBelief(Belief):
         return f"TwoBoxBelief({inner}{tail})"
 
 
-def belief_from_mixtures(left: GaussianMixtureBelief, right: GaussianMixtureBelief) -> TwoBoxBelief:
+def belief_from_mixtures(left: GaussianMixtureBelief, right: GaussianMixtureBelief, *,
+                         width: float | None = None) -> TwoBoxBelief:
     """The joint belief over every combination of the two features' hypotheses.
 
     Parameters
     ----------
     left, right : GaussianMixtureBelief
         The features' mixtures from the first look (Fig. 8), with labels.
+    width : float, optional
+        The robot width whose :math:`P(gap \\ge W)` each combination's gap
+        normal keeps exact, without linearizing the norm
+        (:func:`domains.two_box.gap.gap_normal`); ``None``: eq. 4 linearized.
 
     Returns
     -------
@@ -243,16 +248,16 @@ def belief_from_mixtures(left: GaussianMixtureBelief, right: GaussianMixtureBeli
     >>> b.labels, round(b.p_pass(0.6), 3)
     (('L1-R1', 'L1-R2'), 0.75)
     """
+    from .gap import gap_normal  # (sensors.stereo, only when a belief is made)
+
     hyps = []
     for wl, cl, ll in zip(left.weights, left.components, left.labels):
         for wr, cr, lr in zip(right.weights, right.components, right.labels):
-            delta = cr.mean - cl.mean
-            dist = float(np.linalg.norm(delta))
-            g = delta / dist
+            mean, var = gap_normal(cl.mean, cl.cov, cr.mean, cr.cov, width)
             hyps.append(Hypothesis(
                 label=f"{ll}-{lr}", weight=float(wl * wr), left=ll, right=lr,
                 left_mean=tuple(map(float, cl.mean)), left_cov=cov_tuple(cl.cov),
                 right_mean=tuple(map(float, cr.mean)), right_cov=cov_tuple(cr.cov),
-                gap_mean=dist, gap_var=float(g @ (cl.cov + cr.cov) @ g),
+                gap_mean=mean, gap_var=var,
             ))
     return TwoBoxBelief(hyps)

@@ -86,6 +86,7 @@ LIMITS: dict[str, dict[str, float]] = {
     "observation_time": {"ge": 0.0, "le": 1e6},
     "delta": {"gt": 0.0, "lt": 0.5},
     "outcome_bins": {"ge": 1, "le": 64},
+    "exact_gap": {"ge": 0, "le": 1},
     "horizon": {"ge": 0, "le": 6},
     "motion_noise": {"ge": 0.0, "le": 1.0},
     "confidence": {"gt": 0.0, "lt": 1.0},
@@ -186,6 +187,13 @@ class TwoBoxScenario:
         6 bins give the paper's Fig. 12 shape but cost 0.014 s less than the
         converged model by passing where the risk rule forbids it with
         probability 0.013 (docs/two-box.md, "How many measurement bins").
+    exact_gap : int
+        ``1`` (the default): each combination's gap after the first look is
+        the normal whose :math:`P(gap \\ge W)` is that of the true distance
+        between the two corner normals, without linearization
+        (:mod:`domains.two_box.gap`; the sampled worlds pass as often as the
+        planner predicts).  ``0``: eq. 4 linearized, as the first release
+        (0.486 instead of 0.498 for the default's L1-R1).
     horizon : int
         Most observations the planner considers.
     motion_noise : float
@@ -265,6 +273,7 @@ class TwoBoxScenario:
     observation_time: float = 1.0
     delta: float = 0.05
     outcome_bins: int = 24
+    exact_gap: int = 1
     horizon: int = 3
     motion_noise: float = 0.0
     confidence: float = 0.99
