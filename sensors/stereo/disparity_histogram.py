@@ -127,19 +127,27 @@ def edge_map(img: np.ndarray, opt: MatchOptions) -> EdgeMap:
     gy = cv2.Sobel(img, cv2.CV_32F, 0, 1, ksize=3)
     mag = cv2.magnitude(gx, gy)
     angle = np.arctan2(gy, gx)
-    ax = np.abs(gx)
+    # in place where the arrays allow (each fresh image-sized array costs a
+    # page fault per 4 kB); every value is computed by the same float32
+    # operations as the plain expressions in the comments
+    ax = np.abs(gx, out=gx)
     left = np.empty_like(ax)
     right = np.empty_like(ax)
     left[:, 0] = 0
     left[:, 1:] = ax[:, :-1]
     right[:, -1] = 0
     right[:, :-1] = ax[:, 1:]
-    mask = (ax >= left) & (ax > right)
-    mask &= mag >= opt.min_contrast
-    mask &= ax >= math.cos(opt.max_slant) * mag
+    test = np.empty(ax.shape, dtype=bool)
+    buf = np.empty_like(ax)
+    mask = np.greater_equal(ax, left)  # (ax >= left) & (ax > right) & (mag >= min_contrast)
+    mask &= np.greater(ax, right, out=test)
+    mask &= np.greater_equal(mag, opt.min_contrast, out=test)
+    # & (ax >= cos(max_slant) * mag)
+    mask &= np.greater_equal(ax, np.multiply(mag, math.cos(opt.max_slant), out=buf), out=test)
     mask[:, 0] = False
     mask[:, -1] = False
-    den = left - 2 * ax + right
+    den = np.subtract(left, np.multiply(ax, 2, out=buf), out=buf)  # left - 2 * ax + right
+    den += right
     # the parabola's vertex where it has one (den < 0), else 0; the quotient is
     # taken everywhere and the other pixels zeroed by a masked copy (a select
     # by np.where or divide(where=) is several times slower)
@@ -147,9 +155,9 @@ def edge_map(img: np.ndarray, opt: MatchOptions) -> EdgeMap:
         vertex = np.subtract(left, right, out=left)
         vertex *= 0.5
         vertex /= den
-    sub = cv2.copyTo(vertex, (den < 0).view(np.uint8))
+    sub = cv2.copyTo(vertex, np.less(den, 0, out=test).view(np.uint8))
     np.clip(sub, -0.5, 0.5, out=sub)
-    return EdgeMap(mask, mag, angle.astype(np.float32), sub)
+    return EdgeMap(mask, mag, angle.astype(np.float32, copy=False), sub)
 
 
 class Candidates(NamedTuple):
@@ -374,7 +382,9 @@ def pair_histograms(
     before = np.zeros(pixels + 1, dtype=np.int32 if nf < 2**31 else np.intp)
     np.cumsum(is_feature, out=before[1:])
     # bin-major, so that the sum along the features runs over contiguous memory
-    diff = np.zeros(nd * (nf + 1), dtype=np.int32)
+    # float32: the counts are whole numbers far below 2**24, so every sum is
+    # exact, and the histograms come out in their own type (no converted copy)
+    diff = np.zeros(nd * (nf + 1), dtype=np.float32)
     for s in range(0, cand.rows.size, PAIR_CHUNK):  # bounds the temporaries
         rows_s = cand.rows[s:s + PAIR_CHUNK].astype(np.intp)
         cols_s = cand.cols[s:s + PAIR_CHUNK].astype(np.intp)
@@ -382,14 +392,23 @@ def pair_histograms(
         first = row0 + np.maximum(cols_s - right, 0)
         after = row0 + np.minimum(cols_s + left, w - 1) + 1
         base = cand.bins[s:s + PAIR_CHUNK].astype(np.intp) * (nf + 1)
+        # the same buffers for every window row (fresh ones cost a page fault per 4 kB)
+        pixel = np.empty_like(first)
+        got = np.empty(first.size, dtype=before.dtype)
+        at = np.empty_like(first)
         for dr in range(-above, below + 1):
-            np.add.at(diff, before[first + dr * w] + base, np.int32(1))
-            np.add.at(diff, before[after + dr * w] + base, np.int32(-1))
+            for ends, step in ((first, np.float32(1)), (after, np.float32(-1))):
+                np.add(ends, dr * w, out=pixel)
+                np.take(before, pixel, out=got)
+                np.add(got, base, out=at)
+                np.add.at(diff, at, step)
     counts = diff.reshape(nd, nf + 1)
     np.cumsum(counts, axis=1, out=counts)  # in place: no second array to page in
     counts = counts[:, :nf]
-    hist = np.empty((nf, nd), dtype=np.float32)
-    hist[...] = counts.T
+    if nf and nd:  # feature-major (cv2.transpose is about twice as fast as a strided copy)
+        hist = cv2.transpose(counts)
+    else:
+        hist = np.zeros((nf, nd), dtype=np.float32)
     if not (nf == key.size and np.all(key[1:] > key[:-1])):
         hist = hist[inverse.ravel()]
     if not top:

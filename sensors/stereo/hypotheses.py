@@ -99,8 +99,8 @@ def _last_fullest(
 
     For whole-number values (the counts of a histogram) it is the running
     maximum of the key ``group * span + value * nd + col`` read at the end of
-    each run (one pass; ``ufunc.reduceat`` costs about ten times more per run
-    and holds the interpreter lock); otherwise two ``reduceat``.
+    each run (one pass; ``ufunc.reduceat`` costs about ten times more per run);
+    otherwise two ``reduceat``.
     """
     n = int(first.size)
     span = (float(value.max()) + 1.0) * nd if value.size else 1.0
@@ -111,27 +111,12 @@ def _last_fullest(
     return np.maximum.reduceat(np.where(value == fullest[group], col, -1), first)
 
 
-def _group_max(x: np.ndarray, first: np.ndarray) -> np.ndarray:
-    """The largest ``x`` of each run starting at ``first`` (``np.maximum.reduceat(x, first)``).
-
-    Whole numbers take the running maximum of ``run * span + x`` (as
-    :func:`_last_fullest`).
-    """
-    n = int(first.size)
-    span = float(x.max()) + 1.0 if x.size else 1.0
-    if _integral(x, 2.0**40) and n * span < 2.0**62:
-        run = np.zeros(x.size, dtype=np.int64)
-        run[first[1:]] = 1
-        np.cumsum(run, out=run)
-        run *= np.int64(span)
-        run += x.astype(np.int64)
-        last = np.append(first[1:] - 1, x.size - 1)
-        return (np.maximum.accumulate(run)[last] % np.int64(span)).astype(x.dtype)
-    return np.maximum.reduceat(x, first)
-
-
 def _cluster_table(
-    hist: np.ndarray, cand: np.ndarray, opt: MatchOptions, top: np.ndarray | None = None
+    hist: np.ndarray,
+    cand: np.ndarray,
+    opt: MatchOptions,
+    top: np.ndarray | None = None,
+    cand_cells: np.ndarray | None = None,
 ) -> dict[str, np.ndarray]:
     """Vectorized cluster analysis of many histograms (n_features, n_disp).
 
@@ -152,7 +137,8 @@ def _cluster_table(
     cluster when at most ``max_gap`` bins lie between them, a cluster's votes
     are the sum of its bins, the closed gaps included (summed in the order
     of the bins), and each own candidate finds its cluster by a binary
-    search among the clusters' first bins.
+    search among the clusters' first bins.  ``cand_cells`` is
+    ``np.flatnonzero(cand)`` if already known.
     """
     nf, nd = hist.shape
     if nf == 0 or nd == 0:
@@ -182,10 +168,14 @@ def _cluster_table(
     fill = np.zeros(cells.size, dtype=np.intp)
     fill[:-1] = np.where(join, gap, 0)
     if fill.any():
-        n = fill + 1
-        at = np.repeat(cells, n)
-        at += np.arange(at.size) - np.repeat(np.cumsum(n) - n, n)
-        votes = np.bincount(np.repeat(cluster, n), weights=flat[at], minlength=n_clusters)
+        # each non-empty bin followed by the gap bins after it: src is the
+        # non-empty bin each of these comes from (np.repeat(arange, fill + 1))
+        filled = np.cumsum(fill)  # gap bins up to and with each non-empty bin's
+        src = np.zeros(cells.size + int(filled[-1]), dtype=np.intp)
+        src[(filled + np.arange(1, cells.size + 1))[:-1]] = 1
+        np.cumsum(src, out=src)
+        at = cells[src] + (np.arange(src.size) - src - (filled - fill)[src])
+        votes = np.bincount(cluster[src], weights=flat[at], minlength=n_clusters)
     else:
         votes = np.bincount(cluster, weights=flat[cells], minlength=n_clusters)
     # peak: the last of the fullest non-empty bins (a gap bin is below every one of them)
@@ -193,7 +183,7 @@ def _cluster_table(
     peak = _last_fullest(value, col, cluster, first, last, nd)
     # the cluster each own candidate falls in, or the nearest within tolerance (left on a tie)
     lo_key, hi_key = feature * nd + lo, feature * nd + hi
-    ckey = np.flatnonzero(cand)
+    ckey = np.flatnonzero(cand) if cand_cells is None else cand_cells
     cf = ckey // nd
     left = np.searchsorted(lo_key, ckey, "right") - 1  # last cluster starting at or before
     right = left + 1
@@ -212,10 +202,9 @@ def _cluster_table(
     ck, cb = assigned[has], ckey[has] - cf[has] * nd
     has_cand = np.bincount(ck, minlength=n_clusters) > 0
     exists = votes > 0
-    groups = np.flatnonzero(np.concatenate(([True], feature[1:] != feature[:-1])))
-    biggest = np.repeat(
-        _group_max(np.where(exists, votes, 0.0), groups), np.diff(np.append(groups, n_clusters))
-    )
+    biggest = np.zeros(nf)
+    np.maximum.at(biggest, feature[exists], votes[exists])
+    biggest = biggest[feature]
     accepted = (
         exists
         & has_cand
@@ -274,7 +263,12 @@ def feature_clusters(
 
 
 def accepted_hypotheses(
-    hist: np.ndarray, cand: np.ndarray, opt: MatchOptions, *, top: np.ndarray | None = None
+    hist: np.ndarray,
+    cand: np.ndarray,
+    opt: MatchOptions,
+    *,
+    top: np.ndarray | None = None,
+    cand_cells: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Hypotheses of many features: ``(feature_index, disparity_index, weight, offsets)``.
 
@@ -292,6 +286,9 @@ def accepted_hypotheses(
     top : ndarray, shape (n_features, 1), optional
         ``hist.max(axis=1, keepdims=True)`` if already known
         (:func:`~sensors.stereo.disparity_histogram.pair_histograms` gives it).
+    cand_cells : ndarray of int, optional
+        ``np.flatnonzero(cand)`` (the own candidates as sorted flat indices)
+        if already known.
 
     Returns
     -------
@@ -304,7 +301,7 @@ def accepted_hypotheses(
         Hypotheses of feature ``i`` are ``offsets[i]:offsets[i+1]``.
     """
     nf = hist.shape[0]
-    t = _cluster_table(hist, cand, opt, top)
+    t = _cluster_table(hist, cand, opt, top, cand_cells)
     acc = t["accepted"]
     feat, chosen, v = t["feature"][acc], t["chosen"][acc], t["votes"][acc]
     total = np.bincount(feat, weights=v, minlength=nf)

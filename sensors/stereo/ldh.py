@@ -170,20 +170,31 @@ def _options(options: MatchOptions | None, kwargs: dict[str, Any]) -> MatchOptio
 
 
 def _hypotheses(
-    hist: np.ndarray, own: np.ndarray, opt: MatchOptions, top: np.ndarray | None = None
+    hist: np.ndarray,
+    own: np.ndarray,
+    opt: MatchOptions,
+    top: np.ndarray | None = None,
+    own_cells: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`accepted_hypotheses` in chunks of features: ``(feature, chosen, weight)``.
 
     Each feature's clusters depend on its own histogram only, so chunks give
     the same hypotheses in the same order, with a working set of about
     :data:`~.limits.HYPOTHESIS_CELLS` histogram cells (small chunks are also
-    faster: they stay in the processor's cache).
+    faster: they stay in the processor's cache).  ``own_cells`` is
+    ``np.flatnonzero(own)`` if already known.
     """
-    n = max(1, limits.HYPOTHESIS_CELLS // max(1, hist.shape[1]))
+    nd = hist.shape[1]
+    n = max(1, limits.HYPOTHESIS_CELLS // max(1, nd))
     parts = []
     for s in range(0, max(1, hist.shape[0]), n):
+        cells = None
+        if own_cells is not None:
+            a, b = np.searchsorted(own_cells, (s * nd, (s + n) * nd))
+            cells = own_cells[a:b] - s * nd
         feat, chosen, weight, _ = accepted_hypotheses(
-            hist[s:s + n], own[s:s + n], opt, top=None if top is None else top[s:s + n]
+            hist[s:s + n], own[s:s + n], opt, top=None if top is None else top[s:s + n],
+            cand_cells=cells,
         )
         parts.append((feat + s, chosen, weight))
     feat, chosen, weight = (_stack(list(p)) for p in zip(*parts, strict=True))
@@ -257,9 +268,11 @@ def _match_band(
     hist, top = pair_histograms(pairs, rows - a, cols, opt, top=True)
     # own candidates: the pairs at each feature's pixel
     own = np.zeros((rows.size, nd), dtype=bool)
+    own_cells = None
     if positions is None:  # the features are the pixels of the pairs, in the same order
         feature = np.cumsum(lead & mine) - 1
-        own[feature[mine], pairs.bins[mine]] = True
+        own_cells = feature[mine] * nd + pairs.bins[mine]  # increasing: row-major, then bins
+        own.ravel()[own_cells] = True
     else:
         fkey = (rows - a) * w + cols
         order = np.argsort(fkey, kind="stable")
@@ -268,7 +281,7 @@ def _match_band(
         at = np.where(at_ok, at, 0)
         at_ok &= fkey[order][at] == key if fkey.size else False
         own[order[at[at_ok]], pairs.bins[at_ok]] = True
-    return _Band(rows, cols, hist, own, *_hypotheses(hist, own, opt, top))
+    return _Band(rows, cols, hist, own, *_hypotheses(hist, own, opt, top, own_cells))
 
 
 def _threads(threads: int | None, shape: tuple[int, int], opt: MatchOptions) -> int:
