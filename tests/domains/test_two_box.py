@@ -28,8 +28,17 @@ def default_plan(problem):
 
 @pytest.fixture(scope="module")
 def six_bins_plan():
-    """The one-look plan of Fig. 12's shape: 6 measurement bins (the default before the bin-count
-    study of docs/two-box.md chose 24) over every accepted cluster."""
+    """The seven-branch one-look plan of Fig. 12's shape over every accepted cluster: 6 measurement
+    bins (the default before the bin-count study of docs/two-box.md chose 24) and the linearized
+    gap of eq. 4 (``exact_gap=0``; with the exact gap, the default since ab823d5, 6 bins look
+    twice too)."""
+    p = make_two_box(outcome_bins=6, exact_gap=0)
+    return beliefplan.plan(p, horizon=p.scenario.horizon)
+
+
+@pytest.fixture(scope="module")
+def six_exact_bins_plan():
+    """6 measurement bins with the default exact gap."""
     p = make_two_box(outcome_bins=6)
     return beliefplan.plan(p, horizon=p.scenario.horizon)
 
@@ -47,8 +56,9 @@ def test_registered_and_described():
 
 
 def test_fig12_structure_over_every_cluster_with_six_bins(six_bins_plan):
-    """With 6 bins: one look, then a decision per reported combination (Fig. 12), over every
-    accepted cluster: L1-L2 x R1-R3.  The narrow L2-R3 gap (R3 at disparity 68.09 px) detours."""
+    """With 6 bins and the linearized gap (``outcome_bins=6, exact_gap=0``): one look, then a
+    decision per reported combination (Fig. 12), over every accepted cluster: L1-L2 x R1-R3.  The
+    narrow L2-R3 gap (R3 at disparity 68.09 px) detours."""
     plan = six_bins_plan
     root = plan.root
     assert isinstance(root, DecisionNode) and root.action.name.startswith("look@")
@@ -63,50 +73,98 @@ def test_fig12_structure_over_every_cluster_with_six_bins(six_bins_plan):
     assert plan.notes == (), "nothing is dropped by default"
 
 
+def _l1_r1_kinds(plan):
+    """The plan's L1-R1 root branches, in the order of the gap, and what each does: ``detour``,
+    ``pass`` or ``look`` (a second look)."""
+    l1r1 = [b for b in plan.root.branches if b.label.startswith("L1-R1")]
+    kinds = ["look" if isinstance(b.node, DecisionNode) else b.node.decision.name for b in l1r1]
+    return l1r1, kinds
+
+
+def _check_second_look(root, b):
+    """``b``'s second look: another viewpoint, a decision for every report; L1-R1 detours below
+    a threshold and passes above it, and the narrow L2-R3 detours."""
+    second = b.node
+    assert second.action.name.startswith("look@") and second.action != root.action
+    assert all(isinstance(c.node, LeafNode) for c in second.branches), "two looks at most"
+    assert math.isclose(sum(c.probability for c in second.branches), 1.0, abs_tol=1e-9)
+    assert {c.node.decision.name for c in second.branches} == {"pass", "detour"}
+    inner = [c.node.decision.name for c in second.branches if c.label.startswith("L1-R1")]
+    assert inner[0] == "detour" and inner[-1] == "pass", inner
+    assert inner == sorted(inner, key=["detour", "pass"].index), inner
+    assert all(c.node.decision.name == "detour" for c in second.branches
+               if c.label.startswith("L2-R3"))
+
+
 def test_the_default_plan_looks_again_on_l1_r1_readings_in_a_band(problem, default_plan,
-                                                                   six_bins_plan):
-    """24 bins (the default): one look; for L1-R1 readings in a band just above the robot width
-    a second look from the same other viewpoint, else a decision per reported combination.  The
-    finer bins cost 7.90113, more than the 6 bins' 7.88632, which pass on readings finer bins
-    show to be too risky (docs/two-box.md, "How many measurement bins")."""
+                                                                   six_exact_bins_plan):
+    """24 bins and the exact gap (the defaults): one look; L1-R1 readings below 0.6132 m detour,
+    those in the band 0.6132-0.6168 m (four bins) look again from one other viewpoint, those
+    above pass; L2-R3 detours and every other report passes at once.  The finer bins cost
+    7.89657, more than 6 bins' 7.87478, which pass on readings finer bins show to be too risky
+    (docs/two-box.md, "How many measurement bins")."""
     root = default_plan.root
-    assert isinstance(root, DecisionNode) and root.action.name.startswith("look@")
-    assert root.action == six_bins_plan.root.action
+    assert isinstance(root, DecisionNode) and root.action.name == "look@(-0.50,0.50)"
+    assert root.action == six_exact_bins_plan.root.action
     assert math.isclose(sum(b.probability for b in root.branches), 1.0, abs_tol=1e-9)
     assert {b.label.split(" ")[0] for b in root.branches} == {f"L{i}-R{j}" for i in (1, 2)
                                                              for j in (1, 2, 3)}
     again = [b for b in root.branches if isinstance(b.node, DecisionNode)]
-    assert again, "some readings call for a second look"
-    for b in root.branches:
-        if isinstance(b.node, LeafNode):
-            continue
-        assert b.label.startswith("L1-R1"), b.label  # only the ambiguous gap is measured again
-        second = b.node
-        assert second.action.name.startswith("look@") and second.action != root.action
-        assert all(isinstance(c.node, LeafNode) for c in second.branches), "two looks at most"
-        assert math.isclose(sum(c.probability for c in second.branches), 1.0, abs_tol=1e-9)
-        assert {c.node.decision.name for c in second.branches} == {"pass", "detour"}
+    assert all(b.label.startswith("L1-R1") for b in again)  # only the ambiguous gap, again
+    assert len(again) == 4, [b.label for b in again]
     assert len({b.node.action for b in again}) == 1
-    # the looks again are between the readings that detour and those that pass
-    l1r1 = [b for b in root.branches if b.label.startswith("L1-R1")]
-    kinds = ["look" if isinstance(b.node, DecisionNode) else b.node.decision.name for b in l1r1]
-    assert kinds[0] == "detour" and kinds[-1] == "pass" and "look" in kinds
+    assert again[0].node.action.name == "look@(-1.00,0.75)"
+    for b in again:
+        _check_second_look(root, b)
+    # the looks again are one band of readings between those that detour and those that pass
+    l1r1, kinds = _l1_r1_kinds(default_plan)
+    assert len(l1r1) == problem.scenario.outcome_bins == 24
+    assert kinds[0] == "detour" and kinds[-1] == "pass"
     assert kinds == sorted(kinds, key=["detour", "look", "pass"].index), kinds
+    (low, _), = again[0].condition.intervals
+    (_, high), = again[-1].condition.intervals
+    assert (round(low, 4), round(high, 4)) == (0.6132, 0.6168)
+    w = problem.scenario.robot_width
+    assert w < low < high < w + 0.01, (w, low, high)  # just above the robot width
     for b in root.branches:
         if not b.label.startswith("L1-R1"):
             assert isinstance(b.node, LeafNode)
             want = "detour" if b.label.startswith("L2-R3") else "pass"
             assert b.node.decision.name == want, b.label
-    assert math.isclose(default_plan.expected_cost, 7.901133924812025, rel_tol=1e-12)
-    assert default_plan.expected_cost > six_bins_plan.expected_cost
+    assert math.isclose(default_plan.expected_cost, 7.896571946195485, rel_tol=1e-12)
+    assert default_plan.expected_cost > six_exact_bins_plan.expected_cost
     assert default_plan.notes == (), "nothing is dropped by default"
 
 
+def test_six_bins_with_the_exact_gap_look_again_on_one_l1_r1_bin(problem, six_exact_bins_plan,
+                                                                 six_bins_plan):
+    """``outcome_bins=6`` with the exact gap (the default): L1-R1 detours below 0.6125 m, looks
+    again from the same other viewpoint as 24 bins on 0.6125-0.6157 m and passes above; 7.87478,
+    below the linearized gap's one-look 7.88632 (whose P(pass | L1-R1) is too low)."""
+    plan = six_exact_bins_plan
+    root = plan.root
+    again = [b for b in root.branches if isinstance(b.node, DecisionNode)]
+    assert [b.text for b in again] == ["L1-R1, 0.6125 <= d < 0.6157 m"]
+    assert again[0].node.action.name == "look@(-1.00,0.75)"
+    _check_second_look(root, again[0])
+    _, kinds = _l1_r1_kinds(plan)
+    assert kinds == ["detour"] * 4 + ["look", "pass"], kinds
+    for b in root.branches:
+        if not b.label.startswith("L1-R1"):
+            want = "detour" if b.label.startswith("L2-R3") else "pass"
+            assert b.node.decision.name == want, b.label
+    assert math.isclose(plan.expected_cost, 7.874781161367449, rel_tol=1e-12)
+    assert plan.expected_cost < six_bins_plan.expected_cost
+    assert plan.notes == ()
+
+
 def test_a_cap_of_two_and_six_bins_reproduce_fig12(problem, six_bins_plan):
-    """``max_hypotheses=2, outcome_bins=6`` (the old defaults) drop R3 and give back Fig. 12: one
-    look, five branches, expected cost 7.84098 (7.88632 over every cluster), and a note naming
-    R3.  (Its calibration is shipped beside the default's.)"""
-    p = make_two_box(max_hypotheses=2, outcome_bins=6)
+    """The paper's configuration, ``max_hypotheses=2, outcome_bins=6, exact_gap=0`` (the defaults
+    before the bins study and the exact gap), drops R3 and gives back Fig. 12: one look, five
+    branches, expected cost 7.84098 (7.88632 over every cluster), and a note naming R3.  (Its
+    calibration is shipped beside the default's.)  With the exact gap the same cap and bins look
+    again (7.82657)."""
+    p = make_two_box(max_hypotheses=2, outcome_bins=6, exact_gap=0)
     plan = beliefplan.plan(p, horizon=p.scenario.horizon)
     assert math.isclose(plan.expected_cost, 7.8409822956194954, rel_tol=1e-12)  # as before the change
     assert plan.expected_cost < six_bins_plan.expected_cost
@@ -120,6 +178,11 @@ def test_a_cap_of_two_and_six_bins_reproduce_fig12(problem, six_bins_plan):
     assert int(p.viewpoints.allowed.sum()) == 53
     assert int(problem.viewpoints.allowed.sum()) == 27  # more hypotheses, more ambiguous views
     assert len(plan.notes) == 1 and "R: disparity 68.09 px (weight 0.169)" in plan.notes[0]
+    exact = make_two_box(max_hypotheses=2, outcome_bins=6)
+    exact_plan = beliefplan.plan(exact, horizon=exact.scenario.horizon)
+    assert math.isclose(exact_plan.expected_cost, 7.826569820190063, rel_tol=1e-12)
+    assert [b.text for b in exact_plan.root.branches if isinstance(b.node, DecisionNode)] == [
+        "L1-R1, 0.6125 <= d < 0.6157 m"]
 
 
 def test_json_labels_outcomes_and_leaves(default_plan):
@@ -144,10 +207,10 @@ def test_json_labels_outcomes_and_leaves(default_plan):
     assert d["notes"] == []
 
 
-def test_decisions_follow_fig2(problem, default_plan, six_bins_plan):
+def test_decisions_follow_fig2(problem, default_plan, six_bins_plan, six_exact_bins_plan):
     """Every leaf of the plan, after one look or two, passes only where Fig. 2 allows it."""
     w, delta = problem.scenario.robot_width, problem.scenario.delta
-    for plan in (default_plan, six_bins_plan):
+    for plan in (default_plan, six_bins_plan, six_exact_bins_plan):
         leaves = _leaves(plan.root)
         assert {leaf.decision.name for leaf in leaves} == {"pass", "detour"}
         for leaf in leaves:
