@@ -145,6 +145,9 @@ OPTIONS = [
     MatchOptions(disparity_range=(3, 60), window=(4, 6), blur_sigma=0.0, min_contrast=10.0),
     MatchOptions(disparity_range=(2, 9), window=(1, 1), angle_tol=math.radians(40), max_gap=2,
                  candidate_tolerance=2, max_hypotheses=2),
+    # angle tolerances that let gradients of opposite signs pair (no split by sign)
+    MatchOptions(disparity_range=(0, 12), window=(5, 7), angle_tol=math.radians(170)),
+    MatchOptions(disparity_range=(0, 12), window=(5, 7), max_slant=math.radians(80)),
 ]
 
 
@@ -307,3 +310,106 @@ def test_the_right_view_disparity_moves_each_left_disparity_to_its_right_pixel()
     expected[0, 3] = 2.6
     expected[1, 0] = 7.2
     np.testing.assert_array_equal(right, expected)
+
+
+# ------------------------------------------------------------ the fast paths' helpers
+def loop_edge_map(img, opt, mag):
+    """The edge features of a float32 image, pixel by pixel in float32 (after the same filters).
+
+    ``mag`` is the gradient magnitude to decide with: cv2.magnitude's last bit
+    can depend on where its arrays lie in memory (a vector and a scalar path),
+    in the matcher and in a reference alike, so the test passes the matcher's.
+    """
+    import cv2
+
+    if opt.blur_sigma > 0:
+        img = cv2.GaussianBlur(img, (0, 0), opt.blur_sigma)
+    gx = cv2.Sobel(img, cv2.CV_32F, 1, 0, ksize=3)
+    gy = cv2.Sobel(img, cv2.CV_32F, 0, 1, ksize=3)
+    h, w = img.shape
+    mask = np.zeros((h, w), dtype=bool)
+    sub = np.zeros((h, w), dtype=np.float32)
+    for r in range(h):
+        for c in range(w):
+            a = abs(gx[r, c])
+            left = abs(gx[r, c - 1]) if c > 0 else np.float32(0)
+            right = abs(gx[r, c + 1]) if c < w - 1 else np.float32(0)
+            mask[r, c] = (0 < c < w - 1 and a >= left and a > right and mag[r, c] >= opt.min_contrast
+                          and a >= math.cos(opt.max_slant) * mag[r, c])
+            den = left - 2 * a + right
+            if den < 0:
+                sub[r, c] = min(max(np.float32(0.5) * (left - right) / den, -0.5), 0.5)
+    np.testing.assert_allclose(mag, np.hypot(gx, gy), rtol=1e-6)
+    return mask, mag, np.arctan2(gy, gx), sub
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("opt", [*OPTIONS[:2], MatchOptions(max_slant=math.radians(30))])
+def test_the_edge_map_is_that_of_the_definition(seed, opt):
+    lf, _ = check_pair(*random_pair(seed, shape=(10, 30)))
+    el = edge_map(lf, opt)
+    mask, mag, angle, sub = loop_edge_map(lf, opt, el.mag)
+    np.testing.assert_array_equal(el.mask, mask)
+    np.testing.assert_array_equal(el.angle, angle)
+    np.testing.assert_array_equal(el.subpix, sub)
+    assert el.subpix.dtype == np.float32 and el.angle.dtype == np.float32
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_repeat_by_running_sum_is_np_repeat(seed):
+    from sensors.stereo.disparity_histogram import _repeat
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(0, 30))
+    values = rng.integers(-50, 50, n)
+    counts = rng.integers(0, 4, n) * (rng.random(n) < 0.7)
+    np.testing.assert_array_equal(_repeat(values, counts), np.repeat(values, counts))
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_last_fullest_is_the_reduceat_definition(seed):
+    from sensors.stereo.hypotheses import _last_fullest
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 40))
+    nd = int(rng.integers(2, 9))
+    start = rng.random(n) < 0.4
+    start[0] = True
+    first = np.flatnonzero(start)
+    last = np.append(first[1:] - 1, n - 1)
+    group = np.cumsum(start) - 1
+    col = np.arange(n) - first[group] + rng.integers(0, 3, n)[group]  # increasing in a run
+    nd = int(col.max()) + 1 + nd
+    for value in (rng.integers(1, 4, n).astype(np.float32), rng.random(n) * 3):  # whole, not
+        ref = [max(range(a, b + 1), key=lambda i: (value[i], i)) for a, b in zip(first, last)]
+        np.testing.assert_array_equal(
+            _last_fullest(value, col, group, first, last, nd), col[ref]
+        )
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_known_candidate_cells_give_the_same_hypotheses(seed):
+    rng = np.random.default_rng(seed)
+    nf, nd = int(rng.integers(1, 40)), int(rng.integers(1, 30))
+    hist = _random_histograms(rng, ("counts", "sparse", "real")[seed % 3], nf, nd)
+    cand = rng.random((nf, nd)) < 0.3
+    opt = MatchOptions(max_gap=int(rng.integers(0, 3)), candidate_tolerance=int(rng.integers(0, 3)))
+    plain = accepted_hypotheses(hist, cand, opt)
+    known = accepted_hypotheses(hist, cand, opt, cand_cells=np.flatnonzero(cand))
+    for a, b in zip(plain, known, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_the_miss_breakdown_splits_the_features_without_a_hypothesis():
+    from sensors.stereo.validate import miss_breakdown
+
+    left, right = random_pair(3, shape=(20, 60))
+    res = match(left, right, disparity_range=(0, 12), window=(5, 7), min_cluster_votes=4)
+    truth = np.full(left.shape, np.inf)
+    truth[::2] = 5.0  # every other row known
+    b = miss_breakdown(res, truth)
+    parts = b["miss_no_cluster_with_candidate"] + b["miss_few_votes"] + b["miss_small_fraction"]
+    assert b["miss_no_hypothesis"] > 0
+    assert parts == pytest.approx(b["miss_no_hypothesis"])
+    assert b["miss_wrong_top_truth_in_other"] <= b["miss_wrong_top"]
+    assert b["miss_wrong_top_within_2px"] <= b["miss_wrong_top"]
