@@ -9,7 +9,8 @@ Run ``python benchmarks/bench_stereo.py`` from the repository root
   within 1 px of the truth, ms per pair, and OpenCV StereoSGBM at the same
   pixels, the two matchers timed in turn (LDH, SGBM, LDH, SGBM, ...);
 * a side-by-side summary of both pairs: times, their ratio, accuracies, the
-  threads of each matcher, and PASS/FAIL against the goal of issue 13
+  threads of each matcher, why the scored features miss
+  (:func:`sensors.stereo.validate.miss_breakdown`), and PASS/FAIL against the goal of issue 13
   (LDH no slower than SGBM, top hypothesis within 1 px on at least 85 % of
   the features with known truth);
 * the Fig. 4 uncertainty map on a 100 x 100 viewpoint grid, vectorized
@@ -82,6 +83,19 @@ def summary(reports: list[dict]) -> list[str]:
             f"{r['frac_top_within_1px']:8.3f} {r['sgbm_frac_within_1px']:8.3f} "
             f"{r['frac_top_within_1px_matched']:8.3f}  {verdict}"
             + (f" ({', '.join(why)})" if why else "")
+        )
+    for r in reports:
+        if "miss_no_hypothesis" not in r:
+            continue
+        lines.append(
+            f"  {r['pair']} misses (of the scored features): no hypothesis "
+            f"{r['miss_no_hypothesis']:.1%} (no cluster holds an own candidate "
+            f"{r['miss_no_cluster_with_candidate']:.1%}, too few votes {r['miss_few_votes']:.1%}, "
+            f"below the fraction of the largest {r['miss_small_fraction']:.1%}; truth within 1 px "
+            f"of an own candidate {r['miss_none_truth_near_candidate']:.1%}); wrong top "
+            f"{r['miss_wrong_top']:.1%} (truth in another hypothesis "
+            f"{r['miss_wrong_top_truth_in_other']:.1%}, off by 1-2 px "
+            f"{r['miss_wrong_top_within_2px']:.1%})"
         )
     r = reports[0]
     lines.append(

@@ -27,10 +27,16 @@ from typing import Any
 import cv2
 import numpy as np
 
-from .ldh import match
+from .ldh import MatchResult, match
 from .match_options import MatchOptions
 
-__all__ = ["motorcycle_pair", "motorcycle_report", "right_view_disparity", "sgbm_disparity"]
+__all__ = [
+    "miss_breakdown",
+    "motorcycle_pair",
+    "motorcycle_report",
+    "right_view_disparity",
+    "sgbm_disparity",
+]
 
 
 def right_view_disparity(truth: np.ndarray) -> np.ndarray:
@@ -99,6 +105,73 @@ def sgbm_disparity(
     return disp, seconds
 
 
+def miss_breakdown(res: MatchResult, truth: np.ndarray) -> dict[str, float]:
+    """Why the scored features of a match miss: fractions of those with finite truth.
+
+    A feature without a hypothesis lost every cluster: ``miss_no_cluster_with_candidate``
+    (no cluster holds one of its own candidates within ``candidate_tolerance``),
+    ``miss_few_votes`` (those that do have fewer than ``min_cluster_votes``) or
+    ``miss_small_fraction`` (they have enough votes but less than
+    ``min_cluster_fraction`` of the largest cluster; a feature with clusters of
+    both kinds counts here).  ``miss_none_truth_near_candidate`` is the share of
+    these whose truth is within 1 px of an own candidate (the most a rule on the
+    clusters could recover).  A wrong top hypothesis: ``miss_wrong_top``,
+    ``miss_wrong_top_truth_in_other`` (the truth within 1 px of another of its
+    hypotheses), ``miss_wrong_top_within_2px`` (off by 1 to 2 px, a matter of
+    sub-pixel refinement) and ``miss_wrong_top_truth_near_candidate`` (the truth
+    within 1 px of an own candidate).
+    """
+    from dataclasses import replace
+
+    from .hypotheses import accepted_hypotheses
+
+    opt = res.options
+    n = len(res)
+    t = truth[res.rows, res.cols]
+    scored = np.isfinite(t)
+    n_scored = max(1, int(scored.sum()))
+    nh = res.n_hypotheses
+
+    def kept(**rules: float) -> np.ndarray:
+        """Features with a hypothesis when the cluster rules are relaxed to ``rules``."""
+        offsets = accepted_hypotheses(res.histograms, res.candidates, replace(opt, **rules))[3]
+        return np.diff(offsets) > 0
+
+    with_candidate = kept(min_cluster_votes=0, min_cluster_fraction=0.0)
+    enough_votes = kept(min_cluster_fraction=0.0)
+    none = scored & (nh == 0)
+    # the truth near an own candidate (disparity of each candidate bin, integer)
+    near = np.zeros(n, dtype=bool)
+    fi, bi = np.nonzero(res.candidates)
+    with np.errstate(invalid="ignore"):
+        hit = np.abs(res.disparities[bi] - t[fi]) <= 1.0
+    near[fi[hit]] = True
+    top = res.top_disparity
+    with np.errstate(invalid="ignore"):
+        err = np.abs(top - t)
+    wrong = scored & (nh > 0) & ~(err <= 1.0)
+    other = np.zeros(n, dtype=bool)
+    hf = np.repeat(np.arange(n), nh)
+    with np.errstate(invalid="ignore"):
+        hh = np.abs(res.hyp_disparity - t[hf]) <= 1.0
+    other[hf[hh]] = True
+
+    def share(m: np.ndarray) -> float:
+        return float(m.sum()) / n_scored
+
+    return {
+        "miss_no_hypothesis": share(none),
+        "miss_no_cluster_with_candidate": share(none & ~with_candidate),
+        "miss_few_votes": share(none & with_candidate & ~enough_votes),
+        "miss_small_fraction": share(none & with_candidate & enough_votes),
+        "miss_none_truth_near_candidate": share(none & near),
+        "miss_wrong_top": share(wrong),
+        "miss_wrong_top_truth_in_other": share(wrong & other),
+        "miss_wrong_top_within_2px": share(wrong & (err <= 2.0)),
+        "miss_wrong_top_truth_near_candidate": share(wrong & near),
+    }
+
+
 def motorcycle_report(
     *,
     repeats: int = 3,
@@ -135,7 +208,8 @@ def motorcycle_report(
         (``ms_per_pair / sgbm_ms``), ``threads`` (of the LDH match),
         ``cv2_threads`` (``cv2.getNumThreads()``, those of SGBM),
         ``disparity_lo``, ``disparity_hi``, ``image_shape``, ``pair``
-        (``"motorcycle"`` or ``"motorcycle-mirror"``).
+        (``"motorcycle"`` or ``"motorcycle-mirror"``), and the ``miss_*``
+        shares of :func:`miss_breakdown`.
     """
     left, right, truth = motorcycle_pair(mirror=mirror)
     finite = np.isfinite(truth)
@@ -184,6 +258,7 @@ def motorcycle_report(
         "disparity_lo": float(kwargs["disparity_range"][0]),
         "disparity_hi": float(kwargs["disparity_range"][1]),
         "image_shape": f"{left.shape[0]}x{left.shape[1]}",
+        **miss_breakdown(res, truth),
     }
 
 
