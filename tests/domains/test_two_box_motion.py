@@ -23,35 +23,48 @@ from domains.two_box.calibration import scenario_fingerprint
 from domains.two_box.sensor import motion_cells
 from domains.two_box.simulation import look, look_from, refuse_with_pose
 
-PAPER_COST = 7.88632  # `beliefplan plan two-box` with the paper's 6 bins (section VI, Fig. 12)
+#: ``beliefplan plan two-box --param outcome_bins=6 --param exact_gap=0``: the paper's 6 bins and
+#: linearized gap (eq. 4) over every accepted cluster, one look and seven branches (section VI;
+#: Fig. 12 itself also caps max_hypotheses at 2).
+PAPER_COST = 7.88632
+#: The motion study's k = 0 row: 6 bins and the defaults otherwise (the exact gap since ab823d5),
+#: a second look on one band of L1-R1 readings.
+STUDY_COST = 7.874781161367449
 
 
 @pytest.fixture(scope="module")
 def paper():
+    """The motion study's base problem (domains/two_box/motion_study.py): 6 bins, the defaults
+    otherwise (so the exact gap); the paper's linearized gap is ``exact_gap=0`` on top."""
     return TwoBoxProblem.from_scenario(load_scenario(outcome_bins=6))
 
 
 def with_noise(paper: TwoBoxProblem, k: float, **kw) -> TwoBoxProblem:
-    """The paper's problem with motion noise ``k``, reusing its first view, viewpoints and calibration."""
+    """The base problem with motion noise ``k`` (and ``kw``), reusing its first view, viewpoints
+    and calibration (``exact_gap`` is planning-only: the calibration is the same)."""
     s = paper.scenario.with_overrides(motion_noise=k, **kw)
     return TwoBoxProblem(s, paper.view, paper.viewpoints, calibration=paper.calibration)
 
 
 # ------------------------------------------------------------------ zero noise is the paper
 def test_zero_noise_is_the_paper(paper):
-    """k = 0 (the default) gives the paper's plan: one look, then a decision per report, 7.88632."""
+    """k = 0 (the default) with the paper's configuration, 6 bins and the linearized gap
+    (``outcome_bins=6, exact_gap=0``), gives its plan: one look, then a decision per report,
+    7.88632."""
     assert paper.scenario.motion_noise == 0.0
-    p = beliefplan.plan(paper, horizon=paper.scenario.horizon)
+    eq4 = with_noise(paper, 0.0, exact_gap=0)
+    assert (eq4.scenario.outcome_bins, eq4.scenario.exact_gap) == (6, 0)
+    p = beliefplan.plan(eq4, horizon=eq4.scenario.horizon)
     assert abs(p.expected_cost - PAPER_COST) < 5e-6
     root = p.root
     assert isinstance(root, DecisionNode) and root.action.name == "look@(-0.50,0.50)"
     assert all(isinstance(b.node, LeafNode) for b in root.branches)
-    assert not any("motion" in n for n in paper.notes())
-    assert paper.initial_belief.pose_var == 0.0
+    assert not any("motion" in n for n in eq4.notes())
+    assert eq4.initial_belief.pose_var == 0.0
 
 
 def test_vanishing_noise_takes_the_motion_path_to_the_same_plan(paper):
-    """k = 1e-9 runs the joint 4-d fusion and the Owen's-T bins; the plan and cost are the paper's."""
+    """k = 1e-9 runs the joint 4-d fusion and the Owen's-T bins; the plan and cost are k = 0's."""
     base = beliefplan.plan(paper, horizon=3)
     tiny = beliefplan.plan(with_noise(paper, 1e-9), horizon=3)
     assert abs(tiny.expected_cost - base.expected_cost) < 1e-7
@@ -297,17 +310,23 @@ def test_cli_param(capsys):
     assert "motion noise 0.05" in out and "expected cost" in out
 
 
-def test_motion_study_rows():
-    """The study's row at k = 0: the paper's plan shape and cost, and a simulated mean."""
+def test_motion_study_rows(paper):
+    """The study's row at k = 0: 6 bins and the defaults otherwise (the exact gap), so the plan of
+    ``--param outcome_bins=6``: a first look at (-0.50,0.50), a second on one band of L1-R1
+    readings (two looks, 14 paths), 7.87478; and a simulated mean."""
     from domains.two_box.motion_study import format_table, motion_study
 
     (row,) = motion_study([0.0], episodes=4, seed=1)
-    assert (row.first, row.looks, row.paths) == ("look@(-0.50,0.50)", 1, 7)
-    assert abs(row.expected_cost - PAPER_COST) < 5e-6 and math.isfinite(row.mean_cost)
+    assert (row.first, row.looks, row.paths) == ("look@(-0.50,0.50)", 2, 14)
+    assert math.isclose(row.expected_cost, STUDY_COST, rel_tol=1e-12)
+    assert math.isclose(row.expected_cost,
+                        beliefplan.plan(paper, horizon=paper.scenario.horizon).expected_cost,
+                        rel_tol=1e-12)
+    assert math.isfinite(row.mean_cost)
     (dry,) = motion_study([0.0], episodes=0, nominal=True)
     assert math.isnan(dry.mean_cost) and dry.expected_cost == row.expected_cost
     table = format_table([row, dry])
-    assert table.count("\n") == 3 and "| 0 | look@(-0.50,0.50) | 1 | 7 |" in table
+    assert table.count("\n") == 3 and "| 0 | look@(-0.50,0.50) | 2 | 14 |" in table
 
 
 # ------------------------------------------------------------------ plan against simulation
