@@ -218,17 +218,17 @@ class TwoBoxBelief(Belief):
 
 
 def belief_from_mixtures(left: GaussianMixtureBelief, right: GaussianMixtureBelief, *,
-                         width: float | None = None) -> TwoBoxBelief:
+                         exact_gap: bool = False) -> TwoBoxBelief:
     """The joint belief over every combination of the two features' hypotheses.
 
     Parameters
     ----------
     left, right : GaussianMixtureBelief
         The features' mixtures from the first look (Fig. 8), with labels.
-    width : float, optional
-        The robot width whose :math:`P(gap \\ge W)` each combination's gap
-        normal keeps exact, without linearizing the norm
-        (:func:`domains.two_box.gap.gap_normal`); ``None``: eq. 4 linearized.
+    exact_gap : bool
+        Give each combination's gap normal the exact median of the distance
+        (no linearization of the norm, :func:`domains.two_box.gap.gap_normal`);
+        ``False`` (the default here): eq. 4 linearized.
 
     Returns
     -------
@@ -253,7 +253,7 @@ def belief_from_mixtures(left: GaussianMixtureBelief, right: GaussianMixtureBeli
     hyps = []
     for wl, cl, ll in zip(left.weights, left.components, left.labels):
         for wr, cr, lr in zip(right.weights, right.components, right.labels):
-            mean, var = gap_normal(cl.mean, cl.cov, cr.mean, cr.cov, width)
+            mean, var = gap_normal(cl.mean, cl.cov, cr.mean, cr.cov, exact=exact_gap)
             hyps.append(Hypothesis(
                 label=f"{ll}-{lr}", weight=float(wl * wr), left=ll, right=lr,
                 left_mean=tuple(map(float, cl.mean)), left_cov=cov_tuple(cl.cov),

@@ -3,9 +3,10 @@
 A look's fused gap ``d`` is a continuous measurement; the planner sees it
 through ``outcome_bins`` equal-probability bins per reported combination
 (:func:`beliefplan.discretize_fused_mean`), so the plan's shape may be an
-artefact of that number: with the calibrated sensor 6 bins give the paper's
-Fig. 12 shape (one look), 8 bins look a second time in a band of readings,
-4 bins up to three times.  :func:`bins_study` plans the default scenario at
+artefact of that number: with the calibrated sensor 5 bins look once, 6 and
+more a second time in a band of readings, 4 bins up to three times (with the
+first release's model, two hypotheses per corner and the linearized gap, 6
+bins gave the paper's Fig. 12, one look).  :func:`bins_study` plans the default scenario at
 its horizon for every bin count, with the ideal sensor of the paper
 (``calibration_worlds=0``) and the calibrated one, and evaluates every plan
 exactly on the finest bins (its regret there, and how often it makes a
@@ -30,9 +31,9 @@ Run ``python -m domains.two_box.bins_study`` for the tables and the verdict.
 
 >>> rows = bins_study([6, 24], sensors=("calibrated",))
 >>> [(r.bins, round(r.expected_cost, 5), r.looks_worst) for r in rows]
-[(6, 7.88632, 1), (24, 7.90113, 2)]
+[(6, 7.87478, 2), (24, 7.89657, 2)]
 >>> round(rows[0].unoffered_on_finest, 4), round(rows[1].unoffered_on_finest, 4)
-(0.0131, 0.0)
+(0.0161, 0.0)
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ DEFAULT_BINS: tuple[int, ...] = (4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 40, 48, 64)
 #: The sensors, and the scenario overrides that select them.
 SENSORS: dict[str, dict[str, Any]] = {"ideal": {"calibration_worlds": 0}, "calibrated": {}}
 #: Tolerances (s) of the convergence verdict.
-TOLERANCES: tuple[float, ...] = (0.005, 0.001)
+TOLERANCES: tuple[float, ...] = (0.01, 0.005, 0.001)
 
 
 @dataclass(frozen=True)

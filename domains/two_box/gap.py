@@ -12,16 +12,15 @@ the same corner normals pass with probability 0.498.
 
 The planner's machinery (the bins that keep :math:`P(d \\ge W)` a martingale,
 :func:`beliefplan.discretize_fused_mean`, and the bounds) needs a normal
-:math:`d`, and Fig. 2 needs only :math:`P(d \\ge W)`.  So the gap is given
-the linearized standard deviation and the mean that makes the normal's tail
-at :math:`W` the exact one (:func:`sensors.stereo.distance_sf`, no
-linearization): *P-matched*, the same device the bins use for their
-representatives.  That is done only where :math:`W` lies within
-:data:`MATCH_SIGMAS` linearized deviations of the mean, where the tail can
-reach Fig. 2's thresholds; farther out :math:`P(d \\ge W)` is within
-:math:`3 \\cdot 10^{-7}` of 0 or 1 either way, and moving the mean of a gap
-far from :math:`W` to match a tail of :math:`10^{-50}` would misplace the
-readings a look predicts.
+:math:`d`.  So the gap keeps the linearized standard deviation and takes as
+its mean the **exact median** of :math:`d` (where
+:func:`sensors.stereo.distance_sf`, no linearization, is 1/2).  That is
+right where Fig. 2 is hardest, a gap about as wide as the robot, and it does
+not depend on the robot's width, so problems for other widths describe the
+same corners by the same normal (a plan evaluated across widths meets the
+same predicted readings).  Away from the median the normal cannot follow the
+skew: for L1-R1, at :math:`W` = 0.60 / 0.62 m the exact tail is 0.945 / 0.102,
+the normal's 0.918 / 0.080 (the linearized one's 0.914 / 0.076).
 """
 
 from __future__ import annotations
@@ -34,53 +33,48 @@ from scipy import stats
 
 from sensors.stereo import distance_sf
 
-__all__ = ["MATCH_SIGMAS", "gap_normal"]
-
-#: P-match the gap's mean only where W is within this many linearized deviations of it.
-MATCH_SIGMAS = 5.0
+__all__ = ["gap_normal"]
 
 
-def gap_normal(left_mean: Any, left_cov: Any, right_mean: Any, right_cov: Any,
-               width: float | None = None) -> tuple[float, float]:
+def gap_normal(left_mean: Any, left_cov: Any, right_mean: Any, right_cov: Any, *,
+               exact: bool = True) -> tuple[float, float]:
     """Mean and variance of the gap between two independent normal corners.
 
     Parameters
     ----------
     left_mean, right_mean : array_like (2,)
     left_cov, right_cov : array_like (2, 2)
-    width : float, optional
-        The robot width :math:`W` whose :math:`P(d \\ge W)` the normal keeps
-        exact (see the module docstring); ``None``: eq. 4 linearized.
+    exact : bool
+        ``True``: the mean is the exact median of the distance (see the
+        module docstring); ``False``: eq. 4 linearized, :math:`\\|\\mu_R - \\mu_L\\|`.
 
     Returns
     -------
     mean, var : float
-        ``var`` is always the linearized :math:`g^T (C_L + C_R) g`; ``mean``
-        is :math:`\\|\\mu_R - \\mu_L\\|`, or with ``width`` within
-        :data:`MATCH_SIGMAS` deviations, :math:`W + \\sigma \\Phi^{-1}(P(d \\ge W))`.
+        ``var`` is always the linearized :math:`g^T (C_L + C_R) g`.
 
     Examples
     --------
     >>> c = 1e-4 * np.diag([1.0, 9.0])          # 1 cm along the gap, 3 cm across
-    >>> lin = gap_normal([0.0, 0.0], c, [0.6, 0.0], c)
-    >>> exact = gap_normal([0.0, 0.0], c, [0.6, 0.0], c, width=0.6)
-    >>> round(lin[0], 6), round(exact[0], 6), exact[1] == lin[1]   # wider: the norm's curvature
-    (0.6, 0.601469, True)
+    >>> lin = gap_normal([0.0, 0.0], c, [0.6, 0.0], c, exact=False)
+    >>> med = gap_normal([0.0, 0.0], c, [0.6, 0.0], c)
+    >>> round(lin[0], 6), round(med[0], 6), med[1] == lin[1]   # longer: the norm's curvature
+    (0.6, 0.601481, True)
     """
+    from scipy import optimize
+
     lm, rm = np.asarray(left_mean, dtype=float), np.asarray(right_mean, dtype=float)
     cov = np.asarray(left_cov, dtype=float) + np.asarray(right_cov, dtype=float)
     delta = rm - lm
     dist = float(np.linalg.norm(delta))
     g = delta / dist
     var = float(g @ cov @ g)
-    if width is None:
+    if not exact:
         return dist, var
-    sd = math.sqrt(var)
-    if abs(width - dist) > MATCH_SIGMAS * sd:
+    # the median lies between the linearized mean and the exact mean, dist + C_bb / (2 dist)
+    across = float(np.trace(cov) - var)
+    lo, hi = dist - 1e-9 * dist, dist + across / dist + 1e-9 * dist
+    half = lambda m: distance_sf(delta, cov, m)[0] - 0.5  # noqa: E731
+    if half(lo) < 0 or half(hi) > 0:  # (cannot happen for a proper normal; keep eq. 4 then)
         return dist, var
-    sf, cdf = distance_sf(delta, cov, width)
-    if 0.0 < sf <= 0.5:  # each tail from its own side keeps its relative precision
-        return float(width - sd * stats.norm.isf(sf)), var
-    if 0.0 < cdf < 0.5:
-        return float(width + sd * stats.norm.isf(cdf)), var
-    return dist, var
+    return float(optimize.brentq(half, lo, hi, xtol=1e-13, rtol=1e-13)), var

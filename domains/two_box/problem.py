@@ -109,7 +109,7 @@ class TwoBoxProblem(Problem):
                             for t, (x, z) in zip(viewpoints.targets, viewpoints.points)]
         super().__init__(
             initial_belief=belief_from_mixtures(view.left_mixture, view.right_mixture,
-                                                width=s.robot_width if s.exact_gap else None),
+                                                exact_gap=bool(s.exact_gap)),
             initial_pose=(round(s.start_x, 6), round(s.start_z, 6)),
             sensor=TwoBoxSensor(s, viewpoints, view, calibration),
             costs=TwoBoxCosts(s, self.roadmap, viewpoints.points),

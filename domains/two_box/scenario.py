@@ -182,18 +182,18 @@ class TwoBoxScenario:
         Equal-probability bins of the predicted fused distance per reported
         hypothesis (:func:`beliefplan.beliefs.discretize_fused_mean`); even, so
         that no bin sits exactly at the prior mean.  The default 24 is where
-        the calibrated cost has converged to 0.001 s of 64 bins, and where the
-        plan stops passing on readings whose finer bins forbid it (Fig. 2);
-        6 bins give the paper's Fig. 12 shape but cost 0.014 s less than the
-        converged model by passing where the risk rule forbids it with
-        probability 0.013 (docs/two-box.md, "How many measurement bins").
+        the calibrated cost is within 0.01 s of 64 bins' (from 16 bins on)
+        and the plan passes where 64 bins forbid it (Fig. 2) with probability
+        below 0.001, planned in under a second; 6 bins are 0.016 s optimistic
+        by passing where the risk rule forbids it with probability 0.012
+        (docs/two-box.md, "How many measurement bins").
     exact_gap : int
         ``1`` (the default): each combination's gap after the first look is
-        the normal whose :math:`P(gap \\ge W)` is that of the true distance
-        between the two corner normals, without linearization
-        (:mod:`domains.two_box.gap`; the sampled worlds pass as often as the
-        planner predicts).  ``0``: eq. 4 linearized, as the first release
-        (0.486 instead of 0.498 for the default's L1-R1).
+        a normal centred on the exact median of the distance between the two
+        corner normals, without linearization (:mod:`domains.two_box.gap`;
+        for the default's L1-R1, whose gap is about the robot's width, the
+        sampled worlds then pass as often as the planner predicts, 0.498).
+        ``0``: eq. 4 linearized, as the first release (0.486).
     horizon : int
         Most observations the planner considers.
     motion_noise : float

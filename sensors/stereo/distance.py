@@ -83,8 +83,9 @@ def distance_sf(mean: Any, cov: Any, W: float) -> tuple[float, float]:
         P(\\|v\\| < W) = \\int_{-W}^{W} \\phi_b(b) \\,
             P\\bigl(|a| < \\sqrt{W^2 - b^2} \\mid b\\bigr) \\, db ,
 
-    a one-dimensional integral (:func:`scipy.integrate.quad`, to about 1e-12
-    absolute).  Both tails are returned, each computed directly, so that the
+    a one-dimensional integral (a 160-node Gauss-Legendre rule over 12 sd of
+    :math:`b`, or over the circle when the spread across is not small against
+    :math:`W`; about 1e-12 absolute, tested against the Rice distribution).  Both tails are returned, each computed directly, so that the
     smaller one keeps its relative precision (a pass probability of
     :math:`1 - 10^{-9}` stays distinguishable from 1).
 
@@ -107,7 +108,7 @@ def distance_sf(mean: Any, cov: Any, W: float) -> tuple[float, float]:
     >>> round(sf, 6), round(sf + cdf, 12)   # above 0.5: the norm's curvature
     (0.56748, 1.0)
     """
-    from scipy import integrate
+    from scipy.special import ndtr
 
     mu = np.asarray(mean, dtype=float).reshape(2)
     c = np.asarray(cov, dtype=float).reshape(2, 2)
@@ -121,26 +122,33 @@ def distance_sf(mean: Any, cov: Any, W: float) -> tuple[float, float]:
     cr = rot @ c @ rot.T
     caa, cab, cbb = float(cr[0, 0]), float(cr[0, 1]), float(cr[1, 1])
     sb = math.sqrt(cbb)
-    slope, sa = cab / cbb, math.sqrt(max(caa - cab * cab / cbb, 0.0))
-
-    def inside(b: float) -> float:  # density of b times P(|a| < r(b) | b)
-        r = math.sqrt(max(W * W - b * b, 0.0))
-        m = d + slope * b
-        p = stats.norm.cdf((r - m) / sa) - stats.norm.cdf((-r - m) / sa) if sa > 0 else float(abs(m) < r)
-        return float(stats.norm.pdf(b / sb) / sb * max(p, 0.0))
-
-    def outside(b: float) -> float:  # density of b times P(|a| >= r(b) | b), for |b| < W
-        r = math.sqrt(max(W * W - b * b, 0.0))
-        m = d + slope * b
-        p = stats.norm.sf((r - m) / sa) + stats.norm.cdf((-r - m) / sa) if sa > 0 else float(abs(m) >= r)
-        return float(stats.norm.pdf(b / sb) / sb * p)
-
-    # |b| >= W is outside whatever a is; beyond 40 sd of b the density is below 1e-340
-    lim = min(W, 40.0 * sb)
-    opts = {"epsabs": 1e-14, "epsrel": 1e-12, "limit": 200, "points": [0.0]}
-    cdf = integrate.quad(inside, -lim, lim, **opts)[0]
-    sf = integrate.quad(outside, -lim, lim, **opts)[0] + 2.0 * float(stats.norm.sf(lim / sb))
+    slope, sa = cab / cbb, math.sqrt(max(caa - cab * cab / cbb, 1e-300))
+    if _LIM_SIGMAS * sb < W:
+        # the spread across is small against W: Gauss-Legendre over +-_LIM_SIGMAS sd of b
+        # (beyond, the density of b is below 1e-31: counted as outside, where |b| >= W is)
+        b = _LIM_SIGMAS * sb * _GL_X
+        jac = _LIM_SIGMAS * sb * _GL_W
+        r = np.sqrt(W * W - b * b)
+        rest = 2.0 * float(ndtr(-_LIM_SIGMAS))
+    else:
+        # b = W sin(t): smooth at |b| = W, where the circle's chord shrinks to nothing
+        t = 0.5 * math.pi * _GL_X
+        b = W * np.sin(t)
+        jac = 0.5 * math.pi * _GL_W * W * np.cos(t)
+        r = W * np.cos(t)
+        rest = 2.0 * float(ndtr(-W / sb))
+    dens = np.exp(-0.5 * (b / sb) ** 2) / (sb * math.sqrt(2.0 * math.pi)) * jac
+    m = d + slope * b
+    inside = ndtr((r - m) / sa) - ndtr((-r - m) / sa)
+    outside = ndtr((m - r) / sa) + ndtr((-r - m) / sa)
+    cdf = float(dens @ np.maximum(inside, 0.0))
+    sf = float(dens @ outside) + rest
     return min(max(sf, 0.0), 1.0), min(max(cdf, 0.0), 1.0)
+
+
+#: Nodes of the Gauss-Legendre rule of :func:`distance_sf` on [-1, 1], and how far in b it reaches.
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(160)
+_LIM_SIGMAS = 12.0
 
 
 def _support_points(b: GaussianBelief, n: int, k_sigma: float) -> tuple[np.ndarray, np.ndarray]:

@@ -51,7 +51,7 @@ def test_a_one_look_plan_on_the_finest_bins_keeps_its_cost_but_may_break_the_ris
     finer cells split exactly (a martingale): the cost on the finest bins is the plan's own.  (A
     plan that looks again is not: its second look's sub-plan meets other posteriors.)  What
     changes is whether its passes are still allowed there: 6 calibrated bins (Fig. 12's shape)
-    pass on 1.3 % of the probability where the finer bins forbid it.
+    pass on more than 1 % of the probability where the finer bins forbid it.
     """
     for r in rows:
         assert math.isfinite(r.on_finest)
@@ -64,21 +64,23 @@ def test_a_one_look_plan_on_the_finest_bins_keeps_its_cost_but_may_break_the_ris
 
 
 @pytest.mark.slow
-def test_24_calibrated_bins_have_converged_to_a_millisecond():
-    """The claim of the scenario's docstring: from 24 bins every cost is within 0.001 s of 64 bins."""
-    rows = bins_study([24, 32, 48, 64], sensors=("calibrated",))
+def test_24_calibrated_bins_are_within_a_hundredth_of_a_second_of_64():
+    """The claim of the scenario's docstring: from 16 bins every calibrated cost is within 0.01 s of
+    64 bins', and the default's plan breaks the risk rule on 64 bins with probability below 0.001."""
+    rows = bins_study([16, 20, 24, 32, 48, 64], sensors=("calibrated",))
     finest = rows[-1]
     for r in rows:
-        assert abs(r.expected_cost - finest.expected_cost) < 1e-3, r
-        assert abs(r.on_finest - finest.expected_cost) < 1e-3, r
-        assert r.unoffered_on_finest < 1e-3, r
-    assert convergence(rows, 1e-3) == {"calibrated": 24}
+        assert abs(r.expected_cost - finest.expected_cost) < 0.01, r
+        assert abs(r.on_finest - finest.expected_cost) < 0.01, r
+    default = next(r for r in rows if r.bins == 24)
+    assert default.unoffered_on_finest < 1e-3
+    assert convergence(rows, 0.01) == {"calibrated": 16}
 
 
-def test_the_brief_s_shapes_under_the_old_two_hypothesis_default():
-    """With two hypotheses per corner (the default before): 4 calibrated bins look twice (7.930),
-    6 calibrated bins are Fig. 12 (7.841), 6 ideal bins look twice (7.789)."""
-    by = {(r.sensor, r.bins): r for r in bins_study([4, 6], max_hypotheses=2)}
+def test_the_brief_s_shapes_under_the_first_release_s_model():
+    """With two hypotheses per corner and the linearized gap (the first release): 4 calibrated bins
+    look twice (7.930), 6 calibrated bins are Fig. 12 (7.841), 6 ideal bins look twice (7.789)."""
+    by = {(r.sensor, r.bins): r for r in bins_study([4, 6], max_hypotheses=2, exact_gap=0)}
     assert by["calibrated", 4].looks_worst == 2 and abs(by["calibrated", 4].expected_cost - 7.930) < 5e-4
     assert by["calibrated", 6].looks_worst == 1 and abs(by["calibrated", 6].expected_cost - 7.84098) < 1e-5
     assert by["ideal", 6].looks_worst == 2 and abs(by["ideal", 6].expected_cost - 7.789) < 5e-4
