@@ -215,10 +215,7 @@ def _cluster_table(
     nearest = np.full(n_clusters, nd * nd + nd, dtype=np.intp)
     np.minimum.at(nearest, ck, np.abs(cb - peak[ck]) * nd + cb)
     chosen = np.where(has_cand, nearest % nd, -1)
-    if exists.all():
-        keys = slice(None)
-    else:
-        keys = np.nonzero(exists)[0]
+    keys: slice | np.ndarray = slice(None) if exists.all() else np.nonzero(exists)[0]
     return {
         "feature": feature[keys],
         "lo": lo[keys],

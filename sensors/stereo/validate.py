@@ -132,7 +132,7 @@ def miss_breakdown(res: MatchResult, truth: np.ndarray) -> dict[str, float]:
     n_scored = max(1, int(scored.sum()))
     nh = res.n_hypotheses
 
-    def kept(**rules: float) -> np.ndarray:
+    def kept(**rules: Any) -> np.ndarray:
         """Features with a hypothesis when the cluster rules are relaxed to ``rules``."""
         offsets = accepted_hypotheses(res.histograms, res.candidates, replace(opt, **rules))[3]
         return np.diff(offsets) > 0
