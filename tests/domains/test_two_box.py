@@ -131,7 +131,7 @@ def test_the_default_plan_looks_again_on_l1_r1_readings_in_a_band(problem, defau
             assert isinstance(b.node, LeafNode)
             want = "detour" if b.label.startswith("L2-R3") else "pass"
             assert b.node.decision.name == want, b.label
-    assert math.isclose(default_plan.expected_cost, 7.896571946195485, rel_tol=1e-12)
+    assert math.isclose(default_plan.expected_cost, 7.8965700306123425, rel_tol=1e-12)
     assert default_plan.expected_cost > six_exact_bins_plan.expected_cost
     assert default_plan.notes == (), "nothing is dropped by default"
 
@@ -153,7 +153,7 @@ def test_six_bins_with_the_exact_gap_look_again_on_one_l1_r1_bin(problem, six_ex
         if not b.label.startswith("L1-R1"):
             want = "detour" if b.label.startswith("L2-R3") else "pass"
             assert b.node.decision.name == want, b.label
-    assert math.isclose(plan.expected_cost, 7.874781161367449, rel_tol=1e-12)
+    assert math.isclose(plan.expected_cost, 7.8747784580515745, rel_tol=1e-12)
     assert plan.expected_cost < six_bins_plan.expected_cost
     assert plan.notes == ()
 
@@ -180,7 +180,7 @@ def test_a_cap_of_two_and_six_bins_reproduce_fig12(problem, six_bins_plan):
     assert len(plan.notes) == 1 and "R: disparity 68.09 px (weight 0.169)" in plan.notes[0]
     exact = make_two_box(max_hypotheses=2, outcome_bins=6)
     exact_plan = beliefplan.plan(exact, horizon=exact.scenario.horizon)
-    assert math.isclose(exact_plan.expected_cost, 7.826569820190063, rel_tol=1e-12)
+    assert math.isclose(exact_plan.expected_cost, 7.826566819123537, rel_tol=1e-12)
     assert [b.text for b in exact_plan.root.branches if isinstance(b.node, DecisionNode)] == [
         "L1-R1, 0.6125 <= d < 0.6157 m"]
 

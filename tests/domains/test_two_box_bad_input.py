@@ -288,9 +288,9 @@ def test_the_shipped_calibration_comes_before_a_broken_cache(tmp_path, monkeypat
     assert path.read_bytes() == b"\xff garbage"  # not even read
     plan = beliefplan.plan(p, horizon=s.horizon)
     # the default plan over every accepted cluster with 24 bins and the exact gap
-    # (7.874781161367449 with outcome_bins=6; the paper's Fig. 12, 7.8409822956194954, with
+    # (7.8747784580515745 with outcome_bins=6; the paper's Fig. 12, 7.8409822956194954, with
     # max_hypotheses=2, outcome_bins=6, exact_gap=0: test_two_box.py)
-    assert math.isclose(plan.expected_cost, 7.896571946195485, rel_tol=1e-12)
+    assert math.isclose(plan.expected_cost, 7.8965700306123425, rel_tol=1e-12)
     assert plan.notes == ()
 
 

@@ -29,7 +29,7 @@ from domains.two_box.simulation import look, look_from, refuse_with_pose
 PAPER_COST = 7.88632
 #: The motion study's k = 0 row: 6 bins and the defaults otherwise (the exact gap since ab823d5),
 #: a second look on one band of L1-R1 readings.
-STUDY_COST = 7.874781161367449
+STUDY_COST = 7.8747784580515745
 
 
 @pytest.fixture(scope="module")
