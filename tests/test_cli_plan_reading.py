@@ -66,8 +66,10 @@ OTHER_DECISIONS = ["pass", "pass", "pass", "pass", "detour"]
 
 
 def test_two_box_plan_with_six_bins_prints_seven_branches_with_their_conditions(capsys):
-    """The one-look plan of 6 bins (the default before the bin-count study): L1-R1 cut once."""
-    text = run(capsys, "plan", "two-box", "--param", "outcome_bins=6").stdout
+    """The one-look plan of 6 bins and the linearized gap (``outcome_bins=6, exact_gap=0``: the
+    defaults before the bin-count study and the exact gap): L1-R1 cut once."""
+    text = run(capsys, "plan", "two-box", "--param", "outcome_bins=6",
+               "--param", "exact_gap=0").stdout
     assert "expected cost 7.88632, exact" in text
     conds = [m["cond"] for m in root_branches(text)]
     assert len(conds) == 7, text
@@ -97,11 +99,12 @@ def _l1_r1_band(conds: list[str]) -> list[tuple[float, float]]:
 
 
 def test_two_box_plan_prints_its_branches_and_the_second_looks(capsys):
-    """24 bins (the default): L1-R1 detours below a band of readings, looks again inside it and
-    passes above it; every other report decides at once; a second look decides for every
-    report, indented under its branch."""
+    """24 bins and the exact gap (the defaults): L1-R1 detours below 0.6132 m, looks again from
+    (-1.00,0.75) on four bins up to 0.6168 m and passes above; L2-R3 detours and every other
+    report passes at once; a second look decides for every report, indented under its
+    branch."""
     text = run(capsys, "plan", "two-box").stdout
-    assert text.startswith("plan for two-box: expected cost 7.90113, exact\n"), text
+    assert text.startswith("plan for two-box: expected cost 7.89657, exact\n"), text
     branches = root_branches(text)
     conds = [m["cond"] for m in branches]
     l1r1 = [m for m in branches if m["cond"].startswith("L1-R1")]
@@ -110,6 +113,7 @@ def test_two_box_plan_prints_its_branches_and_the_second_looks(capsys):
     kinds = [what(m) for m in l1r1]
     assert kinds[0] == "detour" and kinds[-1] == "pass" and set(kinds[1:-1]) == {"look"}, text
     assert 0.61 < cells[1][0] < cells[-1][0] < 0.63  # a band just above the robot width
+    assert kinds.count("look") == 4 and (cells[1][0], cells[-1][0]) == (0.6132, 0.6168), text
     assert conds[len(l1r1):] == OTHERS
     assert [what(m) for m in branches[len(l1r1):]] == OTHER_DECISIONS
     assert "note:" not in text  # the default drops no hypothesis
@@ -119,11 +123,13 @@ def test_two_box_plan_prints_its_branches_and_the_second_looks(capsys):
     looks = [i for i, line in enumerate(lines) if BRANCH.match(line) and line.endswith("->")]
     assert len(looks) == len(kinds) - 2
     for i in looks:
-        assert re.match(r"^    look@\(-?[0-9.]+,-?[0-9.]+\)  \[cost ", lines[i + 1]), lines[i + 1]
+        assert lines[i + 1].startswith("    look@(-1.00,0.75)  [cost "), lines[i + 1]
         second = [re.match(r"^      p=[0-9.]+ (.+?) -> (pass|detour)\b", line)
                   for line in lines[i + 2:i + 2 + 7 + 1]]
         assert all(second[:-1]) and not second[-1], lines[i:i + 10]  # two L1-R1 cells, five others
         assert [m[1].split(",")[0] for m in second[:-1]][2:] == OTHERS
+        # L1-R1 detours below the second look's threshold and passes above; L2-R3 detours
+        assert [m[2] for m in second[:2]] == ["detour", "pass"] and second[6][2] == "detour"
     assert re.search(r"^size: tree nodes \d+, plan nodes \d+$", text, flags=re.M), text
 
 
