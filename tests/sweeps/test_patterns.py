@@ -98,15 +98,16 @@ def test_random_pomdp_patterns_are_stable_under_compress_and_json(spec, horizon:
 
 
 # Over every accepted LDH cluster (the default) the right corner has R3 too, and L2-R3 is a
-# gap of 0.495 m: the robots for which it matters look and detour on it.  With 24 bins (the
-# default) the paper's width looks a second time on L1-R1 readings in a band of three bins just
-# above the width; the second look passes on L1-R1 measured wide enough, and on the other reports
-# where the fused belief allows it (more of them after the widest band bin).
+# gap of 0.495 m: the robots for which it matters look and detour on it.  With 24 bins and the
+# exact gap (the defaults) the paper's width looks a second time on L1-R1 readings in a band of
+# four bins just above the width; the second look passes on L1-R1 measured wide enough, and on
+# the other reports where the fused belief allows it (more of them after the widest band bin).
 _SECOND_LOOK = "look -> {L1-R1, d>=t1: pass; L1-R2: pass; L2-R2: pass; else: detour}"
 _SECOND_LOOK_WIDE = "look -> {L1-R1, d<t1: detour; L2-R3: detour; else: pass}"
 _AT_061 = ("look -> {L1-R1, d<t1: detour; "
            f"L1-R1, t1<=d<t2: {_SECOND_LOOK}; L1-R1, t2<=d<t3: {_SECOND_LOOK}; "
-           f"L1-R1, t3<=d<t4: {_SECOND_LOOK_WIDE}; L2-R3: detour; else: pass}}")
+           f"L1-R1, t3<=d<t4: {_SECOND_LOOK}; "
+           f"L1-R1, t4<=d<t5: {_SECOND_LOOK_WIDE}; L2-R3: detour; else: pass}}")
 
 
 @pytest.mark.parametrize("width, expected", [
@@ -130,9 +131,23 @@ def test_two_box_patterns_at_a_few_widths(width: float, expected: str) -> None:
 ])
 def test_two_box_patterns_with_two_hypotheses_per_corner_and_six_bins(width: float,
                                                                       expected: str) -> None:
-    """``max_hypotheses=2, outcome_bins=6`` (the old defaults: R3 dropped, 6 bins) give the old
-    one-look patterns back."""
-    p = beliefplan.make("two-box", robot_width=width, max_hypotheses=2, outcome_bins=6)
+    """The paper's configuration, ``max_hypotheses=2, outcome_bins=6, exact_gap=0`` (the old
+    defaults: R3 dropped, 6 bins, the linearized gap of eq. 4), gives the old one-look patterns
+    back."""
+    p = beliefplan.make("two-box", robot_width=width, max_hypotheses=2, outcome_bins=6,
+                        exact_gap=0)
     plan = beliefplan.plan(p, horizon=p.default_horizon)
+    assert pattern(plan) == expected
+    assert pattern(plan_from_dict(plan.compress().to_dict())) == expected
+
+
+def test_two_box_two_hypotheses_and_six_bins_with_the_exact_gap_look_twice_at_the_paper_width(
+) -> None:
+    """With the exact gap (the default) the same cap and bins look again at 0.61 m on one band
+    bin of L1-R1 readings."""
+    p = beliefplan.make("two-box", robot_width=0.61, max_hypotheses=2, outcome_bins=6)
+    plan = beliefplan.plan(p, horizon=p.default_horizon)
+    expected = ("look -> {L1-R1, d<t1: detour; L1-R1, t1<=d<t2: "
+                "look -> {L1-R1, d<t1: detour; L2-R1: detour; else: pass}; else: pass}")
     assert pattern(plan) == expected
     assert pattern(plan_from_dict(plan.compress().to_dict())) == expected
