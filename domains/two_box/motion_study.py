@@ -42,7 +42,7 @@ class MotionRow:
     noise: float
     first: str  # the root action ("look@(x,z)") or the decision taken at once
     looks: int  # most looks on any path
-    paths: int  # distinct (hypothesis, decision, observation points) paths (Fig. 12 counts 5)
+    paths: int  # distinct (hypothesis, decision, observation points) paths (the paper's Fig. 12: 5)
     p_pass: float  # probability that the plan ends in a pass decision
     expected_cost: float
     mean_cost: float
@@ -69,7 +69,7 @@ def plan_shape(plan: Any) -> tuple[str, int, int, float]:
 
 
 def motion_study(levels: Sequence[float] = DEFAULT_LEVELS, *, episodes: int = 300, seed: int = 0,
-                 outcome_bins: int = 6, nominal: bool = False,
+                 outcome_bins: int | None = None, nominal: bool = False,
                  progress: Any = None) -> list[MotionRow]:
     """Plan and simulate the two-box problem at every motion-noise level.
 
@@ -81,8 +81,8 @@ def motion_study(levels: Sequence[float] = DEFAULT_LEVELS, *, episodes: int = 30
         Simulated episodes per level (each renders and matches its looks).
     seed : int
         Seed of the simulations (the same at every level).
-    outcome_bins : int
-        The scenario's ``outcome_bins`` (6: the paper's Fig. 12 plan at 0 noise).
+    outcome_bins : int, optional
+        The scenario's ``outcome_bins`` (default: the scenario's, 24).
     nominal : bool
         Plan every level with the calibration of k = 0 (looks from the nominal
         pose): isolates what P2 and the pass test do from what the pose error
@@ -96,11 +96,12 @@ def motion_study(levels: Sequence[float] = DEFAULT_LEVELS, *, episodes: int = 30
     list of MotionRow
     """
     rows = []
-    base = TwoBoxProblem.from_scenario(load_scenario(outcome_bins=outcome_bins)) if nominal else None
+    bins = {} if outcome_bins is None else {"outcome_bins": outcome_bins}
+    base = TwoBoxProblem.from_scenario(load_scenario(**bins)) if nominal else None
     for k in levels:
         if progress is not None:
             progress(f"motion_noise={k:g}: building, planning, simulating {episodes} episodes")
-        s = load_scenario(motion_noise=k, outcome_bins=outcome_bins)
+        s = load_scenario(motion_noise=k, **bins)
         problem = TwoBoxProblem(s, base.view, base.viewpoints, calibration=base.calibration) \
             if base is not None else TwoBoxProblem.from_scenario(s)
         plan = beliefplan.plan(problem, horizon=problem.scenario.horizon)
@@ -136,7 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="motion_noise values (m/sqrt(m))")
     ap.add_argument("--episodes", type=int, default=300)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--bins", type=int, default=6, help="outcome_bins (default 6, the paper's plan)")
+    ap.add_argument("--bins", type=int, default=None, help="outcome_bins (default: the scenario's, 24)")
     ap.add_argument("--nominal", action="store_true",
                     help="plan every level with the k = 0 calibration (looks from the nominal pose)")
     args = ap.parse_args(argv)

@@ -316,14 +316,14 @@ def test_motion_study_rows(paper):
     readings (two looks, 14 paths), 7.87478; and a simulated mean."""
     from domains.two_box.motion_study import format_table, motion_study
 
-    (row,) = motion_study([0.0], episodes=4, seed=1)
+    (row,) = motion_study([0.0], episodes=4, seed=1, outcome_bins=6)
     assert (row.first, row.looks, row.paths) == ("look@(-0.50,0.50)", 2, 14)
     assert math.isclose(row.expected_cost, STUDY_COST, rel_tol=1e-12)
     assert math.isclose(row.expected_cost,
                         beliefplan.plan(paper, horizon=paper.scenario.horizon).expected_cost,
                         rel_tol=1e-12)
     assert math.isfinite(row.mean_cost)
-    (dry,) = motion_study([0.0], episodes=0, nominal=True)
+    (dry,) = motion_study([0.0], episodes=0, nominal=True, outcome_bins=6)
     assert math.isnan(dry.mean_cost) and dry.expected_cost == row.expected_cost
     table = format_table([row, dry])
     assert table.count("\n") == 3 and "| 0 | look@(-0.50,0.50) | 2 | 14 |" in table
