@@ -36,14 +36,14 @@ from beliefplan.progress import report
 
 from .belief import TwoBoxBelief
 from .calibration import DEFAULT_CALIBRATION_PATH, Calibration, scenario_fingerprint
+from .scenario import TwoBoxScenario
+from .simulation import look, look_from
+from .viewpoints import Viewpoints
 
 #: The shipped calibrations, read before the cache: the default scenario's, and that of
 #: the default with two hypotheses per corner (``max_hypotheses=2``, the paper's Fig. 7-8).
 SHIPPED_CALIBRATION_PATHS = (DEFAULT_CALIBRATION_PATH,
                              DEFAULT_CALIBRATION_PATH.with_name("two-hypotheses-calibration.json"))
-from .scenario import TwoBoxScenario
-from .simulation import look, look_from
-from .viewpoints import Viewpoints
 
 __all__ = ["calibrate", "load_calibration", "cache_path", "print_progress", "estimated_seconds",
            "MAX_CALIBRATION_SECONDS", "LOOK_SECONDS_PER_CELL"]

@@ -1,4 +1,4 @@
-"""What capping the correspondence hypotheses costs (Fig. 7): plans with and without a cap, in the same worlds.
+"""What capping the correspondence hypotheses costs (Fig. 7): plans with and without a cap, same worlds.
 
 The LDH of the right corner's window has three accepted clusters (Fig. 7 of
 the paper shows two), and the scenario's ``max_hypotheses`` may keep only the

@@ -25,11 +25,9 @@ the normal's 0.918 / 0.080 (the linearized one's 0.914 / 0.076).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from sensors.stereo import distance_sf
 
@@ -74,7 +72,9 @@ def gap_normal(left_mean: Any, left_cov: Any, right_mean: Any, right_cov: Any, *
     # the median lies between the linearized mean and the exact mean, dist + C_bb / (2 dist)
     across = float(np.trace(cov) - var)
     lo, hi = dist - 1e-9 * dist, dist + across / dist + 1e-9 * dist
-    half = lambda m: distance_sf(delta, cov, m)[0] - 0.5  # noqa: E731
+    def half(m: float) -> float:
+        return distance_sf(delta, cov, m)[0] - 0.5
+
     if half(lo) < 0 or half(hi) > 0:  # (cannot happen for a proper normal; keep eq. 4 then)
         return dist, var
     return float(optimize.brentq(half, lo, hi, xtol=1e-13, rtol=1e-13)), var

@@ -85,7 +85,8 @@ def distance_sf(mean: Any, cov: Any, W: float) -> tuple[float, float]:
 
     a one-dimensional integral (a 160-node Gauss-Legendre rule over 12 sd of
     :math:`b`, or over the circle when the spread across is not small against
-    :math:`W`; about 1e-12 absolute, tested against the Rice distribution).  Both tails are returned, each computed directly, so that the
+    :math:`W`; about 1e-12 absolute, tested against the Rice distribution).
+    Both tails are returned, each computed directly, so that the
     smaller one keeps its relative precision (a pass probability of
     :math:`1 - 10^{-9}` stays distinguishable from 1).
 
