@@ -79,7 +79,7 @@ def _calibrate_point(i: int) -> tuple[int, np.ndarray, np.ndarray, dict[str, int
     for j, w in enumerate(worlds):
         rng = np.random.default_rng([seed, 1, i, j])
         if s.motion_noise > 0:  # from a pose off by the error of the move from the start
-            pv = s.motion_noise ** 2 * math.dist((s.start_x, s.start_z), viewpoints.points[i])
+            pv = s.pose_var_after(0.0, (s.start_x, s.start_z), tuple(viewpoints.points[i]))
             err = np.random.default_rng([seed, 2, i, j]).normal(0.0, math.sqrt(pv), 2)
             res = look_from(s, rig, w, belief, rng, err, pv)  # the image noise of k = 0
         else:

@@ -66,7 +66,7 @@ class TwoBoxCosts(CostModel):
         k = self.s.motion_noise
         if k == 0:
             return 0.0
-        return belief.pose_var + k * k * math.dist(pose, self.gap_point)  # type: ignore[attr-defined,arg-type]
+        return self.s.pose_var_after(belief.pose_var, pose, self.gap_point)  # type: ignore[attr-defined]
 
     def p_pass(self, belief: Belief, pose: Pose) -> float:
         """:math:`P(gap - 2|e_{lat}| \\ge W)` for a pass from ``pose``.

@@ -306,8 +306,7 @@ class TwoBoxProblem(Problem):
 
     def _pose_var(self, belief: Belief, pose: Pose, action: Action) -> float:
         """Position-error variance per axis at the action's viewpoint after the move from ``pose``."""
-        k = self.scenario.motion_noise
-        return belief.pose_var + k * k * math.dist(pose, action.target)  # type: ignore[attr-defined,arg-type]
+        return self.scenario.pose_var_after(belief.pose_var, pose, action.target)  # type: ignore[attr-defined]
 
     def _look_reading(self, belief: TwoBoxBelief, action: Action, seen: Look,
                       pose: Pose = None) -> tuple[Reading, Prediction]:

@@ -32,6 +32,8 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from beliefplan import InvalidProblem, ParseError, check_number
 
 if sys.version_info >= (3, 11):
@@ -472,6 +474,19 @@ class TwoBoxScenario:
         """The gap of the nominal world (the distance between the two features)."""
         (a, b), (c, d) = self.left_feature, self.right_feature
         return math.hypot(c - a, d - b)
+
+    def pose_var_after(self, var: Any, start: Any, end: Any) -> Any:
+        """Dead reckoning (``motion_noise`` k): the per-axis position-error variance after driving.
+
+        :math:`v + k^2 |e - s|` for a robot with variance ``var`` at ``start``
+        that drives straight to ``end``; ``end`` may be an array of points
+        (one variance per row).
+        """
+        k2 = self.motion_noise ** 2
+        if np.ndim(end) > 1:
+            return var + k2 * np.linalg.norm(np.asarray(end, dtype=float) - np.asarray(start, dtype=float),
+                                             axis=-1)
+        return var + k2 * math.dist(start, end)
 
     def with_overrides(self, **overrides: Any) -> TwoBoxScenario:
         """A copy with fields replaced; unknown names raise :class:`InvalidProblem`."""

@@ -167,11 +167,9 @@ class TwoBoxSensor(SensorModel):
         sideways error when the robot then drives to the gap ``g`` and passes.
         ``pose`` ``None``: the start.
         """
-        k2 = self.scenario.motion_noise ** 2
-        pts = self.viewpoints.points
-        x = np.asarray(self.start if pose is None else pose, dtype=float)
-        pv = belief.pose_var + k2 * np.linalg.norm(pts - x, axis=-1)
-        return pv, pv + k2 * np.linalg.norm(pts - self.gap_point, axis=-1)
+        s, pts = self.scenario, self.viewpoints.points
+        pv = s.pose_var_after(belief.pose_var, self.start if pose is None else pose, pts)
+        return pv, s.pose_var_after(pv, self.gap_point, pts)
 
     def grid_stats(self, belief: TwoBoxBelief, pose: Pose | None = None) -> list[LookStats]:
         """Per hypothesis, at every allowed viewpoint at once: what a look there predicts.
