@@ -38,6 +38,7 @@ Run ``python -m domains.two_box.bins_study`` for the tables and the verdict.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -179,9 +180,16 @@ def _sensor(name: str) -> dict[str, Any]:
 
 
 def _plan(sensor: str, bins: int, scenario: str | None, overrides: dict[str, Any]) -> tuple[Any, Plan]:
+    return _plan_once(sensor, bins, scenario, tuple(sorted(overrides.items())))
+
+
+@functools.lru_cache(maxsize=64)
+def _plan_once(sensor: str, bins: int, scenario: str | None,
+               overrides: tuple[tuple[str, Any], ...]) -> tuple[Any, Plan]:
+    """The problem and its plan, made once per situation (the nesting check meets the study's)."""
     from . import make_two_box
 
-    problem = make_two_box(scenario=scenario, outcome_bins=bins, **_sensor(sensor), **overrides)
+    problem = make_two_box(scenario=scenario, outcome_bins=bins, **_sensor(sensor), **dict(overrides))
     return problem, beliefplan.plan(problem, horizon=problem.default_horizon)
 
 

@@ -22,6 +22,7 @@ markers is never touched.  The bin-count study takes about a minute
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import re
@@ -127,24 +128,26 @@ def viewpoint_exclusions(problem: Any) -> str:
     return text + "\n".join(rows) + legend
 
 
-def default_plan(problem: Any) -> str:
-    """What ``beliefplan plan two-box`` prints: the default plan, compressed, and its notes."""
+@functools.lru_cache(maxsize=2)
+def _plan(problem: Any) -> Any:
+    """The problem's plan at its horizon, made once for every block that needs it."""
     import beliefplan
 
-    plan = beliefplan.plan(problem, horizon=problem.default_horizon)
-    return f"```\n{plan.render()}\n```"
+    return beliefplan.plan(problem, horizon=problem.default_horizon)
+
+
+def default_plan(problem: Any) -> str:
+    """What ``beliefplan plan two-box`` prints: the default plan, compressed, and its notes."""
+    return f"```\n{_plan(problem).render()}\n```"
 
 
 def calibration_summary(problem: Any) -> str:
     """The calibrated second look's error rates over the allowed viewpoints and at the planned one."""
-    import beliefplan
-
     cal = problem.calibration
     if cal is None:
         return "The default scenario has no calibration (the ideal sensor)."
     rates = cal.error_rates()
-    plan = beliefplan.plan(problem, horizon=problem.default_horizon)
-    first = plan.first_action
+    first = _plan(problem).first_action
     at = ""
     if first is not None and first.target is not None and first.target in problem.viewpoints.index:
         at = f", and {100 * rates[cal.nearest(first.target)]:.1f} % at the planned point {first.name}"
