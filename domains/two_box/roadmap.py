@@ -47,8 +47,7 @@ class Roadmap:
     """
 
     def __init__(self, s: TwoBoxScenario) -> None:
-        (a, b), (c, d) = s.left_feature, s.right_feature
-        gap = ((a + c) / 2.0, (b + d) / 2.0)
+        gap = s.gap_centre
         pos = {
             "gap": gap,
             "gap-exit": (gap[0], max(s.left_box_z_max, s.right_box_z_max)),

@@ -417,8 +417,7 @@ class TwoBoxScenario:
 
     def _check_paths(self, start: tuple[float, float], search: list[tuple[float, float]]) -> None:
         """No straight path of a plan enters a box (the roadmap's nodes as in :class:`Roadmap`)."""
-        (a, b), (c, d) = self.left_feature, self.right_feature
-        gap = ((a + c) / 2.0, (b + d) / 2.0)
+        gap = self.gap_centre
         exit_ = (gap[0], max(self.left_box_z_max, self.right_box_z_max))
         p_in, p_out = (self.passage_x, self.passage_z_min), (self.passage_x, self.passage_z_max)
         dest = (self.destination_x, self.destination_z)
@@ -468,6 +467,12 @@ class TwoBoxScenario:
     def right_feature(self) -> tuple[float, float]:
         """Front-left corner of the right box (the leftmost point of the right box)."""
         return (self.right_box_x_min, self.right_box_z_min)
+
+    @property
+    def gap_centre(self) -> tuple[float, float]:
+        """The centre of the nominal gap: where the robot passes and the first look points."""
+        (a, b), (c, d) = self.left_feature, self.right_feature
+        return ((a + c) / 2.0, (b + d) / 2.0)
 
     @property
     def true_gap(self) -> float:

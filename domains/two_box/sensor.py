@@ -154,9 +154,8 @@ class TwoBoxSensor(SensorModel):
                 self.information[lab] = np.linalg.inv(covs) if len(poses) else covs
         self._reports: dict[tuple[Any, ...], tuple[list[str], np.ndarray]] = {}
         self._stats: dict[Hashable, LookStats] = {}
-        #: Where the robot passes: the centre between the features (as the roadmap's ``gap``).
-        (a, b), (c, d) = s.left_feature, s.right_feature
-        self.gap_point = np.array([(a + c) / 2.0, (b + d) / 2.0])
+        #: Where the robot passes: the centre between the features (the roadmap's ``gap``).
+        self.gap_point = np.array(s.gap_centre)
         self.start = (s.start_x, s.start_z)
 
     def motion_vars(self, belief: TwoBoxBelief, pose: Pose | None) -> tuple[np.ndarray, np.ndarray]:

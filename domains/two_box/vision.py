@@ -228,8 +228,7 @@ class FirstView:
 
 def start_rig(s: TwoBoxScenario, *, band: bool = True) -> tuple[StereoRig, tuple[float, float]]:
     """The rig at the start, looking at the centre of the nominal gap."""
-    (a, b), (c, d) = s.left_feature, s.right_feature
-    look = ((a + c) / 2.0, (b + d) / 2.0)
+    look = s.gap_centre
     return make_rig(s, band=band).looking_at((s.start_x, s.start_z), look), look
 
 
