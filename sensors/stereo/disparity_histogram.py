@@ -381,10 +381,11 @@ def pair_histograms(
     is_feature[uniq + above * w] = True
     before = np.zeros(pixels + 1, dtype=np.int32 if nf < 2**31 else np.intp)
     np.cumsum(is_feature, out=before[1:])
-    # bin-major, so that the sum along the features runs over contiguous memory
-    # float32: the counts are whole numbers far below 2**24, so every sum is
-    # exact, and the histograms come out in their own type (no converted copy)
-    diff = np.zeros(nd * (nf + 1), dtype=np.float32)
+    # bin-major, so that the sum along the features runs over contiguous memory;
+    # int32, whose running sum is about ten times faster than float32's (a
+    # float add waits for the one before it); a count is at most the window's
+    # wh * ww cells, far below 2**24, so its float32 histogram value is exact
+    diff = np.zeros(nd * (nf + 1), dtype=np.int32)
     for s in range(0, cand.rows.size, PAIR_CHUNK):  # bounds the temporaries
         rows_s = cand.rows[s:s + PAIR_CHUNK].astype(np.intp)
         cols_s = cand.cols[s:s + PAIR_CHUNK].astype(np.intp)
@@ -397,7 +398,7 @@ def pair_histograms(
         got = np.empty(first.size, dtype=before.dtype)
         at = np.empty_like(first)
         for dr in range(-above, below + 1):
-            for ends, step in ((first, np.float32(1)), (after, np.float32(-1))):
+            for ends, step in ((first, np.int32(1)), (after, np.int32(-1))):
                 np.add(ends, dr * w, out=pixel)
                 np.take(before, pixel, out=got)
                 np.add(got, base, out=at)
@@ -405,15 +406,18 @@ def pair_histograms(
     counts = diff.reshape(nd, nf + 1)
     np.cumsum(counts, axis=1, out=counts)  # in place: no second array to page in
     counts = counts[:, :nf]
-    if nf and nd:  # feature-major (cv2.transpose is about twice as fast as a strided copy)
-        hist = cv2.transpose(counts)
+    most = np.zeros((nf, 1), dtype=np.float32)
+    if nf and nd:
+        if top:  # the largest bin, while the sums are still bin by bin (cheaper)
+            most[:, 0] = counts.max(axis=0)
+        # feature-major (cv2.transpose is about twice as fast as a strided
+        # copy), then as float32 into the memory of diff, already paged in
+        hist = diff.view(np.float32)[:nf * nd].reshape(nf, nd)
+        np.copyto(hist, cv2.transpose(counts), casting="unsafe")
     else:
         hist = np.zeros((nf, nd), dtype=np.float32)
     if not (nf == key.size and np.all(key[1:] > key[:-1])):
         hist = hist[inverse.ravel()]
     if not top:
         return hist
-    most = np.zeros((nf, 1), dtype=np.float32)
-    if nf and nd:
-        most[:, 0] = counts.max(axis=0)
     return hist, most[inverse.ravel()]
