@@ -106,7 +106,8 @@ def _last_fullest(
     span = (float(value.max()) + 1.0) * nd if value.size else 1.0
     if _integral(value, 2.0**40) and n * span < 2.0**62:
         key = group * np.int64(span) + value.astype(np.int64) * nd + col
-        return np.maximum.accumulate(key)[last] % nd
+        best = np.maximum.accumulate(key)[last]
+        return best - best // nd * nd  # best % nd (a division by a scalar is several times faster)
     fullest = np.maximum.reduceat(value, first)
     return np.maximum.reduceat(np.where(value == fullest[group], col, -1), first)
 
@@ -151,7 +152,8 @@ def _cluster_table(
         e = np.zeros(0, dtype=int)
         return {k: e for k in _EMPTY_TABLE_KEYS}
     flat = np.ravel(hist)
-    row, col = np.divmod(cells, nd)
+    row = cells // nd  # divmod(cells, nd), by a division by a scalar (several times faster)
+    col = cells - row * nd
     # empty bins between each non-empty bin and the next one of its cluster
     gap = col[1:] - col[:-1] - 1
     join = (row[1:] == row[:-1]) & (gap <= opt.max_gap)
@@ -166,7 +168,7 @@ def _cluster_table(
     feature, lo, hi = row[first], col[first], col[last]
     # votes: every bin of the cluster, the gaps included, in order of the bins
     fill = np.zeros(cells.size, dtype=np.intp)
-    fill[:-1] = np.where(join, gap, 0)
+    np.multiply(gap, join, out=fill[:-1])  # the gap where the bins join, else 0
     if fill.any():
         # each non-empty bin followed by the gap bins after it: src is the
         # non-empty bin each of these comes from (np.repeat(arange, fill + 1))
@@ -214,7 +216,7 @@ def _cluster_table(
     # the candidate nearest the peak, the lower on a tie: the least of dist * nd + bin
     nearest = np.full(n_clusters, nd * nd + nd, dtype=np.intp)
     np.minimum.at(nearest, ck, np.abs(cb - peak[ck]) * nd + cb)
-    chosen = np.where(has_cand, nearest % nd, -1)
+    chosen = np.where(has_cand, nearest - nearest // nd * nd, -1)  # nearest % nd
     keys: slice | np.ndarray = slice(None) if exists.all() else np.nonzero(exists)[0]
     return {
         "feature": feature[keys],
