@@ -46,6 +46,9 @@ __all__ = [
 #: Candidate pairs tested at a time by :func:`candidate_pairs` (bounds its temporaries).
 PAIR_CHUNK = 2**20
 
+#: 2 pi as float32, the divisor that ``np.mod(x, 2 * np.pi)`` uses for a float32 ``x``.
+_TWO_PI_32 = np.float32(2 * np.pi)
+
 
 # ------------------------------------------------------------ validation
 def check_pair(left: Any, right: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -256,11 +259,7 @@ def candidate_pairs(el: EdgeMap, er: EdgeMap, opt: MatchOptions) -> Candidates:
         most *= opt.contrast_tol
         keep = np.flatnonzero(diff <= most)
         li, ri = li[keep], ri[keep]
-        dang = np.subtract(ang_l[li], ang_r[ri])
-        dang += np.pi
-        np.mod(dang, 2 * np.pi, out=dang)
-        dang -= np.pi
-        np.abs(dang, out=dang)
+        dang = _angle_difference(ang_l[li], ang_r[ri])
         keep = np.flatnonzero(dang <= opt.angle_tol)
         li, ri = li[keep], ri[keep]
         keys.append(lkey[li])
@@ -275,6 +274,22 @@ def candidate_pairs(el: EdgeMap, er: EdgeMap, opt: MatchOptions) -> Candidates:
 
 def _stack(parts: list[np.ndarray]) -> np.ndarray:
     return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
+def _angle_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``|mod(a - b + pi, 2 pi) - pi|``, the angle between two directions, computed in place.
+
+    The same float32 operations, except that ``np.mod`` runs only where it
+    changes the value: it leaves ``x`` in ``[0, 2 pi)`` (float32's 2 pi, the
+    divisor ``np.mod(x, 2 * np.pi)`` uses) as it is, and a float remainder
+    costs about a hundred times more than an add.  ``a`` is overwritten.
+    """
+    d = np.subtract(a, b, out=a)
+    d += np.pi
+    wrap = np.flatnonzero((d < 0) | (d >= _TWO_PI_32))
+    d[wrap] = np.mod(d[wrap], 2 * np.pi)
+    d -= np.pi
+    return np.abs(d, out=d)
 
 
 def _repeat(values: np.ndarray, counts: np.ndarray) -> np.ndarray:

@@ -366,6 +366,28 @@ def test_repeat_by_running_sum_is_np_repeat(seed):
     np.testing.assert_array_equal(_repeat(values, counts), np.repeat(values, counts))
 
 
+@pytest.mark.parametrize("seed", range(5))
+def test_the_angle_difference_is_the_plain_float32_expression(seed):
+    from sensors.stereo.disparity_histogram import _angle_difference
+
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(-np.pi, np.pi, 4000).astype(np.float32)
+    b = rng.uniform(-np.pi, np.pi, 4000).astype(np.float32)
+    # pairs whose a - b + pi lands on the ends of [0, 2 pi) and next to them
+    pi32, two_pi32 = np.float32(np.pi), np.float32(2 * np.pi)
+    ends = np.array([0.0, two_pi32, -0.0], dtype=np.float32)
+    near = np.concatenate([ends, np.nextafter(ends, np.float32(-9)), np.nextafter(ends, np.float32(9))])
+    b[:near.size] = np.float32(0.0)
+    a[:near.size] = near - pi32
+    b[near.size:2 * near.size] = -pi32
+    a[near.size:2 * near.size] = near  # a - (-pi) + pi: near + 2 pi
+    plain = np.abs(np.mod(a - b + np.pi, 2 * np.pi) - np.pi)
+    got = _angle_difference(a.copy(), b)
+    assert got.dtype == plain.dtype == np.float32
+    np.testing.assert_array_equal(got, plain)
+    assert np.array_equal(np.signbit(got), np.signbit(plain))
+
+
 @pytest.mark.parametrize("seed", range(20))
 def test_last_fullest_is_the_reduceat_definition(seed):
     from sensors.stereo.hypotheses import _last_fullest
