@@ -132,13 +132,14 @@ def _cluster_table(
     and ``chosen`` (the feature's candidate nearest the peak, the lower on a
     tie; -1 if none).
 
-    Only two passes touch every bin (the threshold and the list of the
-    non-empty bins); the rest works on that list (a few percent of the bins
-    of a real image's histograms): two non-empty bins of a row are in one
-    cluster when at most ``max_gap`` bins lie between them, a cluster's votes
-    are the sum of its bins, the closed gaps included (summed in the order
-    of the bins), and each own candidate finds its cluster by a binary
-    search among the clusters' first bins.  ``cand_cells`` is
+    Only three passes touch every bin (the threshold, the list of the
+    non-empty bins and a map of each bin's cluster); the rest works on that
+    list (a few percent of the bins of a real image's histograms): two
+    non-empty bins of a row are in one cluster when at most ``max_gap`` bins
+    lie between them, a cluster's votes are the sum of its bins, the closed
+    gaps included (summed in the order of the bins), and each own candidate
+    reads its cluster from the map at its bin, else at the bins 1, 2, ...,
+    ``candidate_tolerance`` away (left before right).  ``cand_cells`` is
     ``np.flatnonzero(cand)`` if already known.
     """
     nf, nd = hist.shape
@@ -169,6 +170,8 @@ def _cluster_table(
     # votes: every bin of the cluster, the gaps included, in order of the bins
     fill = np.zeros(cells.size, dtype=np.intp)
     np.multiply(gap, join, out=fill[:-1])  # the gap where the bins join, else 0
+    # the cluster of every bin (the closed gaps included), -1 outside every cluster
+    label = np.full(nf * nd, -1, dtype=np.int32 if n_clusters < 2**31 else np.intp)
     if fill.any():
         # each non-empty bin followed by the gap bins after it: src is the
         # non-empty bin each of these comes from (np.repeat(arange, fill + 1))
@@ -177,31 +180,32 @@ def _cluster_table(
         src[(filled + np.arange(1, cells.size + 1))[:-1]] = 1
         np.cumsum(src, out=src)
         at = cells[src] + (np.arange(src.size) - src - (filled - fill)[src])
-        votes = np.bincount(cluster[src], weights=flat[at], minlength=n_clusters)
+        of = cluster[src]
+        votes = np.bincount(of, weights=flat[at], minlength=n_clusters)
+        label[at] = of
     else:
         votes = np.bincount(cluster, weights=flat[cells], minlength=n_clusters)
+        label[cells] = cluster
     # peak: the last of the fullest non-empty bins (a gap bin is below every one of them)
     value = flat[cells]
     peak = _last_fullest(value, col, cluster, first, last, nd)
-    # the cluster each own candidate falls in, or the nearest within tolerance (left on a tie)
-    lo_key, hi_key = feature * nd + lo, feature * nd + hi
+    # the cluster each own candidate falls in, or the nearest within tolerance
+    # (the left one on a tie): the labels of its bin, then of the bins t = 1,
+    # 2, ... to its left and right in its own histogram
     ckey = np.flatnonzero(cand) if cand_cells is None else cand_cells
     cf = ckey // nd
-    left = np.searchsorted(lo_key, ckey, "right") - 1  # last cluster starting at or before
-    right = left + 1
-    left_ok = left >= 0
-    left_c = np.where(left_ok, left, 0)
-    right_ok = right < n_clusters
-    right_c = np.where(right_ok, right, 0)
-    far = nd + opt.candidate_tolerance + 1
-    d_left = np.where(left_ok & (feature[left_c] == cf), np.maximum(ckey - hi_key[left_c], 0), far)
-    d_right = np.where(right_ok & (feature[right_c] == cf), lo_key[right_c] - ckey, far)
-    tol = opt.candidate_tolerance
-    assigned = np.where(
-        (d_left <= tol) & (d_left <= d_right), left_c, np.where(d_right <= tol, right_c, -1)
-    )
-    has = assigned >= 0
-    ck, cb = assigned[has], ckey[has] - cf[has] * nd
+    ccol = ckey - cf * nd
+    assigned = label[ckey].astype(np.intp)
+    for t in range(1, opt.candidate_tolerance + 1):
+        miss = np.flatnonzero(assigned < 0)
+        if miss.size == 0:
+            break
+        k, c = ckey[miss], ccol[miss]
+        on_left = np.where(c >= t, label[np.maximum(k - t, 0)], -1)
+        on_right = np.where(c + t < nd, label[np.minimum(k + t, nf * nd - 1)], -1)
+        assigned[miss] = np.where(on_left >= 0, on_left, on_right)
+    has = np.flatnonzero(assigned >= 0)
+    ck, cb = assigned[has], ccol[has]
     has_cand = np.bincount(ck, minlength=n_clusters) > 0
     exists = votes > 0
     biggest = np.zeros(nf)
@@ -301,7 +305,7 @@ def accepted_hypotheses(
     """
     nf = hist.shape[0]
     t = _cluster_table(hist, cand, opt, top, cand_cells)
-    acc = t["accepted"]
+    acc = np.flatnonzero(t["accepted"])  # indices: three takes beat three boolean masks
     feat, chosen, v = t["feature"][acc], t["chosen"][acc], t["votes"][acc]
     total = np.bincount(feat, weights=v, minlength=nf)
     weight = v / total[feat] if feat.size else v

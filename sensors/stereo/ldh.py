@@ -381,8 +381,9 @@ def _run(
     res = _Band(*(_stack(parts[k]) for k in _Band._fields))
     offsets = np.concatenate([[0], np.cumsum(np.bincount(res.feature, minlength=res.rows.size))])
     d_int = lo + res.chosen
-    r, c = res.rows[res.feature], res.cols[res.feature]
-    disp = d_int + el.subpix[r, c] - er.subpix[r, c - d_int]
+    w = lf.shape[1]
+    at = res.rows[res.feature].astype(np.intp) * w + res.cols[res.feature]  # flat: faster
+    disp = d_int + el.subpix.ravel()[at] - er.subpix.ravel()[at - d_int]
     return MatchResult(
         rows=res.rows.astype(int),
         cols=res.cols.astype(int),
