@@ -74,6 +74,18 @@ def _positions(viewpoints: Any) -> np.ndarray:
     return v[..., :2]
 
 
+def _headings(headings: Any, shape: tuple[int, ...], default: Any) -> np.ndarray:
+    """``headings`` broadcast to the viewpoints' ``shape`` and flattened; ``default()`` when None."""
+    if headings is None:
+        return default()
+    h = np.asarray(headings, dtype=float)
+    try:
+        return np.broadcast_to(h, shape).reshape(-1)
+    except ValueError:
+        raise InvalidProblem(f"headings of shape {h.shape} do not fit viewpoints of shape "
+                             f"{shape}") from None
+
+
 def false_positions(
     true_point: Any,
     poses: Any,
@@ -166,6 +178,7 @@ def worst_case_resolves(
     confidence: float = 0.99,
     samples: int = 256,
     disparity_range: tuple[float, float] | None = None,
+    headings: Any = None,
 ) -> AmbiguityResult:
     """Worst-case test of Figs. 9-10 at every viewpoint: does a view there resolve T vs F?
 
@@ -176,7 +189,7 @@ def worst_case_resolves(
     cov_F : array_like (2, 2)
         Covariance of :math:`F` from the first observation.
     viewpoints : array_like (..., 2) or (..., 3)
-        Rig positions; any heading is replaced by the direction toward ``T``.
+        Rig positions; any heading in them is ignored (see ``headings``).
     rig : StereoRig
         Intrinsics.
     cov_T : array_like (2, 2), optional
@@ -187,6 +200,12 @@ def worst_case_resolves(
         Number of positions of :math:`F'` along each line, evenly spaced in disparity.
     disparity_range : (float, float), optional
         Disparities a wrong match can take (default ``(1, image_width / 4)``).
+    headings : array_like, optional
+        The rig's heading at each viewpoint (radians from +z toward +x,
+        broadcast to ``viewpoints.shape[:-1]``); default: toward ``T``, the
+        observation direction of section V.C.  The four cases hold for any
+        heading (a wrong match keeps the true point's column in one image);
+        the heading decides which wrong partners fall inside the images.
 
     Returns
     -------
@@ -216,7 +235,7 @@ def worst_case_resolves(
     pos = _positions(viewpoints)
     shape = pos.shape[:-1]
     flat = pos.reshape(-1, 2)
-    heading = heading_towards(flat, t)
+    heading = _headings(headings, shape, lambda: heading_towards(flat, t))
     poses = np.concatenate([flat, heading[:, None]], -1)
     dp = np.linspace(lo, hi, samples)
     dmin = np.minimum(
@@ -236,6 +255,7 @@ def occludes(
     *,
     rig: StereoRig | None = None,
     eps: float = 1e-9,
+    headings: Any = None,
 ) -> np.ndarray:
     """Whether a box hides ``feature_point`` from each viewpoint (vectorized).
 
@@ -243,6 +263,8 @@ def occludes(
     each of its two lens centers when looking at the feature) to the feature;
     it is blocked when it crosses the interior of a box.  A feature on a box's
     boundary is hidden by its own box when the segment enters that box first.
+    ``headings`` (radians, broadcast to ``viewpoints.shape[:-1]``; only with
+    ``rig``) turns the rig: default toward the feature.
 
     Returns
     -------
@@ -255,7 +277,7 @@ def occludes(
     if rig is None:
         origins = [flat]
     else:
-        h = heading_towards(flat, p)
+        h = _headings(headings, shape, lambda: heading_towards(flat, p))
         right = np.stack([np.cos(h), -np.sin(h)], -1) * (rig.baseline / 2)
         origins = [flat - right, flat + right]
     if not boxes:
