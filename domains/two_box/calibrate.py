@@ -40,10 +40,13 @@ from .scenario import TwoBoxScenario
 from .simulation import look, look_from
 from .viewpoints import Viewpoints
 
-#: The shipped calibrations, read before the cache: the default scenario's, and that of
-#: the default with two hypotheses per corner (``max_hypotheses=2``, the paper's Fig. 7-8).
+#: The shipped calibrations, read before the cache: the default scenario's, that of the
+#: default with two hypotheses per corner (``max_hypotheses=2``, the paper's Fig. 7-8), and
+#: the default's looks at the pans -10, 0 and +10 degrees (``pan_count=3``; ``pan_step=10``,
+#: or ``pan_count=2, pan_step=20`` for the two turned ones alone).
 SHIPPED_CALIBRATION_PATHS = (DEFAULT_CALIBRATION_PATH,
-                             DEFAULT_CALIBRATION_PATH.with_name("two-hypotheses-calibration.json"))
+                             DEFAULT_CALIBRATION_PATH.with_name("two-hypotheses-calibration.json"),
+                             DEFAULT_CALIBRATION_PATH.with_name("pans-calibration.json"))
 
 __all__ = ["calibrate", "load_calibration", "cache_path", "print_progress", "estimated_seconds",
            "MAX_CALIBRATION_SECONDS", "LOOK_SECONDS_PER_CELL"]
@@ -176,7 +179,7 @@ def calibrate(
         _WORKER.clear()
     return Calibration(viewpoints.points[todo].copy(), labels, (counts_l, counts_r),
                        worlds_per_combination, seed, scenario_fingerprint(s),
-                       status, float(s.search_spacing))
+                       status, float(s.search_spacing), viewpoints.pan_of[todo].copy())
 
 
 def _cache_dir() -> Path:
@@ -195,7 +198,10 @@ def cache_path(s: TwoBoxScenario, viewpoints: Viewpoints, worlds_per_combination
                seed: int) -> Path:
     """Where :func:`load_calibration` caches the calibration of a scenario's viewpoints."""
     fp = scenario_fingerprint(s)
-    area = hashlib.sha256(np.round(viewpoints.points, 6).tobytes()).hexdigest()[:8]
+    digest = hashlib.sha256(np.round(viewpoints.points, 6).tobytes())
+    if np.any(viewpoints.pan_of != 0):  # (the paper's heading keeps its cache names)
+        digest.update(np.round(viewpoints.pan_of, 6).tobytes())
+    area = digest.hexdigest()[:8]
     return _cache_dir() / f"two-box-{fp}-{worlds_per_combination}-{seed}-{area}.json"
 
 
@@ -303,19 +309,19 @@ def load_calibration(
     """
     fp = scenario_fingerprint(s)
     want = (s.calibration_worlds, s.calibration_seed)
-    points = viewpoints.points
+    points, pans = viewpoints.points, viewpoints.pan_of
     cached = cache_path(s, viewpoints, *want)
     base: Calibration | None = None
     for path in (*SHIPPED_CALIBRATION_PATHS, cached):
         cal = _usable(path, fp, want, belief, cached=path == cached)
         if cal is None:
             continue
-        missing = cal.uncovered(points)
+        missing = cal.uncovered(points, pans)
         if len(missing) == 0:
             return cal
-        if base is None or len(missing) < len(base.uncovered(points)):
+        if base is None or len(missing) < len(base.uncovered(points, pans)):
             base = cal
-    todo = np.arange(len(points)) if base is None else base.uncovered(points)
+    todo = np.arange(len(points)) if base is None else base.uncovered(points, pans)
     combos = len(belief.hypotheses)
     seconds = estimated_seconds(s, len(todo), combos, want[0])
     if seconds > max_seconds:

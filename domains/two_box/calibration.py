@@ -63,6 +63,8 @@ _PLANNING_ONLY = frozenset({
     "passage_z_max", "search_x_min", "search_x_max", "search_z_min", "search_z_max",
     "search_spacing", "time_per_meter", "observation_time", "delta", "outcome_bins",
     "horizon", "calibration_worlds", "calibration_seed", "exact_gap",
+    # which headings are tried: every calibrated row records its own pan
+    "pan_count", "pan_step",
 })
 
 
@@ -98,6 +100,10 @@ class Calibration:
     spacing : float
         Grid spacing of the calibrated scenario: a viewpoint within this
         distance of a calibrated one is served by it (:meth:`covers`).
+    pans : ndarray (n,)
+        The pan of each calibrated look (degrees from the heading towards the
+        gap; ``pan_count`` > 1); zeros by default.  A viewpoint is served
+        only by calibrated looks of its own pan.
     """
 
     points: np.ndarray
@@ -108,30 +114,60 @@ class Calibration:
     fingerprint: str
     status: dict[str, int]
     spacing: float
+    pans: np.ndarray = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        pans = np.zeros(len(self.points)) if self.pans is None else \
+            np.round(np.asarray(self.pans, dtype=float).reshape(-1), 6)
+        if pans.shape != (len(self.points),):
+            raise InvalidProblem(f"a calibration needs one pan per viewpoint: {len(self.points)} "
+                                 f"viewpoints, {pans.size} pans")
+        object.__setattr__(self, "pans", pans)
 
     #: Jeffreys prior added to every cell of a confusion row.
     prior_count = 0.5
 
-    def nearest(self, point: Sequence[float]) -> int:
-        """Index of the calibrated viewpoint nearest ``point``."""
-        return int(np.argmin(np.linalg.norm(self.points - np.asarray(point, float), axis=1)))
+    def _distances(self, points: Any, pans: Any) -> np.ndarray:
+        """(m, n) distances from ``points`` to the calibrated viewpoints; inf across pans."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        pan = np.zeros(len(pts)) if pans is None else np.round(np.asarray(pans, float).reshape(-1), 6)
+        d = np.linalg.norm(pts[:, None] - self.points[None], axis=-1)
+        return np.where(pan[:, None] == self.pans[None], d, np.inf)
 
-    def uncovered(self, points: Any) -> np.ndarray:
-        """Indices of the points farther than ``spacing`` from every calibrated viewpoint."""
+    def nearest(self, point: Sequence[float]) -> int:
+        """Index of the calibrated viewpoint nearest ``point`` (``(x, z)`` or ``(x, z, pan)``) of its pan.
+
+        Raises
+        ------
+        InvalidProblem
+            If no look of that pan was calibrated.
+        """
+        d = self._distances(point[:2], point[2] if len(point) > 2 else 0.0)[0]
+        if not np.isfinite(d).any():
+            pan = point[2] if len(point) > 2 else 0.0
+            raise InvalidProblem(f"the calibration holds no look with pan {pan!r} degrees "
+                                 f"(it holds pans {sorted(set(self.pans.tolist()))})")
+        return int(np.argmin(d))
+
+    def uncovered(self, points: Any, pans: Any = None) -> np.ndarray:
+        """Indices of the points farther than ``spacing`` from every calibrated viewpoint of their pan.
+
+        ``pans`` (degrees, one per point; default all 0) are the headings of the looks.
+        """
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         if len(pts) == 0:
             return np.zeros(0, dtype=int)
         if len(self.points) == 0:
             return np.arange(len(pts))
-        near = np.min(np.linalg.norm(pts[:, None] - self.points[None], axis=-1), axis=1)
+        near = np.min(self._distances(pts, pans), axis=1)
         return np.nonzero(near > self.spacing + 1e-9)[0]
 
-    def covers(self, points: Any) -> bool:
-        """Whether every point lies within ``spacing`` of a calibrated viewpoint.
+    def covers(self, points: Any, pans: Any = None) -> bool:
+        """Whether every point lies within ``spacing`` of a calibrated viewpoint of its pan.
 
         A finer grid over the calibrated area is covered; a larger area is not.
         """
-        return len(self.uncovered(points)) == 0
+        return len(self.uncovered(points, pans)) == 0
 
     def merge(self, other: Calibration) -> Calibration:
         """This calibration and ``other``'s viewpoints together (same scenario, worlds and seed)."""
@@ -146,7 +182,7 @@ class Calibration:
             (np.concatenate([self.counts[0], other.counts[0]]),
              np.concatenate([self.counts[1], other.counts[1]])),
             self.worlds_per_combination, self.seed, self.fingerprint, status,
-            max(self.spacing, other.spacing))
+            max(self.spacing, other.spacing), np.concatenate([self.pans, other.pans]))
 
     def confusion(self, side: int, point: Sequence[float]) -> np.ndarray:
         """:math:`P(\\text{report } b \\mid \\text{true } a)` for feature ``side`` (0 left, 1 right).
@@ -164,13 +200,15 @@ class Calibration:
         confusions (independent features).
         """
         out = np.empty(len(self.points))
-        for i, p in enumerate(self.points):
-            cl, cr = self.confusion(0, p), self.confusion(1, p)
+        for i, (p, pan) in enumerate(zip(self.points, self.pans)):
+            cl, cr = self.confusion(0, (*p, pan)), self.confusion(1, (*p, pan))
             out[i] = 1.0 - float(np.mean(np.diag(cl)[:, None] * np.diag(cr)[None, :]))
         return out
 
     # -------------------------------------------------------------- files
     def to_dict(self) -> dict[str, Any]:
+        """The JSON object :meth:`save` writes (``pans`` only when one is not 0)."""
+        extra = {"pans": self.pans.tolist()} if np.any(self.pans != 0) else {}
         return {
             "version": CALIBRATION_VERSION,
             "fingerprint": self.fingerprint,
@@ -181,6 +219,7 @@ class Calibration:
             "counts": [self.counts[0].astype(int).tolist(), self.counts[1].astype(int).tolist()],
             "status": dict(self.status),
             "spacing": self.spacing,
+            **extra,
         }
 
     @classmethod
@@ -217,8 +256,13 @@ class Calibration:
             if not 0 < spacing < math.inf:
                 raise ParseError(f"{source}: spacing must be a finite number > 0, got {spacing!r}")
             status = {str(k): int(v) for k, v in dict(d.get("status", {})).items()}
+            pans = np.asarray(d.get("pans", np.zeros(len(points))), dtype=float)
+            if pans.shape != (len(points),) or not np.all(np.isfinite(pans)) \
+                    or np.any(np.abs(pans) > 90):
+                raise ParseError(f"{source}: pans must be {len(points)} finite angles in "
+                                 f"[-90, 90] degrees, one per point, got shape {pans.shape}")
             return cls(points, labels, (counts[0], counts[1]), int(d["worlds_per_combination"]),
-                       int(d["seed"]), str(d["fingerprint"]), status, spacing)
+                       int(d["seed"]), str(d["fingerprint"]), status, spacing, pans)
         except (KeyError, TypeError, ValueError, IndexError, OverflowError) as exc:
             if isinstance(exc, ParseError):
                 raise

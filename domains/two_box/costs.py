@@ -29,6 +29,7 @@ from beliefplan import Action, Belief, CostModel, Decision, Pose
 
 from .roadmap import Roadmap
 from .scenario import TwoBoxScenario
+from .viewpoints import position
 
 __all__ = ["TwoBoxCosts"]
 
@@ -79,8 +80,13 @@ class TwoBoxCosts(CostModel):
         return belief.p_pass(self.s.robot_width, lv)  # type: ignore[attr-defined]
 
     def action_cost(self, belief: Belief, pose: Pose, action: Action) -> float:
-        """:math:`C_m + C_v`: the straight move to ``action.target`` and one look."""
-        return math.dist(pose, action.target) * self.s.time_per_meter + self.s.observation_time
+        """:math:`C_m + C_v`: the straight move to the look's point and one look.
+
+        Turning the rig to a pan (``pan_count`` > 1) takes no extra time: it
+        turns while the robot drives.
+        """
+        return math.dist(pose, position(action.target)) * self.s.time_per_meter \
+            + self.s.observation_time
 
     def decision_cost(self, belief: Belief, pose: Pose, decision: Decision) -> float:
         """Expected time of the final motion: detour, or pass (blocked with :math:`1 - p`)."""

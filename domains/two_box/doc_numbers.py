@@ -91,7 +91,8 @@ def first_view_combinations(problem: Any) -> str:
 
 def _grid_map(vp: Any) -> str:
     shape = (len(vp.zs), len(vp.xs))
-    amb, occ, inv = (m.reshape(shape) for m in (vp.ambiguous, vp.occluded, vp.invisible))
+    amb, occ, inv = (vp.at_every_pan(m).reshape(shape) for m in (vp.ambiguous, vp.occluded,
+                                                                   vp.invisible))
     lines = []
     for r in range(shape[0] - 1, -1, -1):  # far rows (towards the boxes) on top
         cells = ("A" if amb[r, c] else "O" if occ[r, c] else "I" if inv[r, c] else "."
@@ -104,7 +105,7 @@ def _grid_map(vp: Any) -> str:
 def viewpoint_exclusions(problem: Any) -> str:
     """How many grid points each exclusion test removes, and where (a map of the grid)."""
     s, vp = problem.scenario, problem.viewpoints
-    amb, occ, inv = (np.asarray(m, bool) for m in (vp.ambiguous, vp.occluded, vp.invisible))
+    amb, occ, inv = (vp.at_every_pan(m) for m in (vp.ambiguous, vp.occluded, vp.invisible))
     first_occ = occ & ~amb
     first_inv = inv & ~amb & ~occ
     n, nz, nx = len(vp.grid_points), len(vp.zs), len(vp.xs)
@@ -175,6 +176,13 @@ def bins_study_block(problem: Any) -> str:
             f"the finer bins):\n\n{nesting_table(nested_check())}")
 
 
+def pan_study_block(problem: Any) -> str:
+    """The headings study (:mod:`domains.two_box.pan_study`) without its planning times."""
+    from .pan_study import format_table, pan_study
+
+    return format_table(pan_study(), seconds=False)
+
+
 @dataclass(frozen=True)
 class Block:
     """A generated block: its marker name, the doc it lives in, and what renders it."""
@@ -195,6 +203,7 @@ BLOCKS: tuple[Block, ...] = (
     Block("first-view-hypotheses", "two-box.md", first_view_hypotheses),
     Block("first-view-combinations", "two-box.md", first_view_combinations),
     Block("viewpoint-exclusions", "two-box.md", viewpoint_exclusions),
+    Block("pan-study", "two-box.md", pan_study_block, slow=True),
     Block("robustness", "two-box.md", robustness_block, slow=True),
     Block("bins-study", "two-box.md", bins_study_block, slow=True),
 )

@@ -353,7 +353,7 @@ def fig11(problem: Any, path: str, **_: Any) -> None:
     fig, ax = plt.subplots(figsize=(7.5, 8.5))
     draw_world(ax, problem)
     ax.scatter(*vp.grid_points.T, marker=".", c="tab:blue", s=8, alpha=0.5, label="search grid")
-    amb = vp.ambiguous
+    amb = vp.at_every_pan(vp.ambiguous)
     if amb.any():
         ax.scatter(*vp.grid_points[amb].T, marker="s", c="tab:red", s=30, alpha=0.25,
                    label="observations here may not disambiguate")

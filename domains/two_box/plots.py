@@ -61,6 +61,10 @@ def plan_paths(plan: Any) -> list[dict[str, Any]]:
     return sorted(groups.values(), key=lambda g: -g["probability"])
 
 
+#: Paths listed by name on the plan's picture, likeliest first (the rest share one line).
+_LISTED_PATHS = 12
+
+
 def draw_world(ax: Any, problem: Any) -> None:
     """The scenario on ``ax``: boxes, passage, start, destination (shared by the plan and the figures)."""
     s = problem.scenario
@@ -83,11 +87,13 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
     draw_world(ax, problem)
     vp = problem.viewpoints
     g = vp.grid_points
-    amb, occ = vp.ambiguous, vp.occluded | vp.invisible
+    # with pans, a point is excluded when every heading is (its marks: the first test that fails)
+    excluded = vp.at_every_pan(~vp.allowed)
+    amb = excluded & vp.at_every_pan(vp.ambiguous)
     ax.scatter(*g[amb].T, marker="x", c="tab:red", s=28, label="excluded: may not resolve")
-    ax.scatter(*g[occ & ~amb].T, marker="x", c="tab:purple", s=28,
+    ax.scatter(*g[excluded & ~amb].T, marker="x", c="tab:purple", s=28,
                label="excluded: occlusion / out of view or disparity range")
-    ax.scatter(*g[vp.allowed].T, marker=".", c="tab:blue", s=10, label="observation grid")
+    ax.scatter(*g[~excluded].T, marker=".", c="tab:blue", s=10, label="observation grid")
     for mix in (problem.view.left_mixture, problem.view.right_mixture):
         for lab, c in zip(mix.labels, mix.components):
             ax.plot(*c.mean, "o", mfc="none", mec="k", ms=6, zorder=6)
@@ -97,24 +103,37 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
     start = np.array([problem.scenario.start_x, problem.scenario.start_z])
     paths = plan_paths(plan)
     for k, pth in enumerate(paths):
-        pts = [start] + [np.asarray(p) for p in pth["points"]]
+        pts = [start] + [np.asarray(p[:2]) for p in pth["points"]]
         dec = pth["decision"] or "stop"
         tail = r.polyline(pth["pose"], dec) if dec in colors else np.array([pth["pose"]])
         poly = np.vstack([np.array(pts), tail[1:]])
         off = (k - len(paths) / 2) * 0.012
         ax.plot(poly[:, 0] + off, poly[:, 1], color=colors.get(dec, "gray"), lw=1.6, alpha=0.85)
+        if k >= _LISTED_PATHS:
+            continue
         # the branch's condition as the text prints it; the hypothesis where several bins are drawn as one
         what = pth["conditions"][0] if len(pth["conditions"]) == 1 else pth["hypothesis"]
         ax.text(0.02, 0.98 - 0.035 * k, f"{what} -> {dec}: p = {pth['probability']:.3f}",
                 transform=ax.transAxes, fontsize=8.5, va="top", color=colors.get(dec, "gray"),
                 bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
-    for pth in paths:
-        for p in pth["points"]:
-            ax.plot(*p, "D", color="tab:red", ms=9, zorder=7)
+    if len(paths) > _LISTED_PATHS:  # the rest in one line: the list stays inside the axes
+        rest = paths[_LISTED_PATHS:]
+        ax.text(0.02, 0.98 - 0.035 * _LISTED_PATHS,
+                f"... {len(rest)} more paths: p = {sum(g['probability'] for g in rest):.3f}",
+                transform=ax.transAxes, fontsize=8.5, va="top", color="0.3",
+                bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
     obs = sorted({tuple(p) for pth in paths for p in pth["points"]})
+    for p in obs:
+        ax.plot(*p[:2], "D", color="tab:red", ms=9, zorder=7)
+        # the heading of the look: towards the gap's centre, turned by its pan
+        i = vp.index_of(p)
+        h = float(vp.poses[i, 2])
+        ax.annotate("", xy=(p[0] + 0.3 * np.sin(h), p[1] + 0.3 * np.cos(h)), xytext=p[:2],
+                    arrowprops=dict(arrowstyle="->", color="tab:red", lw=1.2), zorder=7)
     title = f"two-box plan (Fig. 12): E[time] = {plan.expected_cost:.3f} s"
     if obs:
-        title += "\nobservation at " + ", ".join(f"({x:.2f}, {z:.2f})" for x, z in obs)
+        title += "\nobservation at " + ", ".join(
+            f"({p[0]:.2f}, {p[1]:.2f})" + (f" pan {p[2]:+g}°" if len(p) > 2 else "") for p in obs)
     ax.set_title(title, fontsize=10)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
@@ -192,7 +211,8 @@ def plot_calibration(problem: Any, path: str, *, plan: Any = None) -> None:
     s = problem.scenario
     err = wrong_report_probability(problem)
     vp = problem.viewpoints
-    ax.scatter(*vp.grid_points[~vp.allowed].T, marker="x", c="0.6", s=22, label="excluded")
+    ax.scatter(*vp.grid_points[vp.at_every_pan(~vp.allowed)].T, marker="x", c="0.6", s=22,
+               label="excluded")
     sc = ax.scatter(*vp.points.T, c=100 * err, cmap="magma_r", vmin=0,
                     vmax=max(10.0, float(np.ceil(100 * err.max()))), s=150, marker="s",
                     edgecolors="k", linewidths=0.3, zorder=4)

@@ -57,7 +57,7 @@ from .roadmap import Roadmap
 from .scenario import TwoBoxScenario
 from .sensor import Prediction, TwoBoxSensor
 from .simulation import Look, look, look_at_pair, look_at_uncertain_pose, look_from, render_look
-from .viewpoints import Viewpoints
+from .viewpoints import Viewpoints, position
 from .vision import FirstView, first_view
 
 __all__ = ["TwoBoxProblem"]
@@ -105,8 +105,7 @@ class TwoBoxProblem(Problem):
         self.roadmap = Roadmap(s)
         #: Fig. 2's termination rule with the scenario's delta.
         self.rule = ThresholdRule(s.delta)
-        self.all_actions = [Action(name=f"look@({x:.2f},{z:.2f})", target=t)
-                            for t, (x, z) in zip(viewpoints.targets, viewpoints.points)]
+        self.all_actions = [Action(name=_look_name(t), target=t) for t in viewpoints.targets]
         super().__init__(
             initial_belief=belief_from_mixtures(view.left_mixture, view.right_mixture,
                                                 exact_gap=bool(s.exact_gap)),
@@ -157,9 +156,9 @@ class TwoBoxProblem(Problem):
 
     # ------------------------------------------------------------ hooks
     def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
-        """Allowed grid points not behind the current pose (and not the pose itself)."""
+        """Allowed looks from points not behind the current pose and not at it (at any heading)."""
         z0 = pose[1] - 1e-9
-        return [a for a in self.all_actions if a.target[1] >= z0 and a.target != pose]
+        return [a for a in self.all_actions if a.target[1] >= z0 and position(a.target) != pose]
 
     def decisions(self, belief: Belief, pose: Pose) -> Sequence[Decision]:
         """Fig. 2: "pass" only when :math:`P(gap \\ge W) \\ge 1 - \\delta`; "detour" always.
@@ -194,14 +193,20 @@ class TwoBoxProblem(Problem):
         g = nx.Graph()
         g.add_nodes_from(self.all_actions)
         step = self.scenario.search_spacing * 1.5
+        turn = self.scenario.pan_step * (1.0 + 1e-9)
+        pts, pans = self.viewpoints.points, self.viewpoints.pan_of
         for i, a in enumerate(self.all_actions):
             for j in range(i + 1, len(self.all_actions)):
-                if math.dist(a.target, self.all_actions[j].target) <= step:
+                if math.dist(pts[i], pts[j]) <= step and abs(pans[i] - pans[j]) <= turn:
                     g.add_edge(a, self.all_actions[j])
         return g
 
     def viewpoint_graph(self) -> nx.Graph:
-        """8-neighbour grid graph over the allowed observation points."""
+        """8-neighbour grid graph over the allowed looks; with pans, also the next pan at a point.
+
+        Two looks are neighbours when their points are at most 1.5 grid
+        spacings apart and their pans at most one ``pan_step``.
+        """
         return self._graph
 
     def hill_climb_starts(self, belief: Belief, pose: Pose) -> Sequence[Action]:
@@ -248,7 +253,7 @@ class TwoBoxProblem(Problem):
         martingale property (see :meth:`lower_bound`).
         """
         cost = self.costs.action_cost(belief, pose, action)
-        return cost + self.costs.final_motion_bound(belief, action.target) - _BOUND_SLACK
+        return cost + self.costs.final_motion_bound(belief, position(action.target)) - _BOUND_SLACK
 
     # ------------------------------------------------------------ simulation
     def sample_world(self, rng: np.random.Generator) -> dict[str, Any]:
@@ -285,7 +290,7 @@ class TwoBoxProblem(Problem):
         """
         k = self.scenario.motion_noise
         if k > 0:
-            dist = math.dist(pose, action.target)  # type: ignore[arg-type]
+            dist = math.dist(pose, position(action.target))  # type: ignore[arg-type]
             err = np.asarray(world["pose_error"]) + rng.normal(0.0, k * math.sqrt(dist), 2)
             world = {**world, "pose_error": err}
             seen = look_from(self.scenario, self._rig(action), world, belief, rng,  # type: ignore
@@ -306,7 +311,8 @@ class TwoBoxProblem(Problem):
 
     def _pose_var(self, belief: Belief, pose: Pose, action: Action) -> float:
         """Position-error variance per axis at the action's viewpoint after the move from ``pose``."""
-        return self.scenario.pose_var_after(belief.pose_var, pose, action.target)  # type: ignore[attr-defined]
+        return self.scenario.pose_var_after(belief.pose_var, pose,  # type: ignore[attr-defined]
+                                            position(action.target))
 
     def _look_reading(self, belief: TwoBoxBelief, action: Action, seen: Look,
                       pose: Pose = None) -> tuple[Reading, Prediction]:
@@ -419,3 +425,8 @@ class TwoBoxProblem(Problem):
 
         plot_plan(self, plan, path)
 
+
+def _look_name(target: tuple[float, ...]) -> str:
+    """``look@(x,z)``, and ``look@(x,z,pan+10)`` for a look turned ``pan`` degrees from the gap."""
+    x, z = target[0], target[1]
+    return f"look@({x:.2f},{z:.2f})" if len(target) == 2 else f"look@({x:.2f},{z:.2f},pan{target[2]:+g})"

@@ -63,6 +63,8 @@ MAX_DISPARITIES = 256
 MAX_SCENARIO_BYTES = 1 << 20
 #: Largest ``max_hypotheses`` cap: the belief holds the product of both features' counts.
 MAX_HYPOTHESES = 16
+#: Most headings per observation point (``pan_count``).
+MAX_PANS = 9
 #: Largest seed: every seed up to it is exact as a float (check_number converts).
 _MAX_SEED = 10**9
 
@@ -91,6 +93,8 @@ LIMITS: dict[str, dict[str, float]] = {
     "exact_gap": {"ge": 0, "le": 1},
     "horizon": {"ge": 0, "le": 6},
     "motion_noise": {"ge": 0.0, "le": 1.0},
+    "pan_count": {"ge": 1, "le": MAX_PANS},
+    "pan_step": {"gt": 0.0, "le": 90.0},
     "confidence": {"gt": 0.0, "lt": 1.0},
     "stripe_period_px": {"gt": 0.0, "le": 1e4},
     "stripe_count": {"gt": 0.0, "le": 1e3},
@@ -207,6 +211,14 @@ class TwoBoxScenario:
         the pass test (the robot fits when :math:`gap - W \\ge 2 |e_{lat}|`);
         ``docs/motion.md``.  ``0`` (the default) is the paper's section VI:
         uncertainty of motion negligible.
+    pan_count, pan_step : int, float
+        The headings a look may take (the observation direction of eq. 3's
+        observation ``o`` at a point ``x``): ``pan_count`` pans ``pan_step``
+        degrees apart, centred on the heading towards the centre of the gap
+        (positive turns the rig right, towards +x); every pose is tested for
+        exclusion on its own (Figs. 9-10).  ``1`` (the default): only the
+        heading towards the gap, the paper's experiment.  ``docs/two-box.md``,
+        "The observation direction".
     confidence : float
         Confidence of the Mahalanobis tests (eq. 5): the worst-case exclusion
         test of Figs. 9-10 and the gating of fused measurements.
@@ -278,6 +290,8 @@ class TwoBoxScenario:
     exact_gap: int = 1
     horizon: int = 3
     motion_noise: float = 0.0
+    pan_count: int = 1
+    pan_step: float = 10.0
     confidence: float = 0.99
     stripe_period_px: float = 10.0
     stripe_count: float = 1.5
@@ -307,7 +321,17 @@ class TwoBoxScenario:
 
     def _check_sizes(self) -> None:
         """The sizes of the work between fields: grid points, texels, disparities, the band."""
+        half = (self.pan_count - 1) / 2 * self.pan_step
+        _need(half <= 90.0, f"pan_count={self.pan_count!r} pans pan_step={self.pan_step!r} degrees "
+              f"apart turn the rig {half:g} degrees from the gap; at most 90 (it would look "
+              "away from the boxes)", "pan_count", "pan_step")
         n = self._grid_size()
+        poses = n * self.pan_count
+        if n <= MAX_GRID_POINTS < poses:
+            raise _invalid(
+                f"two-box: pan_count={self.pan_count!r} headings at {n:,.0f} grid points are "
+                f"{poses:,.0f} poses to test; the limit is {MAX_GRID_POINTS:,} (fewer pans, a "
+                "larger search_spacing or a smaller search area)", "pan_count", "search_spacing")
         if n > MAX_GRID_POINTS:  # (the message is worked out only when it is needed)
             raise _invalid(
                 f"two-box: search_spacing={self.search_spacing!r} gives a search grid of {n:,.0f} "
@@ -473,6 +497,16 @@ class TwoBoxScenario:
         """The centre of the nominal gap: where the robot passes and the first look points."""
         (a, b), (c, d) = self.left_feature, self.right_feature
         return ((a + c) / 2.0, (b + d) / 2.0)
+
+    @property
+    def pan_offsets(self) -> tuple[float, ...]:
+        """The pans (degrees from the heading towards the gap), ``pan_step`` apart, centred on 0.
+
+        >>> TwoBoxScenario(pan_count=3, pan_step=7.5).pan_offsets
+        (-7.5, 0.0, 7.5)
+        """
+        mid = (self.pan_count - 1) / 2
+        return tuple(round((i - mid) * self.pan_step, 9) + 0.0 for i in range(self.pan_count))
 
     @property
     def true_gap(self) -> float:

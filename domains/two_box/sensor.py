@@ -65,7 +65,7 @@ from sensors.stereo import point_covariances
 from .belief import Hypothesis, TwoBoxBelief, cov_matrix, cov_tuple, pass_probability
 from .calibration import Calibration
 from .scenario import TwoBoxScenario
-from .viewpoints import Viewpoints
+from .viewpoints import Viewpoints, position
 from .vision import FirstView
 
 __all__ = ["TwoBoxSensor", "Prediction", "LookStats", "GAP", "motion_cells", "pass_inverse"]
@@ -450,10 +450,12 @@ class _Uncuttable(Exception):
 
 
 def _as_outcomes(preds: Sequence[Prediction], action: Action) -> list[Outcome]:
+    """The outcomes of a look; the robot is then at the look's point (whatever its heading)."""
+    at = position(action.target)
     res = []
     for pr in preds:
         for prob, b, lab, cond in zip(pr.probs, pr.beliefs, pr.labels, pr.conditions()):
-            res.append(Outcome(prob, b, action.target, lab, cond))
+            res.append(Outcome(prob, b, at, lab, cond))
     return res
 
 

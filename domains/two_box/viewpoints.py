@@ -10,14 +10,22 @@ the search, a point is excluded when a look from it
   outside the matcher's range, or the other box hides it (wherever that box's
   own hypotheses put it; :func:`sensors.stereo.occludes`).
 
-The remaining points, each with the rig heading towards the centre of the gap,
-are the planner's actions; the calibration measures the real look from them.
+Each point is tried with every heading of the scenario (``pan_count`` pans
+``pan_step`` degrees apart around the heading towards the centre of the gap;
+one by default, the paper's), and each pose is tested on its own: the heading
+decides which wrong partners fall inside the images (Figs. 9-10) and whether
+both features are in view.  The remaining poses are the planner's actions; the
+calibration measures the real look from them.  An action's target is the
+point ``(x, z)`` for the heading towards the gap and ``(x, z, pan)`` (pan in
+degrees) for the others; the robot's pose after a look is the point
+(:func:`position`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +41,16 @@ from sensors.stereo import (
 from .scenario import TwoBoxScenario
 from .vision import FirstView, make_rig, outline_boxes
 
-__all__ = ["Viewpoints"]
+__all__ = ["Viewpoints", "position"]
+
+
+def position(target: Any) -> tuple[float, float]:
+    """Where a look's ``target`` is: ``(x, z)`` of ``(x, z)`` or ``(x, z, pan)``.
+
+    >>> position((0.5, 1.25, -10.0)), position((0.5, 1.25))
+    ((0.5, 1.25), (0.5, 1.25))
+    """
+    return (target[0], target[1])
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,18 +63,26 @@ class Viewpoints:
         Grid coordinates (m).
     grid_points : ndarray (g, 2)
         Every grid point, row by row (``z`` outer).
-    ambiguous, occluded, invisible : ndarray (g,) of bool
-        Excluded because a look may not resolve the correspondences, because
+    pans : ndarray (p,)
+        The headings tried at every point, in degrees from the heading
+        towards ``look_at`` (``scenario.pan_offsets``; ``(0,)``: the paper's).
+    ambiguous, occluded, invisible : ndarray (g * p,) of bool
+        Per candidate pose (grid point ``c // p`` with pan ``c % p``):
+        excluded because a look may not resolve the correspondences, because
         the other box may hide a feature, or because a feature may fall
-        outside an image or the disparity range.
-    allowed : ndarray (g,) of bool
-        Neither of the above.
+        outside an image or the disparity range.  :meth:`at_every_pan`
+        gives a per-point picture.
+    allowed : ndarray (g * p,) of bool
+        None of the above.
     points : ndarray (n, 2)
-        The allowed points.
+        The allowed poses' points (a point repeats for each allowed pan).
+    pan_of : ndarray (n,)
+        The allowed poses' pans (degrees).
     poses : ndarray (n, 3)
-        Their rig poses ``(x, z, heading)``, looking at ``look_at``.
-    targets : list of (float, float)
-        The allowed points rounded to 1e-6 m (action targets).
+        Their rig poses ``(x, z, heading)``.
+    targets : list of tuple
+        Action targets: the point rounded to 1e-6 m, and the pan (degrees,
+        rounded to 1e-6) unless it is 0.
     index : dict
         Target -> row of ``points``.
     rig : StereoRig
@@ -69,6 +94,7 @@ class Viewpoints:
     xs: np.ndarray
     zs: np.ndarray
     grid_points: np.ndarray
+    pans: np.ndarray
     ambiguous: np.ndarray
     occluded: np.ndarray
     invisible: np.ndarray
@@ -80,23 +106,40 @@ class Viewpoints:
         return ~(self.ambiguous | self.occluded | self.invisible)
 
     @cached_property
+    def grid_poses(self) -> np.ndarray:
+        """Every candidate pose ``(x, z, heading)``, (g * p, 3): each grid point with each pan."""
+        return _poses(self.grid_points, self.pans, self.look_at)
+
+    @cached_property
     def points(self) -> np.ndarray:
-        return self.grid_points[self.allowed]
+        return np.repeat(self.grid_points, len(self.pans), axis=0)[self.allowed]
+
+    @cached_property
+    def pan_of(self) -> np.ndarray:
+        return np.tile(self.pans, len(self.grid_points))[self.allowed]
 
     @cached_property
     def poses(self) -> np.ndarray:
-        pts = self.points
-        if not pts.size:
-            return np.zeros((0, 3))
-        return np.concatenate([pts, heading_towards(pts, self.look_at)[:, None]], -1)
+        return self.grid_poses[self.allowed]
 
     @cached_property
-    def targets(self) -> list[tuple[float, float]]:
-        return [(round(float(x), 6), round(float(z), 6)) for x, z in self.points]
+    def targets(self) -> list[tuple[float, ...]]:
+        out: list[tuple[float, ...]] = []
+        for (x, z), pan in zip(self.points, self.pan_of):
+            t = (round(float(x), 6), round(float(z), 6))
+            out.append(t if pan == 0 else (*t, round(float(pan), 6)))
+        return out
 
     @cached_property
-    def index(self) -> dict[tuple[float, float], int]:
+    def index(self) -> dict[tuple[float, ...], int]:
         return {t: i for i, t in enumerate(self.targets)}
+
+    def at_every_pan(self, mask: np.ndarray) -> np.ndarray:
+        """A per-pose ``mask`` (g * p,) as one per grid point (g,): true where it holds at every pan.
+
+        ``at_every_pan(~allowed)`` marks the points with no allowed heading.
+        """
+        return np.asarray(mask, dtype=bool).reshape(len(self.grid_points), len(self.pans)).all(axis=1)
 
     def index_of(self, target: object) -> int:
         """Row of :attr:`points` of the allowed viewpoint ``target`` (an action's target).
@@ -110,6 +153,11 @@ class Viewpoints:
         try:
             return self.index[target]  # type: ignore[index]
         except (KeyError, TypeError):
+            pass
+        try:  # a target read back from JSON, or one with a pan of 0 written out
+            key = tuple(round(float(v), 6) for v in target)  # type: ignore[attr-defined]
+            return self.index[key if len(key) != 3 or key[2] != 0 else key[:2]]
+        except (KeyError, TypeError, ValueError):
             raise InvalidProblem(f"viewpoint {target!r} is not an allowed observation point of this "
                                  f"two-box problem ({len(self.targets)} allowed)") from None
 
@@ -136,22 +184,32 @@ class Viewpoints:
         zs = s.search_z_min + s.search_spacing * np.arange(nz)
         gx, gz = np.meshgrid(xs, zs)
         pts = np.stack([gx.ravel(), gz.ravel()], -1)
-        poses = np.concatenate([pts, heading_towards(pts, look_at)[:, None]], -1)
+        pans = np.array(s.pan_offsets, dtype=float)
+        poses = _poses(pts, pans, look_at)
         mixes = (view.left_mixture, view.right_mixture)
-        masks = [_excluded(s, rig, mixes, pts[k:k + _CHUNK], poses[k:k + _CHUNK])
-                 for k in range(0, len(pts), _CHUNK)]
+        masks = [_excluded(s, rig, mixes, poses[k:k + _CHUNK])
+                 for k in range(0, len(poses), _CHUNK)]
         ambiguous, occluded, invisible = (np.concatenate([m[j] for m in masks]) if masks
                                           else np.zeros(0, dtype=bool) for j in range(3))
-        return cls(xs, zs, pts, ambiguous, occluded, invisible, rig, look_at)
+        return cls(xs, zs, pts, pans, ambiguous, occluded, invisible, rig, look_at)
 
 
-#: Grid points tested at once: the worst-case test holds about 70 kB per point.
+#: Poses tested at once: the worst-case test holds about 70 kB per pose.
 _CHUNK = 512
 
 
+def _poses(pts: np.ndarray, pans: np.ndarray, look_at: np.ndarray) -> np.ndarray:
+    """Each point of ``pts`` (g, 2) with each pan (degrees from the heading to ``look_at``): (g * p, 3)."""
+    if not len(pts):
+        return np.zeros((0, 3))
+    heading = heading_towards(pts, look_at)[:, None] + np.radians(pans)[None, :]
+    return np.concatenate([np.repeat(pts, len(pans), axis=0), heading.reshape(-1, 1)], -1)
+
+
 def _excluded(s: TwoBoxScenario, rig: StereoRig, mixes: tuple[GaussianMixtureBelief, ...],
-              pts: np.ndarray, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The exclusion tests of :meth:`Viewpoints.from_view` at ``pts``: ambiguous, occluded, invisible."""
+              poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The exclusion tests of :meth:`Viewpoints.from_view` at ``poses`` (each with its heading)."""
+    pts, headings = poses[:, :2], poses[:, 2]
     ambiguous = np.zeros(len(pts), dtype=bool)
     for mix in mixes:
         comps = mix.components
@@ -161,6 +219,7 @@ def _excluded(s: TwoBoxScenario, rig: StereoRig, mixes: tuple[GaussianMixtureBel
                     comps[a].mean, comps[b].mean, comps[b].cov, pts, rig,
                     cov_T=comps[a].cov, confidence=s.confidence,
                     disparity_range=(float(s.disparity_min), float(s.disparity_max)),
+                    headings=headings,
                 )
                 ambiguous |= ~res.resolves
     occluded = np.zeros(len(pts), dtype=bool)
@@ -179,5 +238,5 @@ def _excluded(s: TwoBoxScenario, rig: StereoRig, mixes: tuple[GaussianMixtureBel
                 shift = [(0.0, 0.0), (0.0, 0.0)]
                 shift[other] = tuple(oc.mean - corners[other])
                 box = outline_boxes(s, *shift)[other]
-                occluded |= occludes(pts, [box], comp.mean, rig=rig)
+                occluded |= occludes(pts, [box], comp.mean, rig=rig, headings=headings)
     return ambiguous, occluded, invisible
