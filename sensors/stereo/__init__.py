@@ -22,12 +22,16 @@ One concept per module, each importing only the ones above it in this list:
 * :mod:`.ambiguity` -- the worst-case view test of Figs. 9-10 and occlusion (V.C);
 * :mod:`.plots` -- the paper's figures; :mod:`.image_files` -- image files read
   header first, in our words; :mod:`.cli` -- ``beliefplan stereo-match``;
-* :mod:`.validate` -- accuracy on the Middlebury motorcycle pair.
+* :mod:`.validate` -- accuracy on the Middlebury motorcycle pair;
+  :mod:`.synthetic` -- random rectified pairs of slanted textured planes with
+  exact ground truth (held-out data for choosing matcher settings).
 
-Every public name of these modules but :mod:`.limits` is importable from
-this package (``from sensors.stereo import StereoRig``); the limits are read
-as ``sensors.stereo.limits.MAX_PIXELS`` (a caller may raise them).  Plotting
-is imported lazily (``from sensors.stereo import plots``).
+Every public name of these modules but :mod:`.limits`, :mod:`.plots`,
+:mod:`.cli`, :mod:`.validate` and :mod:`.synthetic` is importable from this
+package (``from sensors.stereo import StereoRig``); the limits are read as
+``sensors.stereo.limits.MAX_PIXELS`` (a caller may raise them).  Plotting is
+imported lazily (``from sensors.stereo import plots``), the validation and the
+synthetic pairs from their modules.
 """
 
 from __future__ import annotations
