@@ -13,6 +13,10 @@ Run ``python benchmarks/bench_stereo.py`` from the repository root
   (:func:`sensors.stereo.validate.miss_breakdown`), and PASS/FAIL against the goal of issue 13
   (LDH no slower than SGBM, top hypothesis within 1 px on at least 85 % of
   the features with known truth);
+* beside the defaults, the accuracy of each named preset
+  (:data:`sensors.stereo.MATCH_PRESETS`, chosen on synthetic pairs by
+  ``benchmarks/select_match_options.py``; not the defaults) on both pairs,
+  with its number of scored features (one untimed run each);
 * the Fig. 4 uncertainty map on a 100 x 100 viewpoint grid, vectorized
   (:func:`sensors.stereo.uncertainty_map`) against a naive per-viewpoint
   Python loop written here, timed A B A B; medians and their ratio.
@@ -32,7 +36,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from sensors.stereo import StereoRig, uncertainty_map  # noqa: E402
+from sensors.stereo import MATCH_PRESETS, MatchOptions, StereoRig, uncertainty_map  # noqa: E402
 from sensors.stereo.validate import motorcycle_report  # noqa: E402
 
 
@@ -110,6 +114,32 @@ def summary(reports: list[dict]) -> list[str]:
     return lines
 
 
+def preset_reports() -> list[dict]:
+    """One untimed :func:`motorcycle_report` of each preset on both pairs (``preset`` names it)."""
+    out = []
+    for name in MATCH_PRESETS:
+        for mirror in (False, True):
+            rep = motorcycle_report(repeats=1, mirror=mirror, options=MatchOptions.preset(name))
+            out.append({"preset": name, **rep})
+    return out
+
+
+def preset_lines(defaults: list[dict], presets: list[dict]) -> list[str]:
+    """The presets' accuracy and scored features beside the defaults', pair by pair."""
+    lines = [f"  {'pair':18s} {'setting':19s} {'acc':>6s} {'acc*':>6s} {'scored':>7s} {'correct':>7s}"
+             f" {'one hyp':>7s}"]
+    for r in defaults + presets:
+        n = r["features_with_truth"]
+        lines.append(
+            f"  {r['pair']:18s} {r.get('preset', 'defaults'):19s} {r['frac_top_within_1px']:6.3f} "
+            f"{r['frac_top_within_1px_matched']:6.3f} {n:7d} "
+            f"{round(r['frac_top_within_1px'] * n):7d} {r['frac_one_hypothesis']:7.3f}"
+        )
+    lines.append("  scored = features with known truth; correct = of them within 1 px; a preset that "
+                 "scores fewer features can raise acc without finding more correct ones")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7, help="runs of each matcher (medians)")
@@ -126,9 +156,13 @@ def main(argv: list[str] | None = None) -> None:
     print(f"== LDH against StereoSGBM, side by side (medians of {args.repeats} runs each, in turn)")
     for line in summary(reports):
         print(line)
+    presets = preset_reports()
+    print("== the named presets beside the defaults (accuracy only; not the defaults)")
+    for line in preset_lines(reports, presets):
+        print(line)
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump(reports, fh, indent=2)
+            json.dump(reports + presets, fh, indent=2)
 
     print("== Fig. 4 uncertainty map, 100 x 100 viewpoints")
     rig = StereoRig()

@@ -64,12 +64,13 @@ from .distance import (
 )
 from .hypotheses import Cluster, Feature, accepted_hypotheses, feature_clusters, feature_mixture
 from .ldh import MatchResult, feature_hypotheses, match
-from .match_options import MatchOptions
+from .match_options import MATCH_PRESETS, MatchOptions
 from .render import TEXTURES, Box, StereoPair, render_pair
 from .rig import StereoRig, heading_towards, point_covariances, rotation, world_to_local
 from .viewpoint_map import UncertaintyMap, uncertainty_map
 
 __all__ = [
+    "MATCH_PRESETS",
     "QUANTIZATION_SIGMA",
     "TEXTURES",
     "AmbiguityResult",

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 
@@ -31,7 +31,22 @@ from beliefplan.errors import InvalidProblem
 
 from . import limits
 
-__all__ = ["MatchOptions"]
+__all__ = ["MatchOptions", "MATCH_PRESETS"]
+
+#: Named settings chosen on synthetic pairs by ``benchmarks/select_match_options.py``
+#: (the options each changes from the defaults).  They are not the defaults:
+#: each changes the two-box first view.  ``"synthetic-rate"`` is rule 1's
+#: choice, the highest within-1-px rate of the candidate test's grid (its
+#: corner, reached by scoring fewer features: a left edge without a candidate
+#: is not one); ``"synthetic-dominant"`` is rule 2's, the changes that raise
+#: both the rate and the number of correct features.
+MATCH_PRESETS: dict[str, dict[str, Any]] = {
+    "synthetic-rate": {"contrast_tol": 0.15, "angle_tol": math.radians(10.0)},
+    "synthetic-dominant": {
+        "bin_fraction": 0.1, "max_gap": 0, "min_cluster_fraction": 0.2, "min_cluster_votes": 1,
+        "window": (21, 31),
+    },
+}
 
 
 @dataclass(frozen=True)
@@ -131,6 +146,25 @@ class MatchOptions:
             object.__setattr__(
                 self, "max_hypotheses", _whole(self.max_hypotheses, "max_hypotheses", 1, None)
             )
+
+
+    @classmethod
+    def preset(cls, name: str, **overrides: Any) -> MatchOptions:
+        """The options of the named :data:`MATCH_PRESETS` entry, with ``overrides`` on top.
+
+        Raises
+        ------
+        InvalidProblem
+            For a name that is not a preset (the message lists them).
+
+        Examples
+        --------
+        >>> MatchOptions.preset("synthetic-rate", disparity_range=(6, 61)).contrast_tol
+        0.15
+        """
+        if name not in MATCH_PRESETS:
+            raise InvalidProblem(f"unknown matcher preset {name!r}; presets: {', '.join(MATCH_PRESETS)}")
+        return cls(**{**MATCH_PRESETS[name], **overrides})
 
 
 def _whole(value: object, name: str, least: int, most: int | None) -> int:
