@@ -261,8 +261,9 @@ def _match_band(
         lead = np.ones(key.size, dtype=bool)
         lead[1:] = key[1:] != key[:-1]
         mine = (pairs.rows >= r0 - a) & (pairs.rows < r1 - a)
-        rows, cols = pairs.rows[lead & mine], pairs.cols[lead & mine]
-        rows = rows + a
+        first = lead & mine  # the first pair of each feature of rows r0:r1
+        at = np.flatnonzero(first)
+        rows, cols = pairs.rows[at] + a, pairs.cols[at]
     else:
         rows, cols = positions
     hist, top = pair_histograms(pairs, rows - a, cols, opt, top=True)
@@ -270,7 +271,7 @@ def _match_band(
     own = np.zeros((rows.size, nd), dtype=bool)
     own_cells = None
     if positions is None:  # the features are the pixels of the pairs, in the same order
-        feature = np.cumsum(lead & mine) - 1
+        feature = np.cumsum(first) - 1
         own_cells = feature[mine] * nd + pairs.bins[mine]  # increasing: row-major, then bins
         own.ravel()[own_cells] = True
     else:
