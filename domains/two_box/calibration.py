@@ -62,7 +62,7 @@ _PLANNING_ONLY = frozenset({
     "robot_width", "destination_x", "destination_z", "passage_x", "passage_z_min",
     "passage_z_max", "search_x_min", "search_x_max", "search_z_min", "search_z_max",
     "search_spacing", "time_per_meter", "observation_time", "delta", "outcome_bins",
-    "horizon", "calibration_worlds", "calibration_seed", "exact_gap",
+    "horizon", "calibration_worlds", "calibration_seed", "exact_gap", "decision_cuts",
     # which headings are tried: every calibrated row records its own pan
     "pan_count", "pan_step",
 })

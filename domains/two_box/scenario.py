@@ -91,6 +91,7 @@ LIMITS: dict[str, dict[str, float]] = {
     "delta": {"gt": 0.0, "lt": 0.5},
     "outcome_bins": {"ge": 1, "le": 64},
     "exact_gap": {"ge": 0, "le": 1},
+    "decision_cuts": {"ge": 0, "le": 1},
     "horizon": {"ge": 0, "le": 6},
     "motion_noise": {"ge": 0.0, "le": 1.0},
     "pan_count": {"ge": 1, "le": MAX_PANS},
@@ -200,6 +201,14 @@ class TwoBoxScenario:
         for the default's L1-R1, whose gap is about the robot's width, the
         sampled worlds then pass as often as the planner predicts, 0.498).
         ``0``: eq. 4 linearized, as the first release (0.486).
+    decision_cuts : int
+        ``1``: each reported combination's bins are also cut where the
+        posterior :math:`P(gap \\ge W)` crosses :math:`\\delta` and
+        :math:`1 - \\delta` (Fig. 2's thresholds), so that no bin mixes
+        readings on which the risk rule decides differently; the cells keep
+        their exact probabilities and pass probabilities.  ``0`` (the
+        default): equal-probability bins only.  docs/two-box.md, "How many
+        measurement bins".
     horizon : int
         Most observations the planner considers.
     motion_noise : float
@@ -288,6 +297,7 @@ class TwoBoxScenario:
     delta: float = 0.05
     outcome_bins: int = 24
     exact_gap: int = 1
+    decision_cuts: int = 0
     horizon: int = 3
     motion_noise: float = 0.0
     pan_count: int = 1

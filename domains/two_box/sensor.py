@@ -369,9 +369,13 @@ class TwoBoxSensor(SensorModel):
             st = look_stats[k]
             var1 = float(st.var1[i])
             own: tuple[float, ...] = tuple(st.edges[i].tolist()) if st.split[i] else ()
-            if cuts.get(lab):
-                edges = _union_cuts(own, cuts[lab])
-                lat = float(st.lateral_var[i]) if moving else 0.0  # type: ignore[index]
+            lat = float(st.lateral_var[i]) if moving else 0.0  # type: ignore[index]
+            if own and self.scenario.decision_cuts:
+                rest = [(post[m], x) for m, x in enumerate(hyps) if m != k]
+                own = _union_cuts(own, decision_cuts(h, post[k], rest, var1, w, self.scenario.delta,
+                                                     lat))
+            if cuts.get(lab) or (own and self.scenario.decision_cuts):
+                edges = _union_cuts(own, cuts.get(lab, ()))
                 probs, reps, shown = _cells(h, var1, edges, w, lat)
             elif st.split[i]:
                 reps = st.reps[i].tolist()
@@ -459,6 +463,10 @@ def _as_outcomes(preds: Sequence[Prediction], action: Action) -> list[Outcome]:
     return res
 
 
+#: Least probability of the readings beyond a decision cut (:func:`decision_cuts`).
+_CUT_TAIL = 1e-12
+
+
 def _union_cuts(own: Sequence[float], extra: Sequence[float]) -> tuple[float, ...]:
     """``own`` edges and the ``extra`` points, sorted; extra points within round-off of another dropped."""
     out = [float(x) for x in own]
@@ -495,6 +503,48 @@ def _cells(h: Hypothesis, var1: float, edges: Sequence[float], threshold: float,
         p, reps = fused_mean_cells(h.gap_mean, sd0, math.sqrt(var1), edges, threshold=threshold)
     _, shown = normal_cells(h.gap_mean, math.sqrt(h.gap_var - var1), edges)
     return p.tolist(), reps.tolist(), shown.tolist()
+
+
+def decision_cuts(h: Hypothesis, weight: float, rest: Sequence[tuple[float, Hypothesis]],
+                  var1: float, width: float, delta: float, lateral_var: float = 0.0) -> list[float]:
+    r"""The fused gaps at which the posterior :math:`P(gap \ge W)` crosses Fig. 2's thresholds.
+
+    After a report, the fused hypothesis ``h`` has posterior ``weight`` and
+    the gap :math:`N(m, \sigma_1^2)`; the others (``rest``: weight and
+    hypothesis) keep their normals.  The belief's pass probability
+    :math:`w P_h(m) + \sum_j w_j P_j` is increasing in the fused gap ``m``;
+    it equals :math:`t \in \{\delta, 1 - \delta\}` at
+    :math:`P_h(m) = (t - \sum_j w_j P_j) / w`, solved in closed form
+    (:math:`m = W + \sigma_1 \Phi^{-1}(\cdot)`) or, with motion noise
+    (``lateral_var`` > 0), by :func:`pass_inverse`.  Thresholds the belief
+    cannot reach give no cut, nor does one with less than :data:`_CUT_TAIL`
+    of the readings (the fused mean, :math:`N(\mu, \sigma_0^2 - \sigma_1^2)`)
+    beyond it: its outcome would be empty, and its decision weigh nothing.
+
+    Examples
+    --------
+    >>> h = Hypothesis("L1-R1", 1.0, "L1", "R1", (0.0, 3.0), (1e-4, 0.0, 1e-4), (0.6, 3.0),
+    ...                (1e-4, 0.0, 1e-4), 0.6, 2e-4)
+    >>> [round(m, 6) for m in decision_cuts(h, 1.0, [], 1e-4, 0.61, 0.05)]
+    [0.593551, 0.626449]
+    """
+    from scipy.special import ndtr, ndtri
+
+    others = sum(wj * hj.p_pass(width, lateral_var) for wj, hj in rest)
+    spread = math.sqrt(max(h.gap_var - var1, 0.0))
+    out = []
+    for t in (delta, 1.0 - delta):
+        q = (t - others) / weight if weight > 0 else math.nan
+        if not 0.0 < q < 1.0:
+            continue
+        if lateral_var > 0:
+            m = float(pass_inverse(np.array(q), np.array(var1), width, np.array(lateral_var)))
+        else:
+            m = width + math.sqrt(var1) * float(ndtri(q))
+        z = (m - h.gap_mean) / spread if spread > 0 else math.inf
+        if min(ndtr(z), ndtr(-z)) >= _CUT_TAIL:
+            out.append(m)
+    return out
 
 
 def pass_inverse(p: np.ndarray, var1: np.ndarray, width: float, lateral_var: np.ndarray) -> np.ndarray:
