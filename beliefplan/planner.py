@@ -64,6 +64,11 @@ ENGINES = ("auto", "generic")
 MAX_HORIZON = 10_000
 #: How far outcome probabilities may sum from one before the planner refuses them.
 PROBABILITY_TOL = 1e-6
+#: A hill-climbing step must lower the Q-value by more than this, relative to it
+#: (``max(1, |Q|)``): smaller differences are round-off, and a climb that followed
+#: them would walk a plateau by the last bits of its values, which memoization
+#: (beliefs equal to ``key_decimals``, values equal to round-off) may change.
+CLIMB_TIE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -400,10 +405,12 @@ class _Search:
         """Hill-climbing over the viewpoint graph (actions outside it are always tried).
 
         A climb moves from its start to the best neighbour (the first in
-        action order among equals) while that lowers the Q-value.  The first
-        climb's start is valued in full, whatever a decision costs; a later
-        climb runs only from a start better than everything found so far (the
-        decisions, the actions off the graph and the earlier climbs).
+        action order among equals) while that lowers the Q-value by more than
+        round-off (:data:`CLIMB_TIE`, relative; equal values within it are
+        ties).  The first climb's start is valued in full, whatever a decision
+        costs; a later climb runs only from a start better than everything
+        found so far (the decisions, the actions off the graph and the earlier
+        climbs), by the same margin.
         Neighbours are compared against the climb's own current value.  So
         every comparison a climb makes is against a value that both settings
         of branch-and-bound know exactly, and an action it abandons is
@@ -438,18 +445,23 @@ class _Search:
             else:  # a later climb only from a start better than everything found so far
                 incumbent = best_so_far()
                 cur, cur_val = s, evaluate(s, incumbent)
-                if not cur_val < incumbent:
+                if not _lower(cur_val, incumbent):
                     continue
             while True:
                 nbrs = sorted(index[a] for a in graph.neighbors(actions[cur]) if a in index)
                 step, step_val = None, cur_val
                 for j in nbrs:
                     v = evaluate(j, step_val)
-                    if v < step_val:
+                    if _lower(v, step_val):
                         step, step_val = j, v
                 if step is None:
                     break
                 cur, cur_val = step, step_val
+
+
+def _lower(v: float, than: float) -> bool:
+    """Whether ``v`` is below ``than`` by more than round-off (:data:`CLIMB_TIE`)."""
+    return v < than - CLIMB_TIE * max(1.0, abs(than)) if math.isfinite(than) else v < than
 
 
 def plan(
@@ -533,7 +545,8 @@ def plan(
     ``restarts + 1`` evenly spread actions.  The first climb always runs; a
     later one runs only if its start is already better than the best found so
     far.  A climb moves to the best neighbour in ``problem.viewpoint_graph()``
-    while that lowers the Q-value.  An optimal action is missed when no climb
+    while that lowers the Q-value by more than round-off (:data:`CLIMB_TIE`):
+    on a plateau of equal values it stops.  An optimal action is missed when no climb
     reaches it: it lies behind a ridge of worse neighbours, or in a basin whose
     only starts were no better than the incumbent.  ``plan.bound`` does not
     cover that loss, and ``plan.exact`` is then False.

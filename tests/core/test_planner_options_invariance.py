@@ -64,6 +64,37 @@ def test_memoization_never_changes_the_result(
     assert on == pytest.approx(off, abs=TOL)
 
 
+def test_memoization_does_not_move_a_climb_on_a_plateau() -> None:
+    """Found by the property above (CI profile): after a look every action at the next stage
+    costs the same, but the Q-values differ in their last bits (1.64774668448648 against
+    1.6477466844864797 and ...799), because the memo serves beliefs equal to ``key_decimals``
+    from another path.  A climb that took such a difference as an improvement walked the plateau
+    differently with and without the memo, one way to a look that decides for free (root cost
+    1.0318), the other not (1.7893).  Steps now need more than :data:`CLIMB_TIE` of
+    improvement, so both stop where the plateau starts."""
+    from strategies import ViewpointSpec
+
+    spec = ViewpointSpec(kind="grid", size=(2, 3), start=0, goal=0,
+                         accuracy=(0.5, 0.92, 0.5, 0.5, 0.75, 1.0),
+                         prior=(0.46159905474596297, 0.06144151240645923, 0.47695943284757775),
+                         look_cost=0.0, move_cost=0.0, right_cost=0.0, wrong_cost=36.207,
+                         threshold=None, discount=1.0)
+    p = spec.build()
+    on = cost(p, 2, hill_climb=True, branch_and_bound=False, memoize=True)
+    off = cost(p, 2, hill_climb=True, branch_and_bound=False, memoize=False)
+    assert on == pytest.approx(off, abs=TOL)
+    assert cost(p, 2, hill_climb=False) == 0.0  # the plateau hid the free decision
+
+
+def test_a_climb_step_needs_more_than_round_off() -> None:
+    from beliefplan.planner import CLIMB_TIE, _lower
+
+    assert _lower(1.0, 1.0 + 2 * CLIMB_TIE) and not _lower(1.0, 1.0 + CLIMB_TIE / 2)
+    assert not _lower(1.6477466844864797, 1.64774668448648)
+    assert _lower(-1e6 - 1.0, -1e6) and not _lower(-1e6 - 1e-4, -1e6)  # relative to |Q|
+    assert _lower(5.0, float("inf")) and not _lower(float("inf"), float("inf"))
+
+
 @given(viewpoint_specs(), st.integers(1, 3), st.booleans())
 def test_hill_climbing_never_beats_the_exhaustive_optimum(spec: Any, h: int, bounded: bool) -> None:
     p = build(spec, bounded)
