@@ -66,10 +66,11 @@ OTHER_DECISIONS = ["pass", "pass", "pass", "pass", "detour"]
 
 
 def test_two_box_plan_with_six_bins_prints_seven_branches_with_their_conditions(capsys):
-    """The one-look plan of 6 bins and the linearized gap (``outcome_bins=6, exact_gap=0``: the
-    defaults before the bin-count study and the exact gap): L1-R1 cut once."""
+    """The one-look plan of 6 bins, the linearized gap and no decision cuts (``outcome_bins=6,
+    exact_gap=0, decision_cuts=0``: the defaults before the bin-count study, the exact gap and
+    the cuts): L1-R1 cut once."""
     text = run(capsys, "plan", "two-box", "--param", "outcome_bins=6",
-               "--param", "exact_gap=0").stdout
+               "--param", "exact_gap=0", "--param", "decision_cuts=0").stdout
     assert "expected cost 7.88632, exact" in text
     conds = [m["cond"] for m in root_branches(text)]
     assert len(conds) == 7, text
@@ -99,12 +100,13 @@ def _l1_r1_band(conds: list[str]) -> list[tuple[float, float]]:
 
 
 def test_two_box_plan_prints_its_branches_and_the_second_looks(capsys):
-    """24 bins and the exact gap (the defaults): L1-R1 detours below 0.6132 m, looks again from
-    (-1.00,0.75) on four bins up to 0.6168 m and passes above; L2-R3 detours and every other
+    """24 bins, the exact gap and the decision cuts (the defaults): L1-R1 detours below 0.6132 m,
+    looks again from (-1.00,0.75) on four cells up to 0.6165 m (the cut where P(gap >= W) is
+    0.95) and passes above; L2-R3 detours and every other
     report passes at once; a second look decides for every report, indented under its
     branch."""
     text = run(capsys, "plan", "two-box").stdout
-    assert text.startswith("plan for two-box: expected cost 7.89657, exact\n"), text
+    assert text.startswith("plan for two-box: expected cost 7.89162, exact\n"), text
     branches = root_branches(text)
     conds = [m["cond"] for m in branches]
     l1r1 = [m for m in branches if m["cond"].startswith("L1-R1")]
@@ -113,7 +115,8 @@ def test_two_box_plan_prints_its_branches_and_the_second_looks(capsys):
     kinds = [what(m) for m in l1r1]
     assert kinds[0] == "detour" and kinds[-1] == "pass" and set(kinds[1:-1]) == {"look"}, text
     assert 0.61 < cells[1][0] < cells[-1][0] < 0.63  # a band just above the robot width
-    assert kinds.count("look") == 4 and (cells[1][0], cells[-1][0]) == (0.6132, 0.6168), text
+    # the band is two branches: the second look's plans differ in its widest cell
+    assert kinds.count("look") == 2 and (cells[1][0], cells[-1][0]) == (0.6132, 0.6165), text
     assert conds[len(l1r1):] == OTHERS
     assert [what(m) for m in branches[len(l1r1):]] == OTHER_DECISIONS
     assert "note:" not in text  # the default drops no hypothesis
@@ -137,11 +140,12 @@ def test_two_box_plan_expanded_shows_every_l1_r1_bin(capsys):
     text = run(capsys, "plan", "two-box", "--expand").stdout
     conds = [m["cond"] for m in root_branches(text)]
     l1r1 = [c for c in conds if c.startswith("L1-R1")]
-    assert len(l1r1) == beliefplan.make("two-box").scenario.outcome_bins == 24, text
+    # the 24 bins and one decision cut (where P(gap >= W) reaches 0.95)
+    assert len(l1r1) == beliefplan.make("two-box").scenario.outcome_bins + 1 == 25, text
     assert l1r1[0].startswith("L1-R1, d < ") and l1r1[-1].startswith("L1-R1, d >= ")
     assert all(re.fullmatch(r"L1-R1, [0-9.]+ <= d < [0-9.]+ m", c) for c in l1r1[1:-1]), l1r1
     _l1_r1_band(l1r1)
-    assert conds[24:] == OTHERS
+    assert conds[25:] == OTHERS
 
 
 # ----------------------------------------------------------------- plan: JSON
@@ -174,7 +178,7 @@ def test_two_box_json_branches_carry_the_condition_fields(two_box_files):
     assert sum(o["probability"] for o in outcomes) == pytest.approx(1.0, abs=1e-9)
     expanded = strict_json(two_box_files["expanded"].read_text(encoding="utf-8"))
     bins = expanded["nodes"][expanded["root"]]["outcomes"]
-    assert [o["hypothesis"] for o in bins].count("L1-R1") == 24
+    assert [o["hypothesis"] for o in bins].count("L1-R1") == 25  # 24 bins, one decision cut
     assert d["expected_cost"] == pytest.approx(expanded["expected_cost"], abs=1e-12)
 
 

@@ -19,7 +19,8 @@ from or at which measured value they switch share one pattern:
   branch leads to the same sub-pattern the node is ``kind -> sub-pattern``.
 
 >>> import beliefplan
->>> p = beliefplan.make("two-box", max_hypotheses=2, outcome_bins=6, exact_gap=0)  # the paper's Fig. 12
+>>> p = beliefplan.make("two-box", max_hypotheses=2, outcome_bins=6, exact_gap=0,
+...                      decision_cuts=0)  # the paper's Fig. 12
 >>> pattern(beliefplan.plan(p, horizon=p.default_horizon))
 'look -> {L1-R1, d<t1: detour; else: pass}'
 """

@@ -2,38 +2,43 @@
 
 A look's fused gap ``d`` is a continuous measurement; the planner sees it
 through ``outcome_bins`` equal-probability bins per reported combination
-(:func:`beliefplan.discretize_fused_mean`), so the plan's shape may be an
-artefact of that number: with the calibrated sensor 5 bins look once, 6 and
-more a second time in a band of readings, 4 bins up to three times (with the
-first release's model, two hypotheses per corner and the linearized gap, 6
-bins gave the paper's Fig. 12, one look).  :func:`bins_study` plans the default scenario at
-its horizon for every bin count, with the ideal sensor of the paper
-(``calibration_worlds=0``) and the calibrated one, and evaluates every plan
-exactly on the finest bins (its regret there, and how often it makes a
-decision the finer bins do not offer); :func:`convergence` finds the bin
-count from which the cost stays within a tolerance of the finest.  The
-scenario's default (24) comes from this study.
+(:func:`beliefplan.discretize_fused_mean`), and, by default
+(``decision_cuts=1``), also cut where the posterior :math:`P(gap \\ge W)`
+crosses Fig. 2's thresholds :math:`\\delta` and :math:`1 - \\delta`
+(:func:`domains.two_box.sensor.decision_cuts`).  :func:`bins_study` plans the
+default scenario at its horizon for every bin count, with the ideal sensor of
+the paper (``calibration_worlds=0``) and the calibrated one, and evaluates
+every plan exactly on the finest bins (its regret there, and how often it
+makes a decision the finer bins do not offer); :func:`convergence` finds the
+bin count from which the cost stays within a tolerance of the finest;
+:func:`comparison_table` sets the study beside the same study without the
+cuts (``decision_cuts=0``).  The scenario's defaults (24 bins, with the
+cuts) come from this study.
 
-Finer bins are not a monotone improvement here.  The bins for ``n`` and
-``2n`` are nested (the edges for ``n`` are every other edge for ``2n``), so
-without constraints the finer model, a finer information structure, could
-only do as well or better (Blackwell).  But Fig. 2 allows "pass" only where
-:math:`P(gap \\ge W) \\ge 1 - \\delta` *in the bin*: a coarse bin averaging 0.95
-may split into a finer one below 0.95 where the coarse plan's pass is
-forbidden.  :func:`nested_check` shows it: where the finer cost is higher,
-the coarse plan evaluated on the finer problem (:func:`beliefplan.evaluate`)
-makes a decision the finer problem does not offer (``unoffered_mass > 0``).
-So the binned cost approaches the continuous one from either side, and a
-coarse model can even be cheaper than the continuous optimum (it passes on
-readings the continuous rule would forbid).
+Without the cuts, finer bins are not a monotone improvement.  The bins for
+``n`` and ``2n`` are nested (the edges for ``n`` are every other edge for
+``2n``), so without constraints the finer model, a finer information
+structure, could only do as well or better (Blackwell).  But Fig. 2 allows
+"pass" only where :math:`P(gap \\ge W) \\ge 1 - \\delta` *in the bin*: a
+coarse bin averaging 0.95 may split into a finer one below 0.95 where the
+coarse plan's pass is forbidden.  :func:`nested_check` shows it: where the
+finer cost is higher, the coarse plan evaluated on the finer problem
+(:func:`beliefplan.evaluate`) makes a decision the finer problem does not
+offer (``unoffered_mass > 0``), and the cost moves by up to 0.01 s as the
+bins change.  The cuts remove that for the look they are made for: no bin of
+its readings straddles a threshold.  A later look's cuts depend on the
+reading before it, so the nesting is still not exact (up to 0.0006 of
+unoffered mass), but the cost stays within 0.001 s of the finest from 12
+bins on.
 
-Run ``python -m domains.two_box.bins_study`` for the tables and the verdict.
+Run ``python -m domains.two_box.bins_study`` for the tables and the verdict
+(``--compare`` adds the study without the cuts).
 
 >>> rows = bins_study([6, 24], sensors=("calibrated",))
 >>> [(r.bins, round(r.expected_cost, 5), r.looks_worst) for r in rows]
-[(6, 7.87478, 2), (24, 7.89657, 2)]
+[(6, 7.89361, 2), (24, 7.89162, 2)]
 >>> round(rows[0].unoffered_on_finest, 4), round(rows[1].unoffered_on_finest, 4)
-(0.0161, 0.0)
+(0.0008, 0.0)
 """
 
 from __future__ import annotations
@@ -49,8 +54,8 @@ from beliefplan import InvalidProblem
 from beliefplan.plan import DecisionNode, Plan, PlanNode
 from beliefplan.sweeps.patterns import pattern
 
-__all__ = ["BinsRow", "NestingRow", "bins_study", "bins_table", "convergence", "nested_check",
-           "nesting_table", "verdict", "DEFAULT_BINS", "SENSORS", "TOLERANCES"]
+__all__ = ["BinsRow", "NestingRow", "bins_study", "bins_table", "comparison_table", "convergence",
+           "nested_check", "nesting_table", "verdict", "DEFAULT_BINS", "SENSORS", "TOLERANCES"]
 
 #: The bin counts of the study in docs/two-box.md (64 is the scenario's limit).
 DEFAULT_BINS: tuple[int, ...] = (4, 5, 6, 8, 10, 12, 16, 20, 24, 32, 40, 48, 64)
@@ -325,6 +330,38 @@ def bins_table(rows: Sequence[BinsRow], *, seconds: bool = True) -> str:
     return "\n".join(out)
 
 
+def comparison_table(rows: Sequence[BinsRow], other: Sequence[BinsRow], *,
+                     names: tuple[str, str] = ("with the cuts", "without")) -> str:
+    """Two studies of the same sensors and bins side by side: cost, regret and unoffered mass.
+
+    Each study's regret is against its own finest bins.  ``names`` head the
+    two groups of columns.
+
+    Raises
+    ------
+    InvalidProblem
+        When the two studies do not have the same sensors and bin counts.
+    """
+    keys = [(r.sensor, r.bins) for r in rows]
+    if keys != [(r.sensor, r.bins) for r in other]:
+        raise InvalidProblem("the two studies must have the same sensors and bin counts, in order")
+
+    def finest(rs: Sequence[BinsRow]) -> dict[str, float]:
+        return {s: max((r for r in rs if r.sensor == s), key=lambda r: r.bins).expected_cost
+                for s in dict.fromkeys(r.sensor for r in rs)}
+
+    fa, fb = finest(rows), finest(other)
+    a, b = names
+    out = [f"| sensor | bins | cost, {a} (s) | regret on the finest | unoffered "
+           f"| cost, {b} (s) | regret on the finest | unoffered |",
+           "|---" * 8 + "|"]
+    for r, q in zip(rows, other):
+        out.append(f"| {r.sensor} | {r.bins} | {r.expected_cost:.5f} | {r.on_finest - fa[r.sensor]:+.5f} "
+                   f"| {r.unoffered_on_finest:.4f} | {q.expected_cost:.5f} "
+                   f"| {q.on_finest - fb[q.sensor]:+.5f} | {q.unoffered_on_finest:.4f} |")
+    return "\n".join(out)
+
+
 def nesting_table(rows: Sequence[NestingRow]) -> str:
     """The rows of :func:`nested_check` as a Markdown table."""
     out = ["| sensor | bins | cost | finer cost | change | coarse plan on finer bins "
@@ -365,14 +402,27 @@ def verdict(rows: Sequence[BinsRow], tolerances: Sequence[float] = TOLERANCES, *
     return "\n".join(lines)
 
 
-def main() -> None:
-    """Print the study's table, the verdict and the nesting check."""
+def main(argv: Sequence[str] | None = None) -> None:
+    """Print the study's table, the verdict and the nesting check (``--compare``: and without the cuts)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m domains.two_box.bins_study",
+                                 description="How the two-box plan depends on the number of bins.")
+    ap.add_argument("--compare", action="store_true",
+                    help="also plan without the decision cuts (decision_cuts=0) and print both side by side")
+    args = ap.parse_args(argv)
     rows = bins_study()
     print(bins_table(rows))
     print()
     print(verdict(rows))
     print()
     print(nesting_table(nested_check()))
+    if args.compare:
+        uncut = bins_study(decision_cuts=0)
+        print()
+        print(comparison_table(rows, uncut))
+        print()
+        print("without the cuts: " + verdict(uncut).replace("\n", "\nwithout the cuts: "))
 
 
 if __name__ == "__main__":

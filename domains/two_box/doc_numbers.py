@@ -48,6 +48,7 @@ __all__ = [
     "calibration_summary",
     "robustness_block",
     "bins_study_block",
+    "bins_uncut_block",
     "render_blocks",
     "stale_blocks",
     "rewrite",
@@ -176,6 +177,15 @@ def bins_study_block(problem: Any) -> str:
             f"the finer bins):\n\n{nesting_table(nested_check())}")
 
 
+def bins_uncut_block(problem: Any) -> str:
+    """The bin-count study beside the same study without the decision cuts (``decision_cuts=0``)."""
+    from .bins_study import bins_study, comparison_table, verdict
+
+    uncut = bins_study(decision_cuts=0)
+    return (comparison_table(bins_study(), uncut) + "\n\nWithout the cuts, the verdict:\n\n"
+            f"```\n{verdict(uncut)}\n```")
+
+
 def pan_study_block(problem: Any) -> str:
     """The headings study (:mod:`domains.two_box.pan_study`) without its planning times."""
     from .pan_study import format_table, pan_study
@@ -206,6 +216,7 @@ BLOCKS: tuple[Block, ...] = (
     Block("pan-study", "two-box.md", pan_study_block, slow=True),
     Block("robustness", "two-box.md", robustness_block, slow=True),
     Block("bins-study", "two-box.md", bins_study_block, slow=True),
+    Block("bins-study-uncut", "two-box.md", bins_uncut_block, slow=True),
 )
 
 

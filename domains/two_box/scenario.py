@@ -188,12 +188,14 @@ class TwoBoxScenario:
     outcome_bins : int
         Equal-probability bins of the predicted fused distance per reported
         hypothesis (:func:`beliefplan.beliefs.discretize_fused_mean`); even, so
-        that no bin sits exactly at the prior mean.  The default 24 is where
-        the calibrated cost is within 0.01 s of 64 bins' (from 16 bins on)
-        and the plan passes where 64 bins forbid it (Fig. 2) with probability
-        below 0.001, planned in under a second; 6 bins are 0.016 s optimistic
-        by passing where the risk rule forbids it with probability 0.012
-        (docs/two-box.md, "How many measurement bins").
+        that no bin sits exactly at the prior mean.  With the decision cuts
+        (the default) every cost from 12 bins on is within 0.001 s of 64
+        bins' for both sensors; the default 24 is +0.00002 s (calibrated)
+        and +0.00036 s (ideal) from it, and its plan passes where 64 bins
+        forbid it (Fig. 2) with probability 0.0001, planned in about a
+        second.  Without the cuts 6 bins are 0.016 s optimistic by passing
+        where the risk rule forbids it with probability 0.012 (docs/two-box.md,
+        "How many measurement bins").
     exact_gap : int
         ``1`` (the default): each combination's gap after the first look is
         a normal centred on the exact median of the distance between the two
@@ -202,13 +204,14 @@ class TwoBoxScenario:
         sampled worlds then pass as often as the planner predicts, 0.498).
         ``0``: eq. 4 linearized, as the first release (0.486).
     decision_cuts : int
-        ``1``: each reported combination's bins are also cut where the
-        posterior :math:`P(gap \\ge W)` crosses :math:`\\delta` and
-        :math:`1 - \\delta` (Fig. 2's thresholds), so that no bin mixes
+        ``1`` (the default): each reported combination's bins are also cut
+        where the posterior :math:`P(gap \\ge W)` crosses :math:`\\delta`
+        and :math:`1 - \\delta` (Fig. 2's thresholds), so that no bin mixes
         readings on which the risk rule decides differently; the cells keep
-        their exact probabilities and pass probabilities.  ``0`` (the
-        default): equal-probability bins only.  docs/two-box.md, "How many
-        measurement bins".
+        their exact probabilities and pass probabilities, and the cost is
+        within 0.001 s of 64 bins' from 12 bins on.  ``0``: equal-probability
+        bins only, as before (their cost moves by up to 0.01 s as the bins
+        change).  docs/two-box.md, "How many measurement bins".
     horizon : int
         Most observations the planner considers.
     motion_noise : float
@@ -297,7 +300,7 @@ class TwoBoxScenario:
     delta: float = 0.05
     outcome_bins: int = 24
     exact_gap: int = 1
-    decision_cuts: int = 0
+    decision_cuts: int = 1
     horizon: int = 3
     motion_noise: float = 0.0
     pan_count: int = 1

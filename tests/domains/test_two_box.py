@@ -31,15 +31,15 @@ def six_bins_plan():
     """The seven-branch one-look plan of Fig. 12's shape over every accepted cluster: 6 measurement
     bins (the default before the bin-count study of docs/two-box.md chose 24) and the linearized
     gap of eq. 4 (``exact_gap=0``; with the exact gap, the default since ab823d5, 6 bins look
-    twice too)."""
-    p = make_two_box(outcome_bins=6, exact_gap=0)
+    twice too), without the decision cuts (``decision_cuts=0``, the default since they came)."""
+    p = make_two_box(outcome_bins=6, exact_gap=0, decision_cuts=0)
     return beliefplan.plan(p, horizon=p.scenario.horizon)
 
 
 @pytest.fixture(scope="module")
 def six_exact_bins_plan():
-    """6 measurement bins with the default exact gap."""
-    p = make_two_box(outcome_bins=6)
+    """6 measurement bins with the default exact gap, without the decision cuts."""
+    p = make_two_box(outcome_bins=6, decision_cuts=0)
     return beliefplan.plan(p, horizon=p.scenario.horizon)
 
 
@@ -56,7 +56,7 @@ def test_registered_and_described():
 
 
 def test_fig12_structure_over_every_cluster_with_six_bins(six_bins_plan):
-    """With 6 bins and the linearized gap (``outcome_bins=6, exact_gap=0``): one look, then a
+    """With 6 bins, the linearized gap and no decision cuts: one look, then a
     decision per reported combination (Fig. 12), over every accepted cluster: L1-L2 x R1-R3.  The
     narrow L2-R3 gap (R3 at disparity 68.09 px) detours."""
     plan = six_bins_plan
@@ -98,11 +98,13 @@ def _check_second_look(root, b):
 
 def test_the_default_plan_looks_again_on_l1_r1_readings_in_a_band(problem, default_plan,
                                                                    six_exact_bins_plan):
-    """24 bins and the exact gap (the defaults): one look; L1-R1 readings below 0.6132 m detour,
-    those in the band 0.6132-0.6168 m (four bins) look again from one other viewpoint, those
-    above pass; L2-R3 detours and every other report passes at once.  The finer bins cost
-    7.89657, more than 6 bins' 7.87478, which pass on readings finer bins show to be too risky
-    (docs/two-box.md, "How many measurement bins")."""
+    """24 bins, the exact gap and the decision cuts (the defaults): one look; L1-R1 readings
+    below 0.6132 m detour, those in the band 0.6132-0.6165 m (four cells) look again from one
+    other viewpoint, those above pass; L2-R3 detours and every other report passes at once.  The
+    band ends at the cut where P(gap >= W) reaches 1 - delta, inside an equal-probability bin
+    (0.6157-0.6168 m), which the plan without the cuts had to look again on whole: 7.89162
+    against 7.89657.  More than 6 uncut bins' 7.87478, which pass on readings finer bins show to
+    be too risky (docs/two-box.md, "How many measurement bins")."""
     root = default_plan.root
     assert isinstance(root, DecisionNode) and root.action.name == "look@(-0.50,0.50)"
     assert root.action == six_exact_bins_plan.root.action
@@ -118,12 +120,12 @@ def test_the_default_plan_looks_again_on_l1_r1_readings_in_a_band(problem, defau
         _check_second_look(root, b)
     # the looks again are one band of readings between those that detour and those that pass
     l1r1, kinds = _l1_r1_kinds(default_plan)
-    assert len(l1r1) == problem.scenario.outcome_bins == 24
+    assert len(l1r1) == problem.scenario.outcome_bins + 1 == 25  # one decision cut
     assert kinds[0] == "detour" and kinds[-1] == "pass"
     assert kinds == sorted(kinds, key=["detour", "look", "pass"].index), kinds
     (low, _), = again[0].condition.intervals
     (_, high), = again[-1].condition.intervals
-    assert (round(low, 4), round(high, 4)) == (0.6132, 0.6168)
+    assert (round(low, 4), round(high, 4)) == (0.6132, 0.6165)
     w = problem.scenario.robot_width
     assert w < low < high < w + 0.01, (w, low, high)  # just above the robot width
     for b in root.branches:
@@ -131,14 +133,17 @@ def test_the_default_plan_looks_again_on_l1_r1_readings_in_a_band(problem, defau
             assert isinstance(b.node, LeafNode)
             want = "detour" if b.label.startswith("L2-R3") else "pass"
             assert b.node.decision.name == want, b.label
-    assert math.isclose(default_plan.expected_cost, 7.8965700306123425, rel_tol=1e-12)
+    assert math.isclose(default_plan.expected_cost, 7.89162448660547, rel_tol=1e-12)
+    uncut = make_two_box(decision_cuts=0)
+    uncut_plan = beliefplan.plan(uncut, horizon=uncut.scenario.horizon)
+    assert math.isclose(uncut_plan.expected_cost, 7.8965700306123425, rel_tol=1e-12)
     assert default_plan.expected_cost > six_exact_bins_plan.expected_cost
     assert default_plan.notes == (), "nothing is dropped by default"
 
 
 def test_six_bins_with_the_exact_gap_look_again_on_one_l1_r1_bin(problem, six_exact_bins_plan,
                                                                  six_bins_plan):
-    """``outcome_bins=6`` with the exact gap (the default): L1-R1 detours below 0.6125 m, looks
+    """``outcome_bins=6`` with the exact gap (the default), no cuts: L1-R1 detours below 0.6125 m, looks
     again from the same other viewpoint as 24 bins on 0.6125-0.6157 m and passes above; 7.87478,
     below the linearized gap's one-look 7.88632 (whose P(pass | L1-R1) is too low)."""
     plan = six_exact_bins_plan
@@ -159,12 +164,13 @@ def test_six_bins_with_the_exact_gap_look_again_on_one_l1_r1_bin(problem, six_ex
 
 
 def test_a_cap_of_two_and_six_bins_reproduce_fig12(problem, six_bins_plan):
-    """The paper's configuration, ``max_hypotheses=2, outcome_bins=6, exact_gap=0`` (the defaults
-    before the bins study and the exact gap), drops R3 and gives back Fig. 12: one look, five
-    branches, expected cost 7.84098 (7.88632 over every cluster), and a note naming R3.  (Its
-    calibration is shipped beside the default's.)  With the exact gap the same cap and bins look
-    again (7.82657)."""
-    p = make_two_box(max_hypotheses=2, outcome_bins=6, exact_gap=0)
+    """The paper's configuration, ``max_hypotheses=2, outcome_bins=6, exact_gap=0, decision_cuts=0``
+    (the defaults before the bins study, the exact gap and the cuts), drops R3 and gives back
+    Fig. 12: one look, five branches, expected cost 7.84098 (7.88632 over every cluster), and a
+    note naming R3.  (Its calibration is shipped beside the default's.)  With the exact gap the
+    same cap and bins look again (7.82657); with the cuts, its pass bin (which straddled 0.95) is
+    split: 7.85769."""
+    p = make_two_box(max_hypotheses=2, outcome_bins=6, exact_gap=0, decision_cuts=0)
     plan = beliefplan.plan(p, horizon=p.scenario.horizon)
     assert math.isclose(plan.expected_cost, 7.8409822956194954, rel_tol=1e-12)  # as before the change
     assert plan.expected_cost < six_bins_plan.expected_cost
@@ -178,11 +184,15 @@ def test_a_cap_of_two_and_six_bins_reproduce_fig12(problem, six_bins_plan):
     assert int(p.viewpoints.allowed.sum()) == 53
     assert int(problem.viewpoints.allowed.sum()) == 27  # more hypotheses, more ambiguous views
     assert len(plan.notes) == 1 and "R: disparity 68.09 px (weight 0.169)" in plan.notes[0]
-    exact = make_two_box(max_hypotheses=2, outcome_bins=6)
+    exact = make_two_box(max_hypotheses=2, outcome_bins=6, decision_cuts=0)
     exact_plan = beliefplan.plan(exact, horizon=exact.scenario.horizon)
     assert math.isclose(exact_plan.expected_cost, 7.826566819123537, rel_tol=1e-12)
     assert [b.text for b in exact_plan.root.branches if isinstance(b.node, DecisionNode)] == [
         "L1-R1, 0.6125 <= d < 0.6157 m"]
+    cut = make_two_box(max_hypotheses=2, outcome_bins=6, exact_gap=0)
+    cut_plan = beliefplan.plan(cut, horizon=cut.scenario.horizon)
+    assert math.isclose(cut_plan.expected_cost, 7.857694111067881, rel_tol=1e-12)
+    assert len(cut_plan.root.branches) == len(root.branches) + 1
 
 
 def test_json_labels_outcomes_and_leaves(default_plan):

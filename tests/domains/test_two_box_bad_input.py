@@ -287,10 +287,10 @@ def test_the_shipped_calibration_comes_before_a_broken_cache(tmp_path, monkeypat
     assert p.calibration.fingerprint == Calibration.load(DEFAULT_CALIBRATION_PATH).fingerprint
     assert path.read_bytes() == b"\xff garbage"  # not even read
     plan = beliefplan.plan(p, horizon=s.horizon)
-    # the default plan over every accepted cluster with 24 bins and the exact gap
-    # (7.8747784580515745 with outcome_bins=6; the paper's Fig. 12, 7.8409822956194954, with
-    # max_hypotheses=2, outcome_bins=6, exact_gap=0: test_two_box.py)
-    assert math.isclose(plan.expected_cost, 7.8965700306123425, rel_tol=1e-12)
+    # the default plan over every accepted cluster with 24 bins, the exact gap and the decision
+    # cuts (7.8965700306123425 without the cuts; the paper's Fig. 12, 7.8409822956194954, with
+    # max_hypotheses=2, outcome_bins=6, exact_gap=0, decision_cuts=0: test_two_box.py)
+    assert math.isclose(plan.expected_cost, 7.89162448660547, rel_tol=1e-12)
     assert plan.notes == ()
 
 

@@ -23,19 +23,21 @@ from domains.two_box.calibration import scenario_fingerprint
 from domains.two_box.sensor import motion_cells
 from domains.two_box.simulation import look, look_from, refuse_with_pose
 
-#: ``beliefplan plan two-box --param outcome_bins=6 --param exact_gap=0``: the paper's 6 bins and
-#: linearized gap (eq. 4) over every accepted cluster, one look and seven branches (section VI;
-#: Fig. 12 itself also caps max_hypotheses at 2).
+#: ``beliefplan plan two-box --param outcome_bins=6 --param exact_gap=0 --param decision_cuts=0``:
+#: the paper's 6 bins and linearized gap (eq. 4), without the cuts, over every accepted cluster,
+#: one look and seven branches (section VI; Fig. 12 itself also caps max_hypotheses at 2).
 PAPER_COST = 7.88632
-#: The motion study's k = 0 row: 6 bins and the defaults otherwise (the exact gap since ab823d5),
-#: a second look on one band of L1-R1 readings.
-STUDY_COST = 7.8747784580515745
+#: The motion study's k = 0 row: 6 bins and the defaults otherwise (the exact gap since ab823d5,
+#: the decision cuts), a second look on one band of L1-R1 readings (7.8747784580515745 without
+#: the cuts).
+STUDY_COST = 7.893610188713111
 
 
 @pytest.fixture(scope="module")
 def paper():
     """The motion study's base problem (domains/two_box/motion_study.py): 6 bins, the defaults
-    otherwise (so the exact gap); the paper's linearized gap is ``exact_gap=0`` on top."""
+    otherwise (so the exact gap and the decision cuts); the paper's linearized gap and bins are
+    ``exact_gap=0, decision_cuts=0`` on top."""
     return TwoBoxProblem.from_scenario(load_scenario(outcome_bins=6))
 
 
@@ -49,11 +51,11 @@ def with_noise(paper: TwoBoxProblem, k: float, **kw) -> TwoBoxProblem:
 # ------------------------------------------------------------------ zero noise is the paper
 def test_zero_noise_is_the_paper(paper):
     """k = 0 (the default) with the paper's configuration, 6 bins and the linearized gap
-    (``outcome_bins=6, exact_gap=0``), gives its plan: one look, then a decision per report,
-    7.88632."""
+    (``outcome_bins=6, exact_gap=0, decision_cuts=0``), gives its plan: one look, then a
+    decision per report, 7.88632."""
     assert paper.scenario.motion_noise == 0.0
-    eq4 = with_noise(paper, 0.0, exact_gap=0)
-    assert (eq4.scenario.outcome_bins, eq4.scenario.exact_gap) == (6, 0)
+    eq4 = with_noise(paper, 0.0, exact_gap=0, decision_cuts=0)
+    assert (eq4.scenario.outcome_bins, eq4.scenario.exact_gap, eq4.scenario.decision_cuts) == (6, 0, 0)
     p = beliefplan.plan(eq4, horizon=eq4.scenario.horizon)
     assert abs(p.expected_cost - PAPER_COST) < 5e-6
     root = p.root
@@ -311,13 +313,13 @@ def test_cli_param(capsys):
 
 
 def test_motion_study_rows(paper):
-    """The study's row at k = 0: 6 bins and the defaults otherwise (the exact gap), so the plan of
-    ``--param outcome_bins=6``: a first look at (-0.50,0.50), a second on one band of L1-R1
-    readings (two looks, 14 paths), 7.87478; and a simulated mean."""
+    """The study's row at k = 0: 6 bins and the defaults otherwise (the exact gap, the cuts), so
+    the plan of ``--param outcome_bins=6``: a first look at (-0.50,0.50), a second on one band of
+    L1-R1 readings (two looks, 16 paths), 7.89361; and a simulated mean."""
     from domains.two_box.motion_study import format_table, motion_study
 
     (row,) = motion_study([0.0], episodes=4, seed=1, outcome_bins=6)
-    assert (row.first, row.looks, row.paths) == ("look@(-0.50,0.50)", 2, 14)
+    assert (row.first, row.looks, row.paths) == ("look@(-0.50,0.50)", 2, 16)
     assert math.isclose(row.expected_cost, STUDY_COST, rel_tol=1e-12)
     assert math.isclose(row.expected_cost,
                         beliefplan.plan(paper, horizon=paper.scenario.horizon).expected_cost,
@@ -326,7 +328,7 @@ def test_motion_study_rows(paper):
     (dry,) = motion_study([0.0], episodes=0, nominal=True, outcome_bins=6)
     assert math.isnan(dry.mean_cost) and dry.expected_cost == row.expected_cost
     table = format_table([row, dry])
-    assert table.count("\n") == 3 and "| 0 | look@(-0.50,0.50) | 2 | 14 |" in table
+    assert table.count("\n") == 3 and "| 0 | look@(-0.50,0.50) | 2 | 16 |" in table
 
 
 # ------------------------------------------------------------------ plan against simulation

@@ -98,16 +98,16 @@ def test_random_pomdp_patterns_are_stable_under_compress_and_json(spec, horizon:
 
 
 # Over every accepted LDH cluster (the default) the right corner has R3 too, and L2-R3 is a
-# gap of 0.495 m: the robots for which it matters look and detour on it.  With 24 bins and the
-# exact gap (the defaults) the paper's width looks a second time on L1-R1 readings in a band of
-# four bins just above the width; the second look passes on L1-R1 measured wide enough, and on
-# the other reports where the fused belief allows it (more of them after the widest band bin).
+# gap of 0.495 m: the robots for which it matters look and detour on it.  With 24 bins, the
+# exact gap and the decision cuts (the defaults) the paper's width looks a second time on L1-R1
+# readings in a band just above the width, up to the cut where P(gap >= W) reaches 0.95; the
+# second look passes on L1-R1 measured wide enough, and on the other reports where the fused
+# belief allows it (more of them in the band's widest cell).
 _SECOND_LOOK = "look -> {L1-R1, d>=t1: pass; L1-R2: pass; L2-R2: pass; else: detour}"
 _SECOND_LOOK_WIDE = "look -> {L1-R1, d<t1: detour; L2-R3: detour; else: pass}"
 _AT_061 = ("look -> {L1-R1, d<t1: detour; "
-           f"L1-R1, t1<=d<t2: {_SECOND_LOOK}; L1-R1, t2<=d<t3: {_SECOND_LOOK}; "
-           f"L1-R1, t3<=d<t4: {_SECOND_LOOK}; "
-           f"L1-R1, t4<=d<t5: {_SECOND_LOOK_WIDE}; L2-R3: detour; else: pass}}")
+           f"L1-R1, t1<=d<t2: {_SECOND_LOOK}; "
+           f"L1-R1, t2<=d<t3: {_SECOND_LOOK_WIDE}; L2-R3: detour; else: pass}}")
 
 
 @pytest.mark.parametrize("width, expected", [
@@ -115,7 +115,9 @@ _AT_061 = ("look -> {L1-R1, d<t1: detour; "
     (0.55, "look -> {L2-R3: detour; else: pass}"),  # detour only on the narrow L2-R3 gap
     # the paper's case: detour if L1-R1 is measured narrow, look again in a band, and on L2-R3
     (0.61, _AT_061),
-    (0.62, "look -> {L1-R1: detour; L2-R3: detour; else: pass}"),  # wide: L1-R1 detours too
+    # wide: L1-R1 detours unless measured above the cut where P(gap >= W) reaches 0.95 (without
+    # the cuts, the bin holding that reading averaged below 0.95, and L1-R1 always detoured)
+    (0.62, "look -> {L1-R1, d<t1: detour; L2-R3: detour; else: pass}"),
 ], ids=["0.48-pass", "0.55-look", "0.61-look-twice", "0.62-look"])
 def test_two_box_patterns_at_a_few_widths(width: float, expected: str) -> None:
     p = beliefplan.make("two-box", robot_width=width)
@@ -131,11 +133,11 @@ def test_two_box_patterns_at_a_few_widths(width: float, expected: str) -> None:
 ])
 def test_two_box_patterns_with_two_hypotheses_per_corner_and_six_bins(width: float,
                                                                       expected: str) -> None:
-    """The paper's configuration, ``max_hypotheses=2, outcome_bins=6, exact_gap=0`` (the old
-    defaults: R3 dropped, 6 bins, the linearized gap of eq. 4), gives the old one-look patterns
-    back."""
+    """The paper's configuration, ``max_hypotheses=2, outcome_bins=6, exact_gap=0,
+    decision_cuts=0`` (the old defaults: R3 dropped, 6 bins, the linearized gap of eq. 4, no
+    cuts), gives the old one-look patterns back."""
     p = beliefplan.make("two-box", robot_width=width, max_hypotheses=2, outcome_bins=6,
-                        exact_gap=0)
+                        exact_gap=0, decision_cuts=0)
     plan = beliefplan.plan(p, horizon=p.default_horizon)
     assert pattern(plan) == expected
     assert pattern(plan_from_dict(plan.compress().to_dict())) == expected
@@ -143,9 +145,10 @@ def test_two_box_patterns_with_two_hypotheses_per_corner_and_six_bins(width: flo
 
 def test_two_box_two_hypotheses_and_six_bins_with_the_exact_gap_look_twice_at_the_paper_width(
 ) -> None:
-    """With the exact gap (the default) the same cap and bins look again at 0.61 m on one band
-    bin of L1-R1 readings."""
-    p = beliefplan.make("two-box", robot_width=0.61, max_hypotheses=2, outcome_bins=6)
+    """With the exact gap (the default) the same cap and bins, without the cuts, look again at
+    0.61 m on one band bin of L1-R1 readings."""
+    p = beliefplan.make("two-box", robot_width=0.61, max_hypotheses=2, outcome_bins=6,
+                        decision_cuts=0)
     plan = beliefplan.plan(p, horizon=p.default_horizon)
     expected = ("look -> {L1-R1, d<t1: detour; L1-R1, t1<=d<t2: "
                 "look -> {L1-R1, d<t1: detour; L2-R1: detour; else: pass}; else: pass}")
