@@ -107,9 +107,7 @@ def test_from_12_bins_with_the_cuts_every_cost_is_within_a_millisecond_of_64():
             assert r.unoffered_on_finest < 0.001, r
     uncut = {r.bins: r for r in bins_study([24, 64], sensors=("calibrated",), decision_cuts=0)}
     assert abs(uncut[24].expected_cost - uncut[64].expected_cost) > 0.005
-    default = next(r for r in rows if r.bins == 24)
-    assert default.unoffered_on_finest < 1e-3
-    assert convergence(rows, 0.01) == {"calibrated": 16}
+    assert convergence(rows, 0.001) == {"ideal": 12, "calibrated": 12}
 
 
 def test_the_brief_s_shapes_under_the_first_release_s_model():
