@@ -27,7 +27,7 @@ import numpy as np
 from beliefplan import Belief, GaussianMixtureBelief, InvalidBelief
 
 __all__ = ["Hypothesis", "TwoBoxBelief", "belief_from_mixtures", "cov_matrix", "cov_tuple",
-           "pass_probability"]
+           "joint_cov", "pass_probability"]
 
 
 def cov_matrix(t: Sequence[float]) -> np.ndarray:
@@ -37,6 +37,24 @@ def cov_matrix(t: Sequence[float]) -> np.ndarray:
     [[4.0, 1.0], [1.0, 9.0]]
     """
     return np.array([[t[0], t[1]], [t[1], t[2]]], dtype=float)
+
+
+def joint_cov(left_cov: Sequence[float], right_cov: Sequence[float],
+              lr_cov: Sequence[float] | None = None) -> np.ndarray:
+    """The 4x4 covariance of the two corners ``(L, R)``: the two 2x2 blocks and their cross-covariance.
+
+    ``lr_cov`` is :attr:`Hypothesis.lr_cov` (row-major :math:`Cov(L, R)`);
+    ``None`` when the corners come from different combinations (no cross term).
+
+    >>> joint_cov((4.0, 1.0, 9.0), (1.0, 0.0, 1.0), (0.5, 0.0, 0.0, 0.5))[0].tolist()
+    [4.0, 1.0, 0.5, 0.0]
+    """
+    out = np.zeros((4, 4))
+    out[:2, :2], out[2:, 2:] = cov_matrix(left_cov), cov_matrix(right_cov)
+    if lr_cov is not None:
+        out[:2, 2:] = np.reshape(lr_cov, (2, 2))
+        out[2:, :2] = out[:2, 2:].T
+    return out
 
 
 def cov_tuple(c: np.ndarray) -> tuple[float, float, float]:

@@ -62,7 +62,7 @@ from beliefplan import (
 )
 from sensors.stereo import point_covariances
 
-from .belief import Hypothesis, TwoBoxBelief, cov_matrix, cov_tuple, pass_probability
+from .belief import Hypothesis, TwoBoxBelief, cov_matrix, cov_tuple, joint_cov, pass_probability
 from .calibration import Calibration
 from .scenario import TwoBoxScenario
 from .viewpoints import Viewpoints, position
@@ -193,10 +193,7 @@ class TwoBoxSensor(SensorModel):
             return hit
         s, info = self.scenario, self.information
         nv = len(pv)
-        prior = np.zeros((4, 4))
-        prior[:2, :2], prior[2:, 2:] = cov_matrix(h.left_cov), cov_matrix(h.right_cov)
-        prior[:2, 2:] = np.reshape(h.lr_cov, (2, 2))
-        prior[2:, :2] = prior[:2, 2:].T
+        prior = joint_cov(h.left_cov, h.right_cov, h.lr_cov)
         eye = np.eye(2)
         p2 = np.zeros((nv, 4, 4))
         p2[:, :2, :2] = np.linalg.inv(info[h.left])

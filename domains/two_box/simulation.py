@@ -32,7 +32,7 @@ import numpy as np
 from beliefplan import GaussianBelief, GaussianMixtureBelief
 from sensors.stereo import StereoPair, StereoRig
 
-from .belief import TwoBoxBelief, cov_matrix
+from .belief import TwoBoxBelief, cov_matrix, joint_cov
 from .scenario import TwoBoxScenario
 from .vision import measure_view, render_view, scene_boxes
 
@@ -213,11 +213,7 @@ def refuse_with_pose(rig: StereoRig, seen: Look, belief: TwoBoxBelief, pose_var:
     left = combo or next(h for h in hyps if h.left == seen.reported[0])
     right = combo or next(h for h in hyps if h.right == seen.reported[1])
     mean = np.concatenate([left.left_mean, right.right_mean])
-    prior = np.zeros((4, 4))
-    prior[:2, :2], prior[2:, 2:] = cov_matrix(left.left_cov), cov_matrix(right.right_cov)
-    if combo is not None:
-        prior[:2, 2:] = np.reshape(combo.lr_cov, (2, 2))
-        prior[2:, :2] = prior[:2, 2:].T
+    prior = joint_cov(left.left_cov, right.right_cov, None if combo is None else combo.lr_cov)
     sides = [k for k in (0, 1) if seen.status[k] != "lost"]
     if not sides:
         return seen
