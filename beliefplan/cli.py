@@ -82,6 +82,15 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
+class ScriptParser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` for the studies' ``python -m`` scripts: a bad argument
+    is one line on stderr, ``PROG: error: MESSAGE``, and exit status 2 (argparse prints its usage
+    first)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def parse_param(text: str) -> tuple[str, Any]:
     """Parse ``key=value``; the value is JSON when it parses as JSON, else a string.
 

@@ -404,10 +404,10 @@ def verdict(rows: Sequence[BinsRow], tolerances: Sequence[float] = TOLERANCES, *
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Print the study's table, the verdict and the nesting check (``--compare``: and without the cuts)."""
-    import argparse
+    from beliefplan.cli import ScriptParser
 
-    ap = argparse.ArgumentParser(prog="python -m domains.two_box.bins_study",
-                                 description="How the two-box plan depends on the number of bins.")
+    ap = ScriptParser(prog="python -m domains.two_box.bins_study",
+                      description="How the two-box plan depends on the number of bins.")
     ap.add_argument("--compare", action="store_true",
                     help="also plan without the decision cuts (decision_cuts=0) and print both side by side")
     args = ap.parse_args(argv)

@@ -20,7 +20,6 @@ Run ``python -m domains.two_box.cap_study [--episodes N] [--seed S]``.
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -28,6 +27,7 @@ from typing import Any
 
 import beliefplan
 from beliefplan import InvalidProblem
+from beliefplan.cli import ScriptParser
 
 __all__ = ["CapRow", "cap_study", "cap_table", "main"]
 
@@ -135,8 +135,8 @@ def cap_table(rows: Sequence[CapRow]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m domains.two_box.cap_study [--episodes N] [--seed S] [--caps 0,2,1]``."""
-    ap = argparse.ArgumentParser(prog="python -m domains.two_box.cap_study",
-                                 description=__doc__.splitlines()[0])
+    ap = ScriptParser(prog="python -m domains.two_box.cap_study",
+                      description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=1000, help="episodes per cap (default 1000)")
     ap.add_argument("--seed", type=int, default=0, help="seed of every simulation (default 0)")
     ap.add_argument("--caps", default="0,2,1", help="comma-separated caps, 0 for none (default 0,2,1)")

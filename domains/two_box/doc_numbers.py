@@ -21,7 +21,6 @@ markers is never touched.  The bin-count study takes about a minute
 
 from __future__ import annotations
 
-import argparse
 import functools
 import math
 import os
@@ -34,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from beliefplan.cli import ScriptParser
 from beliefplan.plotting import write_atomically
 
 __all__ = [
@@ -308,7 +308,7 @@ def rewrite(docs: str | os.PathLike[str] = DOCS,
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m domains.two_box.doc_numbers [--check] [--docs DIR]``."""
-    ap = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
+    ap = ScriptParser(prog=COMMAND, description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true",
                     help="change nothing; exit 1 and name the stale blocks if the docs differ from the code")
     ap.add_argument("--docs", default=str(DOCS), help="the docs folder (default: this checkout's)")

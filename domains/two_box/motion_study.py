@@ -15,7 +15,6 @@ Run ``python -m domains.two_box.motion_study`` (``--help`` for the options).
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from collections.abc import Sequence
@@ -23,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import beliefplan
+from beliefplan.cli import ScriptParser
 from beliefplan.plan import DecisionNode, LeafNode
 
 from .plots import plan_paths
@@ -131,8 +131,8 @@ def format_table(rows: Sequence[MotionRow]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m domains.two_box.motion_study``: print the table."""
-    ap = argparse.ArgumentParser(prog="python -m domains.two_box.motion_study",
-                                 description=__doc__.splitlines()[0])
+    ap = ScriptParser(prog="python -m domains.two_box.motion_study",
+                      description=__doc__.splitlines()[0])
     ap.add_argument("--levels", type=float, nargs="+", default=list(DEFAULT_LEVELS),
                     help="motion_noise values (m/sqrt(m))")
     ap.add_argument("--episodes", type=int, default=300)

@@ -16,7 +16,6 @@ Run ``python -m domains.two_box.pan_study`` (``--help`` for the options).
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from collections.abc import Sequence
@@ -24,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import beliefplan
+from beliefplan.cli import ScriptParser
 from beliefplan.plan import DecisionNode
 
 from .problem import TwoBoxProblem
@@ -120,8 +120,8 @@ def format_table(rows: Sequence[PanRow], *, seconds: bool = True) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m domains.two_box.pan_study",
-                                 description="Plan the two-box problem with a choice of headings.")
+    ap = ScriptParser(prog="python -m domains.two_box.pan_study",
+                      description="Plan the two-box problem with a choice of headings.")
     ap.add_argument("--calibrate", action="store_true",
                     help="also the calibrated sensor where no calibration ships (minutes, cached)")
     args = ap.parse_args(argv)
