@@ -282,6 +282,7 @@ def test_shipped_turned_rows_are_what_the_look_reports(calibrated):
             assert np.array_equal(again.counts[side][k], cal.counts[side][j]), (vp.targets[i], side)
 
 
+@pytest.mark.slow  # about 17 s: plans the calibrated three-heading problem and the default
 def test_the_calibrated_plan_uses_a_turned_look(calibrated):
     """With the calibrated sensor the heading matters a little: some branch looks turned,
     and the plan is no dearer than the one-heading default."""
@@ -324,6 +325,7 @@ def test_pans_come_from_the_scenario_file(tmp_path):
         load_scenario(f)
 
 
+@pytest.mark.slow  # about 35 s: the plan's paths against the turned looks
 def test_turned_probability_against_the_plan_paths(panned):
     """The study's walker against plots.plan_paths, which lists every path with its looks."""
     from domains.two_box.pan_study import format_table, pan_study, turned_probability
