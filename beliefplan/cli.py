@@ -84,8 +84,8 @@ class _Parser(argparse.ArgumentParser):
 
 class ScriptParser(argparse.ArgumentParser):
     """An :class:`argparse.ArgumentParser` for the studies' ``python -m`` scripts: a bad argument
-    is one line on stderr, ``PROG: error: MESSAGE``, and exit status 2 (argparse prints its usage
-    first)."""
+    is one line on stderr, ``PROG: error: MESSAGE``, and exit status 2 (without the usage lines
+    argparse would print first)."""
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message}\n")

@@ -303,6 +303,12 @@ def _letters(rows: Sequence[BinsRow]) -> dict[str, str]:
     return names
 
 
+def _finest_costs(rows: Sequence[BinsRow]) -> dict[str, float]:
+    """Per sensor, the expected cost of its finest bin count."""
+    return {s: max((r for r in rows if r.sensor == s), key=lambda r: r.bins).expected_cost
+            for s in dict.fromkeys(r.sensor for r in rows)}
+
+
 def bins_table(rows: Sequence[BinsRow], *, seconds: bool = True) -> str:
     """The rows as a Markdown table, the patterns named by letters and listed under it.
 
@@ -313,8 +319,7 @@ def bins_table(rows: Sequence[BinsRow], *, seconds: bool = True) -> str:
     run; the docs' generated block has none).
     """
     names = _letters(rows)
-    finest = {s: max((r for r in rows if r.sensor == s), key=lambda r: r.bins).expected_cost
-              for s in dict.fromkeys(r.sensor for r in rows)}
+    finest = _finest_costs(rows)
     head = ("| sensor | bins | expected cost (s) | exact | looks (likeliest) | looks (worst) "
             "| E[looks] | P(look again) | first | pattern | on the finest (s) | regret there (s) "
             "| unoffered there |")
@@ -345,12 +350,7 @@ def comparison_table(rows: Sequence[BinsRow], other: Sequence[BinsRow], *,
     keys = [(r.sensor, r.bins) for r in rows]
     if keys != [(r.sensor, r.bins) for r in other]:
         raise InvalidProblem("the two studies must have the same sensors and bin counts, in order")
-
-    def finest(rs: Sequence[BinsRow]) -> dict[str, float]:
-        return {s: max((r for r in rs if r.sensor == s), key=lambda r: r.bins).expected_cost
-                for s in dict.fromkeys(r.sensor for r in rs)}
-
-    fa, fb = finest(rows), finest(other)
+    fa, fb = _finest_costs(rows), _finest_costs(other)
     a, b = names
     out = [f"| sensor | bins | cost, {a} (s) | regret on the finest | unoffered "
            f"| cost, {b} (s) | regret on the finest | unoffered |",

@@ -367,11 +367,12 @@ class TwoBoxSensor(SensorModel):
             var1 = float(st.var1[i])
             own: tuple[float, ...] = tuple(st.edges[i].tolist()) if st.split[i] else ()
             lat = float(st.lateral_var[i]) if moving else 0.0  # type: ignore[index]
-            if own and self.scenario.decision_cuts:
+            cut_here = bool(own) and bool(self.scenario.decision_cuts)
+            if cut_here:
                 rest = [(post[m], x) for m, x in enumerate(hyps) if m != k]
                 own = _union_cuts(own, decision_cuts(h, post[k], rest, var1, w, self.scenario.delta,
                                                      lat))
-            if cuts.get(lab) or (own and self.scenario.decision_cuts):
+            if cuts.get(lab) or cut_here:
                 edges = _union_cuts(own, cuts.get(lab, ()))
                 probs, reps, shown = _cells(h, var1, edges, w, lat)
             elif st.split[i]:
