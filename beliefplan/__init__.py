@@ -39,8 +39,6 @@ from .errors import (
     SimulationError,
     UnknownDomain,
 )
-from .evaluation import Evaluation, evaluate
-from .executor import Executor
 from .interfaces import (
     Action,
     Belief,
@@ -53,11 +51,13 @@ from .interfaces import (
     Step,
 )
 from .measurement import LinearGaussianMeasurement, MeasurementBins, bin_index
-from .plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
-from .plan_io import load_plan
 from .planner import PlannerOptions, plan
-from .policy_graph import PolicyGraph
-from .pomdp import DiscretePOMDP
+from .plans.evaluation import Evaluation, evaluate
+from .plans.executor import Executor
+from .plans.io import load_plan
+from .plans.plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
+from .plans.policy_graph import PolicyGraph
+from .pomdp.model import DiscretePOMDP
 from .registry import domain_names, make, register, registry
 from .simulate import SimulationResult, simulate
 from .termination import DETOUR, PASS, ThresholdRule

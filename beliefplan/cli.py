@@ -233,7 +233,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         write_atomically(args.plot, lambda tmp: problem.plot_plan(shown, tmp))
     if graph is not None:
         _write_graph(args.graph, graph)
-    from .policy_graph import count_json, count_text
+    from .plans.policy_graph import count_json, count_text
 
     if args.json:
         out = shown.to_dict()
@@ -289,8 +289,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from .evaluation import evaluate
-    from .plan_io import load_plan
+    from .plans.evaluation import evaluate
+    from .plans.io import load_plan
 
     plan = load_plan(args.plan)  # a bad file fails before the problem is built
     problem = _problem(args)

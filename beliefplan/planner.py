@@ -33,7 +33,7 @@ branch-and-bound
     its outcomes are enumerated at all).  Child values are
     always computed in full, so this never changes the result or the memo.
 
-Finite POMDPs go through :mod:`beliefplan.discrete_search`, the same
+Finite POMDPs go through :mod:`beliefplan.pomdp.search`, the same
 recurrence vectorized per node (``engine="generic"`` keeps them here).
 Budgets: a node or time budget stops expanding; unexpanded nodes are valued
 like pruned ones and the bound covers them.
@@ -47,15 +47,15 @@ import time
 from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
-from . import discrete_search
 from .errors import InvalidBelief, InvalidProblem
 from .interfaces import Action, Belief, Decision, Pose, Problem
-from .plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
+from .plans.plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
+from .pomdp import search as pomdp_search
 from .validation import check_number
 
 __all__ = ["PlannerOptions", "plan", "ENGINES"]
 
-#: ``"auto"``: the vectorized search of :mod:`beliefplan.discrete_search` where it
+#: ``"auto"``: the vectorized search of :mod:`beliefplan.pomdp.search` where it
 #: applies (a plain :class:`~beliefplan.DiscretePOMDP` with memoization on), the
 #: generic one elsewhere; ``"generic"``: always the generic search.
 ENGINES = ("auto", "generic")
@@ -515,7 +515,7 @@ def plan(
     engine : {"auto", "generic"}, optional
         ``"auto"`` runs finite POMDPs (:class:`~beliefplan.DiscretePOMDP`
         overriding none of the search's hooks, with ``memoize=True``) through
-        the vectorized search of :mod:`beliefplan.discrete_search`, which
+        the vectorized search of :mod:`beliefplan.pomdp.search`, which
         computes the same values; ``"generic"`` forces the generic search.
     check_model : bool, optional
         Refuse what a domain returns when it cannot be right: outcome
@@ -581,8 +581,8 @@ def plan(
     t0 = time.perf_counter()
     stats = PlanStats()
     try:
-        if engine == "auto" and memoize and x0 is None and discrete_search.applies(problem):
-            root = discrete_search.solve(problem, opts, b0, stats)  # type: ignore[arg-type]
+        if engine == "auto" and memoize and x0 is None and pomdp_search.applies(problem):
+            root = pomdp_search.solve(problem, opts, b0, stats)  # type: ignore[arg-type]
         else:
             search = _Search(problem, opts)
             search.stats = stats

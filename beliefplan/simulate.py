@@ -2,7 +2,7 @@
 
 :func:`simulate` is the check that a plan's expected cost is what execution
 delivers: it draws true worlds from the initial belief, follows the plan
-through its :class:`~beliefplan.executor.Executor` (what a robot runs, the
+through its :class:`~beliefplan.plans.executor.Executor` (what a robot runs, the
 branch picked by its condition) with measurements produced by the problem's
 own generative model (:meth:`~beliefplan.Problem.step`), and reports the mean realized cost with a
 confidence interval and how often each leaf was reached.
@@ -19,10 +19,10 @@ import numpy as np
 
 from .conditions import Reading
 from .errors import InvalidProblem
-from .executor import Executor
 from .interfaces import Problem, Step
 from .jsonsafe import jsonable
-from .plan import DecisionNode, LeafNode, Plan
+from .plans.executor import Executor
+from .plans.plan import DecisionNode, LeafNode, Plan
 
 __all__ = ["SimulationResult", "simulate", "as_generator", "step_reading"]
 

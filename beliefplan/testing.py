@@ -53,8 +53,8 @@ import numpy as np
 from .beliefs import DiscreteBelief, GaussianBelief, GridBelief
 from .errors import BeliefPlanError
 from .interfaces import Action, Belief, Decision, Outcome, Pose, Problem
-from .plan import Plan
 from .planner import plan as run_plan
+from .plans.plan import Plan
 from .registry import make
 from .simulate import simulate
 
@@ -317,7 +317,7 @@ def _check_plan(problem: Problem, result: CheckResult, horizon: int, tol: float)
         result.fail(f"the planned cost is not finite: {made.expected_cost!r}")
     elif not lo - tol <= made.expected_cost <= hi + tol:
         result.fail(f"planned cost {made.expected_cost} outside value_bounds ({lo}, {hi})")
-    from .evaluation import evaluate
+    from .plans.evaluation import evaluate
 
     # following the plan on its own problem must cost what the search said (the outcomes are a
     # function of belief, pose and action, and the branches' conditions find them again)

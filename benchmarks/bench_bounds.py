@@ -1,4 +1,4 @@
-"""Informed bounds (beliefplan.pomdp_bounds): gaps at the start belief and build times.
+"""Informed bounds (beliefplan.pomdp.bounds): gaps at the start belief and build times.
 
 For tiger, tiger-reset and every ``domains/data/*.pomdp`` file, at a few
 horizons: the exact value (exhaustive planner), the QMDP and FIB lower bounds,
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 import beliefplan
-from beliefplan.pomdp_bounds import bounds_for, informed_bounds
+from beliefplan.pomdp.bounds import bounds_for, informed_bounds
 
 HORIZONS = (1, 2, 4, 6, 8)
 DATA = Path(__file__).resolve().parents[1] / "domains" / "data"

@@ -10,12 +10,12 @@ Run ``python benchmarks/bench_stereo.py`` from the repository root
   pixels, the two matchers timed in turn (LDH, SGBM, LDH, SGBM, ...);
 * a side-by-side summary of both pairs: times, their ratio, accuracies, the
   threads of each matcher, why the scored features miss
-  (:func:`sensors.stereo.validate.miss_breakdown`), and PASS/FAIL against the goal of issue 13
+  (:func:`benchmarks.studies.stereo.validate.miss_breakdown`), and PASS/FAIL against the goal of issue 13
   (LDH no slower than SGBM, top hypothesis within 1 px on at least 85 % of
   the features with known truth);
 * beside the defaults, the accuracy of each named preset
   (:data:`sensors.stereo.MATCH_PRESETS`, chosen on synthetic pairs by
-  ``benchmarks/select_match_options.py``; not the defaults) on both pairs,
+  ``benchmarks/studies/stereo/select_match_options.py``; not the defaults) on both pairs,
   with its number of scored features (one untimed run each);
 * the Fig. 4 uncertainty map on a 100 x 100 viewpoint grid, vectorized
   (:func:`sensors.stereo.uncertainty_map`) against a naive per-viewpoint
@@ -37,7 +37,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from sensors.stereo import MATCH_PRESETS, MatchOptions, StereoRig, uncertainty_map  # noqa: E402
-from sensors.stereo.validate import motorcycle_report  # noqa: E402
+from benchmarks.studies.stereo.validate import motorcycle_report  # noqa: E402
 
 
 def naive_map(f1, f2, xs, zs, rig, *, k_sigma=3.0, n_angles=360):

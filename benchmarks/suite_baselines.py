@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 import beliefplan
-from beliefplan.plan import LeafNode
-from beliefplan.executor import select
+from beliefplan.plans.plan import LeafNode
+from beliefplan.plans.executor import select
 from beliefplan.simulate import step_reading
 from benchmarks.suite_variants import make_domain
 from benchmarks.suites import Context

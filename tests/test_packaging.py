@@ -77,3 +77,35 @@ def test_package_data_covers_the_data_files(package: str, folder: str) -> None:
              if p.is_file() and p.suffix not in (".py", ".pyc") and not p.name.startswith(".")}
     assert files, f"no data files in {base / folder}"
     assert files <= shipped, sorted(str(p.relative_to(ROOT)) for p in files - shipped)
+
+
+#: What a study module is called: the scripts that measure a model choice and write the docs'
+#: tables live under ``benchmarks/studies/``, not in the packages the wheel ships.
+_STUDY_NAMES = ("study", "doc_numbers", "robustness", "validate", "measure_limits", "select_match_options")
+
+
+def wheel_modules(root: Path = ROOT) -> list[str]:
+    """Every module (``a.b.c``) that the wheel's packages hold."""
+    pkgs = found_packages(_config(root / "pyproject.toml")["packages"]["find"], root)
+    out = []
+    for pkg in pkgs:
+        folder = root.joinpath(*pkg.split("."))
+        out += [f"{pkg}.{f.stem}" for f in folder.glob("*.py") if f.stem != "__init__"]
+    return sorted(out)
+
+
+def test_the_wheel_holds_no_study_module() -> None:
+    mods = wheel_modules()
+    assert "beliefplan.planner" in mods and "domains.two_box.problem" in mods  # the listing sees the tree
+    studies = [m for m in mods if any(s in m.rsplit(".", 1)[1] for s in _STUDY_NAMES)]
+    assert not studies, studies
+
+
+def test_the_study_check_would_see_a_study(tmp_path: Path) -> None:
+    """A study module placed in a shipped package is found: the check above is not vacuous."""
+    (tmp_path / "pyproject.toml").write_text((PYPROJECT).read_text())
+    (tmp_path / "domains" / "two_box").mkdir(parents=True)
+    for init in ("domains/__init__.py", "domains/two_box/__init__.py"):
+        (tmp_path / init).write_text("")
+    (tmp_path / "domains" / "two_box" / "bins_study.py").write_text("")
+    assert "domains.two_box.bins_study" in wheel_modules(tmp_path)

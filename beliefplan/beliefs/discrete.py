@@ -55,7 +55,7 @@ class DiscreteBelief(Belief):
     def _trusted(cls, probs: np.ndarray, labels: tuple[str, ...], key_decimals: int) -> DiscreteBelief:
         """A belief from a vector that the core computed itself, without validation.
 
-        For the planner's posteriors (:mod:`beliefplan.discrete_search`):
+        For the planner's posteriors (:mod:`beliefplan.pomdp.search`):
         ``probs`` is a fresh float array, non-negative and summing to one up to
         round-off, and ``labels`` has its length; the caller guarantees both.
         Beliefs from users always go through the validating constructor.

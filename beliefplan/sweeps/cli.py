@@ -144,7 +144,7 @@ def _rules_show(args: Any) -> int:
 
 def _rules_apply(args: Any) -> int:
     from ..jsonsafe import dumps
-    from ..plan_io import plan_from_dict
+    from ..plans.io import plan_from_dict
     from .rules import Rules, _problem
 
     rules = Rules.load(args.rules)
@@ -155,7 +155,7 @@ def _rules_apply(args: Any) -> int:
     outside = rules.inside(params)
     evaluated = None
     if args.evaluate:
-        from ..evaluation import evaluate
+        from ..plans.evaluation import evaluate
 
         evaluated = evaluate(_problem(rules.domain, {**rules.fixed, **params}, rules.scenario), plan)
     if args.json:

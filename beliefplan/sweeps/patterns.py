@@ -28,7 +28,7 @@ from or at which measured value they switch share one pattern:
 from __future__ import annotations
 
 from ..conditions import Condition
-from ..plan import DecisionNode, LeafNode, Plan, PlanNode
+from ..plans.plan import DecisionNode, LeafNode, Plan, PlanNode
 
 __all__ = ["pattern", "action_kind"]
 

@@ -39,8 +39,8 @@ import numpy as np
 
 from ..errors import BeliefPlanError, InvalidProblem, ParseError
 from ..jsonsafe import dumps, jsonable, number, read_json_file
-from ..plan import Plan
-from ..plan_io import plan_from_dict
+from ..plans.io import plan_from_dict
+from ..plans.plan import Plan
 
 __all__ = ["PatternCount", "Rules", "RegretRow", "RegretSummary", "pattern_counts", "fit_rules", "regret",
            "ok_rows", "read_sweep", "summary_text", "FORMAT", "VERSION", "KEEP_PER_PATTERN", "REGRET_TOL"]
@@ -653,7 +653,7 @@ def regret(rules: Rules, rows: Iterable[Mapping[str, Any]]) -> RegretSummary:
     has no branch for, :class:`~beliefplan.OutsidePlan`) is counted as failed,
     with its message.
     """
-    from ..evaluation import evaluate
+    from ..plans.evaluation import evaluate
 
     out = []
     for r in ok_rows(rows):

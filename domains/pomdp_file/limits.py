@@ -66,7 +66,7 @@ def memory_needed(n_states: int, n_actions: int, n_observations: int) -> int:
     entry of: ``T`` (``A S^2``) and ``O`` (``A S Z``) twice (the reader's and
     the problem's copies), ``R`` (``A S^2 Z``), the planner's products
     ``T O`` twice (``A S^2 Z`` each) and the backups of its bounds, three
-    times ``A^2 S Z`` (:mod:`beliefplan.pomdp_bounds`).
+    times ``A^2 S Z`` (:mod:`beliefplan.pomdp.bounds`).
 
     Parameters
     ----------

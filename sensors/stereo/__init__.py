@@ -12,7 +12,7 @@ One concept per module, each importing only the ones above it in this list:
 * :mod:`.viewpoint_map` -- the uncertainty map of Fig. 4 over a grid of viewpoints;
 * :mod:`.render` -- synthetic pairs of textured boxes with ground truth;
 * :mod:`.limits` -- the sizes the matcher accepts, checked before any work
-  (measured by :mod:`.measure_limits`);
+  (measured by ``benchmarks/studies/stereo/measure_limits.py``);
 * :mod:`.match_options` -- the parameters of the LDH matcher (V.B);
 * :mod:`.disparity_histogram` -- edge features, their candidate partners and
   the local disparity histogram around each (V.B);
@@ -22,13 +22,13 @@ One concept per module, each importing only the ones above it in this list:
 * :mod:`.ambiguity` -- the worst-case view test of Figs. 9-10 and occlusion (V.C);
 * :mod:`.plots` -- the paper's figures; :mod:`.image_files` -- image files read
   header first, in our words; :mod:`.cli` -- ``beliefplan stereo-match``;
-* :mod:`.validate` -- accuracy on the Middlebury motorcycle pair;
-  :mod:`.synthetic` -- random rectified pairs of slanted textured planes with
+* :mod:`.synthetic` -- random rectified pairs of slanted textured planes with
   exact ground truth (held-out data for choosing matcher settings).
 
 Every public name of these modules but :mod:`.limits`, :mod:`.plots`,
-:mod:`.cli`, :mod:`.validate` and :mod:`.synthetic` is importable from this
-package (``from sensors.stereo import StereoRig``); the limits are read as
+:mod:`.cli` and :mod:`.synthetic` is importable from this
+package (``from sensors.stereo import StereoRig``; the accuracy report on the
+Middlebury motorcycle pair is the study ``benchmarks/studies/stereo/validate.py``); the limits are read as
 ``sensors.stereo.limits.MAX_PIXELS`` (a caller may raise them).  Plotting is
 imported lazily (``from sensors.stereo import plots``), the validation and the
 synthetic pairs from their modules.

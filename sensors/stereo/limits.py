@@ -26,7 +26,7 @@ when it is checked, so a caller with more time or memory may raise it
 The limits are what this project's 2-core, 24 GiB machine handles within
 about a minute and 2 GB (peak resident memory of the whole ``beliefplan
 stereo-match`` process, ``--json`` output included), measured by ``python -m
-sensors.stereo.measure_limits`` on random-texture pairs and on the worst
+benchmarks.studies.stereo.measure_limits`` on random-texture pairs and on the worst
 texture found (stripes of period 4 px: an edge at every second pixel, a
 cluster every fourth bin).  The machine is shared: the wall times below vary
 by a factor of two with its load average (given in brackets), see

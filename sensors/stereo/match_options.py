@@ -33,7 +33,7 @@ from . import limits
 
 __all__ = ["MatchOptions", "MATCH_PRESETS"]
 
-#: Named settings chosen on synthetic pairs by ``benchmarks/select_match_options.py``
+#: Named settings chosen on synthetic pairs by ``benchmarks/studies/stereo/select_match_options.py``
 #: (the options each changes from the defaults).  They are not the defaults:
 #: each changes the two-box first view.  ``"synthetic-rate"`` is rule 1's
 #: choice, the highest within-1-px rate of the candidate test's grid (its

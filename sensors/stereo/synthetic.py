@@ -24,7 +24,7 @@ direction.  :func:`synthetic_pair` draws one scene from a seed;
 
 This data is independent of the Middlebury motorcycle pair that
 :mod:`.validate` scores on, so matcher settings chosen on it are not fitted to
-that pair (``benchmarks/select_match_options.py``).
+that pair (``benchmarks/studies/stereo/select_match_options.py``).
 """
 
 from __future__ import annotations

@@ -9,9 +9,9 @@ import pytest
 
 import beliefplan
 from beliefplan import Condition, GaussianBelief, Reading
-from beliefplan.compress import post_order
+from beliefplan.plans.compress import post_order
 from beliefplan.errors import InvalidProblem
-from beliefplan.plan import DecisionNode
+from beliefplan.plans.plan import DecisionNode
 from domains.corridor import Corridor
 from domains.light_dark import LightDark
 

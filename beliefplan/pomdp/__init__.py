@@ -1,0 +1,14 @@
+"""Finite POMDPs: the model, its vectorized search and its bounds.
+
+* :mod:`.model` -- :class:`DiscretePOMDP`, the arrays of a finite POMDP as a
+  :class:`~beliefplan.Problem`;
+* :mod:`.search` -- the planner's recurrence vectorized per node for it;
+* :mod:`.bounds` -- the informed bounds that guide that search;
+* :mod:`.arrays` -- :class:`SparseArrays`, the model's arrays with transitions and
+  observations held sparse, which the solvers read.
+"""
+
+from .arrays import SparseArrays
+from .model import DiscretePOMDP
+
+__all__ = ["DiscretePOMDP", "SparseArrays"]
