@@ -7,6 +7,14 @@ observations :math:`O_a(s', o)`, dense immediate costs :math:`C(a, s)`
 RockSample(11,11) has 247,809 states but fewer than 2 non-zeros per row of
 :math:`T_a`, so its dense ``(A, S, S)`` array would need 7 TB while its CSR
 matrices need a few MB.
+
+Models of *mixed observability* (Ong, Png, Hsu & Lee, "POMDPs for robotic
+tasks with mixed observability", RSS 2009) split the state into a fully
+observable part :math:`x` and a hidden part :math:`y`; a ``.pomdpx`` file marks
+the variables of :math:`x` with ``fullyObs="true"``.  The flat model keeps
+:math:`s = (x, y)` as one index, and :attr:`SparseArrays.observed` says which
+:math:`x` each flat state has, so that a solver can exploit it (beliefs are
+then distributions over :math:`y` for a known :math:`x`).
 """
 
 from __future__ import annotations
@@ -38,6 +46,13 @@ class SparseArrays:
         :math:`\\gamma`.
     D : ndarray, shape (K, S), optional
         Costs of terminal decisions, where the problem has them.
+    observed : ndarray of int, shape (S,), optional
+        For a model of mixed observability, the index of the value of the
+        fully observable state variables in each state (their joint value, in
+        the mixed radix of the variables' declaration order); ``None`` for a
+        flat model.  The model's observations then reveal it after every step
+        (see :mod:`domains.pomdp_file.pomdpx` for when the reader adds it to
+        the observation so that this holds).
     """
 
     T: tuple[sp.csr_matrix, ...]
@@ -46,6 +61,7 @@ class SparseArrays:
     start: np.ndarray
     discount: float
     D: np.ndarray | None = None
+    observed: np.ndarray | None = None
 
     @property
     def n_actions(self) -> int:
@@ -60,13 +76,18 @@ class SparseArrays:
         return int(self.O[0].shape[1])
 
     @property
+    def n_observed(self) -> int:
+        """How many values the fully observable variables take together (1 for a flat model)."""
+        return 1 if self.observed is None or not self.observed.size else int(self.observed.max()) + 1
+
+    @property
     def nnz(self) -> int:
         """Stored non-zeros of the transitions and observations together."""
         return int(sum(m.nnz for m in self.T) + sum(m.nnz for m in self.O))
 
     @classmethod
     def from_dense(cls, T: Any, O: Any, C: Any, start: Any, discount: float,  # noqa: E741
-                   D: Any = None) -> SparseArrays:
+                   D: Any = None, observed: Any = None) -> SparseArrays:
         """From dense arrays ``T (A, S, S)``, ``O (A, S, Z)``, ``C (A, S)`` (no validation here)."""
         return cls(
             T=tuple(sp.csr_matrix(np.asarray(t, dtype=float)) for t in T),
@@ -75,6 +96,7 @@ class SparseArrays:
             start=np.asarray(start, dtype=float),
             discount=float(discount),
             D=None if D is None else np.asarray(D, dtype=float),
+            observed=None if observed is None else np.asarray(observed, dtype=np.int64),
         )
 
     def dense(self) -> tuple[np.ndarray, np.ndarray]:

@@ -62,8 +62,16 @@ Upper bounds
     indeed :math:`\\sum_o P(o|b,a)\\, b_{ao} = b T_a`, so by induction
     :math:`V_h(b) \\le b \\cdot C_a + \\gamma (b T_a) \\cdot \\beta`.  Any subset
     keeps this, so the set is kept small point-based: the decisions, and at
-    each reference belief (the simplex corners, the uniform belief and any
-    ``points`` given, e.g. the start belief) the best candidate there.
+    each reference belief (the simplex corners while :math:`S \\le 512`
+    (:data:`MAX_CORNER_STATES`), the uniform belief and any ``points`` given,
+    e.g. the start belief) the best candidate there.
+
+Sparse models
+    ``T`` and ``O`` may be given as lists of CSR matrices, one per action
+    (:class:`~beliefplan.pomdp.SparseArrays`); the backups are then computed
+    one action and observation at a time, in time :math:`O(A Z\\, nnz(T)\\, n)`
+    and memory :math:`O(S n)`, never :math:`O(S^2)`.  They are the same
+    recurrences; the numbers agree with the dense ones to round-off.
 
 Reuse beyond convergence
     If the last computed level :math:`L` satisfies a one-sided domination test
@@ -106,12 +114,19 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..errors import InvalidProblem
 
 __all__ = ["AlphaBounds", "informed_bounds", "bounds_for"]
 
 _METHODS = ("fib", "qmdp")
+#: The upper bound keeps the best blind policy at every simplex corner while ``S`` is at most this
+#: (beyond, that set alone could hold ``S`` vectors of ``S`` numbers): then only at the uniform
+#: belief and the points given.
+MAX_CORNER_STATES = 512
+#: Numbers of one block of the domination test.
+_BLOCK = 1 << 22
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -289,27 +304,57 @@ class AlphaBounds:
 
 
 # ------------------------------------------------------------------ building
+def _is_sparse(value: Any) -> bool:
+    return isinstance(value, (list, tuple)) and any(sp.issparse(v) for v in value)
+
+
+def _sparse_table(name: str, value: Any, n_a: int | None, n_rows: int | None) -> list[sp.csr_matrix]:
+    mats = [sp.csr_matrix(m, dtype=float) for m in value]
+    if not mats or (n_a is not None and len(mats) != n_a):
+        raise InvalidProblem(f"{name} must be {n_a if n_a is not None else 'A'} matrices, got {len(mats)}")
+    shape = mats[0].shape
+    for m in mats:
+        if m.shape != shape or (n_rows is not None and m.shape[0] != n_rows):
+            want = n_rows if n_rows is not None else shape[0]
+            raise InvalidProblem(f"{name} matrices must all have shape ({want}, K), got {m.shape}")
+        if not np.all(np.isfinite(m.data)):
+            raise InvalidProblem(f"{name} must be finite, found {m.data[~np.isfinite(m.data)][0]!r}")
+        if m.data.size and m.data.min() < -1e-9:
+            raise InvalidProblem(f"{name} must be >= 0, found {float(m.data.min())!r}")
+    return mats
+
+
 def _check_arrays(
     T: Any, O: Any, C: Any, D: Any, discount: Any, horizon: Any, method: Any  # noqa: E741
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
-    T = np.asarray(T, dtype=float)
-    O = np.asarray(O, dtype=float)  # noqa: E741
+) -> tuple[Any, Any, np.ndarray, np.ndarray | None]:
+    """Validated ``(T, O, C, D)``: ``T`` and ``O`` dense arrays, or both lists of CSR matrices."""
     C = np.asarray(C, dtype=float)
-    if T.ndim != 3 or T.shape[1] != T.shape[2]:
-        raise InvalidProblem(f"T must have shape (A, S, S), got {T.shape}")
-    n_a, n_s = T.shape[0], T.shape[1]
-    if n_s < 1:
-        raise InvalidProblem(f"T must have at least one state, got shape {T.shape}")
-    if O.ndim != 3 or O.shape[:2] != (n_a, n_s):
-        raise InvalidProblem(f"O must have shape ({n_a}, {n_s}, Z), got {O.shape}")
+    if _is_sparse(T) or _is_sparse(O):
+        T = _sparse_table("T", T, None, None)
+        n_a, n_s = len(T), T[0].shape[0]
+        if T[0].shape != (n_s, n_s) or n_s < 1:
+            raise InvalidProblem(f"T matrices must be square with at least one state, got {T[0].shape}")
+        O = _sparse_table("O", O, n_a, n_s)  # noqa: E741
+    else:
+        T = np.asarray(T, dtype=float)
+        O = np.asarray(O, dtype=float)  # noqa: E741
+        if T.ndim != 3 or T.shape[1] != T.shape[2]:
+            raise InvalidProblem(f"T must have shape (A, S, S), got {T.shape}")
+        n_a, n_s = T.shape[0], T.shape[1]
+        if n_s < 1:
+            raise InvalidProblem(f"T must have at least one state, got shape {T.shape}")
+        if O.ndim != 3 or O.shape[:2] != (n_a, n_s):
+            raise InvalidProblem(f"O must have shape ({n_a}, {n_s}, Z), got {O.shape}")
+        for name, arr in (("T", T), ("O", O)):
+            if not np.all(np.isfinite(arr)):
+                raise InvalidProblem(f"{name} must be finite, found {arr[~np.isfinite(arr)][0]!r}")
+        for name, arr in (("T", T), ("O", O)):
+            if arr.size and arr.min() < -1e-9:
+                raise InvalidProblem(f"{name} must be >= 0, found {float(arr.min())!r}")
     if C.shape != (n_a, n_s):
         raise InvalidProblem(f"C must have shape ({n_a}, {n_s}), got {C.shape}")
-    for name, arr in (("T", T), ("O", O), ("C", C)):
-        if not np.all(np.isfinite(arr)):
-            raise InvalidProblem(f"{name} must be finite, found {arr[~np.isfinite(arr)][0]!r}")
-    for name, arr in (("T", T), ("O", O)):
-        if arr.size and arr.min() < -1e-9:
-            raise InvalidProblem(f"{name} must be >= 0, found {float(arr.min())!r}")
+    if not np.all(np.isfinite(C)):
+        raise InvalidProblem(f"C must be finite, found {C[~np.isfinite(C)][0]!r}")
     if D is not None:
         D = np.asarray(D, dtype=float)
         if D.ndim != 2 or D.shape[1] != n_s:
@@ -333,11 +378,33 @@ def _dominance_gap(new: np.ndarray, old: np.ndarray) -> float:
         return 0.0
     if old.shape[0] == 0:
         return math.inf
-    # gap[i, j] = max_s (old[j, s] - new[i, s])
-    gap = (old[None, :, :] - new[:, None, :]).max(axis=2)
-    return max(0.0, float(gap.min(axis=1).max()))
+    # gap[i, j] = max_s (old[j, s] - new[i, s]), a block of rows of ``new`` at a time
+    step = max(1, _BLOCK // max(1, old.shape[0] * old.shape[1]))
+    worst = 0.0
+    for i in range(0, new.shape[0], step):
+        gap = (old[None, :, :] - new[i:i + step, None, :]).max(axis=2)
+        worst = max(worst, float(gap.min(axis=1).max()))
+    return worst
 
 
+def _fib_backup(T: Any, O: Any, C: np.ndarray, prev: np.ndarray, g: float) -> np.ndarray:  # noqa: E741
+    """The FIB vectors :math:`\\alpha_a` of one level from CSR ``T``/``O`` (one action and observation
+    at a time: memory ``S n``, time ``A Z nnz(T) n``)."""
+    n_a, n_s = C.shape
+    alpha = np.empty((n_a, n_s))
+    for a in range(n_a):
+        Oa = O[a].tocsc()
+        acc = np.zeros(n_s)
+        for o in range(Oa.shape[1]):
+            lo, hi = Oa.indptr[o], Oa.indptr[o + 1]
+            if lo == hi:  # never observed after a: every vector contributes 0
+                continue
+            w = np.zeros((n_s, prev.shape[0]))
+            rows = Oa.indices[lo:hi]
+            w[rows] = Oa.data[lo:hi, None] * prev.T[rows]
+            acc += np.asarray(T[a] @ w).min(axis=1)
+        alpha[a] = C[a] + g * acc
+    return alpha
 
 
 def informed_bounds(
@@ -358,10 +425,11 @@ def informed_bounds(
 
     Parameters
     ----------
-    T : array_like, shape (A, S, S)
+    T : array_like, shape (A, S, S), or list of A scipy.sparse matrices (S, S)
         ``T[a, s, s']`` transition probabilities.
-    O : array_like, shape (A, S, Z)
-        ``O[a, s', o]`` observation probabilities after arriving in ``s'``.
+    O : array_like, shape (A, S, Z), or list of A scipy.sparse matrices (S, Z)
+        ``O[a, s', o]`` observation probabilities after arriving in ``s'``
+        (sparse when ``T`` is).
     C : array_like, shape (A, S)
         Expected immediate cost (negated reward).
     D : array_like, shape (K, S), optional
@@ -376,7 +444,7 @@ def informed_bounds(
         (Littman, Cassandra & Kaelbling 1995) for the lower bound.
     points : array_like, shape (m, S), optional
         Extra reference beliefs (e.g. the start belief) at which the upper
-        bound keeps the best blind policy; the simplex corners and the uniform
+        bound keeps the best blind policy; the simplex corners (while ``S <= 512``) and the uniform
         belief are always used.
     tol : float, optional
         Relative convergence tolerance: the iteration stops when the
@@ -425,8 +493,9 @@ def informed_bounds(
     if not (isinstance(rel_slack, (int, float)) and rel_slack >= 0.0):
         raise InvalidProblem(f"rel_slack must be >= 0, got {rel_slack!r}")
 
-    # reference beliefs of the upper bound
-    ref = [np.eye(n_s), np.full((1, n_s), 1.0 / n_s)]
+    # reference beliefs of the upper bound: the corners (while S is small) and these
+    corners = n_s <= MAX_CORNER_STATES
+    ref = [np.full((1, n_s), 1.0 / n_s)]
     if points is not None:
         pts = np.asarray(points, dtype=float)
         if pts.ndim == 1:
@@ -441,9 +510,10 @@ def informed_bounds(
     scale = max(1.0, float(np.abs(C).max(initial=0.0)), float(np.abs(dec).max(initial=0.0)))
     conv_tol = tol * scale
 
+    sparse = isinstance(T, list)
     # Ot[a, o, s', 1] = O[a, s', o], for the FIB backup (memory A Z S n, never A Z S^2)
-    Ot = np.transpose(O, (0, 2, 1))[..., None] if method == "fib" else None
-    Tb = T[:, None, :, :]
+    Ot = np.transpose(O, (0, 2, 1))[..., None] if method == "fib" and not sparse else None
+    Tb = None if sparse else T[:, None, :, :]
     has_d = D is not None
 
     lows: list[np.ndarray] = [base]
@@ -459,6 +529,12 @@ def informed_bounds(
             prev = lows[-1]
             if n_a == 0:
                 alpha = np.zeros((0, n_s))
+            elif sparse:
+                if method == "fib":
+                    alpha = _fib_backup(T, O, C, prev, g)
+                else:
+                    low = prev.min(axis=0)
+                    alpha = C + g * np.stack([T[a] @ low for a in range(n_a)])
             elif Ot is not None:
                 # X[a, o, s, i] = sum_s' T[a, s, s'] O[a, s', o] prev[i, s']
                 X = Tb @ (Ot * prev.T[None, None])
@@ -474,7 +550,9 @@ def informed_bounds(
                     low_delta, low_done = d, True
         if not up_done:
             prevu = ups[-1]
-            if n_a:
+            if n_a and sparse:
+                cand = np.vstack([C[a][None, :] + g * np.asarray(T[a] @ prevu.T).T for a in range(n_a)])
+            elif n_a:
                 # cand[a, i, s] = C[a, s] + g sum_s' T[a, s, s'] prevu[i, s']
                 cand = C[:, None, :] + g * np.einsum("ast,it->ais", T, prevu)
                 cand = cand.reshape(-1, n_s)
@@ -483,7 +561,11 @@ def informed_bounds(
             if has_d:
                 cand = np.vstack([cand, prevu])
             if cand.shape[0]:
-                pick = np.unique(np.argmin(R @ cand.T, axis=1))
+                # the best candidate at each reference belief (at a corner s: the least cand[:, s])
+                best = [np.argmin(R @ cand.T, axis=1)]
+                if corners:
+                    best.insert(0, np.argmin(cand, axis=0))
+                pick = np.unique(np.concatenate(best))
                 chosen = cand[pick]
             else:
                 chosen = cand
@@ -537,6 +619,5 @@ def bounds_for(problem: Any, horizon: int, *, method: str = "fib", **kwargs: Any
     True
     """
     kwargs.setdefault("points", problem.initial_belief.probs)
-    return informed_bounds(
-        problem.T, problem.O, problem.C, problem.D, problem.discount, horizon, method=method, **kwargs
-    )
+    T, O = problem._search_tables() if hasattr(problem, "_search_tables") else (problem.T, problem.O)  # noqa: E741
+    return informed_bounds(T, O, problem.C, problem.D, problem.discount, horizon, method=method, **kwargs)

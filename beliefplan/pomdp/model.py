@@ -32,23 +32,12 @@ from ..conditions import Condition, Reading
 from ..errors import InvalidProblem
 from ..interfaces import Action, Belief, CostModel, Decision, Outcome, Pose, Problem, SensorModel, Step
 from .arrays import SparseArrays
+from .storage import Table, dense_search
 
 if TYPE_CHECKING:  # pragma: no cover
     from .bounds import AlphaBounds
 
 __all__ = ["DiscretePOMDP"]
-
-
-def _stochastic(name: str, arr: np.ndarray, axis: int, tol: float = 1e-6) -> None:
-    if not np.all(np.isfinite(arr)):
-        raise InvalidProblem(f"{name} must be finite")
-    if np.any(arr < -tol):
-        raise InvalidProblem(f"{name} must be >= 0, found {arr.min()!r}")
-    sums = arr.sum(axis=axis)
-    bad = np.argwhere(np.abs(sums - 1.0) > tol)
-    if bad.size:
-        idx = tuple(int(i) for i in bad[0])
-        raise InvalidProblem(f"{name} rows must sum to 1; row {idx} sums to {sums[idx]!r}")
 
 
 class _Sensor(SensorModel):
@@ -59,8 +48,8 @@ class _Sensor(SensorModel):
         m = self.m
         assert isinstance(belief, DiscreteBelief)
         a = m.action_index[action]
-        pred = belief.probs @ m.T[a]  # b'(s')
-        joint = pred[:, None] * m.O[a]  # (s', o)
+        pred = m._T.push(belief.probs, a)  # b'(s')
+        joint = m._O.weighted(pred, a)  # (s', o)
         p_obs = joint.sum(axis=0)
         merged: dict[Belief, list[Any]] = {}
         for o in np.flatnonzero(p_obs > 1e-15):
@@ -101,9 +90,9 @@ class DiscretePOMDP(Problem):
 
     Parameters
     ----------
-    T : array_like, shape (A, S, S)
+    T : array_like, shape (A, S, S), or sequence of A scipy.sparse matrices (S, S)
         ``T[a, s, s']`` transition probabilities.
-    O : array_like, shape (A, S, Z)
+    O : array_like, shape (A, S, Z), or sequence of A scipy.sparse matrices (S, Z)
         ``O[a, s', o]`` observation probabilities after arriving in ``s'``.
     C : array_like, shape (A, S)
         Expected immediate cost of action ``a`` in state ``s`` (negated reward).
@@ -116,6 +105,16 @@ class DiscretePOMDP(Problem):
     rewards : bool, optional
         The problem was stated in rewards (plans then report ``expected_reward``).
     name : str, optional
+    observed : array_like of int, shape (S,), optional
+        For a model of mixed observability, the value of the fully observable
+        state variables in each state (:attr:`SparseArrays.observed`).
+    storage : {"auto", "dense", "sparse"}, optional
+        How ``T`` and ``O`` are held, each on its own (:mod:`beliefplan.pomdp.storage`):
+        ``"auto"`` (the default) holds each table sparse, one CSR matrix per
+        action, when that takes less memory than the dense array.  The values
+        are the same either way; :attr:`T` and :attr:`O` give dense views of
+        a sparse table while those stay below 256 MiB, and
+        :meth:`sparse_arrays` never builds them.
 
     Examples
     --------
@@ -142,36 +141,38 @@ class DiscretePOMDP(Problem):
         rewards: bool = False,
         name: str = "pomdp",
         key_decimals: int = 10,
+        observed: Any = None,
+        storage: str = "auto",
     ) -> None:
         # private read-only copies: the search caches what it derives from them on the problem
-        T = np.array(T, dtype=float)
-        O = np.array(O, dtype=float)  # noqa: E741
+        self._T = Table.build("T", T, n_actions=None, n_rows=None, n_cols=None, storage=storage, square=True)
+        n_a, n_s, _ = self._T.shape
+        self._O = Table.build("O", O, n_actions=n_a, n_rows=n_s, n_cols=None, storage=storage)
         C = np.array(C, dtype=float)
-        if T.ndim != 3 or T.shape[1] != T.shape[2]:
-            raise InvalidProblem(f"T must have shape (A, S, S), got {T.shape}")
-        n_a, n_s = T.shape[0], T.shape[1]
-        if O.ndim != 3 or O.shape[:2] != (n_a, n_s):
-            raise InvalidProblem(f"O must have shape ({n_a}, {n_s}, Z), got {O.shape}")
         if C.shape != (n_a, n_s):
             raise InvalidProblem(f"C must have shape ({n_a}, {n_s}), got {C.shape}")
         if not np.all(np.isfinite(C)):
             raise InvalidProblem("C must be finite")
-        _stochastic("T", T, 2)
-        _stochastic("O", O, 2)
         if D is not None:
             D = np.array(D, dtype=float)
             if D.ndim != 2 or D.shape[1] != n_s:
                 raise InvalidProblem(f"D must have shape (K, {n_s}), got {D.shape}")
             if not np.all(np.isfinite(D)):
                 raise InvalidProblem("D must be finite")
-        for arr in (T, O, C) if D is None else (T, O, C, D):
+        if observed is not None:
+            observed = np.array(observed, dtype=np.int64)
+            if observed.shape != (n_s,) or (observed.size and observed.min() < 0):
+                raise InvalidProblem(f"observed must be {n_s} whole numbers >= 0, got shape {observed.shape}")
+            observed.setflags(write=False)
+        for arr in (C,) if D is None else (C, D):
             arr.setflags(write=False)
-        self.T, self.O, self.C, self.D = T, O, C, D
+        self.C, self.D, self.observed = C, D, observed
+        n_z = self._O.shape[2]
         self.key_decimals = key_decimals
         self.state_names = tuple(state_names or (f"s{i}" for i in range(n_s)))
-        self.observation_names = tuple(observation_names or (f"o{i}" for i in range(O.shape[2])))
+        self.observation_names = tuple(observation_names or (f"o{i}" for i in range(n_z)))
         names = tuple(action_names or (f"a{i}" for i in range(n_a)))
-        if len(self.state_names) != n_s or len(names) != n_a or len(self.observation_names) != O.shape[2]:
+        if len(self.state_names) != n_s or len(names) != n_a or len(self.observation_names) != n_z:
             raise InvalidProblem("the numbers of names do not match the array shapes")
         self._actions = tuple(Action(n) for n in names)
         self.action_index = {a: i for i, a in enumerate(self._actions)}
@@ -196,15 +197,53 @@ class DiscretePOMDP(Problem):
     def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
         return self._actions
 
+    # ---------------------------------------------------------------- storage
+    @property
+    def T(self) -> np.ndarray:
+        """``T[a, s, s']``, dense and read-only (a view built once, for a sparse model below 256 MiB)."""
+        return self._T.to_dense()
+
+    @property
+    def O(self) -> np.ndarray:  # noqa: E743 - the standard name
+        """``O[a, s', o]``, dense and read-only (as :attr:`T`)."""
+        return self._O.to_dense()
+
+    @property
+    def n_states(self) -> int:
+        return self._T.shape[1]
+
+    @property
+    def n_observations(self) -> int:
+        return self._O.shape[2]
+
+    @property
+    def storage(self) -> dict[str, str]:
+        """How each table is held: ``{"T": "dense" or "sparse", "O": ...}``."""
+        return {t.name: "dense" if t.dense is not None else "sparse" for t in (self._T, self._O)}
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes that ``T``, ``O``, ``C`` and ``D`` hold."""
+        return self._T.nbytes + self._O.nbytes + self.C.nbytes + (0 if self.D is None else self.D.nbytes)
+
     def sparse_arrays(self) -> SparseArrays:
-        """The model's arrays with ``T`` and ``O`` as one CSR matrix per action (:class:`SparseArrays`)."""
-        return SparseArrays.from_dense(self.T, self.O, self.C, self.initial_belief.probs,  # type: ignore[attr-defined]
-                                       self.discount, self.D)
+        """The model's arrays with ``T`` and ``O`` as one CSR matrix per action (:class:`SparseArrays`).
+
+        A table held sparse is handed over as it is (no copy, no dense array
+        built); a dense one is converted.
+        """
+        cached = self.__dict__.get("_sparse_arrays")
+        if cached is None:
+            cached = SparseArrays(T=self._T.to_csr(), O=self._O.to_csr(), C=self.C,
+                                  start=self.initial_belief.probs,  # type: ignore[attr-defined]
+                                  discount=float(self.discount), D=self.D, observed=self.observed)
+            self.__dict__["_sparse_arrays"] = cached
+        return cached
 
     def predicted_belief(self, belief: Belief, pose: Pose, action: Action) -> Belief | None:
         """:math:`b T_a`: the belief after the transition, before the observation (the prior of eq. 1)."""
         assert isinstance(belief, DiscreteBelief)
-        pred = belief.probs @ self.T[self.action_index[action]]
+        pred = self._T.push(belief.probs, self.action_index[action])
         return DiscreteBelief._trusted(pred / pred.sum(), belief.labels, belief.key_decimals)
 
     # ---------------------------------------------------------------- bounds
@@ -223,10 +262,19 @@ class DiscretePOMDP(Problem):
             from .bounds import informed_bounds
 
             start = self.initial_belief.probs  # type: ignore[attr-defined]
-            cached = informed_bounds(self.T, self.O, self.C, self.D, self.discount, max(int(horizon), 1),
+            T, O = self._search_tables()  # noqa: E741
+            cached = informed_bounds(T, O, self.C, self.D, self.discount, max(int(horizon), 1),
                                      points=start[None, :], deadline=deadline)
             self._alpha_bounds = cached
         return cached
+
+    def _search_tables(self) -> tuple[Any, Any]:
+        """``(T, O)`` as the search and its bounds use them: dense arrays where the search's
+        dense products fit (:func:`beliefplan.pomdp.storage.dense_search`), else CSR matrices."""
+        n_a, n_s, _ = self._T.shape
+        if dense_search(n_a, n_s, self.n_observations, self._T.nnz, self._O.nnz):
+            return self._T.to_dense(limit=None), self._O.to_dense(limit=None)
+        return self._T.to_csr(), self._O.to_csr()
 
     def _own_recurrence(self) -> bool:
         """Whether this problem computes the recurrence of this class's own hooks (not a subclass's)."""
@@ -295,8 +343,8 @@ class DiscretePOMDP(Problem):
              rng: np.random.Generator) -> Step:
         a = self.action_index[action]
         s = int(world)
-        s2 = int(rng.choice(self.T.shape[1], p=self.T[a, s]))
-        o = int(rng.choice(self.O.shape[2], p=self.O[a, s2]))
+        s2 = self._T.sample(a, s, rng)
+        o = self._O.sample(a, s2, rng)
         name = self.observation_names[o]
         return Step(name, float(self.C[a, s]), s2, reading=Reading(name=name))
 

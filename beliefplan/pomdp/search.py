@@ -37,9 +37,11 @@ import time
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..beliefs import DiscreteBelief
 from ..plans.plan import Branch, DecisionNode, LeafNode, PlanNode, PlanStats
+from .storage import row_products
 
 if TYPE_CHECKING:  # pragma: no cover
     from .model import DiscretePOMDP
@@ -88,8 +90,8 @@ class _Search:
         self.o = opts
         self.stats = stats
         self.g = m.discount
-        n_a, n_s, _ = m.T.shape
-        self.n_a, self.n_s, self.n_z = n_a, n_s, m.O.shape[2]
+        n_a, n_s, n_z = len(m.C), m.n_states, m.n_observations
+        self.n_a, self.n_s, self.n_z = n_a, n_s, n_z
         self.C = m.C
         self.D = m.D if m.D is not None and m.D.size else None
         self.TO, self.TO_a, self.small = _matrices(m)  # see there
@@ -446,28 +448,73 @@ class _Search:
         )
 
 
-def _matrices(m: DiscretePOMDP) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
+def _matrices(m: DiscretePOMDP) -> tuple[Any, list[Any], np.ndarray]:
     """The problem's constant matrices, computed once per problem (cached on it).
 
     ``b @ TO`` is joint[a, s', o] = sum_s b(s) T(a, s, s') O(a, s', o) (``TO_a[a]``: one
     action's columns), and ``b @ small`` holds the action costs b . C_a, the decision
     costs b . D_k, for one step left sum_s' joint[a, s', o] D_k(s'), and P(o | b, a):
     a node with one step left needs only the small one.
+
+    Where the dense ``TO`` would not fit (:func:`beliefplan.pomdp.storage.dense_search`),
+    ``TO`` and ``TO_a`` are CSR matrices (:class:`_SparseProduct`) with the same products;
+    ``small`` stays dense.
     """
     cached = m.__dict__.get("_search_matrices")
     if cached is not None:
         return cached
-    n_a, n_s, _ = m.T.shape
-    TO = np.einsum("ast,ato->sato", m.T, m.O)  # (s, a, s', o)
+    T, O = m._search_tables()  # noqa: E741
+    out = _dense_matrices(m, T, O) if isinstance(T, np.ndarray) else _sparse_matrices(m, T, O)
+    m.__dict__["_search_matrices"] = out
+    return out
+
+
+def _dense_matrices(m: DiscretePOMDP, T: np.ndarray, O: np.ndarray) -> tuple[Any, list[Any], np.ndarray]:  # noqa: E741
+    n_a, n_s, _ = T.shape
+    TO = np.einsum("ast,ato->sato", T, O)  # (s, a, s', o)
     parts = [m.C.T]
     if m.D is not None and m.D.size:
         parts += [m.D.T, np.einsum("sato,kt->saok", TO, m.D).reshape(n_s, -1)]
     parts.append(TO.sum(axis=2).reshape(n_s, -1))
-    out = (np.ascontiguousarray(TO.reshape(n_s, -1)),
-           [np.ascontiguousarray(TO[:, a].reshape(n_s, -1)) for a in range(n_a)],
-           np.ascontiguousarray(np.concatenate(parts, axis=1)))
-    m.__dict__["_search_matrices"] = out
-    return out
+    return (np.ascontiguousarray(TO.reshape(n_s, -1)),
+            [np.ascontiguousarray(TO[:, a].reshape(n_s, -1)) for a in range(n_a)],
+            np.ascontiguousarray(np.concatenate(parts, axis=1)))
+
+
+class _SparseProduct:
+    """A CSR matrix ``M`` of shape ``(S, N)`` that a belief multiplies from the left: ``b @ M``."""
+
+    __slots__ = ("MT",)
+    __array_ufunc__ = None  # so that ``ndarray @ self`` comes here
+
+    def __init__(self, M: sp.csr_matrix) -> None:
+        self.MT = M.T.tocsr()  # (N, S): b @ M is one matrix-vector product over its rows
+
+    def __rmatmul__(self, probs: np.ndarray) -> np.ndarray:
+        return np.asarray(self.MT @ probs)
+
+
+def _sparse_matrices(m: DiscretePOMDP, T: list[sp.csr_matrix], O: list[sp.csr_matrix]  # noqa: E741
+                     ) -> tuple[Any, list[Any], np.ndarray]:
+    n_a, n_s, n_z = len(T), m.n_states, m.n_observations
+    D = m.D if m.D is not None and m.D.size else None
+    blocks = []
+    costs, ends, p_obs = [m.C.T], [], []
+    for a in range(n_a):
+        # TO_a[s, s' Z + o] = T_a[s, s'] O_a[s', o]: each entry of T_a times O_a's row s'
+        Oa = O[a]
+        rows, mid, obs, vals = row_products(T[a], Oa)
+        blocks.append(sp.csr_matrix((vals, (rows, mid * n_z + obs)), shape=(n_s, n_s * n_z)))
+        TOa = T[a] @ Oa  # P(o | s, a), (S, Z)
+        p_obs.append(np.asarray(TOa.todense()))
+        if D is not None:
+            # sum_s' T_a[s, s'] O_a[s', o] D_k(s'), as columns (o, k)
+            ends.append(np.stack([np.asarray((T[a] @ Oa.multiply(D[k][:, None])).todense())
+                                  for k in range(D.shape[0])], axis=2).reshape(n_s, -1))
+    parts = costs + ([D.T] + ends if D is not None else []) + p_obs
+    TO = sp.hstack(blocks, format="csr")
+    return (_SparseProduct(TO), [_SparseProduct(b) for b in blocks],
+            np.ascontiguousarray(np.concatenate(parts, axis=1)))
 
 
 class _OutOfTime(Exception):

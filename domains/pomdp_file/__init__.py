@@ -38,6 +38,7 @@ from .limits import (
     MAX_ACTIONS,
     MAX_FILE_BYTES,
     MAX_MEMORY,
+    MAX_NONZEROS,
     MAX_OBSERVATIONS,
     MAX_STATES,
     format_bytes,
@@ -48,7 +49,7 @@ from .spec import PomdpSpec
 
 __all__ = ["PomdpSpec", "parse_pomdp", "read_pomdp", "make_pomdp_file", "data_path", "PROB_TOL",
            "MAX_FILE_BYTES", "MAX_STATES", "MAX_ACTIONS", "MAX_OBSERVATIONS", "MAX_MEMORY",
-           "MAX_ABS_VALUE", "memory_needed"]
+           "MAX_NONZEROS", "MAX_ABS_VALUE", "memory_needed"]
 
 
 def read_pomdp(path: str | os.PathLike[str]) -> DiscretePOMDP:

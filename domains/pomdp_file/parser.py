@@ -37,7 +37,9 @@ import numpy as np
 
 from beliefplan.errors import ParseError
 
-from .limits import MAX_ABS_VALUE, MAX_COUNTS, MAX_MEMORY, format_bytes, memory_needed
+from .limits import MAX_ABS_VALUE, MAX_COUNTS, MAX_MEMORY, MAX_NONZEROS, format_bytes, memory_needed
+from .rewards import RewardEntry, expected_rewards
+from .rows import RowStore, TooMany
 from .spec import PomdpSpec
 from .tokens import NUMBER_PATTERN, Token, TokenCursor, is_number
 
@@ -65,9 +67,8 @@ class _Parser(TokenCursor):
         self.discount: float | None = None
         self.values: str | None = None
         self.start: np.ndarray | None = None
-        empty = np.zeros((0, 0, 0))
-        self.T, self.O, self.R = empty, empty, np.zeros((0, 0, 0, 0))  # set in begin_body
-        self.T_line = self.O_line = np.zeros((0, 0), dtype=int)
+        self.T = self.O = RowStore(0, 0, 0, 0)  # set in begin_body
+        self.R: list[RewardEntry] = []
 
     # ------------------------------------------------ numbers and references
     def at_statement(self) -> bool:
@@ -141,13 +142,13 @@ class _Parser(TokenCursor):
             got[count].line,
         )
 
-    def ref(self, kind: str) -> list[int]:
-        """A state/action/observation: name, zero-based index or ``*`` (indices it denotes)."""
+    def ref(self, kind: str) -> np.ndarray:
+        """A state/action/observation: name, zero-based index or ``*`` (the indices it denotes)."""
         single = _KINDS[kind]
         tok = self.next(f"a{'n' if single[0] in 'ao' else ''} {single}")
         n = len(self.names[kind])
         if tok.text == "*":
-            return list(range(n))
+            return np.arange(n)
         if _INT.match(tok.text):
             i = int(tok.text) if len(tok.text) <= 18 else n
             if i >= n:
@@ -155,12 +156,12 @@ class _Parser(TokenCursor):
                     f"{single} index {_shorten(tok.text)} out of range (there are {n} {kind})",
                     tok.line,
                 )
-            return [i]
+            return np.array([i])
         i2 = self.index[kind].get(tok.text)
         if i2 is None:
             known = ", ".join(self.names[kind][:10]) + (", ..." if n > 10 else "")
             raise self.error(f"unknown {single} {tok.text!r}; expected one of: {known}", tok.line)
-        return [i2]
+        return np.array([i2])
 
     # ------------------------------------------------------------- preamble
     def declare(self, kw: Token) -> None:
@@ -176,7 +177,8 @@ class _Parser(TokenCursor):
             self.check_size(kind, n, tok.text, kw.line)
             names: tuple[str, ...] = tuple(str(i) for i in range(n))
         else:
-            got = []
+            got: list[str] = []
+            seen: set[str] = set()
             self.pos -= 1
             while not self.at_statement():
                 t = self.next(f"a{'n' if single[0] in 'ao' else ''} {single} name")
@@ -193,9 +195,10 @@ class _Parser(TokenCursor):
                         "'states:', 'actions:', 'observations:', 'start:', 'T:', 'O:' or 'R:'",
                         t.line,
                     )
-                if t.text in got:
+                if t.text in seen:
                     raise self.error(f"{single} {t.text!r} declared twice", t.line)
                 got.append(t.text)
+                seen.add(t.text)
             if not got:
                 raise self.error(f"expected a count or a list of {kind} after '{kind}:'", kw.line)
             self.check_size(kind, len(got), f"{len(got)} names", kw.line)
@@ -221,9 +224,9 @@ class _Parser(TokenCursor):
         if need > MAX_MEMORY:
             shape = ", ".join(f"{counts[k]:,} {k}" for k in _KINDS if k == kind or k in self.names)
             raise self.error(
-                f"{kind}: {_shorten(text)} makes the dense arrays too large: {shape} need about "
-                f"{format_bytes(need)}, more than the limit of {format_bytes(MAX_MEMORY)} "
-                "(see Limits in docs/pomdp-files.md)",
+                f"{kind}: {_shorten(text)} makes the model too large: {shape} need about "
+                f"{format_bytes(need)} whatever the non-zeros, more than the limit of "
+                f"{format_bytes(MAX_MEMORY)} (see Limits in docs/pomdp-files.md)",
                 line,
             )
 
@@ -310,21 +313,18 @@ class _Parser(TokenCursor):
                     kw.line,
                 )
         a, s, z = (len(self.names[k]) for k in ("actions", "states", "observations"))
-        self.T = np.zeros((a, s, s))
-        self.O = np.zeros((a, s, z))
-        self.R = np.zeros((a, s, s, z))
-        self.T_line = np.zeros((a, s), dtype=int)
-        self.O_line = np.zeros((a, s), dtype=int)
+        self.T = RowStore(a, s, s, MAX_NONZEROS)
+        self.O = RowStore(a, s, z, MAX_NONZEROS)
         if self.start is None:
             self.start = np.full(s, 1.0 / s)
 
-    def prob_row(self, n: int, what: str, where: str, line: int) -> np.ndarray:
+    def prob_row(self, n: int, what: str, where: str, line: int) -> np.ndarray | None:
+        """A row of ``n`` probabilities, or ``None`` for the word ``uniform``."""
         tok = self.peek()
         if tok is not None and tok.text == "uniform":
             self.pos += 1
-            return np.full(n, 1.0 / n)
-        row = self.numbers(n, n, what, where, line, probs=True)
-        return row
+            return None
+        return self.numbers(n, n, what, where, line, probs=True)
 
     def check_probs(self, arr: np.ndarray, count: int, where: str) -> None:
         flat = arr.ravel()
@@ -340,44 +340,54 @@ class _Parser(TokenCursor):
         is_t = table == "T"
         cols = "states" if is_t else "observations"
         ncol = len(self.names[cols])
-        arr, lines = (self.T, self.T_line) if is_t else (self.O, self.O_line)
+        store = self.T if is_t else self.O
         what = "one probability per end state" if is_t else "one probability per observation"
         a = self.ref("actions")
-        tok = self.peek()
-        if tok is not None and tok.text == ":":
-            self.pos += 1
-            s = self.ref("states")
+        try:
             tok = self.peek()
             if tok is not None and tok.text == ":":
                 self.pos += 1
-                c = self.ref(cols)
-                p, ptok = self.number(f"a probability for {table}", check=False)
-                arr[np.ix_(a, s, c)] = self.probability(p, ptok, f"{table}: entry")
-                lines[np.ix_(a, s)] = kw.line
+                s = self.ref("states")
+                tok = self.peek()
+                if tok is not None and tok.text == ":":
+                    self.pos += 1
+                    c = self.ref(cols)
+                    p, ptok = self.number(f"a probability for {table}", check=False)
+                    p = self.probability(p, ptok, f"{table}: entry")
+                    if len(c) == ncol:  # '*': the whole row
+                        store.set_rows(a, s, "const", value=p, lines=kw.line)
+                    else:
+                        store.set_cells(a, s, c[0], p, kw.line)
+                else:
+                    row = self.prob_row(ncol, what, f"{table}: row", kw.line)
+                    line = self.lines[self.pos - 1]
+                    if row is None:
+                        store.set_rows(a, s, "const", value=1.0 / ncol, lines=line)
+                    else:
+                        store.set_rows(a, s, "vec", values=row, lines=line)
+                return
+            tok = self.peek()
+            if tok is not None and tok.text == "identity":
+                if not is_t:
+                    raise self.error("'identity' is only defined for T: matrices", tok.line)
+                self.pos += 1
+                store.set_rows(a, None, "eye", lines=kw.line)
+            elif tok is not None and tok.text == "uniform":
+                self.pos += 1
+                store.set_rows(a, None, "const", value=1.0 / ncol, lines=kw.line)
             else:
-                row = self.prob_row(ncol, what, f"{table}: row", kw.line)
-                arr[np.ix_(a, s, range(ncol))] = row
-                lines[np.ix_(a, s)] = self.lines[self.pos - 1]
-            return
-        tok = self.peek()
-        row_lines = np.full(S, kw.line)
-        if tok is not None and tok.text == "identity":
-            if not is_t:
-                raise self.error("'identity' is only defined for T: matrices", tok.line)
-            self.pos += 1
-            mat = np.eye(S)
-        elif tok is not None and tok.text == "uniform":
-            self.pos += 1
-            mat = np.full((S, ncol), 1.0 / ncol)
-        else:
-            mat = self.numbers(
-                S * ncol, ncol, what + " in each row", f"{table}: matrix", kw.line, probs=True
-            )
-            mat = mat.reshape(S, ncol)
-            first = self.pos - S * ncol
-            row_lines = np.array(self.lines[first : self.pos : ncol])
-        arr[a] = mat
-        lines[a, :] = row_lines
+                mat = self.numbers(
+                    S * ncol, ncol, what + " in each row", f"{table}: matrix", kw.line, probs=True
+                )
+                first = self.pos - S * ncol
+                row_lines = np.array(self.lines[first : self.pos : ncol])
+                store.set_rows(a, None, "mat", values=mat.reshape(S, ncol), lines=row_lines)
+        except TooMany as exc:
+            raise self.error(
+                f"{table}: this entry makes the {table} table hold {exc.count:,} numbers, more than the "
+                f"limit of {MAX_NONZEROS:,} non-zeros (see Limits in docs/pomdp-files.md)",
+                kw.line,
+            ) from None
 
     def reward(self, kw: Token) -> None:
         self.expect_colon("R")
@@ -385,23 +395,24 @@ class _Parser(TokenCursor):
         a = self.ref("actions")
         self.expect_colon("R: action")
         s = self.ref("states")
+        fixed = (_fixed(a, len(self.names["actions"])), _fixed(s, S))
         tok = self.peek()
         if tok is None or tok.text != ":":
             what = "one value per observation in each row"
             mat = self.numbers(S * Z, Z, what, "R: matrix", kw.line)
-            self.R[np.ix_(a, s, range(S), range(Z))] = mat.reshape(S, Z)
+            self.R.append(RewardEntry((*fixed, None, None), mat.reshape(S, Z)))
             return
         self.pos += 1
         s2 = self.ref("states")
         tok = self.peek()
         if tok is None or tok.text != ":":
             row = self.numbers(Z, Z, "one value per observation", "R: row", kw.line)
-            self.R[np.ix_(a, s, s2, range(Z))] = row
+            self.R.append(RewardEntry((*fixed, _fixed(s2, S), None), row))
             return
         self.pos += 1
         o = self.ref("observations")
         v, _ = self.number("a value for R")
-        self.R[np.ix_(a, s, s2, o)] = v
+        self.R.append(RewardEntry((*fixed, _fixed(s2, S), _fixed(o, Z)), np.float64(v)))
 
     # ------------------------------------------------------------ top level
     def parse(self, name: str) -> PomdpSpec:
@@ -441,9 +452,11 @@ class _Parser(TokenCursor):
                 if missing:
                     raise self.error(f"missing '{key}:' in the preamble", self.last_line)
             raise self.error("no T: entries (every transition row must sum to 1)", self.last_line)
-        self.check_rows("T", self.T, self.T_line, "states")
-        self.check_rows("O", self.O, self.O_line, "states")
+        T = self.T.resolve(lambda a, sums: self.check_rows("T", self.T, a, sums))
+        O = self.O.resolve(lambda a, sums: self.check_rows("O", self.O, a, sums))  # noqa: E741
         assert self.start is not None and self.discount is not None
+        immediate = expected_rewards(T, O, self.R)
+        immediate.setflags(write=False)
         return PomdpSpec(
             name=name,
             states=self.names["states"],
@@ -452,31 +465,35 @@ class _Parser(TokenCursor):
             discount=float(self.discount),
             values=self.values or "reward",
             start=_frozen(self.start),
-            T=_frozen(self.T),
-            O=_frozen(self.O),
-            R=_frozen(self.R),
+            T_sparse=T,
+            O_sparse=O,
+            immediate=immediate,
+            reward_entries=tuple(self.R),
         )
 
-    def check_rows(self, table: str, arr: np.ndarray, lines: np.ndarray, rows: str) -> None:
-        np.clip(arr, 0.0, None, out=arr)  # entries within PROB_TOL below zero
-        sums = arr.sum(axis=2)
-        bad = np.argwhere(np.abs(sums - 1.0) > PROB_TOL)
-        if bad.size:
-            a, s = (int(i) for i in bad[0])
-            label = "end state" if table == "T" else "observation"
-            row = f"{table}: {self.names['actions'][a]} : {self.names[rows][s]}"
-            line = int(lines[a, s])
-            if line == 0:
-                raise self.error(
-                    f"row {row} is never given (its {label} probabilities sum to 0, expected 1)",
-                    self.last_line,
-                )
+    def check_rows(self, table: str, store: RowStore, a: int, sums: np.ndarray) -> None:
+        """Fail at the first row of action ``a`` whose probabilities do not sum to 1 (within PROB_TOL)."""
+        bad = np.flatnonzero(np.abs(sums - 1.0) > PROB_TOL)
+        if not bad.size:
+            return
+        s = int(bad[0])
+        label = "end state" if table == "T" else "observation"
+        row = f"{table}: {self.names['actions'][a]} : {self.names['states'][s]}"
+        line = store.line_of(a, s)
+        if line == 0:
             raise self.error(
-                f"row {row} sums to {float(sums[a, s]):.10g}; "
-                f"its {label} probabilities must sum to 1",
-                line,
+                f"row {row} is never given (its {label} probabilities sum to 0, expected 1)",
+                self.last_line,
             )
-        arr /= sums[:, :, None]
+        raise self.error(
+            f"row {row} sums to {float(sums[s]):.10g}; its {label} probabilities must sum to 1",
+            line,
+        )
+
+
+def _fixed(indices: np.ndarray, n: int) -> int | None:
+    """The one index of a reference, or ``None`` for ``*`` (all ``n``)."""
+    return None if len(indices) == n else int(indices[0])
 
 
 def _frozen(arr: np.ndarray) -> np.ndarray:

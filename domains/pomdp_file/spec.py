@@ -15,17 +15,29 @@ then evaluates :math:`V_h(b) = \\mathrm{opt}_a [r(b,a) + \\gamma \\sum_o
 P(o|b,a) V_{h-1}(b_{ao})]` with :math:`V_0 = 0` -- the finite-horizon form of
 Miura & Shirai's eq. 3 with a transition in front; ``.pomdp`` files have no
 terminal decisions.
+
+``T`` and ``O`` are held as one CSR matrix per action (``T_sparse``,
+``O_sparse``), and ``R`` as the file's entries: the dense arrays ``T``, ``O``
+and ``R`` are views built on request, for files small enough.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
+from beliefplan.errors import InvalidProblem
 from beliefplan.pomdp import DiscretePOMDP
 
-__all__ = ["PomdpSpec"]
+from .limits import format_bytes
+from .rewards import RewardEntry, dense_rewards
+
+__all__ = ["PomdpSpec", "MAX_DENSE_VIEW"]
+
+#: The most bytes a dense view (``spec.T``, ``spec.O``, ``spec.R``) may take.
+MAX_DENSE_VIEW = 2**28
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,12 +55,15 @@ class PomdpSpec:
     values : str
         ``"reward"`` or ``"cost"``.
     start : ndarray, shape (S,)
-    T : ndarray, shape (A, S, S)
-        ``T[a, s, s']``.
-    O : ndarray, shape (A, S, Z)
-        ``O[a, s', o]``.
-    R : ndarray, shape (A, S, S, Z)
-        ``R[a, s, s', o]`` as written in the file (a reward or a cost).
+    T_sparse : tuple of scipy.sparse.csr_matrix
+        ``T_sparse[a]``, shape (S, S): ``T[a, s, s']``, each row summing to 1.
+    O_sparse : tuple of scipy.sparse.csr_matrix
+        ``O_sparse[a]``, shape (S, Z): ``O[a, s', o]``.
+    immediate : ndarray, shape (A, S)
+        :math:`r(a, s) = \\sum_{s'} T(s,a,s') \\sum_o O(s',a,o) R(s,a,s',o)`, as
+        written in the file (a reward or a cost).
+    reward_entries : tuple of RewardEntry
+        The file's ``R:`` entries in order (for :attr:`R`).
     """
 
     name: str
@@ -58,9 +73,10 @@ class PomdpSpec:
     discount: float
     values: str
     start: np.ndarray
-    T: np.ndarray
-    O: np.ndarray  # noqa: E741 - the standard name
-    R: np.ndarray
+    T_sparse: tuple[sp.csr_matrix, ...]
+    O_sparse: tuple[sp.csr_matrix, ...]
+    immediate: np.ndarray
+    reward_entries: tuple[RewardEntry, ...] = field(default=(), repr=False)
 
     @property
     def rewards(self) -> bool:
@@ -68,9 +84,43 @@ class PomdpSpec:
         return self.values == "reward"
 
     @property
-    def immediate(self) -> np.ndarray:
-        """:math:`r(a, s) = \\sum_{s'} T(s,a,s') \\sum_o O(s',a,o) R(s,a,s',o)`, shape (A, S)."""
-        return np.einsum("ast,ato,asto->as", self.T, self.O, self.R)
+    def shape(self) -> tuple[int, int, int]:
+        """``(S, A, Z)``."""
+        return len(self.states), len(self.actions), len(self.observations)
+
+    @property
+    def nnz(self) -> int:
+        """Stored non-zeros of ``T`` and ``O``."""
+        return int(sum(m.nnz for m in self.T_sparse) + sum(m.nnz for m in self.O_sparse))
+
+    def _dense(self, what: str, shape: tuple[int, ...]) -> None:
+        need = 8 * int(np.prod(shape))
+        if need > MAX_DENSE_VIEW:
+            raise InvalidProblem(
+                f"{self.name}: the dense {what} {shape} would need {format_bytes(need)}, more than "
+                f"{format_bytes(MAX_DENSE_VIEW)}; use T_sparse, O_sparse and immediate"
+            )
+
+    @property
+    def T(self) -> np.ndarray:
+        """``T[a, s, s']``, dense (read-only; for files whose array takes at most 256 MiB)."""
+        S, A, _ = self.shape
+        self._dense("T", (A, S, S))
+        return _stack(self.T_sparse)
+
+    @property
+    def O(self) -> np.ndarray:  # noqa: E743 - the standard name
+        """``O[a, s', o]``, dense (as :attr:`T`)."""
+        S, A, Z = self.shape
+        self._dense("O", (A, S, Z))
+        return _stack(self.O_sparse)
+
+    @property
+    def R(self) -> np.ndarray:
+        """``R[a, s, s', o]`` as written in the file, dense (as :attr:`T`; zeros where no entry is)."""
+        S, A, Z = self.shape
+        self._dense("R", (A, S, S, Z))
+        return dense_rewards((A, S, S, Z), self.reward_entries)
 
     @property
     def cost(self) -> np.ndarray:
@@ -79,10 +129,14 @@ class PomdpSpec:
         return -r if self.rewards else r
 
     def to_pomdp(self, *, name: str | None = None) -> DiscretePOMDP:
-        """The :class:`~beliefplan.DiscretePOMDP` of this file (no terminal decisions)."""
+        """The :class:`~beliefplan.DiscretePOMDP` of this file (no terminal decisions).
+
+        Each table is held sparse or dense, whichever is smaller
+        (:class:`~beliefplan.DiscretePOMDP`'s ``storage="auto"``).
+        """
         return DiscretePOMDP(
-            T=self.T,
-            O=self.O,
+            T=list(self.T_sparse),
+            O=list(self.O_sparse),
             C=self.cost,
             start=self.start,
             discount=self.discount,
@@ -92,3 +146,9 @@ class PomdpSpec:
             rewards=self.rewards,
             name=self.name if name is None else name,
         )
+
+
+def _stack(mats: tuple[sp.csr_matrix, ...]) -> np.ndarray:
+    out = np.stack([m.toarray() for m in mats])
+    out.setflags(write=False)
+    return out

@@ -23,6 +23,7 @@ from domains.pomdp_file import (
     MAX_ACTIONS,
     MAX_FILE_BYTES,
     MAX_MEMORY,
+    MAX_NONZEROS,
     MAX_OBSERVATIONS,
     MAX_STATES,
     PomdpSpec,
@@ -514,7 +515,7 @@ def _peak_bytes(fn) -> int:
     [
         ("100000000", "100000000"),
         ("99999999999999999999999", "99999999999999999999999"),
-        ("20000", "20000"),
+        ("2000000", "2000000"),
         ("9" * 5000, "(5000 digits)"),
     ],
 )
@@ -546,26 +547,47 @@ def test_each_count_has_its_limit(kind, limit):
         parse_pomdp(head + "T: * identity\n", path="x.pomdp")
 
 
-def test_arrays_too_large_fail_at_the_line_that_makes_them_so():
-    # 3,000 states are allowed alone; with 3 actions the dense arrays need more than MAX_MEMORY
-    assert memory_needed(3000, 1, 1) <= MAX_MEMORY < memory_needed(3000, 3, 2)
-    text = "discount: 0.9\nstates: 3000\nobservations: 2\nactions: 3\nT: * identity\n"
+def test_a_model_too_large_fails_at_the_line_that_makes_it_so():
+    # 20,000 states are allowed alone; with 64 actions and 64 observations the model needs
+    # more than MAX_MEMORY whatever its non-zeros
+    assert memory_needed(20_000, 1, 1) <= MAX_MEMORY < memory_needed(20_000, 64, 64)
+    text = "discount: 0.9\nstates: 20000\nobservations: 64\nactions: 64\nT: * identity\n"
     with pytest.raises(ParseError) as info:
         _peak_bytes(lambda: parse_pomdp(text, path="big.pomdp"))
     msg = str(info.value)
-    assert info.value.line == 4 and msg.startswith("big.pomdp:4: actions: 3 makes the dense arrays")
-    assert "3,000 states, 3 actions, 2 observations need about 1.61 GiB" in msg
+    assert info.value.line == 4 and msg.startswith("big.pomdp:4: actions: 64 makes the model too large")
+    assert "20,000 states, 64 actions, 64 observations need about 2.52 GiB whatever the non-zeros" in msg
     assert "more than the limit of 1 GiB" in msg
-    names = " ".join(f"s{i}" for i in range(3000))  # a list of names is checked the same way
-    with pytest.raises(ParseError, match=r"^big.pomdp:4: states: 3000 names makes the dense"):
-        parse_pomdp(f"discount: 0.9\nactions: 3\nobservations: 2\nstates: {names}\n", path="big.pomdp")
+    names = " ".join(f"s{i}" for i in range(20_000))  # a list of names is checked the same way
+    with pytest.raises(ParseError, match=r"^big.pomdp:4: states: 20000 names makes the model too large"):
+        parse_pomdp(f"discount: 0.9\nactions: 64\nobservations: 64\nstates: {names}\n", path="big.pomdp")
 
 
-def test_memory_needed_counts_the_dense_arrays_by_hand():
-    S, A, Z = 5, 3, 2
-    entries = 2 * A * S * S + 2 * A * S * Z + A * S * S * Z + 2 * A * S * S * Z + 3 * A * A * S * Z
+def test_memory_needed_counts_by_hand():
+    S, A, Z = 5, 3, 2  # small: the planner's dense products and backups count too
+    entries = S * (A * (8 + 3 * Z) + Z * Z) + 2 * A * S * S * Z + 3 * A * A * S * Z
     assert memory_needed(S, A, Z) == 8 * entries
+    S, A, Z = 20_000, 5, 30  # large: the planner works sparse
+    assert memory_needed(S, A, Z) == 8 * S * (A * (8 + 3 * Z) + Z * Z)
     assert memory_needed(2, 3, 2) < memory_needed(3, 3, 2) < memory_needed(3, 4, 2) < memory_needed(3, 4, 3)
+
+
+def test_too_many_non_zeros_fail_at_the_entry_that_makes_them():
+    n = 3000  # 3,000 x 3,000 = 9 million cells: more than MAX_NONZEROS
+    assert n * n > MAX_NONZEROS
+    text = f"discount: 0.9\nstates: {n}\nactions: 1\nobservations: 1\nT: * identity\nT: * uniform\n"
+    with pytest.raises(ParseError) as info:
+        _peak_bytes(lambda: parse_pomdp(text, path="dense.pomdp"))
+    msg = str(info.value)
+    assert info.value.line == 6 and msg.startswith("dense.pomdp:6: T: this entry makes the T table hold")
+    assert f"9,000,000 numbers, more than the limit of {MAX_NONZEROS:,} non-zeros" in msg
+    # cells count as they come, and a row-level entry that replaces rows gives their numbers back
+    head = f"discount: 0.9\nstates: {n}\nactions: 1\nobservations: 1\n"
+    ok = head + "T: * identity\n" * 50 + "O: * uniform\n"
+    assert parse_pomdp(ok).nnz == 2 * n
+    cells = f"discount: 0.9\nstates: {n}\nactions: 1\nobservations: 1\nT: 0 : * : 0 0.5\n" * 1
+    with pytest.raises(ParseError, match=r"^c.pomdp:\d+: T: this entry makes the T table hold"):
+        parse_pomdp(cells + "T: 0 : * : 1 0.5\n" * (MAX_NONZEROS // n), path="c.pomdp")
 
 
 @pytest.mark.parametrize("word", ["1e400", "-1e400", "1e101", "-1e101", "1e308"])
@@ -675,9 +697,9 @@ def test_empty_folder_device_and_too_large_files_are_parse_errors(tmp_path):
 @pytest.mark.parametrize(
     ("case", "says"),
     [
-        ("states-1e8", ":13: states: 100000000 is more than the limit of 10,000 states"),
+        ("states-1e8", ":13: states: 100000000 is more than the limit of 1,000,000 states"),
         ("states-1e23", ":13: states: 99999999999999999999999 is more than the limit"),
-        ("states-20000", ":13: states: 20000 is more than the limit"),
+        ("states-2e6", ":13: states: 2000000 is more than the limit"),
         ("reward-1e400", ":39: a value for R: '1e400' is out of range"),
         ("latin-1", ":37: not UTF-8 text: byte 0xe9 at offset"),
         ("empty", ":1: empty file"),
@@ -690,7 +712,7 @@ def test_the_cases_of_the_issue_give_one_line_on_the_command_line(tmp_path, caps
     data = {
         "states-1e8": text.replace(b"states: tiger-left tiger-right", b"states: 100000000"),
         "states-1e23": text.replace(b"states: tiger-left tiger-right", b"states: 99999999999999999999999"),
-        "states-20000": text.replace(b"states: tiger-left tiger-right", b"states: 20000"),
+        "states-2e6": text.replace(b"states: tiger-left tiger-right", b"states: 2000000"),
         "reward-1e400": text.replace(b"-100", b"1e400", 1),
         "latin-1": text.replace(b"R: listen", b"R: l\xe9sten"),
         "empty": b"",
