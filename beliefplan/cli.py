@@ -26,8 +26,8 @@ returning the exit code.  A plug-in is imported only when its sub-command is
 the one given (so ``beliefplan domains`` or ``plan tiger`` never pay for OpenCV
 or the two-box model); ``beliefplan --help`` lists the plug-ins by name.
 
-``FILE.pomdp`` is recognized by its suffix in any case (``.POMDP``, as in
-Cassandra's own collection, ``.Pomdp``, ...).
+``FILE.pomdp`` (and APPL's ``FILE.pomdpx``) is recognized by its suffix in any
+case (``.POMDP``, as in Cassandra's own collection, ``.Pomdp``, ...).
 
 Every error prints one line on stderr and exits with status 2 (set
 ``BELIEFPLAN_DEBUG=1`` for the traceback).
@@ -65,6 +65,8 @@ COMMAND_GROUP = "beliefplan.commands"
 
 #: The suffix of Cassandra's POMDP files, compared without regard to case.
 POMDP_SUFFIX = ".pomdp"
+#: The file suffixes handed to the ``pomdp-file`` domain: Cassandra's format and APPL's factored XML.
+POMDP_SUFFIXES = (".pomdp", ".pomdpx")
 
 _BUILTIN_COMMANDS = ("domains", "plan", "simulate", "evaluate")
 
@@ -172,8 +174,10 @@ def is_pomdp_path(target: str) -> bool:
     --------
     >>> is_pomdp_path("tiger.95.pomdp"), is_pomdp_path("data/Hallway.POMDP"), is_pomdp_path("tiger")
     (True, True, False)
+    >>> is_pomdp_path("RockSample_7_8.pomdpx")
+    True
     """
-    return target.casefold().endswith(POMDP_SUFFIX)
+    return target.casefold().endswith(POMDP_SUFFIXES)
 
 
 def _problem(args: argparse.Namespace) -> Problem:
@@ -185,10 +189,11 @@ def _problem(args: argparse.Namespace) -> Problem:
         params["scenario"] = args.scenario
     target = args.domain
     if is_pomdp_path(target):
+        suffix = os.path.splitext(target)[1].lower()
         if os.path.isdir(target):
-            raise UsageError(f"{target!r} is a folder, not a {POMDP_SUFFIX} file")
+            raise UsageError(f"{target!r} is a folder, not a {suffix} file")
         if not os.path.isfile(target):
-            raise UsageError(f"no such {POMDP_SUFFIX} file: {target!r}")
+            raise UsageError(f"no such {suffix} file: {target!r}")
         return make("pomdp-file", path=target, **params)
     return make(target, **params)
 
@@ -344,7 +349,7 @@ def _problem_options(p: argparse.ArgumentParser) -> None:
 
 
 def _planner_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("domain", help="a registered domain name or a Cassandra .pomdp file")
+    p.add_argument("domain", help="a registered domain name, a Cassandra .pomdp or an APPL .pomdpx file")
     p.add_argument("--horizon", type=_nonneg_int, help="most observation steps (default: the domain's)")
     p.add_argument("--prune", type=_probability, default=0.0, metavar="EPS",
                    help="do not expand outcomes with probability under EPS")
@@ -455,7 +460,7 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
     s.set_defaults(func=_cmd_simulate)
 
     e = sub.add_parser("evaluate", help="the exact expected cost of following a saved plan on a problem")
-    e.add_argument("domain", help="a registered domain name or a Cassandra .pomdp file")
+    e.add_argument("domain", help="a registered domain name, a Cassandra .pomdp or an APPL .pomdpx file")
     e.add_argument("plan", metavar="PLAN.json", help="a plan written by `beliefplan plan ... --json`")
     _problem_options(e)
     e.set_defaults(func=_cmd_evaluate)

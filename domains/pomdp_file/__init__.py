@@ -1,4 +1,4 @@
-"""Reader for Cassandra's ``.pomdp`` file format, registered as the domain ``pomdp-file``.
+"""Readers for Cassandra's ``.pomdp`` and APPL's ``.pomdpx`` formats, registered as the domain ``pomdp-file``.
 
 A ``.pomdp`` file describes a finite POMDP: states, actions, observations,
 the transition, observation and reward arrays, a discount and a start
@@ -15,10 +15,16 @@ The modules, one concept each, from the bottom up:
   immediate reward and cost, and the :class:`~beliefplan.DiscretePOMDP` they make;
 * :mod:`.tokens` -- the file's words with their lines, and a cursor over them
   whose errors name ``FILE:LINE``;
+* :mod:`.rows`, :mod:`.rewards` -- the ``T:``/``O:`` entries kept as written and
+  the sparse rows they make; the ``R:`` entries and the expected reward;
 * :mod:`.parser` -- the grammar of the format (preamble, ``T:``/``O:``/``R:``
-  entries, row checks): :func:`parse_pomdp`.
+  entries, row checks): :func:`parse_pomdp`;
+* :mod:`.xmltree`, :mod:`.pomdpx` -- a safe XML tree with line numbers, and
+  APPL's factored ``.pomdpx`` format flattened to the same kind of model:
+  :func:`parse_pomdpx`, :func:`read_pomdpx`.
 
-This package reads files: :func:`read_pomdp`, :func:`data_path` and the
+This package reads files: :func:`read_pomdp`, :func:`read_pomdpx`,
+:func:`read_model` (either, by the suffix), :func:`data_path` and the
 registered factory :func:`make_pomdp_file`.
 
 >>> read_pomdp(data_path("tiger.95.pomdp")).name
@@ -45,9 +51,11 @@ from .limits import (
     memory_needed,
 )
 from .parser import PROB_TOL, parse_pomdp
+from .pomdpx import FlatPomdpx, PomdpxSpec, parse_pomdpx, read_pomdpx
 from .spec import PomdpSpec
 
 __all__ = ["PomdpSpec", "parse_pomdp", "read_pomdp", "make_pomdp_file", "data_path", "PROB_TOL",
+           "PomdpxSpec", "FlatPomdpx", "parse_pomdpx", "read_pomdpx", "read_model",
            "MAX_FILE_BYTES", "MAX_STATES", "MAX_ACTIONS", "MAX_OBSERVATIONS", "MAX_MEMORY",
            "MAX_NONZEROS", "MAX_ABS_VALUE", "memory_needed"]
 
@@ -97,11 +105,23 @@ def _read_text(path: str) -> str:
     return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
+def read_model(path: str | os.PathLike[str]) -> DiscretePOMDP:
+    """Read a ``.pomdp`` or ``.pomdpx`` file (by its suffix, any case) as a DiscretePOMDP.
+
+    >>> read_model(data_path("tiger.95.pomdpx")).n_states
+    2
+    """
+    p = os.fspath(path)
+    if p.casefold().endswith(".pomdpx"):
+        return read_pomdpx(p)
+    return read_pomdp(p)
+
+
 def make_pomdp_file(*, path: str) -> DiscretePOMDP:
-    """A finite POMDP read from a Cassandra .pomdp file (parameter: path)."""
+    """A finite POMDP read from a Cassandra .pomdp file or an APPL .pomdpx file (parameter: path)."""
     if not isinstance(path, (str, os.PathLike)):
         raise InvalidProblem(f"path must be a file name, got {path!r}")
-    return read_pomdp(path)
+    return read_model(path)
 
 
 def data_path(name: str) -> Path:
