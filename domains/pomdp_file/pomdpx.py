@@ -628,7 +628,7 @@ class _Flattener:
         return ",".join(v.values[i] for v, i in zip(self.spec.actions, self.action_values(a)))
 
     def reward(self, f: Factor, a: int, Ta: sp.csr_matrix) -> np.ndarray:
-        """:math:`r_f(a, s)`: reward function ``f`` per state (its mean over ``s'`` where it reads ``x_1``)."""
+        """:math:`r_f(a, s)`: reward function ``f`` per state (mean over ``s'`` where it reads ``x_1``)."""
         av = self.action_values(a)
         index: list[Any] = []
         axes: list[tuple[str, int]] = []
