@@ -785,11 +785,13 @@ def _row_kron(A: sp.csr_matrix, B: sp.csr_matrix) -> sp.csr_matrix:
 def _reveals(T: list[sp.csr_matrix], O: list[sp.csr_matrix], x: np.ndarray) -> bool:  # noqa: E741
     """Whether ``x'`` is a function of ``(x, a, o)`` wherever ``T_a(s, s') O_a(s', o) > 0``."""
     n_z = O[0].shape[1]
+    n_x = int(x.max()) + 1
     for Ta, Oa in zip(T, O):
         s, s2, o, _ = row_products(Ta, Oa)
         key = x[s] * n_z + o
-        pairs = np.unique(np.stack([key, x[s2]]), axis=1)
-        if np.unique(pairs[0]).size != pairs.shape[1]:
+        seen = np.full(n_x * n_z, -1, dtype=np.int64)
+        seen[key] = x[s2]  # one of the x' of each (x, o); all of them must be that one
+        if not np.array_equal(seen[key], x[s2]):
             return False
     return True
 
