@@ -85,7 +85,7 @@ class Factored:
 
     # ----------------------------------------------------------- brute force
     def resolve(self, t: Table, prob: bool) -> dict[tuple[str, ...], float]:
-        """The table as a dict over full instances (parents' values, then the variable's); later entries win."""
+        """The table as a dict over full instances (parents' values, the variable's); later entries win."""
         axes = [self.values(p) for p in t.parents] + ([self.values(t.var)] if prob else [])
         cells: dict[tuple[str, ...], float] = {}
         for words, numbers in t.entries:
