@@ -70,6 +70,11 @@ POMDP_SUFFIXES = (".pomdp", ".pomdpx")
 
 _BUILTIN_COMMANDS = ("domains", "plan", "simulate", "evaluate")
 
+#: ``--horizon inf``: the discounted infinite horizon (an alpha-vector policy).
+INFINITE = "inf"
+#: APPL's policy files (``--policy``, and ``evaluate DOMAIN FILE.policy``).
+POLICY_SUFFIX = ".policy"
+
 #: ``--graph`` formats by suffix: Graphviz DOT text, or a picture drawn by :meth:`PolicyGraph.plot`.
 GRAPH_DOT_SUFFIXES = (".dot", ".gv")
 GRAPH_PICTURE_SUFFIXES = (".png", ".svg", ".pdf")
@@ -200,6 +205,10 @@ def _problem(args: argparse.Namespace) -> Problem:
 
 def _plan(args: argparse.Namespace, problem: Problem) -> Any:
     horizon = args.horizon if args.horizon is not None else getattr(problem, "default_horizon", 3)
+    if horizon == INFINITE:
+        return run_plan(problem, horizon=None, time_budget=args.time_budget, target_gap=args.target_gap)
+    if args.target_gap is not None:
+        raise UsageError("--target-gap applies to --horizon inf only")
     return run_plan(
         problem,
         horizon=horizon,
@@ -230,8 +239,14 @@ def _write_graph(path: str, graph: Any) -> None:
 def _cmd_plan(args: argparse.Namespace) -> int:
     check_plot_path(args.plot)
     check_graph_path(args.graph)
+    if args.policy is not None:
+        if args.horizon != INFINITE:
+            raise UsageError("--policy writes an infinite-horizon policy: give --horizon inf")
+        _check_folder("--policy", args.policy)
     problem = _problem(args)
     result = _plan(args, problem)
+    if args.horizon == INFINITE:
+        return _show_policy(args, problem, result)
     shown = result if args.expand else result.compress()  # what is printed, written and drawn
     graph = result.policy_graph() if args.graph else None
     if args.plot:
@@ -263,9 +278,68 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _show_policy(args: argparse.Namespace, problem: Problem, result: Any) -> int:
+    """``plan --horizon inf``: the bounds, and the policy file, controller and picture asked for."""
+    if args.policy:
+        result.write_policy(args.policy)
+    graph = result.policy_graph() if args.graph else None
+    if graph is not None:
+        _write_graph(args.graph, graph)
+    if args.plot:
+        write_atomically(args.plot, lambda tmp: _plot_bounds(result, tmp))
+    if args.json:
+        out = result.to_dict()
+        if graph is not None:
+            out["policy_graph"] = {"graph_nodes": graph.graph_nodes, "truncated": graph.truncated}
+        print(dumps(out))
+        return 0
+    print(result.render())
+    s = result.stats
+    print(f"backups {s.backups}, vectors {s.vectors}, upper-bound points {s.points}, beliefs {s.beliefs}, "
+          f"trials {s.trials}, {s.seconds:.3f} s")
+    for flag, path in (("policy", args.policy), ("controller", args.graph), ("bounds picture", args.plot)):
+        if path:
+            print(f"{flag} written to {path}")
+    return 0
+
+
+def _plot_bounds(result: Any, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from .plotting import save_figure
+
+    h = np.asarray(result.history, dtype=float)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(h[:, 0], h[:, 1], label="lower bound (the policy's value)")
+    ax.plot(h[:, 0], h[:, 2], label="upper bound")
+    ax.set_xlabel("seconds")
+    ax.set_ylabel("discounted reward at the start belief")
+    ax.set_title(f"{result.problem_name}: bounds over time")
+    ax.legend()
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+    plt.close(fig)
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     problem = _problem(args)
     result = _plan(args, problem)
+    if args.horizon == INFINITE:  # an alpha-vector policy, simulated on the problem's arrays
+        from .plans.alpha import evaluate_alpha
+
+        ev = evaluate_alpha(problem, result, episodes=args.episodes, seed=args.seed)
+        if args.json:
+            print(dumps(ev.to_dict()))
+            return 0
+        lo, hi = ev.ci95
+        print(f"policy's bounds at the start: [{ev.lower:.6g}, {ev.upper:.6g}] (discounted reward)")
+        print(f"mean discounted reward {ev.mean_reward:.6g} +- {ev.stderr:.3g} (95% CI [{lo:.6g}, {hi:.6g}]), "
+              f"{ev.episodes} episodes of {ev.steps} steps")
+        return 0
 
     def progress(done: int, total: int) -> None:
         print(f"\r{done}/{total} episodes", end="", file=sys.stderr, flush=True)
@@ -297,6 +371,20 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .plans.evaluation import evaluate
     from .plans.io import load_plan
 
+    if args.plan.casefold().endswith(POLICY_SUFFIX):  # an alpha-vector policy: valued by simulation
+        from .plans.alpha import load_alpha_plan
+
+        problem = _problem(args)
+        policy = load_alpha_plan(args.plan, problem)
+        ev = evaluate(problem, policy, episodes=args.episodes, seed=args.seed)
+        if args.json:
+            print(dumps(ev.to_dict()))
+            return 0
+        lo, hi = ev.ci95
+        print(f"policy {args.plan} on {problem.name}: value at the start belief {ev.lower:.6g}")
+        print(f"  simulated discounted reward {ev.mean_reward:.6g} +- {ev.stderr:.3g} "
+              f"(95% CI [{lo:.6g}, {hi:.6g}]), {ev.episodes} episodes of {ev.steps} steps, {ev.seconds:.3f} s")
+        return 0
     plan = load_plan(args.plan)  # a bad file fails before the problem is built
     problem = _problem(args)
     ev = evaluate(problem, plan)
@@ -340,6 +428,14 @@ positive_int = _positive_int = _number(int, lambda v: v >= 1, "a whole number >=
 nonneg_int = _nonneg_int = _number(int, lambda v: v >= 0, "a whole number >= 0")
 _probability = _number(float, lambda v: 0.0 <= v < 1.0, "a number in [0, 1)")
 _seconds = _number(float, lambda v: v > 0 and math.isfinite(v), "seconds > 0")
+_gap = _number(float, lambda v: v >= 0 and math.isfinite(v), "a number >= 0")
+
+
+def _horizon(text: str) -> Any:
+    """``--horizon``: a whole number >= 0, or ``inf`` for the discounted infinite horizon."""
+    if text.strip().lower() in ("inf", "infinite", "infinity"):
+        return INFINITE
+    return _nonneg_int(text)
 
 
 def _problem_options(p: argparse.ArgumentParser) -> None:
@@ -350,7 +446,11 @@ def _problem_options(p: argparse.ArgumentParser) -> None:
 
 def _planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("domain", help="a registered domain name, a Cassandra .pomdp or an APPL .pomdpx file")
-    p.add_argument("--horizon", type=_nonneg_int, help="most observation steps (default: the domain's)")
+    p.add_argument("--horizon", type=_horizon,
+                   help="most observation steps (default: the domain's), or inf for the discounted infinite "
+                        "horizon (point-based solver; --time-budget, default 60 s, and --target-gap)")
+    p.add_argument("--target-gap", type=_gap, metavar="G",
+                   help="with --horizon inf: stop once upper - lower at the start is at most G (default 1e-3)")
     p.add_argument("--prune", type=_probability, default=0.0, metavar="EPS",
                    help="do not expand outcomes with probability under EPS")
     p.add_argument("--no-memo", action="store_true", help="disable the transposition table")
@@ -449,6 +549,8 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
                    help="show every outcome as searched (default: equivalent siblings merged)")
     p.add_argument("--graph", metavar="FILE",
                    help="write the policy graph: .dot/.gv as DOT text, .png/.svg/.pdf as a picture")
+    p.add_argument("--policy", metavar="FILE.policy",
+                   help="with --horizon inf: write the alpha vectors as APPL policy XML (SARSOP's pomdpsim runs it)")
     p.set_defaults(func=_cmd_plan)
 
     s = sub.add_parser("simulate", help="execute the plan in sampled worlds")
@@ -461,7 +563,11 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
 
     e = sub.add_parser("evaluate", help="the exact expected cost of following a saved plan on a problem")
     e.add_argument("domain", help="a registered domain name, a Cassandra .pomdp or an APPL .pomdpx file")
-    e.add_argument("plan", metavar="PLAN.json", help="a plan written by `beliefplan plan ... --json`")
+    e.add_argument("plan", metavar="PLAN.json",
+                   help="a plan written by `beliefplan plan ... --json`, or an APPL FILE.policy (ours or SARSOP's)")
+    e.add_argument("--episodes", type=_positive_int, default=1000,
+                   help="for a .policy: simulated episodes (default 1000)")
+    e.add_argument("--seed", type=_nonneg_int, default=0, help="for a .policy: the simulation's seed (default 0)")
     _problem_options(e)
     e.set_defaults(func=_cmd_evaluate)
 

@@ -467,7 +467,7 @@ def _lower(v: float, than: float) -> bool:
 def plan(
     problem: Problem,
     *,
-    horizon: int,
+    horizon: int | None,
     prune_below: float = 0.0,
     memoize: bool = True,
     hill_climb: bool | None = None,
@@ -479,15 +479,21 @@ def plan(
     pose: Pose = None,
     engine: str = "auto",
     check_model: bool = True,
+    target_gap: float | None = None,
 ) -> Plan:
     """Find the contingent plan that minimizes the expected total cost (eq. 3).
 
     Parameters
     ----------
     problem : Problem
-    horizon : int
+    horizon : int or None
         Most non-terminal steps (observations, moves) before the branch ends;
         at the horizon the best final decision is taken (cost 0 if none exist).
+        ``None``: the discounted infinite horizon, for a finite POMDP with a
+        discount below 1, solved by the anytime point-based solver of
+        :mod:`beliefplan.pomdp.pointbased` until ``time_budget`` (default 60 s)
+        or ``target_gap``; it returns an :class:`~beliefplan.plans.alpha.AlphaPlan`
+        (the other options do not apply).
     prune_below : float, optional
         Outcome branches with conditional probability under this are not
         expanded (``0`` keeps all).  The plan's ``bound`` covers the loss.
@@ -517,6 +523,9 @@ def plan(
         overriding none of the search's hooks, with ``memoize=True``) through
         the vectorized search of :mod:`beliefplan.pomdp.search`, which
         computes the same values; ``"generic"`` forces the generic search.
+    target_gap : float, optional
+        With ``horizon=None``: stop once the upper minus the lower bound at the
+        start belief is at most this (default 1e-3).
     check_model : bool, optional
         Refuse what a domain returns when it cannot be right: outcome
         probabilities that are negative, not finite or do not sum to one
@@ -558,6 +567,13 @@ def plan(
     >>> p.first_action.name
     'listen'
     """
+    if horizon is None:  # the discounted infinite horizon: an alpha-vector policy
+        from .pomdp.pointbased import plan_infinite
+
+        return plan_infinite(problem, time_budget=time_budget, target_gap=target_gap,  # type: ignore[no-any-return]
+                             belief=belief)
+    if target_gap is not None:
+        raise InvalidProblem(f"target_gap applies to horizon=None (infinite horizon) only, got horizon={horizon!r}")
     if hill_climb is None:
         hill_climb = bool(getattr(problem, "default_hill_climb", False))
     opts = PlannerOptions(

@@ -203,7 +203,7 @@ def _children(problem: Problem, node: DecisionNode, belief: Belief, pose: Pose,
 
 
 def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose: Pose = None,
-             max_nodes: int = MAX_NODES) -> Evaluation:
+             max_nodes: int = MAX_NODES, episodes: int = 1000, seed: Any = None) -> Evaluation:
     """The exact expected cost of following ``plan`` on ``problem`` (eq. 3 without the minimum).
 
     Parameters
@@ -217,6 +217,10 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
         Where the run starts (default: the problem's initial belief and pose).
     max_nodes : int
         Stop with an error after this many distinct (plan node, belief, pose) triples.
+    episodes, seed : optional
+        For an alpha-vector plan (``plan(..., horizon=None)``), which is valued by
+        simulation: :func:`~beliefplan.plans.alpha.evaluate_alpha` (its value with a
+        95 % confidence interval).
 
     Returns
     -------
@@ -237,6 +241,10 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
     >>> abs(beliefplan.evaluate(tiger, p).expected_cost - p.expected_cost) < 1e-9
     True
     """
+    from .alpha import AlphaPlan, evaluate_alpha
+
+    if isinstance(plan, AlphaPlan):  # an infinite-horizon policy: valued by simulation
+        return evaluate_alpha(problem, plan, episodes=episodes, seed=seed)  # type: ignore[return-value]
     t0 = time.perf_counter()
     b0 = problem.initial_belief if belief is None else belief
     x0 = problem.initial_pose if pose is None else pose

@@ -469,3 +469,49 @@ def solve(arrays: SparseArrays, *, time_budget: float | None = 10.0, target_gap:
                              "(give a finite horizon instead)")
     opts = SolverOptions(time_budget=time_budget, target_gap=target_gap, max_trials=max_trials, **options)
     return _Solver(arrays, opts, t0, observed).run()
+
+
+#: Seconds :func:`plan_infinite` runs when no time budget is given.
+DEFAULT_TIME_BUDGET = 60.0
+#: The gap at the start belief :func:`plan_infinite` stops at when none is given (SARSOP's default precision).
+DEFAULT_TARGET_GAP = 1e-3
+
+
+def plan_infinite(problem: Any, *, time_budget: float | None = None, target_gap: float | None = None,
+                  belief: Any = None, **options: Any) -> Any:
+    """What :func:`beliefplan.plan` does with ``horizon=None``: :func:`solve` on a finite POMDP.
+
+    Returns an :class:`~beliefplan.plans.alpha.AlphaPlan`.  ``time_budget``
+    defaults to :data:`DEFAULT_TIME_BUDGET` seconds and ``target_gap`` to
+    :data:`DEFAULT_TARGET_GAP`.
+
+    Raises
+    ------
+    InvalidProblem
+        The problem is not a finite POMDP (a :class:`~beliefplan.DiscretePOMDP`), its discount is
+        not below 1, or an option is out of range.
+    """
+    import dataclasses
+
+    from ..plans.alpha import alpha_plan_for
+
+    if not hasattr(problem, "sparse_arrays"):
+        raise InvalidProblem(f"horizon=None (infinite horizon) needs a finite POMDP (DiscretePOMDP); "
+                             f"{getattr(problem, 'name', problem)!r} is a {type(problem).__name__}: "
+                             "give a finite horizon")
+    g = problem.discount
+    if not 0.0 < g < 1.0:
+        raise InvalidProblem(f"horizon=None (infinite horizon) needs a discount below 1; "
+                             f"{problem.name!r} has discount {g!r}: give a finite horizon")
+    budget = DEFAULT_TIME_BUDGET if time_budget is None else time_budget
+    gap = DEFAULT_TARGET_GAP if target_gap is None else target_gap
+    opts = SolverOptions(time_budget=budget, target_gap=gap, **options)  # validates before any work
+    arrays = problem.sparse_arrays()
+    if belief is not None:
+        probs = np.asarray(getattr(belief, "probs", belief), dtype=float)
+        if probs.shape != (arrays.n_states,):
+            raise InvalidProblem(f"belief must have {arrays.n_states} probabilities, got shape {probs.shape}")
+        arrays = dataclasses.replace(arrays, start=probs)
+    t0 = time.perf_counter()
+    sol = _Solver(arrays, opts, t0).run()
+    return alpha_plan_for(problem, sol, opts)

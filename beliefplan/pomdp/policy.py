@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..errors import InvalidProblem, OutsidePlan
 from ..jsonsafe import jsonable
@@ -173,60 +174,124 @@ class PolicySimulation:
                          "seconds": self.seconds})
 
 
-def _sample_row(m: Any, row: int, rng: np.random.Generator) -> int:
-    lo, hi = m.indptr[row], m.indptr[row + 1]
-    p = m.data[lo:hi]
-    u = rng.random() * p.sum()
-    k = int(np.searchsorted(np.cumsum(p), u, side="right"))
-    return int(m.indices[lo + min(k, hi - lo - 1)])
+class _RowSampler:
+    """Draws a column of each given row of a CSR matrix with the row's probabilities, for many rows at once."""
+
+    def __init__(self, m: Any) -> None:
+        m = m.tocsr()
+        self.indptr, self.indices = m.indptr, m.indices
+        self.cum = np.cumsum(m.data)
+
+    def draw(self, rows: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        lo, hi = self.indptr[rows], self.indptr[rows + 1]
+        if np.any(hi <= lo):
+            raise OutsidePlan(f"row {int(rows[np.argmax(hi <= lo)])} has no probability mass to draw from")
+        base = np.where(lo > 0, self.cum[np.maximum(lo - 1, 0)], 0.0)
+        top = self.cum[hi - 1]
+        u = base + rng.random(len(rows)) * (top - base)
+        k = np.clip(np.searchsorted(self.cum, u, side="right"), lo, hi - 1)
+        return self.indices[k]
 
 
 def simulate_policy(policy: AlphaPolicy, *, episodes: int, seed: Any = None, steps: int | None = None,
-                    tol: float = 1e-3) -> PolicySimulation:
+                    tol: float = 1e-3, world: Any = None) -> PolicySimulation:
     """Run ``policy`` in ``episodes`` worlds drawn from the model's start belief.
 
     Each episode samples the true state from the start belief, then
     :math:`s' \\sim T_a(s, \\cdot)` and :math:`o \\sim O_a(s', \\cdot)`, and the
     agent tracks its belief (:class:`BeliefTracker`).  Episodes stop after a
     decision or ``steps`` steps, chosen so that what later steps could add is
-    at most ``tol`` (``tail``).
+    at most ``tol`` (``tail``).  ``world`` (a
+    :class:`~beliefplan.pomdp.arrays.SparseArrays` of the same sizes) is what
+    the worlds follow, when it differs from the policy's own model.
     """
     if not isinstance(episodes, (int, np.integer)) or episodes < 1:
         raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
     t0 = time.perf_counter()
     fm = policy.model
-    arr = fm.arrays
-    g = fm.discount
+    arr = fm.arrays if world is None else world
+    g = float(arr.discount)
     rng = np.random.default_rng(seed)
     R = -np.asarray(arr.C, dtype=float)
     rmax = float(np.abs(R).max(initial=0.0))
     if steps is None:
         steps = 1 if rmax == 0 else max(1, int(math.ceil(math.log(tol * (1 - g) / rmax) / math.log(g))))
     tail = g**steps * rmax / (1 - g)
-    T = [t.tocsr() for t in arr.T]
-    O = [o.tocsr() for o in arr.O]  # noqa: E741
+    Ts = [_RowSampler(t) for t in arr.T]
+    Os = [_RowSampler(o) for o in arr.O]
     start = np.asarray(arr.start, dtype=float)
-    cum = np.cumsum(start)
     D = None if arr.D is None or not np.size(arr.D) else -np.asarray(arr.D, dtype=float)
-    tracker = BeliefTracker(policy)
-    many = len(fm.split(start)) > 1
-    out = np.empty(int(episodes))
-    for e in range(int(episodes)):
-        s = int(min(np.searchsorted(cum, rng.random() * cum[-1], side="right"), len(start) - 1))
-        tracker.reset(int(fm.group_of[s]) if many else None)
-        total, disc = 0.0, 1.0
-        for _ in range(steps):
-            a = tracker.action
-            if a >= fm.n_actions:
-                assert D is not None
-                total += disc * D[a - fm.n_actions, s]
-                break
-            total += disc * R[a, s]
-            s = _sample_row(T[a], s, rng)
-            o = _sample_row(O[a], s, rng)
-            tracker.update(a, o, int(fm.group_of[s]))
-            disc *= g
-        out[e] = total
+    E = int(episodes)
+    s = _RowSampler(sp.csr_matrix(start[None, :])).draw(np.zeros(E, dtype=np.int64), rng)
+    # every episode's belief: its group and its row in that group's belief matrix
+    parts = {x: b for x, _, b in fm.split(start)}
+    x_of = fm.group_of[s].copy()
+    if len(parts) == 1:
+        x_of[:] = next(iter(parts))
+    beliefs = {x: np.tile(b, (E, 1)) for x, b in parts.items()}  # rows indexed by episode
+    beliefs = {x: beliefs[x] for x in np.unique(x_of)}
+    rows = {x: np.flatnonzero(x_of == x) for x in beliefs}
+    B = {x: beliefs[x][rows[x]] for x in beliefs}
+    total = np.zeros(E)
+    disc = 1.0
+    alive = np.ones(E, dtype=bool)
+    # states that no action leaves or rewards: an episode there has earned all it will
+    stay = np.ones(arr.n_states, dtype=bool)
+    for a in range(arr.n_actions):
+        diag = arr.T[a].diagonal()
+        stay &= (np.abs(diag - 1.0) <= 1e-12) & (R[a] == 0.0)
+    col_cache: dict[int, np.ndarray] = {}
+
+    def cols(blk: Any) -> np.ndarray:
+        c = col_cache.get(id(blk))
+        if c is None:
+            c = np.full(fm.n_observations, -1)
+            c[blk.obs] = np.arange(len(blk.obs))
+            col_cache[id(blk)] = c
+        return c
+
+    for _ in range(steps):
+        if not alive.any():
+            break
+        alive &= ~stay[s]
+        newB: dict[int, list[np.ndarray]] = {}
+        newR: dict[int, list[np.ndarray]] = {}
+        for x in list(B):
+            ep, bx = rows[x], B[x]
+            live = alive[ep]
+            ep, bx = ep[live], bx[live]
+            if not len(ep):
+                continue
+            act = policy.actions[x][np.argmax(bx @ policy.vectors[x], axis=1)]
+            for a in np.unique(act):
+                sel = act == a
+                e_a, b_a = ep[sel], bx[sel]
+                if a >= fm.n_actions:
+                    assert D is not None
+                    total[e_a] += disc * D[a - fm.n_actions, s[e_a]]
+                    alive[e_a] = False
+                    continue
+                total[e_a] += disc * R[a, s[e_a]]
+                s2 = Ts[a].draw(s[e_a], rng)
+                o = Os[a].draw(s2, rng)
+                s[e_a] = s2
+                x2_of = fm.group_of[s2]
+                for blk in fm.blocks(x, int(a)):
+                    m2 = x2_of == blk.x2 if fm.n_groups > 1 else np.ones(len(e_a), dtype=bool)
+                    if not m2.any():
+                        continue
+                    c = cols(blk)[o[m2]]
+                    if np.any(c < 0):
+                        raise OutsidePlan(f"observation {int(o[m2][np.argmax(c < 0)])} after action {int(a)} "
+                                          "has probability 0 in the policy's model")
+                    w = (blk.Tt @ b_a[m2].T).T * blk.O[:, c].T
+                    w /= w.sum(axis=1, keepdims=True)
+                    newB.setdefault(blk.x2, []).append(w)
+                    newR.setdefault(blk.x2, []).append(e_a[m2])
+        B = {x: np.vstack(v) for x, v in newB.items()}
+        rows = {x: np.concatenate(newR[x]) for x in newB}
+        disc *= g
+    out = total
     n = len(out)
     mean = float(out.mean())
     se = float(out.std(ddof=1) / math.sqrt(n)) if n > 1 else math.inf
