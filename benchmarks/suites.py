@@ -27,6 +27,7 @@ SUITES: dict[str, str] = {
     "baselines": "benchmarks.suite_baselines",
     "scaling": "benchmarks.suite_scaling",
     "dp": "benchmarks.suite_dp",
+    "pomdp-standard": "benchmarks.suite_pomdp_standard",
 }
 
 

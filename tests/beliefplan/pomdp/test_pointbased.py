@@ -1,0 +1,234 @@
+"""The point-based infinite-horizon solver: its bounds against optima computed independently.
+
+The independent optimum: exact value iteration over alpha vectors for two
+states (a vector is a line over ``p = P(state 1)``; each iteration keeps the
+upper envelope of the backed-up lines, computed exactly by the convex-hull
+trick), run until the tail :math:`\\gamma^k \\cdot` span is below 1e-9.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strategies import pomdp_specs
+
+from beliefplan.errors import InvalidProblem
+from beliefplan.pomdp.arrays import SparseArrays
+from beliefplan.pomdp.factored import Factored
+from beliefplan.pomdp.pointbased import _Lower, solve
+from beliefplan.pomdp.policy import simulate_policy
+from beliefplan.pomdp.upper import Sawtooth, fast_informed_bound
+
+
+# ----------------------------------------------------------------- the independent optimum
+def _envelope(lines: np.ndarray) -> np.ndarray:
+    """The lines (rows ``(v0, v1)``: value ``(1-p) v0 + p v1``) on the upper envelope over ``[0, 1]``."""
+    slope = lines[:, 1] - lines[:, 0]
+    order = np.lexsort((lines[:, 0], slope))  # by slope, then intercept
+    kept: list[np.ndarray] = []
+    for ln in lines[order]:
+        if kept and math.isclose(kept[-1][1] - kept[-1][0], ln[1] - ln[0], abs_tol=1e-12):
+            kept.pop()  # same slope: the later one has the larger intercept
+        while len(kept) >= 2:
+            a, b = kept[-2], kept[-1]
+            # b is useless if the crossing of a and ln is left of the crossing of a and b
+            sa, sb, sl = a[1] - a[0], b[1] - b[0], ln[1] - ln[0]
+            if (ln[0] - a[0]) * (sb - sa) >= (b[0] - a[0]) * (sl - sa):
+                kept.pop()
+            else:
+                break
+        kept.append(ln)
+    env = np.array(kept)
+    # restrict to [0, 1]: a line is kept if it is the maximum somewhere in [0, 1]
+    grid = np.linspace(0.0, 1.0, 1 + 2**12)
+    keep = []
+    for i in range(len(env)):
+        # its interval on the envelope
+        lo = -np.inf if i == 0 else _cross(env[i - 1], env[i])
+        hi = np.inf if i == len(env) - 1 else _cross(env[i], env[i + 1])
+        if hi >= 0.0 and lo <= 1.0 and hi >= lo:
+            keep.append(i)
+    del grid
+    return env[keep]
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> float:
+    sa, sb = a[1] - a[0], b[1] - b[0]
+    return float((a[0] - b[0]) / (sb - sa))
+
+
+def exact_bracket_2states(T, O, C, D, start, g, steps: int = 120) -> tuple[float, float]:  # noqa: N803, E741
+    """An interval holding the optimal discounted reward at ``start`` of a two-state POMDP.
+
+    Exact value iteration over lines from :math:`V_0 = 0` (rewards ``-C``,
+    decisions ``-D``) for ``steps`` steps gives :math:`V_k` exactly; what the
+    steps after ``k`` can add lies in :math:`\gamma^k [R_{min}, R_{max}] / (1 - \gamma)`.
+    """
+    T, O, R = np.asarray(T, float), np.asarray(O, float), -np.asarray(C, float)  # noqa: E741
+    dec = np.zeros((0, 2)) if D is None else -np.asarray(D, float)
+    G = np.zeros((1, 2))
+    for _ in range(steps):
+        new = [dec] if len(dec) else []
+        for a in range(len(R)):
+            total = None
+            for o in range(O.shape[2]):
+                # projected vectors: T_a diag(O_a[:, o]) alpha, for each alpha in G
+                proj = (T[a] @ (O[a][:, o][:, None] * G.T)).T
+                proj = _envelope(proj) if len(proj) > 1 else proj
+                total = proj if total is None else _envelope((total[:, None, :] + proj[None, :, :]).reshape(-1, 2))
+            new.append(R[a] + g * total)
+        G = _envelope(np.vstack(new))
+    v = float((G @ np.asarray(start, float)).max())
+    lo_r = min(float(R.min()), float(dec.min(initial=np.inf)) * (1 - g), 0.0)
+    hi_r = max(float(R.max()), float(dec.max(initial=-np.inf)) * (1 - g), 0.0)
+    tail = g**steps / (1 - g)
+    return v + tail * lo_r - 1e-9, v + tail * hi_r + 1e-9
+
+
+def _arrays(spec) -> SparseArrays:
+    return SparseArrays.from_dense(spec.T, spec.O, spec.C, spec.start, spec.discount, spec.D)
+
+
+def test_exact_values_agree_with_the_finite_horizon_search():
+    import beliefplan
+
+    hear = [[0.85, 0.15], [0.15, 0.85]]
+    half = [[0.5, 0.5], [0.5, 0.5]]
+    tiger = beliefplan.make("tiger-reset")
+    for h in (1, 3, 6):
+        lo, hi = exact_bracket_2states([np.eye(2), half, half], [hear, half, half],
+                                       [[1.0, 1.0], [100.0, -10.0], [-10.0, 100.0]], None, [0.5, 0.5], 0.95,
+                                       steps=h)
+        v = beliefplan.plan(tiger, horizon=h).expected_reward
+        g = 0.95**h / 0.05
+        assert math.isclose(lo + 100 * g - 1e-9, v, abs_tol=1e-9) and math.isclose(hi - 10 * g + 1e-9, v,
+                                                                                   abs_tol=1e-9)
+
+
+def test_tiger_bounds_meet_at_the_literature_value():
+    hear = [[0.85, 0.15], [0.15, 0.85]]
+    half = [[0.5, 0.5], [0.5, 0.5]]
+    T, O, C = [np.eye(2), half, half], [hear, half, half], [[1.0, 1.0], [100.0, -10.0], [-10.0, 100.0]]
+    sol = solve(SparseArrays.from_dense(T, O, C, [0.5, 0.5], 0.95), time_budget=30, target_gap=1e-4)
+    assert sol.gap <= 1e-4
+    assert sol.lower - 1e-3 <= 19.3713 <= sol.upper + 1e-3  # Cassandra's tiger.95 solution, 19.3713
+
+
+@settings(max_examples=25)
+@given(pomdp_specs(states=(2, 2), actions=(1, 3), observations=(1, 3), discount=0.8))
+def test_bounds_bracket_the_exact_optimum(spec):
+    lo, hi = exact_bracket_2states(spec.T, spec.O, spec.C, spec.D, spec.start, spec.discount)
+    sol = solve(_arrays(spec), time_budget=2.0, target_gap=1e-6, max_trials=60)
+    assert sol.lower <= hi
+    assert sol.upper >= lo
+
+
+@settings(max_examples=15)
+@given(pomdp_specs(states=(2, 3), actions=(1, 3), observations=(1, 3), discount=0.75))
+def test_bounds_are_monotone_over_time(spec):
+    sol = solve(_arrays(spec), time_budget=2.0, target_gap=1e-6, max_trials=30)
+    h = np.array(sol.history)
+    assert np.all(np.diff(h[:, 1]) >= 0) and np.all(np.diff(h[:, 2]) <= 0)
+    assert np.all(h[:, 1] <= h[:, 2] + 1e-9)
+    # the bounds the solver ends with are those it reports, and the policy's value at the start is the lower one
+    assert math.isclose(sol.policy.value(spec.start), sol.lower, rel_tol=1e-9, abs_tol=1e-9)
+
+
+@settings(max_examples=10)
+@given(pomdp_specs(states=(2, 3), actions=(2, 3), observations=(2, 3), discount=0.7), st.integers(0, 2**31))
+def test_the_policy_earns_its_lower_bound(spec, seed):
+    sol = solve(_arrays(spec), time_budget=1.0, target_gap=1e-3, max_trials=30)
+    sim = simulate_policy(sol.policy, episodes=3000, seed=seed)
+    # one-sided: the simulated mean is not significantly below the guarantee (z > -4.5 over all examples)
+    assert sim.mean + 4.5 * sim.stderr + sim.tail >= sol.lower - 1e-9
+
+
+@settings(max_examples=40)
+@given(st.integers(2, 6), st.integers(1, 30), st.integers(0, 2**31))
+def test_pruning_never_changes_the_lower_bound(n, count, seed):
+    rng = np.random.default_rng(seed)
+    low = _Lower(n, cap=2)
+    kept = []
+    for i in range(count):
+        v = rng.normal(size=n).round(1)  # rounding makes ties and dominated vectors common
+        kept.append(v)
+        low.add(v, i, 0.0)
+    B = rng.dirichlet(np.ones(n), size=200)
+    B[: min(n, 200)] = np.eye(n)[: min(n, 200)]
+    assert np.allclose((B @ low.matrix).max(axis=1), (B @ np.array(kept).T).max(axis=1), atol=1e-12)
+    assert low.m <= count
+
+
+@settings(max_examples=40)
+@given(st.integers(2, 5), st.integers(1, 25), st.integers(0, 2**31))
+def test_sawtooth_pruning_never_changes_the_bound(n, count, seed):
+    rng = np.random.default_rng(seed)
+    c = rng.uniform(5, 10, size=n)
+    pruned, full = Sawtooth(c), Sawtooth(c)
+    for _ in range(count):
+        b = rng.dirichlet(np.ones(n))
+        if rng.random() < 0.3:
+            b[rng.integers(n)] = 0.0
+            b /= b.sum()
+        v = float(c @ b) - rng.uniform(0, 3)
+        pruned.add(b, v)
+        full._B = np.vstack([full._B[:full.m], b, np.zeros((1, n))])  # the same points, none removed
+        full._v = np.append(full._v[:full.m], [v, 0.0])
+        full.m += 1
+        full._pack()
+    B = rng.dirichlet(np.ones(n), size=300).T
+    assert np.allclose(pruned.values(B), full.values(B), atol=1e-9)
+    assert len(pruned) <= count
+
+
+@settings(max_examples=15)
+@given(pomdp_specs(states=(2, 3), actions=(1, 3), observations=(1, 3), discount=0.9))
+def test_fast_informed_bound_dominates_the_solver_upper_bound_start(spec):
+    fm = Factored(_arrays(spec))
+    fib = fast_informed_bound(fm)
+    sol = solve(_arrays(spec), time_budget=1.0, target_gap=1e-6, max_trials=20)
+    top = float((fib.Q @ np.asarray(spec.start)).max())
+    assert sol.history[0][2] <= top + 1e-9
+    assert sol.upper <= sol.history[0][2] + 1e-12
+
+
+def _momdp(seed: int):
+    """A random model whose observation reveals the next state's observed part ``x`` (2 values)."""
+    rng = np.random.default_rng(seed)
+    nx, ny, nz, na = 2, 2, 2, 2
+    S = nx * ny
+    T = rng.dirichlet(np.ones(S), size=(na, S))
+    Oy = rng.dirichlet(np.ones(nz), size=(na, S))
+    O = np.zeros((na, S, nx * nz))  # noqa: E741
+    for s2 in range(S):
+        x2 = s2 // ny
+        O[:, s2, x2 * nz:(x2 + 1) * nz] = Oy[:, s2]
+    C = rng.uniform(-5, 5, size=(na, S)).round(2)
+    start = np.zeros(S)
+    start[:ny] = 1.0 / ny
+    return SparseArrays.from_dense(T, O, C, start, 0.8), np.arange(S) // ny
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_an_observed_part_gives_the_same_optimum(seed):
+    arrays, observed = _momdp(seed)
+    flat = solve(arrays, time_budget=5, target_gap=1e-5)
+    split = solve(arrays, time_budget=5, target_gap=1e-5, observed=observed)
+    assert split.policy.model.n_groups == 2
+    assert flat.lower <= split.upper + 1e-9 and split.lower <= flat.upper + 1e-9
+    assert abs(flat.lower - split.lower) <= 2e-5
+
+
+def test_options_are_checked_before_any_work():
+    arrays = SparseArrays.from_dense([np.eye(2)], [np.eye(2)], [[1.0, 2.0]], [0.5, 0.5], 1.0)
+    with pytest.raises(InvalidProblem, match="discount below 1"):
+        solve(arrays)
+    arrays = SparseArrays.from_dense([np.eye(2)], [np.eye(2)], [[1.0, 2.0]], [0.5, 0.5], 0.9)
+    for bad in (dict(time_budget=-1), dict(target_gap=float("nan")), dict(max_trials=-2),
+                dict(time_budget=None, target_gap=0.0)):
+        with pytest.raises(InvalidProblem):
+            solve(arrays, **bad)
