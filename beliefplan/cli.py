@@ -337,7 +337,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             return 0
         lo, hi = ev.ci95
         print(f"policy's bounds at the start: [{ev.lower:.6g}, {ev.upper:.6g}] (discounted reward)")
-        print(f"mean discounted reward {ev.mean_reward:.6g} +- {ev.stderr:.3g} (95% CI [{lo:.6g}, {hi:.6g}]), "
+        print(f"mean discounted reward {ev.mean_reward:.6g} +- {ev.stderr:.3g} "
+              f"(95% CI [{lo:.6g}, {hi:.6g}]), "
               f"{ev.episodes} episodes of {ev.steps} steps")
         return 0
 
@@ -372,18 +373,19 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     from .plans.io import load_plan
 
     if args.plan.casefold().endswith(POLICY_SUFFIX):  # an alpha-vector policy: valued by simulation
-        from .plans.alpha import load_alpha_plan
+        from .plans.alpha import evaluate_alpha, load_alpha_plan
 
         problem = _problem(args)
         policy = load_alpha_plan(args.plan, problem)
-        ev = evaluate(problem, policy, episodes=args.episodes, seed=args.seed)
+        pev = evaluate_alpha(problem, policy, episodes=args.episodes, seed=args.seed)
         if args.json:
-            print(dumps(ev.to_dict()))
+            print(dumps(pev.to_dict()))
             return 0
-        lo, hi = ev.ci95
-        print(f"policy {args.plan} on {problem.name}: value at the start belief {ev.lower:.6g}")
-        print(f"  simulated discounted reward {ev.mean_reward:.6g} +- {ev.stderr:.3g} "
-              f"(95% CI [{lo:.6g}, {hi:.6g}]), {ev.episodes} episodes of {ev.steps} steps, {ev.seconds:.3f} s")
+        lo, hi = pev.ci95
+        print(f"policy {args.plan} on {problem.name}: value at the start belief {pev.lower:.6g}")
+        print(f"  simulated discounted reward {pev.mean_reward:.6g} +- {pev.stderr:.3g} "
+              f"(95% CI [{lo:.6g}, {hi:.6g}]), {pev.episodes} episodes of {pev.steps} steps, "
+              f"{pev.seconds:.3f} s")
         return 0
     plan = load_plan(args.plan)  # a bad file fails before the problem is built
     problem = _problem(args)
@@ -450,7 +452,8 @@ def _planner_options(p: argparse.ArgumentParser) -> None:
                    help="most observation steps (default: the domain's), or inf for the discounted infinite "
                         "horizon (point-based solver; --time-budget, default 60 s, and --target-gap)")
     p.add_argument("--target-gap", type=_gap, metavar="G",
-                   help="with --horizon inf: stop once upper - lower at the start is at most G (default 1e-3)")
+                   help="with --horizon inf: stop once upper - lower at the start is at most G "
+                        "(default 1e-3)")
     p.add_argument("--prune", type=_probability, default=0.0, metavar="EPS",
                    help="do not expand outcomes with probability under EPS")
     p.add_argument("--no-memo", action="store_true", help="disable the transposition table")
@@ -550,7 +553,8 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
     p.add_argument("--graph", metavar="FILE",
                    help="write the policy graph: .dot/.gv as DOT text, .png/.svg/.pdf as a picture")
     p.add_argument("--policy", metavar="FILE.policy",
-                   help="with --horizon inf: write the alpha vectors as APPL policy XML (SARSOP's pomdpsim runs it)")
+                   help="with --horizon inf: write the alpha vectors as APPL policy XML "
+                        "(SARSOP's pomdpsim runs it)")
     p.set_defaults(func=_cmd_plan)
 
     s = sub.add_parser("simulate", help="execute the plan in sampled worlds")
@@ -564,10 +568,12 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
     e = sub.add_parser("evaluate", help="the exact expected cost of following a saved plan on a problem")
     e.add_argument("domain", help="a registered domain name, a Cassandra .pomdp or an APPL .pomdpx file")
     e.add_argument("plan", metavar="PLAN.json",
-                   help="a plan written by `beliefplan plan ... --json`, or an APPL FILE.policy (ours or SARSOP's)")
+                   help="a plan written by `beliefplan plan ... --json`, or an APPL FILE.policy "
+                        "(ours or SARSOP's)")
     e.add_argument("--episodes", type=_positive_int, default=1000,
                    help="for a .policy: simulated episodes (default 1000)")
-    e.add_argument("--seed", type=_nonneg_int, default=0, help="for a .policy: the simulation's seed (default 0)")
+    e.add_argument("--seed", type=_nonneg_int, default=0,
+                   help="for a .policy: the simulation's seed (default 0)")
     _problem_options(e)
     e.set_defaults(func=_cmd_evaluate)
 

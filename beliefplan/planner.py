@@ -570,10 +570,11 @@ def plan(
     if horizon is None:  # the discounted infinite horizon: an alpha-vector policy
         from .pomdp.pointbased import plan_infinite
 
-        return plan_infinite(problem, time_budget=time_budget, target_gap=target_gap,  # type: ignore[no-any-return]
+        return plan_infinite(problem, time_budget=time_budget, target_gap=target_gap,
                              belief=belief)
     if target_gap is not None:
-        raise InvalidProblem(f"target_gap applies to horizon=None (infinite horizon) only, got horizon={horizon!r}")
+        raise InvalidProblem(f"target_gap applies to horizon=None (infinite horizon) only, "
+                             f"got horizon={horizon!r}")
     if hill_climb is None:
         hill_climb = bool(getattr(problem, "default_hill_climb", False))
     opts = PlannerOptions(

@@ -41,10 +41,15 @@ MODELS_DIR = SHARED / "pomdp-models"
 SARSOP_SRC = SHARED / "peers" / "sarsop"
 
 #: (model file, budgets in the full suite); the quick suite runs Tiger and RockSample(4,4) briefly.
-FULL = [("Tiger.pomdp", (10, 60, 300)), ("RockSample_4_4.pomdp", (10, 60, 300)),
-        ("RockSample_5_5.pomdp", (10, 60, 300)), ("Hallway2.pomdp", (10, 60, 300)),
-        ("TagAvoid.pomdp", (10, 60, 300)), ("RockSample_7_8.pomdpx", (10, 60, 300)),
-        ("RockSample_11_11.pomdpx", (10, 60, 300))]
+FULL = [
+    ("Tiger.pomdp", (10, 60, 300)),
+    ("RockSample_4_4.pomdp", (10, 60, 300)),
+    ("RockSample_5_5.pomdp", (10, 60, 300)),
+    ("Hallway2.pomdp", (10, 60, 300)),
+    ("TagAvoid.pomdp", (10, 60, 300)),
+    ("RockSample_7_8.pomdpx", (10, 60, 300)),
+    ("RockSample_11_11.pomdpx", (10, 60, 300)),
+]
 QUICK = [("Tiger.pomdp", (0.1, 1)), ("RockSample_4_4.pomdp", (1, 2))]
 TINY = [("Tiger.pomdp", (0.1,))]
 
@@ -54,7 +59,7 @@ def cache_dir() -> Path:
 
 
 def ensure_sarsop(log: Any = print) -> Path | None:
-    """The folder holding ``pomdpsol`` and ``pomdpsim``, built into the cache on first use (``None``: cannot)."""
+    """The folder holding ``pomdpsol`` and ``pomdpsim``, built into the cache once (``None``: cannot)."""
     out = cache_dir()
     src = out / "src"
     if (src / "pomdpsol").exists() and (src / "pomdpsim").exists():
@@ -74,28 +79,48 @@ def ensure_sarsop(log: Any = print) -> Path | None:
     return src
 
 
-_ROW = re.compile(r"^\s*([\d.]+)\s+(\d+)\s+(\d+)\s+(-?[\d.eE+-]+)\s+(-?[\d.eE+-]+)\s+([\d.eE+-]+)\s+(\d+)\s+(\d+)\s*$")
+_ROW = re.compile(
+    r"^\s*([\d.]+)\s+(\d+)\s+(\d+)\s+(-?[\d.eE+-]+)\s+(-?[\d.eE+-]+)\s+([\d.eE+-]+)\s+(\d+)\s+(\d+)\s*$"
+)
 
 
 def run_sarsop(bin_dir: Path, model: Path, budget: float, policy: Path) -> dict[str, Any]:
     """``pomdpsol`` with a time-out; its bounds over time from the progress table."""
     t0 = time.perf_counter()
-    proc = subprocess.run([str(bin_dir / "pomdpsol"), str(model), "--timeout", f"{budget:g}", "-o", str(policy)],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [str(bin_dir / "pomdpsol"), str(model), "--timeout", f"{budget:g}", "-o", str(policy)],
+        capture_output=True,
+        text=True,
+    )
     wall = time.perf_counter() - t0
     hist = []
     for line in proc.stdout.splitlines():
         m = _ROW.match(line)
         if m:
-            hist.append((float(m.group(1)), float(m.group(4)), float(m.group(5)), int(m.group(3)),
-                         int(m.group(7))))
+            hist.append(
+                (float(m.group(1)), float(m.group(4)), float(m.group(5)), int(m.group(3)), int(m.group(7)))
+            )
     return {"history": hist, "wall": wall, "ok": proc.returncode == 0 and bool(hist)}
 
 
-def run_pomdpsim(bin_dir: Path, model: Path, policy: Path, episodes: int, steps: int) -> tuple[float, float, float] | None:
+def run_pomdpsim(
+    bin_dir: Path, model: Path, policy: Path, episodes: int, steps: int
+) -> tuple[float, float, float] | None:
     """SARSOP's ``pomdpsim`` on a policy file: (mean, CI low, CI high), or ``None``."""
-    proc = subprocess.run([str(bin_dir / "pomdpsim"), "--simLen", str(steps), "--simNum", str(episodes),
-                           "--policy-file", str(policy), str(model)], capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            str(bin_dir / "pomdpsim"),
+            "--simLen",
+            str(steps),
+            "--simNum",
+            str(episodes),
+            "--policy-file",
+            str(policy),
+            str(model),
+        ],
+        capture_output=True,
+        text=True,
+    )
     m = re.search(r"^\s*\d+\s+(-?[\d.eE+-]+)\s+\((-?[\d.eE+-]+),\s*(-?[\d.eE+-]+)\)", proc.stdout, re.M)
     return (float(m.group(1)), float(m.group(2)), float(m.group(3))) if m else None
 
@@ -159,10 +184,18 @@ def run(ctx: Context) -> dict[str, Any]:
         ref = 60.0 if 60 in budgets else top
         for t in budgets:
             o, s = _at(ours, t), _at(theirs, t)
-            rows.append([fname, t, o[0] if o else None, o[1] if o else None, s[0] if s else None,
-                         s[1] if s else None,
-                         None if not (o and s) else o[0] >= s[0] - 1e-4,
-                         None if not (o and s) else o[1] <= s[1] + 1e-4])
+            rows.append(
+                [
+                    fname,
+                    t,
+                    o[0] if o else None,
+                    o[1] if o else None,
+                    s[0] if s else None,
+                    s[1] if s else None,
+                    None if not (o and s) else o[0] >= s[0] - 1e-4,
+                    None if not (o and s) else o[1] <= s[1] + 1e-4,
+                ]
+            )
         s_ref = _at(theirs, ref)
         ratio = None
         if s_ref is not None:
@@ -170,35 +203,93 @@ def run(ctx: Context) -> dict[str, Any]:
             ratio = None if reach is None else reach / ref
         sim = simulate_policy(sol.policy, episodes=episodes, seed=ctx.seed)
         ps = run_pomdpsim(bin_dir, path, pol_ours, episodes, sim.steps) if bin_dir is not None else None
-        sim_rows.append([fname, sol.lower, sim.mean, f"[{sim.ci95[0]:.4f}, {sim.ci95[1]:.4f}]",
-                         sim.ci95[0] - sim.tail <= sol.lower <= sim.ci95[1] + sim.tail,
-                         None if ps is None else ps[0], None if ps is None else f"[{ps[1]:.4f}, {ps[2]:.4f}]",
-                         None if ps is None else ps[1] <= sol.lower <= ps[2], ratio])
-        data.append({"model": fname, "load_s": load_s, "beliefplan": ours, "sarsop": theirs,
-                     "stats": sol.stats.as_dict(), "time_ratio": ratio, "reference_budget": ref})
-        series = [{"label": "beliefplan lower", "x": [h[0] for h in ours], "y": [h[1] for h in ours], "style": "-"},
-                  {"label": "beliefplan upper", "x": [h[0] for h in ours], "y": [h[2] for h in ours], "style": "-"}]
+        sim_rows.append(
+            [
+                fname,
+                sol.lower,
+                sim.mean,
+                f"[{sim.ci95[0]:.4f}, {sim.ci95[1]:.4f}]",
+                sim.ci95[0] - sim.tail <= sol.lower <= sim.ci95[1] + sim.tail,
+                None if ps is None else ps[0],
+                None if ps is None else f"[{ps[1]:.4f}, {ps[2]:.4f}]",
+                None if ps is None else ps[1] <= sol.lower <= ps[2],
+                ratio,
+            ]
+        )
+        data.append(
+            {
+                "model": fname,
+                "load_s": load_s,
+                "beliefplan": ours,
+                "sarsop": theirs,
+                "stats": sol.stats.as_dict(),
+                "time_ratio": ratio,
+                "reference_budget": ref,
+            }
+        )
+        series = [
+            {"label": "beliefplan lower", "x": [h[0] for h in ours], "y": [h[1] for h in ours], "style": "-"},
+            {"label": "beliefplan upper", "x": [h[0] for h in ours], "y": [h[2] for h in ours], "style": "-"},
+        ]
         if theirs:
-            series += [{"label": "SARSOP lower", "x": [h[0] for h in theirs], "y": [h[1] for h in theirs],
-                        "style": "--"},
-                       {"label": "SARSOP upper", "x": [h[0] for h in theirs], "y": [h[2] for h in theirs],
-                        "style": "--"}]
-        plots.append({"id": fname.split(".")[0], "title": f"{fname}: bounds at the start belief over time",
-                      "xlabel": "seconds", "ylabel": "discounted reward", "logx": True, "series": series})
+            series += [
+                {
+                    "label": "SARSOP lower",
+                    "x": [h[0] for h in theirs],
+                    "y": [h[1] for h in theirs],
+                    "style": "--",
+                },
+                {
+                    "label": "SARSOP upper",
+                    "x": [h[0] for h in theirs],
+                    "y": [h[2] for h in theirs],
+                    "style": "--",
+                },
+            ]
+        plots.append(
+            {
+                "id": fname.split(".")[0],
+                "title": f"{fname}: bounds at the start belief over time",
+                "xlabel": "seconds",
+                "ylabel": "discounted reward",
+                "logx": True,
+                "series": series,
+            }
+        )
         shutil.rmtree(tmp, ignore_errors=True)
-    tables = [{
-        "title": "Bounds at the start belief at the same time budgets (SARSOP's clock and ours)",
-        "columns": ["model", "budget s", "beliefplan lower", "beliefplan upper", "SARSOP lower", "SARSOP upper",
-                    "lower >= SARSOP's", "upper <= SARSOP's"],
-        "rows": rows,
-        "note": "Both solvers run once at the largest budget; the bounds at smaller budgets are read from "
-                "their bounds over time. Tiger's beliefplan run stops at a gap of 1e-6.",
-    }, {
-        "title": "beliefplan's policy simulated by our simulator and by SARSOP's pomdpsim; time ratio",
-        "columns": ["model", "lower bound", "ours: mean", "ours: 95% CI", "lower in CI", "pomdpsim: mean",
-                    "pomdpsim: 95% CI", "lower in CI", "time ratio (to SARSOP's lower at ref. budget)"],
-        "rows": sim_rows,
-        "note": f"{episodes} episodes each; the time ratio is beliefplan's time to reach SARSOP's lower bound "
-                "at the reference budget (60 s in the full suite), divided by that budget.",
-    }]
+    tables = [
+        {
+            "title": "Bounds at the start belief at the same time budgets (SARSOP's clock and ours)",
+            "columns": [
+                "model",
+                "budget s",
+                "beliefplan lower",
+                "beliefplan upper",
+                "SARSOP lower",
+                "SARSOP upper",
+                "lower >= SARSOP's",
+                "upper <= SARSOP's",
+            ],
+            "rows": rows,
+            "note": "Both solvers run once at the largest budget; the bounds at smaller budgets are read from "  # noqa: E501
+            "their bounds over time. Tiger's beliefplan run stops at a gap of 1e-6.",
+        },
+        {
+            "title": "beliefplan's policy simulated by our simulator and by SARSOP's pomdpsim; time ratio",
+            "columns": [
+                "model",
+                "lower bound",
+                "ours: mean",
+                "ours: 95% CI",
+                "lower in CI",
+                "pomdpsim: mean",
+                "pomdpsim: 95% CI",
+                "lower in CI",
+                "time ratio (to SARSOP's lower at ref. budget)",
+            ],
+            "rows": sim_rows,
+            "note": f"{episodes} episodes each; the time ratio is beliefplan's time to reach SARSOP's lower bound "  # noqa: E501
+            "at the reference budget (60 s in the full suite), divided by that budget.",
+        },
+    ]
     return {"tables": tables, "plots": plots, "notes": notes, "data": {"models": data}}

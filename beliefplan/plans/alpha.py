@@ -41,8 +41,15 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..pomdp.policy import AlphaPolicy, PolicySimulation
 
-__all__ = ["AlphaPlan", "AlphaExecutor", "ControllerGraph", "AlphaEvaluation", "evaluate_alpha",
-           "load_alpha_plan", "alpha_plan_for"]
+__all__ = [
+    "AlphaPlan",
+    "AlphaExecutor",
+    "ControllerGraph",
+    "AlphaEvaluation",
+    "evaluate_alpha",
+    "load_alpha_plan",
+    "alpha_plan_for",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,7 +124,7 @@ class AlphaPlan:
         return self
 
     def executor(self, problem: Any = None) -> AlphaExecutor:
-        """An :class:`AlphaExecutor`: belief tracking and the best vector's action, one observation at a time."""
+        """An :class:`AlphaExecutor`: the belief tracked and the best vector's action taken."""
         return AlphaExecutor(self)
 
     def policy_graph(self, *, max_nodes: int = 200) -> ControllerGraph:
@@ -135,13 +142,17 @@ class AlphaPlan:
         """A summary: the bounds, the first action and the policy's size."""
         what = "reward" if self.rewards else "cost"
         lo, up = (self.lower, self.upper) if self.rewards else (-self.upper, -self.lower)
-        lines = [f"policy for {self.problem_name or 'problem'} (infinite horizon, discount {self.discount:g}): "
-                 f"expected {what} in [{lo:.6g}, {up:.6g}], gap {self.bound:.3g}",
-                 *(f"note: {n}" for n in self.notes)]
+        lines = [
+            f"policy for {self.problem_name or 'problem'} (infinite horizon, discount {self.discount:g}): "
+            f"expected {what} in [{lo:.6g}, {up:.6g}], gap {self.bound:.3g}",
+            *(f"note: {n}" for n in self.notes),
+        ]
         first = self.first_action
         lines.append(f"first action: {first.name if first is not None else 'none'}")
-        lines.append(f"alpha vectors: {self.policy.n_vectors} over {self.policy.model.n_groups} observed "
-                     f"value(s); guaranteed {what}: {-self.expected_cost if self.rewards else self.expected_cost:.6g}")
+        lines.append(
+            f"alpha vectors: {self.policy.n_vectors} over {self.policy.model.n_groups} observed "
+            f"value(s); guaranteed {what}: {-self.expected_cost if self.rewards else self.expected_cost:.6g}"
+        )
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -150,20 +161,22 @@ class AlphaPlan:
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe summary: bounds, first action, statistics and the bounds over time."""
         first = self.first_action
-        return jsonable({
-            "problem": self.problem_name,
-            "horizon": None,
-            "expected_cost": self.expected_cost,
-            "expected_reward": self.expected_reward,
-            "lower": self.lower,
-            "upper": self.upper,
-            "bound": self.bound,
-            "first_action": None if first is None else first.name,
-            "exact": self.exact,
-            "notes": list(self.notes),
-            "stats": {} if self.stats is None else self.stats.as_dict(),
-            "history": [list(h) for h in self.history],
-        })
+        return jsonable(
+            {
+                "problem": self.problem_name,
+                "horizon": None,
+                "expected_cost": self.expected_cost,
+                "expected_reward": self.expected_reward,
+                "lower": self.lower,
+                "upper": self.upper,
+                "bound": self.bound,
+                "first_action": None if first is None else first.name,
+                "exact": self.exact,
+                "notes": list(self.notes),
+                "stats": {} if self.stats is None else self.stats.as_dict(),
+                "history": [list(h) for h in self.history],
+            }
+        )
 
 
 class AlphaExecutor:
@@ -212,8 +225,10 @@ class AlphaExecutor:
         elif isinstance(m, str) and m in self._obs:
             return self._obs[m]
         names = ", ".join(self.plan.observation_names[:8])
-        raise OutsidePlan(f"observation {measurement!r} is not one of the model's ({names}"
-                          f"{', ...' if len(self.plan.observation_names) > 8 else ''})")
+        raise OutsidePlan(
+            f"observation {measurement!r} is not one of the model's ({names}"
+            f"{', ...' if len(self.plan.observation_names) > 8 else ''})"
+        )
 
     def observe(self, measurement: Any, *, observed: int | None = None) -> Action | Decision | None:
         if self.done:
@@ -221,8 +236,12 @@ class AlphaExecutor:
         a = self.tracker.action
         o = self._index(measurement)
         self.tracker.update(a, o, observed)
-        self.history.append((self.plan._name(a).name, self.plan.observation_names[o]
-                             if o < len(self.plan.observation_names) else str(o)))
+        self.history.append(
+            (
+                self.plan._name(a).name,
+                self.plan.observation_names[o] if o < len(self.plan.observation_names) else str(o),
+            )
+        )
         return self.action
 
 
@@ -271,14 +290,27 @@ class AlphaEvaluation:
         return self.lower <= self.ci95[1] + self.tail
 
     def to_dict(self) -> dict[str, Any]:
-        return jsonable({"problem": self.problem_name, "mean_reward": self.mean_reward,
-                         "expected_cost": self.expected_cost, "stderr": self.stderr, "ci95": list(self.ci95),
-                         "lower": self.lower, "upper": self.upper, "episodes": self.episodes,
-                         "steps": self.steps, "tail": self.tail, "seconds": self.seconds,
-                         "lower_within_ci": self.lower_within_ci})
+        return jsonable(
+            {
+                "problem": self.problem_name,
+                "mean_reward": self.mean_reward,
+                "expected_cost": self.expected_cost,
+                "stderr": self.stderr,
+                "ci95": list(self.ci95),
+                "lower": self.lower,
+                "upper": self.upper,
+                "episodes": self.episodes,
+                "steps": self.steps,
+                "tail": self.tail,
+                "seconds": self.seconds,
+                "lower_within_ci": self.lower_within_ci,
+            }
+        )
 
 
-def evaluate_alpha(problem: Any, plan: AlphaPlan, *, episodes: int = 1000, seed: Any = None) -> AlphaEvaluation:
+def evaluate_alpha(
+    problem: Any, plan: AlphaPlan, *, episodes: int = 1000, seed: Any = None
+) -> AlphaEvaluation:
     """Simulate ``plan`` on ``problem`` (a :class:`~beliefplan.DiscretePOMDP` of the same size).
 
     The worlds follow ``problem``'s arrays (:meth:`~beliefplan.DiscretePOMDP.sparse_arrays`),
@@ -291,15 +323,30 @@ def evaluate_alpha(problem: Any, plan: AlphaPlan, *, episodes: int = 1000, seed:
     if world is None:
         raise InvalidProblem(f"an alpha-vector plan runs on finite POMDPs; {problem!r} is not one")
     mine = plan.policy.model.arrays
-    if (world.n_states, world.n_actions, world.n_observations) != (mine.n_states, mine.n_actions,
-                                                                  mine.n_observations):
-        raise InvalidProblem(f"the plan was made for {mine.n_states} states, {mine.n_actions} actions and "
-                             f"{mine.n_observations} observations; {problem.name!r} has {world.n_states}, "
-                             f"{world.n_actions} and {world.n_observations}")
+    if (world.n_states, world.n_actions, world.n_observations) != (
+        mine.n_states,
+        mine.n_actions,
+        mine.n_observations,
+    ):
+        raise InvalidProblem(
+            f"the plan was made for {mine.n_states} states, {mine.n_actions} actions and "
+            f"{mine.n_observations} observations; {problem.name!r} has {world.n_states}, "
+            f"{world.n_actions} and {world.n_observations}"
+        )
     sim: PolicySimulation = simulate_policy(plan.policy, episodes=episodes, seed=seed, world=world)
-    return AlphaEvaluation(sim.mean, sim.stderr, sim.ci95, plan.lower, plan.upper, sim.episodes, sim.steps,
-                           sim.tail, sim.seconds, bool(getattr(problem, "rewards", True)),
-                           str(getattr(problem, "name", "")))
+    return AlphaEvaluation(
+        sim.mean,
+        sim.stderr,
+        sim.ci95,
+        plan.lower,
+        plan.upper,
+        sim.episodes,
+        sim.steps,
+        sim.tail,
+        sim.seconds,
+        bool(getattr(problem, "rewards", True)),
+        str(getattr(problem, "name", "")),
+    )
 
 
 # ------------------------------------------------------------------ the controller
@@ -330,8 +377,13 @@ class ControllerGraph:
     truncated : bool
     """
 
-    def __init__(self, plan: AlphaPlan, nodes: list[_Node], edges: dict[tuple[int, int], dict[str, Any]],
-                 truncated: bool) -> None:
+    def __init__(
+        self,
+        plan: AlphaPlan,
+        nodes: list[_Node],
+        edges: dict[tuple[int, int], dict[str, Any]],
+        truncated: bool,
+    ) -> None:
         self.plan, self.nodes, self.edges, self.truncated = plan, nodes, edges, truncated
 
     @classmethod
@@ -395,17 +447,25 @@ class ControllerGraph:
         for i, n in enumerate(self.nodes):
             g.add_node(i, action=n.action, group=n.group, vector=n.vector, value=n.value, reach=n.reach)
         for (i, j), e in self.edges.items():
-            g.add_edge(i, j, observations=list(e["observations"]), probability=e["probability"],
-                       condition=" or ".join(e["observations"]))
+            g.add_edge(
+                i,
+                j,
+                observations=list(e["observations"]),
+                probability=e["probability"],
+                condition=" or ".join(e["observations"]),
+            )
         return g
 
     def to_dot(self) -> str:
         def q(s: str) -> str:
             return s.replace("\\", "\\\\").replace('"', '\\"')
 
-        lines = [f'digraph "{q(self.plan.problem_name or "policy")}" {{', "  rankdir=TB;",
-                 '  node [shape=box, fontname="Helvetica", fontsize=10];',
-                 '  edge [fontname="Helvetica", fontsize=9];']
+        lines = [
+            f'digraph "{q(self.plan.problem_name or "policy")}" {{',
+            "  rankdir=TB;",
+            '  node [shape=box, fontname="Helvetica", fontsize=10];',
+            '  edge [fontname="Helvetica", fontsize=9];',
+        ]
         for i, n in enumerate(self.nodes):
             lines.append(f'  n{i} [label="{q(n.action)}\\nV={n.value:.4g}"];')
         for (i, j), e in self.edges.items():
@@ -436,18 +496,34 @@ class ControllerGraph:
         n = g.number_of_nodes()
         fig, ax = plt.subplots(figsize=(min(4 + 0.6 * n, 30), min(4 + 0.6 * n, 30)))
         pos = nx.shell_layout(g) if n > 1 else {0: (0.0, 0.0)}
-        nx.draw_networkx_edges(g, pos, ax=ax, arrows=True, connectionstyle="arc3,rad=0.12", edge_color="0.55",
-                               node_size=1800)
+        nx.draw_networkx_edges(
+            g, pos, ax=ax, arrows=True, connectionstyle="arc3,rad=0.12", edge_color="0.55", node_size=1800
+        )
         if g.number_of_edges() <= 60:
-            nx.draw_networkx_edge_labels(g, pos, ax=ax, font_size=7, label_pos=0.35,
-                                         edge_labels={(i, j): d["condition"][:30] for i, j, d in g.edges(data=True)})
+            nx.draw_networkx_edge_labels(
+                g,
+                pos,
+                ax=ax,
+                font_size=7,
+                label_pos=0.35,
+                edge_labels={(i, j): d["condition"][:30] for i, j, d in g.edges(data=True)},
+            )
         for i, (x, y) in pos.items():
             d = g.nodes[i]
-            ax.text(x, y, f"{d['action']}\nV={d['value']:.4g}", ha="center", va="center", fontsize=8,
-                    bbox=dict(boxstyle="round", fc="#cfe2ff" if i else "#ffe8a3", ec="0.3"))
+            ax.text(
+                x,
+                y,
+                f"{d['action']}\nV={d['value']:.4g}",
+                ha="center",
+                va="center",
+                fontsize=8,
+                bbox=dict(boxstyle="round", fc="#cfe2ff" if i else "#ffe8a3", ec="0.3"),
+            )
         ax.set_axis_off()
         more = " (truncated)" if self.truncated else ""
-        ax.set_title(f"{self.plan.problem_name}: controller of {n} nodes from the start belief{more}", fontsize=10)
+        ax.set_title(
+            f"{self.plan.problem_name}: controller of {n} nodes from the start belief{more}", fontsize=10
+        )
         fig.tight_layout()
         if path is not None:
             save_figure(fig, path, dpi=110)
@@ -466,11 +542,21 @@ def _names(problem: Any) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, .
 def alpha_plan_for(problem: Any, solution: Any, options: Any = None) -> AlphaPlan:
     """The :class:`AlphaPlan` of a :class:`~beliefplan.pomdp.pointbased.Solution` for ``problem``."""
     acts, decs, obs = _names(problem)
-    return AlphaPlan(policy=solution.policy, lower=float(solution.lower), upper=float(solution.upper),
-                     stats=solution.stats, history=tuple(solution.history), action_names=acts,
-                     decision_names=decs, observation_names=obs, rewards=bool(problem.rewards),
-                     problem_name=problem.name, discount=float(problem.discount),
-                     notes=tuple(str(n) for n in problem.notes()), options=options)
+    return AlphaPlan(
+        policy=solution.policy,
+        lower=float(solution.lower),
+        upper=float(solution.upper),
+        stats=solution.stats,
+        history=tuple(solution.history),
+        action_names=acts,
+        decision_names=decs,
+        observation_names=obs,
+        rewards=bool(problem.rewards),
+        problem_name=problem.name,
+        discount=float(problem.discount),
+        notes=tuple(str(n) for n in problem.notes()),
+        options=options,
+    )
 
 
 def load_alpha_plan(path: str | os.PathLike[str], problem: Any) -> AlphaPlan:
@@ -482,7 +568,7 @@ def load_alpha_plan(path: str | os.PathLike[str], problem: Any) -> AlphaPlan:
     Raises
     ------
     ParseError
-        One line naming the file and the element (see :func:`~beliefplan.plans.policy_xml.read_policy_vectors`).
+        One line naming the file and the element (:func:`~.policy_xml.read_policy_vectors`).
     """
     from ..pomdp.factored import Factored
     from ..pomdp.policy import AlphaPolicy
@@ -499,7 +585,16 @@ def load_alpha_plan(path: str | os.PathLike[str], problem: Any) -> AlphaPlan:
             raise ParseError(f"element <AlphaVector> has no vector for obsValue={x}", path=p)
     policy = AlphaPolicy(vectors, actions, fm)
     lower = policy.value(arrays.start)
-    return AlphaPlan(policy=policy, lower=lower, upper=math.inf, stats=None, action_names=acts,
-                     decision_names=decs, observation_names=obs, rewards=bool(problem.rewards),
-                     problem_name=problem.name, discount=float(problem.discount),
-                     notes=tuple(str(n) for n in problem.notes()))
+    return AlphaPlan(
+        policy=policy,
+        lower=lower,
+        upper=math.inf,
+        stats=None,
+        action_names=acts,
+        decision_names=decs,
+        observation_names=obs,
+        rewards=bool(problem.rewards),
+        problem_name=problem.name,
+        discount=float(problem.discount),
+        notes=tuple(str(n) for n in problem.notes()),
+    )

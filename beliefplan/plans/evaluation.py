@@ -244,7 +244,7 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
     from .alpha import AlphaPlan, evaluate_alpha
 
     if isinstance(plan, AlphaPlan):  # an infinite-horizon policy: valued by simulation
-        return evaluate_alpha(problem, plan, episodes=episodes, seed=seed)  # type: ignore[return-value]
+        return evaluate_alpha(problem, plan, episodes=episodes, seed=seed)
     t0 = time.perf_counter()
     b0 = problem.initial_belief if belief is None else belief
     x0 = problem.initial_pose if pose is None else pose

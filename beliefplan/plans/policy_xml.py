@@ -39,9 +39,10 @@ __all__ = ["write_policy", "read_policy_vectors", "MAX_POLICY_BYTES"]
 MAX_POLICY_BYTES = 2**30
 
 
-def write_policy(path: str | os.PathLike[str], vectors: list[np.ndarray], actions: list[np.ndarray], *,
-                 model: str = "") -> None:
-    """Write per-group vectors ``vectors[x]`` (shape ``(n, m_x)``) and actions as APPL policy XML (atomically)."""
+def write_policy(
+    path: str | os.PathLike[str], vectors: list[np.ndarray], actions: list[np.ndarray], *, model: str = ""
+) -> None:
+    """Write per-group vectors ``vectors[x]`` (shape ``(n, m_x)``) and actions as APPL policy XML."""
     n = {V.shape[0] for V in vectors if V.shape[1]}
     length = n.pop() if len(n) == 1 else (vectors[0].shape[0] if vectors else 0)
     total = sum(V.shape[1] for V in vectors)
@@ -50,11 +51,14 @@ def write_policy(path: str | os.PathLike[str], vectors: list[np.ndarray], action
     def write(tmp: str) -> None:
         with open(tmp, "w", encoding="ISO-8859-1") as fh:
             fh.write('<?xml version="1.0" encoding="ISO-8859-1"?>\n')
-            fh.write(f'<Policy version="0.1" type="value" model="{model_attr}" '
-                     'xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" '
-                     'xsi:noNamespaceSchemaLocation="policyx.xsd">\n')
-            fh.write(f'<AlphaVector vectorLength="{length}" numObsValue="{len(vectors)}" '
-                     f'numVectors="{total}">\n')
+            fh.write(
+                f'<Policy version="0.1" type="value" model="{model_attr}" '
+                'xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" '
+                'xsi:noNamespaceSchemaLocation="policyx.xsd">\n'
+            )
+            fh.write(
+                f'<AlphaVector vectorLength="{length}" numObsValue="{len(vectors)}" numVectors="{total}">\n'
+            )
             for x, (V, act) in enumerate(zip(vectors, actions)):
                 for j in range(V.shape[1]):
                     text = " ".join(f"{v:.17g}" for v in V[:, j])
@@ -74,8 +78,9 @@ def _int(el: ET.Element, name: str, where: str, path: str) -> int:
         raise ParseError(f"{where}: attribute {name}={raw!r} is not a whole number", path=path) from None
 
 
-def read_policy_vectors(path: str | os.PathLike[str], *, n_actions: int | None = None,
-                        group_sizes: list[int] | None = None) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def read_policy_vectors(
+    path: str | os.PathLike[str], *, n_actions: int | None = None, group_sizes: list[int] | None = None
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Read an APPL policy file: per observed value, the vectors (columns) and their actions.
 
     Parameters
@@ -103,8 +108,9 @@ def read_policy_vectors(path: str | os.PathLike[str], *, n_actions: int | None =
         root = ET.parse(p).getroot()
     except ET.ParseError as exc:
         line = exc.position[0] if getattr(exc, "position", None) else None
-        raise ParseError(f"not well-formed policy XML ({exc.msg if hasattr(exc, 'msg') else exc})",
-                         path=p, line=line) from None
+        raise ParseError(
+            f"not well-formed policy XML ({exc.msg if hasattr(exc, 'msg') else exc})", path=p, line=line
+        ) from None
     except OSError as exc:
         raise ParseError(f"cannot read the policy: {exc.strerror or exc}", path=p) from None
     if root.tag != "Policy":
@@ -115,12 +121,16 @@ def read_policy_vectors(path: str | os.PathLike[str], *, n_actions: int | None =
     length = _int(av, "vectorLength", "element <AlphaVector>", p)
     n_obs = _int(av, "numObsValue", "element <AlphaVector>", p)
     if length < 1 or n_obs < 1:
-        raise ParseError(f"element <AlphaVector>: vectorLength={length} and numObsValue={n_obs} must be >= 1",
-                         path=p)
+        raise ParseError(
+            f"element <AlphaVector>: vectorLength={length} and numObsValue={n_obs} must be >= 1", path=p
+        )
     if group_sizes is not None:
         if len(group_sizes) != n_obs:
-            raise ParseError(f"element <AlphaVector>: numObsValue={n_obs}, but the model has "
-                             f"{len(group_sizes)} observed values", path=p)
+            raise ParseError(
+                f"element <AlphaVector>: numObsValue={n_obs}, but the model has "
+                f"{len(group_sizes)} observed values",
+                path=p,
+            )
     cols: list[list[np.ndarray]] = [[] for _ in range(n_obs)]
     acts: list[list[int]] = [[] for _ in range(n_obs)]
     for i, el in enumerate(av):
@@ -147,7 +157,9 @@ def read_policy_vectors(path: str | os.PathLike[str], *, n_actions: int | None =
                     if not 0 <= int(k) < n:
                         raise ParseError(f"{where}: <Entry> index {k} outside 0..{n - 1}", path=p)
                     vec[int(k)] = float(v)
-        except ValueError:
+        except ParseError:
+            raise
+        except ValueError:  # a number that does not parse
             raise ParseError(f"{where}: a value is not a number", path=p) from None
         if not np.all(np.isfinite(vec)):
             raise ParseError(f"{where}: values must be finite", path=p)

@@ -100,8 +100,9 @@ def observed_of(arrays: SparseArrays) -> np.ndarray | None:
         return None
     obs = np.asarray(obs)
     if obs.ndim != 1 or obs.shape[0] != arrays.n_states or not np.issubdtype(obs.dtype, np.integer):
-        raise InvalidProblem(f"observed must be one integer per state, shape ({arrays.n_states},), "
-                             f"got {obs.dtype} {obs.shape}")
+        raise InvalidProblem(
+            f"observed must be one integer per state, shape ({arrays.n_states},), got {obs.dtype} {obs.shape}"
+        )
     return obs
 
 
@@ -140,7 +141,7 @@ class Factored:
         order = np.argsort(self.group_of, kind="stable")
         counts = np.bincount(self.group_of, minlength=len(values))
         bounds = np.concatenate([[0], np.cumsum(counts)])
-        self.groups = [order[bounds[x]:bounds[x + 1]] for x in range(len(values))]
+        self.groups = [order[bounds[x] : bounds[x + 1]] for x in range(len(values))]
         self.local = np.empty(n_s, dtype=np.int64)
         for g in self.groups:
             self.local[g] = np.arange(len(g))
@@ -194,13 +195,18 @@ class Factored:
             for x2, items in sorted(by.items()):
                 blocks = tuple(blk for _, blk in items)
                 widths = [blk.O.shape[1] for blk in blocks]
-                out.append(Batch(
-                    x2=x2, blocks=blocks, block_action=np.array([a for a, _ in items], dtype=np.int64),
-                    Tt=sp.vstack([blk.Tt for blk in blocks]).tocsr(),
-                    O=np.ascontiguousarray(np.hstack([blk.O for blk in blocks])),
-                    block=np.repeat(np.arange(len(blocks)), widths),
-                    action=np.repeat([a for a, _ in items], widths).astype(np.int64),
-                    obs=np.concatenate([blk.obs for blk in blocks]).astype(np.int64)))
+                out.append(
+                    Batch(
+                        x2=x2,
+                        blocks=blocks,
+                        block_action=np.array([a for a, _ in items], dtype=np.int64),
+                        Tt=sp.vstack([blk.Tt for blk in blocks]).tocsr(),
+                        O=np.ascontiguousarray(np.hstack([blk.O for blk in blocks])),
+                        block=np.repeat(np.arange(len(blocks)), widths),
+                        action=np.repeat([a for a, _ in items], widths).astype(np.int64),
+                        obs=np.concatenate([blk.obs for blk in blocks]).astype(np.int64),
+                    )
+                )
             hit = self._batches[x] = tuple(out)
         return hit
 

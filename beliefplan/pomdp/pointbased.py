@@ -94,8 +94,10 @@ class SolverOptions:
         if not (isinstance(tg, (int, float)) and math.isfinite(tg) and tg >= 0):
             raise InvalidProblem(f"target_gap must be a number >= 0, got {tg!r}")
         if tb is None and tg <= 0 and self.max_trials is None:
-            raise InvalidProblem("without a time budget or a trial limit, target_gap must be > 0 "
-                                 "(the bounds may never meet exactly)")
+            raise InvalidProblem(
+                "without a time budget or a trial limit, target_gap must be > 0 "
+                "(the bounds may never meet exactly)"
+            )
         mt = self.max_trials
         if mt is not None and not (isinstance(mt, int) and not isinstance(mt, bool) and mt >= 0):
             raise InvalidProblem(f"max_trials must be an integer >= 0, got {mt!r}")
@@ -180,7 +182,7 @@ class _Lower:
 
     @property
     def matrix(self) -> np.ndarray:
-        return self.V[:, :self.m]
+        return self.V[:, : self.m]
 
     def add(self, alpha: np.ndarray, action: int, tol: float) -> int:
         """Add ``alpha`` unless a kept vector dominates it; drop the kept ones it dominates.
@@ -201,7 +203,7 @@ class _Lower:
         if self.m >= self.V.shape[1]:
             cap = 2 * self.V.shape[1]
             V = np.zeros((self.V.shape[0], cap))
-            V[:, :self.m] = self.V[:, :self.m]
+            V[:, : self.m] = self.V[:, : self.m]
             self.V = V
             self.act = np.resize(self.act, cap)
         self.V[:, self.m] = alpha
@@ -260,7 +262,7 @@ class _Solver:
         scale = max(1.0, float(np.abs(R).max(initial=0.0)) / (1.0 - g))
         self.tol = 1e-10 * scale
         self.lower = [_Lower(fm.size(x)) for x in range(fm.n_groups)]
-        # blind policies: alpha <- R_a + g T_a alpha from R_a's minimum / (1 - g): increasing, each a lower bound
+        # blind policies: alpha <- R_a + g T_a alpha from min R_a / (1 - g): increasing lower bounds
         Ts = [t.tocsr() for t in arrays.T]
         for a in range(n_a):
             alpha = np.full(arrays.n_states, float(R[a].min(initial=0.0)) / (1.0 - g))
@@ -301,7 +303,7 @@ class _Solver:
             low = self.lower[bt.x2]
             sup = np.flatnonzero(BP.max(axis=0) > 0.0)
             if 2 * len(sup) < n2:
-                vals = W[sup].T @ low.V[sup, :low.m]
+                vals = W[sup].T @ low.V[sup, : low.m]
             else:
                 vals = W.T @ low.matrix
             j = vals.argmax(axis=1)
@@ -330,8 +332,7 @@ class _Solver:
         self.stats.backups += 1
         fm = self.fm
         a = int(np.argmax(ev.qL))
-        if ev.qL[a] > self.lower_value(x, b) + self.tol and not (
-                ev.dec.size and ev.dec.max() >= ev.qL[a]):
+        if ev.qL[a] > self.lower_value(x, b) + self.tol and not (ev.dec.size and ev.dec.max() >= ev.qL[a]):
             alpha = fm.R[x][a].copy()
             for part in ev.parts:
                 bt = part.batch
@@ -415,20 +416,30 @@ class _Solver:
             history.append((time.perf_counter() - self.t0, lo, up))
             if o.report_every and time.perf_counter() - last_report >= o.report_every:
                 last_report = time.perf_counter()
-                progress.report(f"point-based: {last_report - self.t0:.0f} s, lower {lo:.6g}, upper {up:.6g}, "
-                                f"{sum(L.m for L in self.lower)} vectors, {self.stats.backups} backups")
+                progress.report(
+                    f"point-based: {last_report - self.t0:.0f} s, lower {lo:.6g}, upper {up:.6g}, "
+                    f"{sum(L.m for L in self.lower)} vectors, {self.stats.backups} backups"
+                )
         st = self.stats
         st.vectors = sum(L.m for L in self.lower)
         st.points = sum(len(U) for U in self.upper)
         st.beliefs = len(self.seen)
         st.seconds = time.perf_counter() - self.t0
-        policy = AlphaPolicy([L.matrix.copy() for L in self.lower], [L.act[:L.m].copy() for L in self.lower],
-                             self.fm)
+        policy = AlphaPolicy(
+            [L.matrix.copy() for L in self.lower], [L.act[: L.m].copy() for L in self.lower], self.fm
+        )
         return Solution(lo, up, policy, history, st, self.upper)
 
 
-def solve(arrays: SparseArrays, *, time_budget: float | None = 10.0, target_gap: float = 1e-3,
-          max_trials: int | None = None, observed: Any = None, **options: Any) -> Solution:
+def solve(
+    arrays: SparseArrays,
+    *,
+    time_budget: float | None = 10.0,
+    target_gap: float = 1e-3,
+    max_trials: int | None = None,
+    observed: Any = None,
+    **options: Any,
+) -> Solution:
     """Bound the optimal discounted value of a finite POMDP at its start belief (see the module docstring).
 
     Parameters
@@ -465,8 +476,10 @@ def solve(arrays: SparseArrays, *, time_budget: float | None = 10.0, target_gap:
     t0 = time.perf_counter()
     g = float(arrays.discount)
     if not 0.0 < g < 1.0:
-        raise InvalidProblem(f"infinite-horizon solving needs a discount below 1, got {arrays.discount!r} "
-                             "(give a finite horizon instead)")
+        raise InvalidProblem(
+            f"infinite-horizon solving needs a discount below 1, got {arrays.discount!r} "
+            "(give a finite horizon instead)"
+        )
     opts = SolverOptions(time_budget=time_budget, target_gap=target_gap, max_trials=max_trials, **options)
     return _Solver(arrays, opts, t0, observed).run()
 
@@ -477,8 +490,14 @@ DEFAULT_TIME_BUDGET = 60.0
 DEFAULT_TARGET_GAP = 1e-3
 
 
-def plan_infinite(problem: Any, *, time_budget: float | None = None, target_gap: float | None = None,
-                  belief: Any = None, **options: Any) -> Any:
+def plan_infinite(
+    problem: Any,
+    *,
+    time_budget: float | None = None,
+    target_gap: float | None = None,
+    belief: Any = None,
+    **options: Any,
+) -> Any:
     """What :func:`beliefplan.plan` does with ``horizon=None``: :func:`solve` on a finite POMDP.
 
     Returns an :class:`~beliefplan.plans.alpha.AlphaPlan`.  ``time_budget``
@@ -496,13 +515,17 @@ def plan_infinite(problem: Any, *, time_budget: float | None = None, target_gap:
     from ..plans.alpha import alpha_plan_for
 
     if not hasattr(problem, "sparse_arrays"):
-        raise InvalidProblem(f"horizon=None (infinite horizon) needs a finite POMDP (DiscretePOMDP); "
-                             f"{getattr(problem, 'name', problem)!r} is a {type(problem).__name__}: "
-                             "give a finite horizon")
+        raise InvalidProblem(
+            f"horizon=None (infinite horizon) needs a finite POMDP (DiscretePOMDP); "
+            f"{getattr(problem, 'name', problem)!r} is a {type(problem).__name__}: "
+            "give a finite horizon"
+        )
     g = problem.discount
     if not 0.0 < g < 1.0:
-        raise InvalidProblem(f"horizon=None (infinite horizon) needs a discount below 1; "
-                             f"{problem.name!r} has discount {g!r}: give a finite horizon")
+        raise InvalidProblem(
+            f"horizon=None (infinite horizon) needs a discount below 1; "
+            f"{problem.name!r} has discount {g!r}: give a finite horizon"
+        )
     budget = DEFAULT_TIME_BUDGET if time_budget is None else time_budget
     gap = DEFAULT_TARGET_GAP if target_gap is None else target_gap
     opts = SolverOptions(time_budget=budget, target_gap=gap, **options)  # validates before any work

@@ -55,13 +55,16 @@ class AlphaPolicy:
     def __post_init__(self) -> None:
         fm = self.model
         if len(self.vectors) != fm.n_groups or len(self.actions) != fm.n_groups:
-            raise InvalidProblem(f"an alpha policy needs vectors for each of the model's {fm.n_groups} "
-                                 f"groups, got {len(self.vectors)}")
+            raise InvalidProblem(
+                f"an alpha policy needs vectors for each of the model's {fm.n_groups} "
+                f"groups, got {len(self.vectors)}"
+            )
         top = fm.n_actions + fm.n_decisions
         for x, (V, act) in enumerate(zip(self.vectors, self.actions)):
             if V.ndim != 2 or V.shape[0] != fm.size(x) or V.shape[1] != len(act):
-                raise InvalidProblem(f"group {x}: vectors of shape {V.shape} for {fm.size(x)} states and "
-                                     f"{len(act)} actions")
+                raise InvalidProblem(
+                    f"group {x}: vectors of shape {V.shape} for {fm.size(x)} states and {len(act)} actions"
+                )
             if len(act) and (act.min() < 0 or act.max() >= top):
                 raise InvalidProblem(f"group {x}: action index {int(act.max())} outside 0..{top - 1}")
 
@@ -169,13 +172,21 @@ class PolicySimulation:
     rewards: np.ndarray = field(repr=False)
 
     def to_dict(self) -> dict[str, Any]:
-        return jsonable({"mean": self.mean, "stderr": self.stderr, "ci95": list(self.ci95),
-                         "episodes": self.episodes, "steps": self.steps, "tail": self.tail,
-                         "seconds": self.seconds})
+        return jsonable(
+            {
+                "mean": self.mean,
+                "stderr": self.stderr,
+                "ci95": list(self.ci95),
+                "episodes": self.episodes,
+                "steps": self.steps,
+                "tail": self.tail,
+                "seconds": self.seconds,
+            }
+        )
 
 
 class _RowSampler:
-    """Draws a column of each given row of a CSR matrix with the row's probabilities, for many rows at once."""
+    """Draws a column of each given row of a CSR matrix by the row's probabilities, many rows at once."""
 
     def __init__(self, m: Any) -> None:
         m = m.tocsr()
@@ -193,8 +204,15 @@ class _RowSampler:
         return self.indices[k]
 
 
-def simulate_policy(policy: AlphaPolicy, *, episodes: int, seed: Any = None, steps: int | None = None,
-                    tol: float = 1e-3, world: Any = None) -> PolicySimulation:
+def simulate_policy(
+    policy: AlphaPolicy,
+    *,
+    episodes: int,
+    seed: Any = None,
+    steps: int | None = None,
+    tol: float = 1e-3,
+    world: Any = None,
+) -> PolicySimulation:
     """Run ``policy`` in ``episodes`` worlds drawn from the model's start belief.
 
     Each episode samples the true state from the start belief, then
@@ -282,8 +300,10 @@ def simulate_policy(policy: AlphaPolicy, *, episodes: int, seed: Any = None, ste
                         continue
                     c = cols(blk)[o[m2]]
                     if np.any(c < 0):
-                        raise OutsidePlan(f"observation {int(o[m2][np.argmax(c < 0)])} after action {int(a)} "
-                                          "has probability 0 in the policy's model")
+                        raise OutsidePlan(
+                            f"observation {int(o[m2][np.argmax(c < 0)])} after action {int(a)} "
+                            "has probability 0 in the policy's model"
+                        )
                     w = (blk.Tt @ b_a[m2].T).T * blk.O[:, c].T
                     w /= w.sum(axis=1, keepdims=True)
                     newB.setdefault(blk.x2, []).append(w)
@@ -295,5 +315,13 @@ def simulate_policy(policy: AlphaPolicy, *, episodes: int, seed: Any = None, ste
     n = len(out)
     mean = float(out.mean())
     se = float(out.std(ddof=1) / math.sqrt(n)) if n > 1 else math.inf
-    return PolicySimulation(mean, se, (mean - 1.96 * se, mean + 1.96 * se), n, int(steps), float(tail),
-                            time.perf_counter() - t0, out)
+    return PolicySimulation(
+        mean,
+        se,
+        (mean - 1.96 * se, mean + 1.96 * se),
+        n,
+        int(steps),
+        float(tail),
+        time.perf_counter() - t0,
+        out,
+    )

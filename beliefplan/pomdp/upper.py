@@ -68,10 +68,16 @@ class FIBResult:
     seconds : float
     """
 
-    def __init__(self, Q: np.ndarray, iterations: int, residual: float, converged: bool,
-                 seconds: float) -> None:
+    def __init__(
+        self, Q: np.ndarray, iterations: int, residual: float, converged: bool, seconds: float
+    ) -> None:
         self.Q, self.iterations, self.residual, self.converged, self.seconds = (
-            Q, iterations, residual, converged, seconds)
+            Q,
+            iterations,
+            residual,
+            converged,
+            seconds,
+        )
 
     @property
     def values(self) -> np.ndarray:
@@ -127,8 +133,9 @@ class _Keys:
         return out
 
 
-def fast_informed_bound(fm: Factored, *, tol: float = 1e-9, deadline: float | None = None,
-                        max_iterations: int = 100_000) -> FIBResult:
+def fast_informed_bound(
+    fm: Factored, *, tol: float = 1e-9, deadline: float | None = None, max_iterations: int = 100_000
+) -> FIBResult:
     """The fast informed bound of the factored model ``fm`` (see the module docstring).
 
     Parameters
@@ -209,7 +216,7 @@ class Sawtooth:
 
     def _pack(self) -> None:
         """Lay the points' supports out CSR-like with ``1 / b_i(s)``, for :meth:`values`."""
-        B = self._B[:self.m]
+        B = self._B[: self.m]
         rows, cols = np.nonzero(B > 0.0)
         self._ptr = np.zeros(self.m + 1, dtype=np.int64)
         np.cumsum(np.bincount(rows, minlength=self.m), out=self._ptr[1:])
@@ -217,7 +224,7 @@ class Sawtooth:
         self._inv = 1.0 / B[rows, cols]
         self._first = cols[self._ptr[:-1]] if self.m else np.zeros(0, dtype=np.int64)
         self._last = cols[self._ptr[1:] - 1] if self.m else np.zeros(0, dtype=np.int64)
-        self._d = np.minimum(0.0, self._v[:self.m] - B @ self.c)
+        self._d = np.minimum(0.0, self._v[: self.m] - B @ self.c)
 
     def __len__(self) -> int:
         return self.m
@@ -242,7 +249,7 @@ class Sawtooth:
         nz = np.flatnonzero(b > 0.0)
         if self.m and d < 0.0:
             # phi of the new point at each old one: min over the new support of b_i(s) / b(s)
-            phi = (self._B[:self.m, nz] / b[nz]).min(axis=1)
+            phi = (self._B[: self.m, nz] / b[nz]).min(axis=1)
             dominated = phi * d <= self._d - 1e-12 * max(1.0, abs(float(v)))
             removed = int(dominated.sum())
             if removed:
