@@ -28,6 +28,7 @@ SUITES: dict[str, str] = {
     "scaling": "benchmarks.suite_scaling",
     "dp": "benchmarks.suite_dp",
     "pomdp-standard": "benchmarks.suite_pomdp_standard",
+    "sparse": "benchmarks.bench_sparse",
 }
 
 

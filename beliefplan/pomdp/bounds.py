@@ -511,9 +511,7 @@ def informed_bounds(
     conv_tol = tol * scale
 
     sparse = isinstance(T, list)
-    # Ot[a, o, s', 1] = O[a, s', o], for the FIB backup (memory A Z S n, never A Z S^2)
-    Ot = np.transpose(O, (0, 2, 1))[..., None] if method == "fib" and not sparse else None
-    Tb = None if sparse else T[:, None, :, :]
+    fib_dense = method == "fib" and not sparse
     has_d = D is not None
 
     lows: list[np.ndarray] = [base]
@@ -535,10 +533,15 @@ def informed_bounds(
                 else:
                     low = prev.min(axis=0)
                     alpha = C + g * np.stack([T[a] @ low for a in range(n_a)])
-            elif Ot is not None:
-                # X[a, o, s, i] = sum_s' T[a, s, s'] O[a, s', o] prev[i, s']
-                X = Tb @ (Ot * prev.T[None, None])
-                alpha = C + g * X.min(axis=3).sum(axis=1)
+            elif fib_dense:
+                # X[s, o, i] = sum_s' T[a, s, s'] O[a, s', o] prev[i, s'], one matrix product per
+                # action (memory S Z n, never A Z S^2)
+                n_v = prev.shape[0]
+                alpha = np.empty((n_a, n_s))
+                for a in range(n_a):
+                    W = (O[a][:, :, None] * prev.T[:, None, :]).reshape(n_s, -1)
+                    X = (T[a] @ W).reshape(n_s, -1, n_v)
+                    alpha[a] = C[a] + g * X.min(axis=2).sum(axis=1)
             else:
                 alpha = C + g * T @ prev.min(axis=0)
             gam = np.vstack([dec, alpha]) if (has_d or n_a) else np.zeros((1, n_s))
@@ -550,12 +553,9 @@ def informed_bounds(
                     low_delta, low_done = d, True
         if not up_done:
             prevu = ups[-1]
-            if n_a and sparse:
+            if n_a:
+                # cand[a, i, s] = C[a, s] + g sum_s' T[a, s, s'] prevu[i, s'], one product per action
                 cand = np.vstack([C[a][None, :] + g * np.asarray(T[a] @ prevu.T).T for a in range(n_a)])
-            elif n_a:
-                # cand[a, i, s] = C[a, s] + g sum_s' T[a, s, s'] prevu[i, s']
-                cand = C[:, None, :] + g * np.einsum("ast,it->ais", T, prevu)
-                cand = cand.reshape(-1, n_s)
             else:
                 cand = np.zeros((0, n_s))
             if has_d:

@@ -272,7 +272,8 @@ class DiscretePOMDP(Problem):
         """``(T, O)`` as the search and its bounds use them: dense arrays where the search's
         dense products fit (:func:`beliefplan.pomdp.storage.dense_search`), else CSR matrices."""
         n_a, n_s, _ = self._T.shape
-        if dense_search(n_a, n_s, self.n_observations, self._T.nnz, self._O.nnz):
+        forced = self.__dict__.get("_force_dense_search")  # set by benchmarks and tests only
+        if dense_search(n_a, n_s, self.n_observations, self._T.nnz, self._O.nnz) if forced is None else forced:
             return self._T.to_dense(limit=None), self._O.to_dense(limit=None)
         return self._T.to_csr(), self._O.to_csr()
 
