@@ -35,7 +35,6 @@ if __name__ == "__main__":  # a script of the checkout: `benchmarks` is not inst
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import beliefplan  # noqa: E402
-from beliefplan.pomdp.storage import dense_search  # noqa: E402
 from benchmarks.profiles import PROFILES  # noqa: E402
 from benchmarks.suites import Context  # noqa: E402
 from benchmarks.timing import measure, paired_ratio  # noqa: E402
@@ -126,7 +125,7 @@ def search_row(spec: str, horizon: int, try_dense: bool, repeats: int) -> dict[s
     if m is None:
         return None
     n_a, n_s, n_z = len(m.C), m.n_states, m.n_observations
-    default = "dense" if dense_search(n_a, n_s, n_z, m._T.nnz, m._O.nnz) else "sparse"
+    default = "dense" if m._dense_search() else "sparse"
     paths = {"sparse": False, "dense": True} if try_dense else {"sparse": False}
     models = {k: copy.copy(m) for k in paths}
     for k, dense in paths.items():

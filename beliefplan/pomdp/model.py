@@ -268,12 +268,21 @@ class DiscretePOMDP(Problem):
             self._alpha_bounds = cached
         return cached
 
+    def _dense_search(self) -> bool:
+        """:func:`beliefplan.pomdp.storage.dense_search` for this model (computed once)."""
+        got = self.__dict__.get("_dense_search_choice")
+        if got is None:
+            n_a, n_s, _ = self._T.shape
+            nnz = sum(int(self._T.col_counts(a) @ self._O.row_counts(a)) for a in range(n_a))
+            got = dense_search(n_a, n_s, self.n_observations, nnz)
+            self.__dict__["_dense_search_choice"] = got
+        return got
+
     def _search_tables(self) -> tuple[Any, Any]:
         """``(T, O)`` as the search and its bounds use them: dense arrays where the search's
         dense products fit (:func:`beliefplan.pomdp.storage.dense_search`), else CSR matrices."""
-        n_a, n_s, _ = self._T.shape
         forced = self.__dict__.get("_force_dense_search")  # set by benchmarks and tests only
-        if dense_search(n_a, n_s, self.n_observations, self._T.nnz, self._O.nnz) if forced is None else forced:
+        if self._dense_search() if forced is None else forced:
             return self._T.to_dense(limit=None), self._O.to_dense(limit=None)
         return self._T.to_csr(), self._O.to_csr()
 

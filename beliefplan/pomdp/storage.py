@@ -36,6 +36,10 @@ DENSE_VIEW_LIMIT = 2**28
 #: The most bytes the finite-horizon search's dense products ``T O`` (``8 A S^2 Z``) may take
 #: for it to use them; beyond, it works on CSR matrices (see :func:`dense_search`).
 DENSE_SEARCH_LIMIT = 2**26
+#: Products ``T O`` with at most this many entries (2 MiB) are always searched dense.
+DENSE_SEARCH_SMALL = 2**18
+#: ... and larger ones while at least this share of their entries are non-zero.
+DENSE_SEARCH_DENSITY = 0.25
 
 #: How far a probability may be below 0, or a row's sum from 1.
 _TOL = 1e-6
@@ -54,14 +58,27 @@ def format_size(n: float) -> str:
     return f"{int(n)} bytes"
 
 
-def dense_search(n_actions: int, n_states: int, n_observations: int, nnz_T: int, nnz_O: int) -> bool:
+def dense_search(n_actions: int, n_states: int, n_observations: int, nnz_products: int | None = None
+                 ) -> bool:
     """Whether the finite-horizon search and its bounds work on dense arrays for a model of this shape.
 
-    They do while the dense products :math:`T_a(s, s') O_a(s', o)`, ``8 A S^2 Z``
-    bytes, stay within :data:`DENSE_SEARCH_LIMIT`; the values are the same
-    either way (to round-off), the dense kernels are faster on small models.
+    They do where the dense products :math:`T_a(s, s') O_a(s', o)` (``A S^2 Z``
+    entries, ``nnz_products`` of them non-zero) fit in :data:`DENSE_SEARCH_LIMIT`
+    bytes and are either small (:data:`DENSE_SEARCH_SMALL` entries) or dense
+    (:data:`DENSE_SEARCH_DENSITY`); elsewhere CSR matrices are faster.  The
+    values are the same either way, to round-off.  Measured with
+    ``python benchmarks/bench_sparse.py`` (docs/pomdp-files.md, "Sparse models"):
+    on the classic files and random dense models of up to 40 states the dense
+    path is 2 to 9 times faster for a first plan, on Hallway2 (7 % non-zero)
+    the sparse one twice as fast, on RockSample(4,4) (0.3 %) 12 times.  Without
+    ``nnz_products`` the answer is whether the dense path could be taken (its memory).
     """
-    return 8 * n_actions * n_states * n_states * n_observations <= DENSE_SEARCH_LIMIT
+    entries = n_actions * n_states * n_states * n_observations
+    if 8 * entries > DENSE_SEARCH_LIMIT:
+        return False
+    if nnz_products is None:
+        return True
+    return entries <= DENSE_SEARCH_SMALL or nnz_products >= DENSE_SEARCH_DENSITY * entries
 
 
 def row_products(Ta: sp.spmatrix, Ob: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -96,12 +113,12 @@ def _check_dense(name: str, arr: np.ndarray) -> None:
     if not np.all(np.isfinite(arr)):
         raise InvalidProblem(f"{name} must be finite")
     if np.any(arr < -_TOL):
-        raise InvalidProblem(f"{name} must be >= 0, found {arr.min()!r}")
+        raise InvalidProblem(f"{name} must be >= 0, found {float(arr.min())!r}")
     sums = arr.sum(axis=2)
     bad = np.argwhere(np.abs(sums - 1.0) > _TOL)
     if bad.size:
         idx = tuple(int(i) for i in bad[0])
-        raise InvalidProblem(f"{name} rows must sum to 1; row {idx} sums to {sums[idx]!r}")
+        raise InvalidProblem(f"{name} rows must sum to 1; row {idx} sums to {float(sums[idx])!r}")
 
 
 def _check_sparse(name: str, mats: Sequence[sp.csr_matrix]) -> None:
@@ -109,12 +126,12 @@ def _check_sparse(name: str, mats: Sequence[sp.csr_matrix]) -> None:
         if not np.all(np.isfinite(m.data)):
             raise InvalidProblem(f"{name} must be finite")
         if m.data.size and m.data.min() < -_TOL:
-            raise InvalidProblem(f"{name} must be >= 0, found {m.data.min()!r}")
+            raise InvalidProblem(f"{name} must be >= 0, found {float(m.data.min())!r}")
         sums = np.asarray(m.sum(axis=1)).ravel()
         bad = np.flatnonzero(np.abs(sums - 1.0) > _TOL)
         if bad.size:
             r = int(bad[0])
-            raise InvalidProblem(f"{name} rows must sum to 1; row {(a, r)} sums to {sums[r]!r}")
+            raise InvalidProblem(f"{name} rows must sum to 1; row {(a, r)} sums to {float(sums[r])!r}")
 
 
 def _is_sparse_input(value: Any) -> bool:
@@ -243,6 +260,20 @@ class Table:
         arr.setflags(write=False)
         self._view = arr
         return arr
+
+    def col_counts(self, a: int) -> np.ndarray:
+        """Non-zeros in each column of action ``a``'s matrix."""
+        if self.dense is not None:
+            return np.count_nonzero(self.dense[a], axis=0)
+        assert self.sparse is not None
+        return np.bincount(self.sparse[a].indices, minlength=self.shape[2])
+
+    def row_counts(self, a: int) -> np.ndarray:
+        """Non-zeros in each row of action ``a``'s matrix."""
+        if self.dense is not None:
+            return np.count_nonzero(self.dense[a], axis=1)
+        assert self.sparse is not None
+        return np.diff(self.sparse[a].indptr)
 
     def to_csr(self) -> tuple[sp.csr_matrix, ...]:
         """One CSR matrix per action (the held ones for a sparse table; new ones otherwise)."""

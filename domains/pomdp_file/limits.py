@@ -81,7 +81,8 @@ def memory_needed(n_states: int, n_actions: int, n_observations: int) -> int:
     and ``Z^2`` leaves.  Where the planner works on dense arrays
     (:func:`beliefplan.pomdp.storage.dense_search`), add its products
     ``T O`` twice (``A S^2 Z`` each) and the dense backups of its bounds
-    (``3 A^2 S Z``).
+    (``3 A^2 S Z``).  (Whether it does depends on the non-zeros too; the estimate
+    counts the dense path wherever it could be taken.)
 
     Parameters
     ----------
@@ -94,7 +95,7 @@ def memory_needed(n_states: int, n_actions: int, n_observations: int) -> int:
     """
     S, A, Z = n_states, n_actions, n_observations
     need = 8 * S * (A * (8 + 3 * Z) + Z * Z)
-    if dense_search(A, S, Z, 0, 0):
+    if dense_search(A, S, Z):  # the dense path may be taken: its memory counts
         need += 8 * A * S * Z * (2 * S + 3 * A)
     return need
 

@@ -70,12 +70,14 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
             rx, ry = problem.rocks[checks[int(name[2:])]]
             ax.plot([here[0], rx], [here[1], ry], ls="--", color="tab:purple", lw=w * 0.6, alpha=alpha,
                     zorder=4)
+            ax.plot(here[0] - 0.22, here[1] + 0.22, marker="$?$", color="tab:purple", ms=9, alpha=alpha,
+                    zorder=6)  # seen also when the rock is on the rover's own cell
         else:  # sample
             ax.plot(*here, "*", color="tab:orange", ms=10 + 8 * p, alpha=alpha, zorder=6)
         for b in node.branches:
             stack.append((b.node, p * b.probability, depth + 1))
     ax.plot([], [], color="tab:blue", label="move")
-    ax.plot([], [], ls="--", color="tab:purple", label="check")
+    ax.plot([], [], ls="--", marker="$?$", color="tab:purple", label="check")
     ax.plot([], [], "*", color="tab:orange", ls="none", label="sample")
     ax.set_xlim(-0.6, n - 0.1)
     ax.set_ylim(-0.6, n - 0.4)

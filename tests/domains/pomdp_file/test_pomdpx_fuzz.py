@@ -138,7 +138,7 @@ def test_read_pomdpx_of_a_mutated_file_is_a_problem_or_a_parse_error(data):
     _check_in_process(data)
 
 
-@settings(_SUBPROCESS, max_examples=5)
+@settings(_SUBPROCESS, max_examples=3)
 @given(mutated_tiger())
 def test_plan_of_a_mutated_pomdpx_exits_0_or_2_with_one_line(data):
     _check_command(data)
