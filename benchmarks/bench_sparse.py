@@ -201,7 +201,8 @@ def run(ctx: Context) -> dict[str, Any]:
     search_table = {
         "title": "Finite-horizon search: dense vs sparse arrays (median seconds; ratio dense / sparse)",
         "columns": ["problem", "S", "A", "Z", "h", "T.O density", "default", "value", "nodes",
-                    "dense first", "sparse first", "ratio first", "dense again", "sparse again", "ratio again"],
+                    "dense first", "sparse first", "ratio first", "dense again", "sparse again",
+                    "ratio again"],
         "rows": [[r["problem"], r["S"], r["A"], r["Z"], r["horizon"], r["nnz_TO_fraction"], r["default"],
                   r["value"], r["nodes"], r.get("dense_first_s"), r["sparse_first_s"], r.get("ratio_first"),
                   r.get("dense_again_s"), r["sparse_again_s"], r.get("ratio_again")] for r in rows],

@@ -5,7 +5,9 @@
 * :mod:`.search` -- the planner's recurrence vectorized per node for it;
 * :mod:`.bounds` -- the informed bounds that guide that search;
 * :mod:`.arrays` -- :class:`SparseArrays`, the model's arrays with transitions and
-  observations held sparse, which the solvers read.
+  observations held sparse, which the solvers read;
+* :mod:`.storage` -- how the model holds each table, dense or as CSR matrices
+  (whichever is smaller), and when the search uses dense products.
 """
 
 from .arrays import SparseArrays

@@ -24,7 +24,10 @@ node:
 * posteriors are built with an internal constructor that skips validation
   (their inputs were validated when the problem was built);
 * branch-and-bound uses the problem's informed bounds
-  (:mod:`beliefplan.pomdp.bounds`), evaluated for all outcomes of a node at once.
+  (:mod:`beliefplan.pomdp.bounds`), evaluated for all outcomes of a node at once;
+* the products :math:`T_a(s, s') O_a(s', o)` are one dense array for small or
+  dense models and CSR matrices for the others
+  (:func:`beliefplan.pomdp.storage.dense_search`), the same numbers either way.
 
 The values agree with the generic search to round-off (a property test runs
 both, with and without pruning, bounds and budgets).

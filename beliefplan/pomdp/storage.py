@@ -100,12 +100,15 @@ def row_products(Ta: sp.spmatrix, Ob: sp.csr_matrix) -> tuple[np.ndarray, np.nda
 
 def _canonical(m: Any, shape: tuple[int, int]) -> sp.csr_matrix:
     """``m`` as a float CSR matrix with sorted indices, no duplicates and no stored zeros."""
-    out = sp.csr_matrix(m, dtype=float)
+    if sp.isspmatrix_csr(m) and m.dtype == np.float64 and m.has_canonical_format and not (m.data == 0).any():
+        out = m  # already canonical: held as it is
+    else:
+        out = sp.csr_matrix(m, dtype=float)
+        out.sum_duplicates()
+        out.eliminate_zeros()
+        out.sort_indices()
     if out.shape != shape:
         raise ValueError(f"shape {out.shape}")
-    out.sum_duplicates()
-    out.eliminate_zeros()
-    out.sort_indices()
     return out
 
 

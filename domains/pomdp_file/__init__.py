@@ -49,6 +49,7 @@ from .limits import (
     MAX_STATES,
     format_bytes,
     memory_needed,
+    nonzero_budget,
 )
 from .parser import PROB_TOL, parse_pomdp
 from .pomdpx import FlatPomdpx, PomdpxSpec, parse_pomdpx, read_pomdpx
@@ -57,7 +58,7 @@ from .spec import PomdpSpec
 __all__ = ["PomdpSpec", "parse_pomdp", "read_pomdp", "make_pomdp_file", "data_path", "PROB_TOL",
            "PomdpxSpec", "FlatPomdpx", "parse_pomdpx", "read_pomdpx", "read_model",
            "MAX_FILE_BYTES", "MAX_STATES", "MAX_ACTIONS", "MAX_OBSERVATIONS", "MAX_MEMORY",
-           "MAX_NONZEROS", "MAX_ABS_VALUE", "memory_needed"]
+           "MAX_NONZEROS", "MAX_ABS_VALUE", "memory_needed", "nonzero_budget"]
 
 
 def read_pomdp(path: str | os.PathLike[str]) -> DiscretePOMDP:

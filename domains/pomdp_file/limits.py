@@ -3,13 +3,13 @@
 The reader holds a file's transitions and observations sparse -- one CSR
 matrix per action for ``T[a, s, s']`` and ``O[a, s', o]``, built from the
 entries directly -- and its rewards as the entries themselves, so what a file
-costs is mostly its *non-zeros*: :data:`MAX_NONZEROS` bounds the numbers the
-``T:`` and ``O:`` entries make, counted as each entry is read (a wildcard
-entry counts every cell it covers), and a file that asks for more fails at
-that entry.  What does not depend on the non-zeros follows from the three
-counts of the preamble: the reader's per-row bookkeeping, the costs, the
-planner's one-step matrix and the beliefs of a horizon-2 plan
-(:func:`memory_needed`).  The reader checks each count as soon as it is
+costs is what its shape needs (:func:`memory_needed`: the reader's per-row
+bookkeeping, the costs, the planner's one-step matrix and the beliefs of a
+horizon-2 plan) plus what its *non-zeros* need (:data:`BYTES_PER_NONZERO`
+each).  The non-zeros that the ``T:`` and ``O:`` entries make are counted as
+each entry is read (a wildcard entry counts every cell it covers) against
+:func:`nonzero_budget`, what :data:`MAX_MEMORY` leaves after the shape, and
+a file that asks for more fails at that entry.  The reader checks each count as soon as it is
 declared, and that memory as soon as the counts known so far (an undeclared
 one taken as 1) make it too large: such a file fails at its ``states:``,
 ``actions:`` or ``observations:`` line, before a name or an array is built.
@@ -20,7 +20,7 @@ The numbers were measured on a 2-core, 24 GiB machine (see "Limits" in
 ``docs/pomdp-files.md``).
 
 >>> memory_needed(2, 3, 2)  # Tiger: 2 states, 3 actions, 2 observations
-1984
+2048
 >>> memory_needed(200_000, 16, 256) > MAX_MEMORY
 True
 """
@@ -37,8 +37,10 @@ __all__ = [
     "MAX_COUNTS",
     "MAX_MEMORY",
     "MAX_NONZEROS",
+    "BYTES_PER_NONZERO",
     "MAX_ABS_VALUE",
     "memory_needed",
+    "nonzero_budget",
     "format_bytes",
 ]
 
@@ -48,7 +50,7 @@ MAX_FILE_BYTES = 16 * 2**20
 #: The most states a file may declare (the memory limit binds first with many actions or observations).
 MAX_STATES = 1_000_000
 
-#: The most actions a file may declare (the memory limit binds first: about 6,600 with 1 state).
+#: The most actions a file may declare.
 MAX_ACTIONS = 10_000
 
 #: The most observations a file may declare: a plan of horizon 2 has up to
@@ -61,9 +63,14 @@ MAX_COUNTS = {"states": MAX_STATES, "actions": MAX_ACTIONS, "observations": MAX_
 #: The most memory, in bytes, that :func:`memory_needed` may estimate for a file.
 MAX_MEMORY = 2**30
 
-#: The most numbers the ``T:`` entries, and the ``O:`` entries, may make, each (a cell
-#: that a later entry overrides still counts while it is held).
+#: The most numbers the ``T:`` and ``O:`` entries may make together (a cell that a later
+#: entry overrides still counts while it is held); fewer where the shape leaves less room
+#: (:func:`nonzero_budget`).
 MAX_NONZEROS = 2**23
+
+#: What one non-zero of ``T`` or ``O`` costs while a file is read and planned, in bytes: the
+#: reader's entries and their resolution into rows (about 90), the CSR matrices (12).
+BYTES_PER_NONZERO = 100
 
 #: The largest magnitude of a number in a file: sums over the longest plan
 #: (10,000 steps) and the squares the simulator forms stay finite.
@@ -71,18 +78,20 @@ MAX_ABS_VALUE = 1e100
 
 
 def memory_needed(n_states: int, n_actions: int, n_observations: int) -> int:
-    """Bytes that reading and planning a file of this shape hold at once, whatever its non-zeros.
+    """Bytes that reading and planning a file of this shape hold at once, besides its non-zeros.
 
     With ``S`` states, ``A`` actions and ``Z`` observations, 8 bytes for each
-    of ``S (A (8 + 3 Z) + Z^2)`` numbers: per action and state the reader's
-    row bookkeeping of ``T`` and ``O`` (2), the costs (1), the planner's
-    one-step matrix (``1 + Z``), a node's predicted joint (``Z``), the
-    informed bounds' backups (4) and ``Z`` children of a horizon-2 plan's root,
-    and ``Z^2`` leaves.  Where the planner works on dense arrays
-    (:func:`beliefplan.pomdp.storage.dense_search`), add its products
-    ``T O`` twice (``A S^2 Z`` each) and the dense backups of its bounds
-    (``3 A^2 S Z``).  (Whether it does depends on the non-zeros too; the estimate
-    counts the dense path wherever it could be taken.)
+    of ``S (A (10 + 7 Z) + Z^2 + 10)`` numbers: per action and state the
+    reader's row bookkeeping, the costs, the planner's one-step matrix
+    (``1 + Z``), the bounds' backups, and a node's predicted joint with its
+    posteriors and their memo keys (``5 Z``); ``Z^2`` leaves of a horizon-2
+    plan; the state's name and the start.  Where the planner may work on
+    dense arrays (:func:`beliefplan.pomdp.storage.dense_search`: their size
+    allows it; whether it does depends on the non-zeros too), add its products
+    ``T O`` twice (``2 A S^2 Z``) and the dense bounds' candidates and backups
+    (``A S (S + Z + 2)``).  The non-zeros cost :data:`BYTES_PER_NONZERO` each
+    on top (:func:`nonzero_budget`).  The constants were fitted to the peak
+    resident memory of files at the corners of the limits (docs/pomdp-files.md).
 
     Parameters
     ----------
@@ -94,10 +103,23 @@ def memory_needed(n_states: int, n_actions: int, n_observations: int) -> int:
     int
     """
     S, A, Z = n_states, n_actions, n_observations
-    need = 8 * S * (A * (8 + 3 * Z) + Z * Z)
-    if dense_search(A, S, Z):  # the dense path may be taken: its memory counts
-        need += 8 * A * S * Z * (2 * S + 3 * A)
+    need = 8 * S * (A * (10 + 7 * Z) + Z * Z + 10)
+    if dense_search(A, S, Z):
+        need += 8 * A * S * (2 * S * Z + S + Z + 2)
     return need
+
+
+def nonzero_budget(n_states: int, n_actions: int, n_observations: int) -> int:
+    """How many non-zeros of ``T`` and ``O`` together a file of this shape may make.
+
+    What :data:`MAX_MEMORY` leaves after :func:`memory_needed`, at
+    :data:`BYTES_PER_NONZERO` each, and at most :data:`MAX_NONZEROS`.
+
+    >>> nonzero_budget(2, 3, 2) == MAX_NONZEROS
+    True
+    """
+    room = MAX_MEMORY - memory_needed(n_states, n_actions, n_observations)
+    return int(max(0, min(MAX_NONZEROS, room // BYTES_PER_NONZERO)))
 
 
 def format_bytes(n: float) -> str:

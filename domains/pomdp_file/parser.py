@@ -37,9 +37,17 @@ import numpy as np
 
 from beliefplan.errors import ParseError
 
-from .limits import MAX_ABS_VALUE, MAX_COUNTS, MAX_MEMORY, MAX_NONZEROS, format_bytes, memory_needed
+from .limits import (
+    BYTES_PER_NONZERO,
+    MAX_ABS_VALUE,
+    MAX_COUNTS,
+    MAX_MEMORY,
+    format_bytes,
+    memory_needed,
+    nonzero_budget,
+)
 from .rewards import RewardEntry, expected_rewards
-from .rows import RowStore, TooMany
+from .rows import Budget, RowStore, TooMany
 from .spec import PomdpSpec
 from .tokens import NUMBER_PATTERN, Token, TokenCursor, is_number
 
@@ -67,7 +75,7 @@ class _Parser(TokenCursor):
         self.discount: float | None = None
         self.values: str | None = None
         self.start: np.ndarray | None = None
-        self.T = self.O = RowStore(0, 0, 0, 0)  # set in begin_body
+        self.T = self.O = RowStore(0, 0, 0, Budget(0))  # set in begin_body
         self.R: list[RewardEntry] = []
 
     # ------------------------------------------------ numbers and references
@@ -220,13 +228,15 @@ class _Parser(TokenCursor):
             )
         counts = {k: len(self.names.get(k, ())) or 1 for k in _KINDS}
         counts[kind] = n
-        need = memory_needed(counts["states"], counts["actions"], counts["observations"])
+        S, A = counts["states"], counts["actions"]
+        # and the least non-zeros a valid file has: one in every row of T and of O
+        need = memory_needed(S, A, counts["observations"]) + BYTES_PER_NONZERO * 2 * A * S
         if need > MAX_MEMORY:
             shape = ", ".join(f"{counts[k]:,} {k}" for k in _KINDS if k == kind or k in self.names)
             raise self.error(
                 f"{kind}: {_shorten(text)} makes the model too large: {shape} need about "
-                f"{format_bytes(need)} whatever the non-zeros, more than the limit of "
-                f"{format_bytes(MAX_MEMORY)} (see Limits in docs/pomdp-files.md)",
+                f"{format_bytes(need)} with the fewest non-zeros a file can have, more than the limit "
+                f"of {format_bytes(MAX_MEMORY)} (see Limits in docs/pomdp-files.md)",
                 line,
             )
 
@@ -313,8 +323,9 @@ class _Parser(TokenCursor):
                     kw.line,
                 )
         a, s, z = (len(self.names[k]) for k in ("actions", "states", "observations"))
-        self.T = RowStore(a, s, s, MAX_NONZEROS)
-        self.O = RowStore(a, s, z, MAX_NONZEROS)
+        self.budget = Budget(nonzero_budget(s, a, z))
+        self.T = RowStore(a, s, s, self.budget)
+        self.O = RowStore(a, s, z, self.budget)
         if self.start is None:
             self.start = np.full(s, 1.0 / s)
 
@@ -384,8 +395,9 @@ class _Parser(TokenCursor):
                 store.set_rows(a, None, "mat", values=mat.reshape(S, ncol), lines=row_lines)
         except TooMany as exc:
             raise self.error(
-                f"{table}: this entry makes the {table} table hold {exc.count:,} numbers, more than the "
-                f"limit of {MAX_NONZEROS:,} non-zeros (see Limits in docs/pomdp-files.md)",
+                f"{table}: this entry makes the T and O tables hold {exc.count:,} numbers, more than the "
+                f"{self.budget.limit:,} non-zeros this file's shape leaves room for (see Limits in "
+                "docs/pomdp-files.md)",
                 kw.line,
             ) from None
 

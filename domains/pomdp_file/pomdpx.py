@@ -89,7 +89,7 @@ from .tokens import NUMBER_PATTERN
 from .xmltree import Element, parse_xml
 
 __all__ = ["PomdpxSpec", "Variable", "Factor", "FlatPomdpx", "parse_pomdpx", "read_pomdpx",
-           "MAX_POMDPX_BYTES", "MAX_TABLE_CELLS", "MAX_FLAT_STATES", "MAX_FLAT_NONZEROS",
+           "MAX_POMDPX_BYTES", "MAX_TABLE_CELLS", "MAX_FLAT_STATES", "MAX_FLAT_NONZEROS", "MAX_FLAT_MEMORY",
            "PROB_TOL", "CARRY_OBSERVED"]
 
 #: The largest ``.pomdpx`` file read, in bytes.
@@ -100,6 +100,11 @@ MAX_TABLE_CELLS = 2**24
 MAX_FLAT_STATES = 2**21
 #: The most non-zeros the flat transitions, and the flat observations, may have (each).
 MAX_FLAT_NONZEROS = 2**25
+#: The most memory the flat model may need: :func:`~.limits.memory_needed` of its shape and
+#: its non-zeros (counted from the factors before each product is built).
+MAX_FLAT_MEMORY = 2 * 2**30
+#: What one flat non-zero costs while it is built and held (the product's arrays, the CSR).
+_BYTES_PER_FLAT_NONZERO = 40
 #: How far a distribution of a table may be from summing to one (it is then renormalized).
 PROB_TOL = 1e-5
 #: Whether the flat observation carries the new value of the fully observable variables.
@@ -585,6 +590,7 @@ class _Flattener:
                              f"observations) needs about {format_bytes(need)} whatever its non-zeros, more "
                              f"than the limit of {format_bytes(MAX_MEMORY)} (see Limits in "
                              "docs/pomdp-files.md)")
+        self.spent = need
 
     # ------------------------------------------------------------ one factor, one action
     def gathered(self, f: Factor, a: int, slot: str) -> sp.csr_matrix:
@@ -619,6 +625,11 @@ class _Flattener:
             raise self.spec.error(f"the flat {limit_what} of action {self.action_name(a)!r} alone would have "
                                   f"{total:,} non-zeros, more than the limit of {MAX_FLAT_NONZEROS:,} "
                                   "(see Limits in docs/pomdp-files.md)")
+        self.spent += _BYTES_PER_FLAT_NONZERO * total
+        if self.spent > MAX_FLAT_MEMORY:
+            raise self.spec.error(f"the flat model would need more than {format_bytes(MAX_FLAT_MEMORY)} by "
+                                  f"the {limit_what} of action {self.action_name(a)!r} ({self.S:,} states; "
+                                  "see Limits in docs/pomdp-files.md)")
         out = mats[0]
         for m in mats[1:]:
             out = _row_kron(out, m)

@@ -17,9 +17,10 @@ counting where it came after its row's last row-level entry, the later of two
 cells counting where both name the same cell.  The result is the dense
 reader's, number for number.
 
-How many numbers the entries may make is checked as they come
-(:data:`~.limits.MAX_NONZEROS`), so a file that asks for too much fails at the
-entry that crosses the limit, before anything of that size is allocated.
+How many numbers the entries may make is checked as they come, against a
+:class:`Budget` that the ``T:`` and ``O:`` stores share
+(:func:`~.limits.nonzero_budget`), so a file that asks for too much fails at
+the entry that crosses the limit, before anything of that size is allocated.
 """
 
 from __future__ import annotations
@@ -30,7 +31,18 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["RowStore", "RowEntry", "TooMany"]
+__all__ = ["RowStore", "RowEntry", "TooMany", "Budget"]
+
+
+class Budget:
+    """How many non-zeros the tables of one file may still make, shared by its stores."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit = int(limit)
+        self.held: dict[int, int] = {}  # per store: what it may make now
+
+    def total(self) -> int:
+        return sum(self.held.values())
 
 
 class TooMany(Exception):
@@ -78,13 +90,14 @@ class RowStore:
     Parameters
     ----------
     n_actions, n_rows, n_cols : int
-    limit : int
-        The most non-zeros the entries may make (:class:`TooMany` beyond).
+    budget : Budget
+        The non-zeros the entries may make, with the file's other store
+        (:class:`TooMany` beyond).
     """
 
-    def __init__(self, n_actions: int, n_rows: int, n_cols: int, limit: int) -> None:
+    def __init__(self, n_actions: int, n_rows: int, n_cols: int, budget: Budget) -> None:
         self.shape = (n_actions, n_rows, n_cols)
-        self.limit = limit
+        self.budget = budget
         self.seq = 0
         self.entries: list[RowEntry] = []
         self.last = np.full((n_actions, n_rows), -1, dtype=np.int32)  # index into entries
@@ -109,12 +122,18 @@ class RowStore:
         added = int(entry.row_nnz(r_idx, n_c).sum()) * len(actions)
         before = self.last[np.ix_(actions, r_idx)]
         removed = self._nnz_under(before, r_idx)  # what the covered rows held until now
-        if self.live - removed + added + self.n_cells > self.limit:
-            raise TooMany(self.live - removed + added + self.n_cells)
+        self._spend(self.live - removed + added + self.n_cells)
         self.entries.append(entry)
         self._note(entry)
         self.last[np.ix_(actions, r_idx)] = len(self.entries) - 1
         self.live += added - removed
+
+    def _spend(self, mine: int) -> None:
+        """Hold ``mine`` non-zeros from now on, or raise :class:`TooMany` (with the file's total)."""
+        others = self.budget.total() - self.budget.held.get(id(self), 0)
+        if others + mine > self.budget.limit:
+            raise TooMany(others + mine)
+        self.budget.held[id(self)] = mine
 
     def _nnz_under(self, ks: np.ndarray, rows: np.ndarray) -> int:
         """Non-zeros of the rows ``rows`` (columns of ``ks``) under the entries ``ks`` (-1: none)."""
@@ -138,8 +157,7 @@ class RowStore:
     def set_cells(self, actions: list[int], rows: list[int], col: int, p: float, line: int) -> None:
         """A cell entry: column ``col`` of every row ``actions`` x ``rows`` is ``p``."""
         n = len(actions) * len(rows)
-        if self.live + self.n_cells + n > self.limit:
-            raise TooMany(self.live + self.n_cells + n)
+        self._spend(self.live + self.n_cells + n)
         a = np.repeat(np.asarray(actions, dtype=np.int64), len(rows))
         r = np.tile(np.asarray(rows, dtype=np.int64), len(actions))
         self.cells.append((a, r, col, self._next(), float(p), line))
@@ -221,7 +239,12 @@ class RowStore:
             sums = np.bincount(rows, weights=vals, minlength=n_r)
             check(a, sums)
             vals = vals / sums[rows]
-            out.append(sp.csr_matrix((vals, (rows, cols)), shape=(n_r, n_c)))
+            # sorted by (row, column) already: the CSR arrays directly
+            indptr = np.zeros(n_r + 1, dtype=np.int64)
+            np.cumsum(np.bincount(rows, minlength=n_r), out=indptr[1:])
+            m = sp.csr_matrix((vals, cols, indptr), shape=(n_r, n_c))
+            m.has_canonical_format = True
+            out.append(m)
         return tuple(out)
 
     def line_of(self, a: int, r: int) -> int:

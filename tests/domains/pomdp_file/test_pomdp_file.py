@@ -30,6 +30,7 @@ from domains.pomdp_file import (
     data_path,
     make_pomdp_file,
     memory_needed,
+    nonzero_budget,
     parse_pomdp,
     read_pomdp,
 )
@@ -549,14 +550,14 @@ def test_each_count_has_its_limit(kind, limit):
 
 def test_a_model_too_large_fails_at_the_line_that_makes_it_so():
     # 20,000 states are allowed alone; with 64 actions and 64 observations the model needs
-    # more than MAX_MEMORY whatever its non-zeros
+    # more than MAX_MEMORY with the fewest non-zeros a file can have
     assert memory_needed(20_000, 1, 1) <= MAX_MEMORY < memory_needed(20_000, 64, 64)
     text = "discount: 0.9\nstates: 20000\nobservations: 64\nactions: 64\nT: * identity\n"
     with pytest.raises(ParseError) as info:
         _peak_bytes(lambda: parse_pomdp(text, path="big.pomdp"))
     msg = str(info.value)
     assert info.value.line == 4 and msg.startswith("big.pomdp:4: actions: 64 makes the model too large")
-    assert "20,000 states, 64 actions, 64 observations need about 2.52 GiB whatever the non-zeros" in msg
+    assert "20,000 states, 64 actions, 64 observations need about 5.22 GiB with the fewest non-zeros" in msg
     assert "more than the limit of 1 GiB" in msg
     names = " ".join(f"s{i}" for i in range(20_000))  # a list of names is checked the same way
     with pytest.raises(ParseError, match=r"^big.pomdp:4: states: 20000 names makes the model too large"):
@@ -564,30 +565,33 @@ def test_a_model_too_large_fails_at_the_line_that_makes_it_so():
 
 
 def test_memory_needed_counts_by_hand():
-    S, A, Z = 5, 3, 2  # small: the planner's dense products and backups count too
-    entries = S * (A * (8 + 3 * Z) + Z * Z) + 2 * A * S * S * Z + 3 * A * A * S * Z
+    S, A, Z = 5, 3, 2  # small: the planner's dense products and bounds count too
+    entries = S * (A * (10 + 7 * Z) + Z * Z + 10) + A * S * (2 * S * Z + S + Z + 2)
     assert memory_needed(S, A, Z) == 8 * entries
     S, A, Z = 20_000, 5, 30  # large: the planner works sparse
-    assert memory_needed(S, A, Z) == 8 * S * (A * (8 + 3 * Z) + Z * Z)
+    assert memory_needed(S, A, Z) == 8 * S * (A * (10 + 7 * Z) + Z * Z + 10)
     assert memory_needed(2, 3, 2) < memory_needed(3, 3, 2) < memory_needed(3, 4, 2) < memory_needed(3, 4, 3)
 
 
 def test_too_many_non_zeros_fail_at_the_entry_that_makes_them():
-    n = 3000  # 3,000 x 3,000 = 9 million cells: more than MAX_NONZEROS
-    assert n * n > MAX_NONZEROS
-    text = f"discount: 0.9\nstates: {n}\nactions: 1\nobservations: 1\nT: * identity\nT: * uniform\n"
+    n = 3500  # 3,500 x 3,500 = 12.25 million cells: more than the room this shape leaves
+    budget = nonzero_budget(n, 1, 1)
+    assert 2 * n < budget < n * n
+    head = f"discount: 0.9\nstates: {n}\nactions: 1\nobservations: 1\n"
+    text = head + "T: * identity\nT: * uniform\n"
     with pytest.raises(ParseError) as info:
         _peak_bytes(lambda: parse_pomdp(text, path="dense.pomdp"))
     msg = str(info.value)
-    assert info.value.line == 6 and msg.startswith("dense.pomdp:6: T: this entry makes the T table hold")
-    assert f"9,000,000 numbers, more than the limit of {MAX_NONZEROS:,} non-zeros" in msg
+    assert info.value.line == 6
+    assert msg.startswith("dense.pomdp:6: T: this entry makes the T and O tables hold")
+    assert f"12,250,000 numbers, more than the {budget:,} non-zeros this file's shape leaves room for" in msg
     # cells count as they come, and a row-level entry that replaces rows gives their numbers back
-    head = f"discount: 0.9\nstates: {n}\nactions: 1\nobservations: 1\n"
     ok = head + "T: * identity\n" * 50 + "O: * uniform\n"
     assert parse_pomdp(ok).nnz == 2 * n
-    cells = f"discount: 0.9\nstates: {n}\nactions: 1\nobservations: 1\nT: 0 : * : 0 0.5\n" * 1
-    with pytest.raises(ParseError, match=r"^c.pomdp:\d+: T: this entry makes the T table hold"):
-        parse_pomdp(cells + "T: 0 : * : 1 0.5\n" * (MAX_NONZEROS // n), path="c.pomdp")
+    cells = head + "T: 0 : * : 0 0.5\n"
+    with pytest.raises(ParseError, match=r"^c.pomdp:\d+: T: this entry makes the T and O tables hold"):
+        parse_pomdp(cells + "T: 0 : * : 1 0.5\n" * (budget // n), path="c.pomdp")
+    assert nonzero_budget(2, 3, 2) == MAX_NONZEROS
 
 
 @pytest.mark.parametrize("word", ["1e400", "-1e400", "1e101", "-1e101", "1e308"])
@@ -726,29 +730,58 @@ def test_the_cases_of_the_issue_give_one_line_on_the_command_line(tmp_path, caps
     assert err.count("\n") == 1 and err.startswith(f"beliefplan: error: {f}{says}"), err
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("shape", [(5180, 1, 1), (2363, 3, 2), (1, 6687, 1), (416, 1, 256), (2, 294, 256)])
-def test_a_file_at_the_limits_is_read_and_planned_within_seconds_and_2_gib(tmp_path, shape):
-    """The measurements of docs/pomdp-files.md ("Limits"), each with the largest count the limits allow."""
-    from cli_contract import cli
+#: The corners of docs/pomdp-files.md ("Limits"): (S, A, Z, how the observations are given).
+CORNERS = [(1_000_000, 1, 1, "uniform"), (800_000, 3, 2, "one"), (1895, 1, 256, "rows"),
+           (51_260, 16, 16, "one"), (1, 10_000, 1, "uniform"), (2, 10_000, 256, "rows"),
+           (319, 10_000, 1, "uniform"), (2895, 1, 1, "uniform T")]
 
-    S, A, Z = shape
-    assert memory_needed(S, A, Z) <= MAX_MEMORY
-    assert memory_needed(S + 1, A, Z) > MAX_MEMORY or memory_needed(S, A + 1, Z) > MAX_MEMORY
-    lines = [f"discount: 0.95\nstates: {S}\nactions: {A}\nobservations: {Z}\nT: * identity"]
-    lines += [f"T: 0 : {s} : {s} 0\nT: 0 : {s} : {(s + 1) % S} 1" for s in range(min(S, 100))]
+
+def corner_file(path: Path, S: int, A: int, Z: int, kind: str) -> None:
+    """A file of this shape: ``T`` the identity with some changed rows (or uniform), rewards on 100
+    states and actions, observations uniform, one, or rows that tell the states apart."""
+    lines = [f"discount: 0.95\nstates: {S}\nactions: {A}\nobservations: {Z}"]
+    if kind == "uniform T":
+        lines.append("T: * uniform")
+    else:
+        lines.append("T: * identity")
+        lines += [f"T: 0 : {s} : {s} 0\nT: 0 : {s} : {(s + 1) % S} 1" for s in range(min(S, 100))]
     rng = np.random.default_rng(0)
-    if Z > 1:  # observations that tell the states apart: every outcome a new belief
+    if kind == "rows":  # observations that tell the states apart: every outcome a new belief
         for a in range(A):
             lines.append(f"O: {a}")
-            lines += [" ".join(f"{p:.17g}" for p in row) for row in rng.dirichlet(np.ones(Z), size=S)]
+            rows = np.round(rng.dirichlet(np.ones(Z), size=S), 6) + 1e-6
+            lines += [" ".join(f"{p:.6g}" for p in row / row.sum()) for row in rows]
+    elif kind == "one":
+        lines.append("O: * : * : 0 1.0")
     else:
         lines.append("O: * uniform")
     lines += [f"R: * : {s} : * : * {s % 7}" for s in range(min(S, 100))]
     lines += [f"R: {a} : * : * : * {a % 5}" for a in range(min(A, 100))]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_the_corners_are_at_the_limits():
+    from domains.pomdp_file.limits import BYTES_PER_NONZERO
+
+    def fits(S, A, Z):
+        return memory_needed(S, A, Z) + BYTES_PER_NONZERO * 2 * A * S <= MAX_MEMORY
+
+    for S, A, Z, kind in CORNERS:
+        assert fits(S, A, Z) and S <= MAX_STATES and A <= MAX_ACTIONS
+        nnz = (S * S if kind == "uniform T" else A * S + 2 * min(S, 100))  # the T rows and the cells
+        nnz += A * S * (Z if kind in ("uniform", "rows") else 1)
+        assert nnz <= nonzero_budget(S, A, Z), (S, A, Z, nnz, nonzero_budget(S, A, Z))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("S", "A", "Z", "kind"), CORNERS, ids=[f"{c[0]}-{c[1]}-{c[2]}" for c in CORNERS])
+def test_a_file_at_the_limits_is_read_and_planned_within_seconds_and_2_gib(tmp_path, S, A, Z, kind):
+    """The measurements of docs/pomdp-files.md ("Limits"), each with the largest count the limits allow."""
+    from cli_contract import cli
+
     f = tmp_path / "limit.pomdp"
-    f.write_text("\n".join(lines) + "\n")
+    corner_file(f, S, A, Z, kind)
     t0 = time.perf_counter()
-    proc = cli("plan", str(f), "--horizon", "2", "--json", timeout=60)  # in 2 GiB of address space
+    proc = cli("plan", str(f), "--horizon", "2", "--json", timeout=120)  # in 2 GiB of address space
     assert proc.returncode == 0, proc.stderr
-    assert time.perf_counter() - t0 < 30
+    assert time.perf_counter() - t0 < 90
