@@ -20,7 +20,7 @@ The numbers were measured on a 2-core, 24 GiB machine (see "Limits" in
 ``docs/pomdp-files.md``).
 
 >>> memory_needed(2, 3, 2)  # Tiger: 2 states, 3 actions, 2 observations
-2048
+2192
 >>> memory_needed(200_000, 16, 256) > MAX_MEMORY
 True
 """
@@ -85,7 +85,9 @@ def memory_needed(n_states: int, n_actions: int, n_observations: int) -> int:
     reader's row bookkeeping, the costs, the planner's one-step matrix
     (``1 + Z``), the bounds' backups, and a node's predicted joint with its
     posteriors and their memo keys (``5 Z``); ``Z^2`` leaves of a horizon-2
-    plan; the state's name and the start.  Where the planner may work on
+    plan; the state's name and the start.  And ``A^2 Z``: a node's
+    branch-and-bound bounds every action's outcomes against every lower
+    vector (one per action).  Where the planner may work on
     dense arrays (:func:`beliefplan.pomdp.storage.dense_search`: their size
     allows it; whether it does depends on the non-zeros too), add its products
     ``T O`` twice (``2 A S^2 Z``) and the dense bounds' candidates and backups
@@ -101,9 +103,11 @@ def memory_needed(n_states: int, n_actions: int, n_observations: int) -> int:
     Returns
     -------
     int
+        ``8 S (A (10 + 7 Z) + Z^2 + 10) + 8 A^2 Z``, plus ``8 A S (2 S Z + S + Z + 2)``
+        where the dense path may be taken.
     """
     S, A, Z = n_states, n_actions, n_observations
-    need = 8 * S * (A * (10 + 7 * Z) + Z * Z + 10)
+    need = 8 * S * (A * (10 + 7 * Z) + Z * Z + 10) + 8 * A * A * Z
     if dense_search(A, S, Z):
         need += 8 * A * S * (2 * S * Z + S + Z + 2)
     return need

@@ -464,8 +464,8 @@ class _Parser(TokenCursor):
                 if missing:
                     raise self.error(f"missing '{key}:' in the preamble", self.last_line)
             raise self.error("no T: entries (every transition row must sum to 1)", self.last_line)
-        T = self.T.resolve(lambda a, sums: self.check_rows("T", self.T, a, sums))
-        O = self.O.resolve(lambda a, sums: self.check_rows("O", self.O, a, sums))  # noqa: E741
+        T = self.T.resolve(lambda a, sums: self.check_rows("T", self.T, a, sums), PROB_TOL)
+        O = self.O.resolve(lambda a, sums: self.check_rows("O", self.O, a, sums), PROB_TOL)  # noqa: E741
         assert self.start is not None and self.discount is not None
         immediate = expected_rewards(T, O, self.R)
         immediate.setflags(write=False)

@@ -49,12 +49,14 @@ def expected_rewards(T: Sequence[sp.csr_matrix], O: Sequence[sp.csr_matrix],  # 
     n_a = len(T)
     n_s = T[0].shape[0] if n_a else 0
     n_z = O[0].shape[1] if n_a else 0
-    parts = [row_products(T[a], O[a]) for a in range(n_a)]
-    pa = np.concatenate([np.full(p[0].size, a, dtype=np.int64) for a, p in enumerate(parts)])
-    ps = np.concatenate([p[0] for p in parts])
-    pt = np.concatenate([p[1] for p in parts])
-    po = np.concatenate([p[2] for p in parts])
-    w = np.concatenate([p[3] for p in parts])
+    # all actions at once: T as one block-diagonal matrix over the rows (a, s), O stacked
+    coo = [t.tocoo() for t in T]
+    shift = np.repeat(np.arange(n_a, dtype=np.int64) * n_s, [c.nnz for c in coo])
+    rows = np.concatenate([c.row for c in coo]).astype(np.int64) + shift
+    cols = np.concatenate([c.col for c in coo]).astype(np.int64) + shift
+    T_all = sp.csr_matrix((np.concatenate([c.data for c in coo]), (rows, cols)), shape=(n_a * n_s,) * 2)
+    g, g2, po, w = row_products(T_all, sp.vstack(O, format="csr"))
+    pa, ps, pt = g // n_s, g % n_s, g2 % n_s
     value = np.zeros(w.size)
     sizes = (n_a, n_s, n_s, n_z)
     axes = (pa, ps, pt, po)

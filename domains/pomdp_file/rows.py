@@ -175,14 +175,18 @@ class RowStore:
         p = np.concatenate([np.full(c[0].size, c[4]) for c in self.cells])
         return a, r, col, seq, p
 
-    def _base(self, a: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(rows, cols, values, row seq)`` that action ``a``'s row-level entries make."""
-        n_c = self.shape[2]
-        last = self.last[a]
+    def _base(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(rows, cols, values, row seq)`` that the row-level entries make, rows ``a R + r`` of all actions."""
+        n_r, n_c = self.shape[1], self.shape[2]
+        last = self.last.ravel()
+        given = np.flatnonzero(last >= 0)
+        order = given[np.argsort(last[given], kind="stable")]  # the rows of each entry, together
+        ks, starts = np.unique(last[order], return_index=True)
+        ends = np.append(starts[1:], order.size)
         out_r, out_c, out_v = [], [], []
-        for k in np.unique(last[last >= 0]):
-            e = self.entries[int(k)]
-            rows = np.flatnonzero(last == k)
+        for k, lo, hi in zip(ks.tolist(), starts.tolist(), ends.tolist()):
+            e = self.entries[k]
+            rows = order[lo:hi]
             if e.kind == "const":
                 if e.value == 0.0:
                     continue
@@ -191,11 +195,11 @@ class RowStore:
                 out_v.append(np.full(rows.size * n_c, e.value))
             elif e.kind == "eye":
                 out_r.append(rows)
-                out_c.append(rows.copy())
+                out_c.append(rows % n_r)
                 out_v.append(np.ones(rows.size))
             else:
                 assert e.values is not None
-                block = np.broadcast_to(e.values, (rows.size, n_c)) if e.kind == "vec" else e.values[rows]
+                block = np.broadcast_to(e.values, (rows.size, n_c)) if e.kind == "vec" else e.values[rows % n_r]
                 rr, cc = np.nonzero(block)
                 out_r.append(rows[rr])
                 out_c.append(cc)
@@ -204,45 +208,47 @@ class RowStore:
             z = np.zeros(0, dtype=np.int64)
             return z, z, np.zeros(0), z
         rows = np.concatenate(out_r).astype(np.int64)
-        seqs = np.array([self.entries[int(k)].seq for k in range(len(self.entries))], dtype=np.int64)
+        seqs = np.array([e.seq for e in self.entries], dtype=np.int64)
         return rows, np.concatenate(out_c).astype(np.int64), np.concatenate(out_v), seqs[last[rows]]
 
-    def resolve(self, check: Callable[[int, np.ndarray], None]) -> tuple[sp.csr_matrix, ...]:
+    def resolve(self, check: Callable[[int, np.ndarray], None], tol: float) -> tuple[sp.csr_matrix, ...]:
         """One CSR matrix per action, entries below zero clipped to 0 and rows renormalized to sum to 1.
 
-        ``check(a, sums)`` is called with each action's row sums (before
-        renormalizing) and raises for a row that is not a distribution.
+        ``check(a, sums)`` is called with the row sums (before renormalizing)
+        of each action that has a row more than ``tol`` from 1, in order, and
+        raises for the first row that is not a distribution.  All actions are
+        resolved at once (rows ``a R + r``), then handed out one matrix each.
         """
         n_a, n_r, n_c = self.shape
+        br, bc, bv, bs = self._base()
         ca, cr, cc, cs, cp = self._cells_of()
-        order = np.argsort(ca, kind="stable")
-        bounds = np.searchsorted(ca[order], np.arange(n_a + 1))
+        g = ca * n_r + cr
         seqs = np.array([e.seq for e in self.entries] + [0], dtype=np.int64)  # [-1] -> 0: no entry
+        keep = cs > seqs[self.last.ravel()[g]]  # a cell given after its row's last row-level entry
+        rows = np.concatenate([br, g[keep]])
+        cols = np.concatenate([bc, cc[keep]])
+        vals = np.concatenate([bv, cp[keep]])
+        seq = np.concatenate([bs, cs[keep]])
+        key = rows * n_c + cols
+        o = np.lexsort((seq, key))  # by cell, then by order given: the last of each cell counts
+        key, rows, cols, vals = key[o], rows[o], cols[o], vals[o]
+        last_of = np.ones(key.size, dtype=bool)
+        last_of[:-1] = key[1:] != key[:-1]
+        rows, cols, vals = rows[last_of], cols[last_of], np.clip(vals[last_of], 0.0, None)
+        nz = vals != 0.0
+        rows, cols, vals = rows[nz], cols[nz], vals[nz]
+        sums = np.bincount(rows, weights=vals, minlength=n_a * n_r).reshape(n_a, n_r)
+        for a in np.flatnonzero((np.abs(sums - 1.0) > tol).any(axis=1)).tolist():
+            check(a, sums[a])
+        vals = vals / sums.ravel()[rows]
+        # sorted by (row, column) already: the CSR arrays directly, one action's rows at a time
+        indptr = np.zeros(n_a * n_r + 1, dtype=np.int64)
+        np.cumsum(np.bincount(rows, minlength=n_a * n_r), out=indptr[1:])
         out = []
         for a in range(n_a):
-            br, bc, bv, bs = self._base(a)
-            sel = order[bounds[a]:bounds[a + 1]]
-            r, c, s, p = cr[sel], cc[sel], cs[sel], cp[sel]
-            keep = s > seqs[self.last[a, r]]  # a cell given after its row's last row-level entry
-            rows = np.concatenate([br, r[keep]])
-            cols = np.concatenate([bc, c[keep]])
-            vals = np.concatenate([bv, p[keep]])
-            seq = np.concatenate([bs, s[keep]])
-            key = rows * n_c + cols
-            o = np.lexsort((seq, key))  # by cell, then by order given: the last of each cell counts
-            key, rows, cols, vals = key[o], rows[o], cols[o], vals[o]
-            last_of = np.ones(key.size, dtype=bool)
-            last_of[:-1] = key[1:] != key[:-1]
-            rows, cols, vals = rows[last_of], cols[last_of], np.clip(vals[last_of], 0.0, None)
-            nz = vals != 0.0
-            rows, cols, vals = rows[nz], cols[nz], vals[nz]
-            sums = np.bincount(rows, weights=vals, minlength=n_r)
-            check(a, sums)
-            vals = vals / sums[rows]
-            # sorted by (row, column) already: the CSR arrays directly
-            indptr = np.zeros(n_r + 1, dtype=np.int64)
-            np.cumsum(np.bincount(rows, minlength=n_r), out=indptr[1:])
-            m = sp.csr_matrix((vals, cols, indptr), shape=(n_r, n_c))
+            lo, hi = indptr[a * n_r], indptr[(a + 1) * n_r]
+            m = sp.csr_matrix((vals[lo:hi], cols[lo:hi], indptr[a * n_r:(a + 1) * n_r + 1] - lo),
+                              shape=(n_r, n_c))
             m.has_canonical_format = True
             out.append(m)
         return tuple(out)

@@ -566,10 +566,11 @@ def test_a_model_too_large_fails_at_the_line_that_makes_it_so():
 
 def test_memory_needed_counts_by_hand():
     S, A, Z = 5, 3, 2  # small: the planner's dense products and bounds count too
-    entries = S * (A * (10 + 7 * Z) + Z * Z + 10) + A * S * (2 * S * Z + S + Z + 2)
+    entries = S * (A * (10 + 7 * Z) + Z * Z + 10) + A * A * Z + A * S * (2 * S * Z + S + Z + 2)
     assert memory_needed(S, A, Z) == 8 * entries
     S, A, Z = 20_000, 5, 30  # large: the planner works sparse
-    assert memory_needed(S, A, Z) == 8 * S * (A * (10 + 7 * Z) + Z * Z + 10)
+    assert memory_needed(S, A, Z) == 8 * (S * (A * (10 + 7 * Z) + Z * Z + 10) + A * A * Z)
+    assert memory_needed(1, 10_000, 256) > MAX_MEMORY  # branch-and-bound's A^2 Z alone: 191 GiB
     assert memory_needed(2, 3, 2) < memory_needed(3, 3, 2) < memory_needed(3, 4, 2) < memory_needed(3, 4, 3)
 
 
@@ -732,8 +733,8 @@ def test_the_cases_of_the_issue_give_one_line_on_the_command_line(tmp_path, caps
 
 #: The corners of docs/pomdp-files.md ("Limits"): (S, A, Z, how the observations are given).
 CORNERS = [(1_000_000, 1, 1, "uniform"), (800_000, 3, 2, "one"), (1895, 1, 256, "rows"),
-           (51_260, 16, 16, "one"), (1, 10_000, 1, "uniform"), (2, 10_000, 256, "rows"),
-           (319, 10_000, 1, "uniform"), (2895, 1, 1, "uniform T")]
+           (51_260, 16, 16, "one"), (1, 10_000, 1, "uniform"), (2, 699, 256, "rows"),
+           (3000, 1000, 1, "uniform"), (2895, 1, 1, "uniform T")]
 
 
 def corner_file(path: Path, S: int, A: int, Z: int, kind: str) -> None:
