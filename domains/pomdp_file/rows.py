@@ -176,7 +176,7 @@ class RowStore:
         return a, r, col, seq, p
 
     def _base(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """``(rows, cols, values, row seq)`` that the row-level entries make, rows ``a R + r`` of all actions."""
+        """``(rows, cols, values, row seq)`` the row-level entries make (rows ``a R + r``, all actions)."""
         n_r, n_c = self.shape[1], self.shape[2]
         last = self.last.ravel()
         given = np.flatnonzero(last >= 0)
@@ -199,7 +199,10 @@ class RowStore:
                 out_v.append(np.ones(rows.size))
             else:
                 assert e.values is not None
-                block = np.broadcast_to(e.values, (rows.size, n_c)) if e.kind == "vec" else e.values[rows % n_r]
+                if e.kind == "vec":
+                    block = np.broadcast_to(e.values, (rows.size, n_c))
+                else:
+                    block = e.values[rows % n_r]
                 rr, cc = np.nonzero(block)
                 out_r.append(rows[rr])
                 out_c.append(cc)
