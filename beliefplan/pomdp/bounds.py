@@ -372,8 +372,14 @@ def _check_arrays(
     return T, O, C, D
 
 
-def _dominance_gap(new: np.ndarray, old: np.ndarray) -> float:
-    """Smallest delta with: every row of ``new`` >= some row of ``old`` - delta (pointwise)."""
+def _dominance_gap(new: np.ndarray, old: np.ndarray, stop_above: float = math.inf) -> float:
+    """Smallest delta with: every row of ``new`` >= some row of ``old`` - delta (pointwise).
+
+    Computed a block of rows of ``new`` at a time; once a block shows the gap
+    is above ``stop_above`` the rest is skipped and that block's gap (a lower
+    bound on the whole gap, above ``stop_above``) is returned: the convergence
+    test only needs to know it is too large.
+    """
     if new.shape[0] == 0:
         return 0.0
     if old.shape[0] == 0:
@@ -384,6 +390,8 @@ def _dominance_gap(new: np.ndarray, old: np.ndarray) -> float:
     for i in range(0, new.shape[0], step):
         gap = (old[None, :, :] - new[i:i + step, None, :]).max(axis=2)
         worst = max(worst, float(gap.min(axis=1).max()))
+        if worst > stop_above:
+            break
     return worst
 
 
@@ -548,8 +556,8 @@ def informed_bounds(
             lows.append(gam)
             acts.append(alpha)
             if h >= 2:
-                d = _dominance_gap(gam, prev)  # what the tail needs
-                if max(d, _dominance_gap(prev, gam)) <= conv_tol:  # both ways: no lost tightness
+                d = _dominance_gap(gam, prev, conv_tol)  # what the tail needs
+                if d <= conv_tol and _dominance_gap(prev, gam, conv_tol) <= conv_tol:  # both ways
                     low_delta, low_done = d, True
         if not up_done:
             prevu = ups[-1]
@@ -574,8 +582,8 @@ def informed_bounds(
                 ub = np.zeros((1, n_s))
             ups.append(ub)
             if h >= 2:
-                d = _dominance_gap(prevu, ub)  # every old vector >= some new one - d
-                if max(d, _dominance_gap(ub, prevu)) <= conv_tol:
+                d = _dominance_gap(prevu, ub, conv_tol)  # every old vector >= some new one - d
+                if d <= conv_tol and _dominance_gap(ub, prevu, conv_tol) <= conv_tol:
                     up_delta, up_done = d, True
         if low_done and up_done:
             break

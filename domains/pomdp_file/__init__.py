@@ -42,6 +42,7 @@ from beliefplan.pomdp import DiscretePOMDP
 from .limits import (
     MAX_ABS_VALUE,
     MAX_ACTIONS,
+    MAX_BOUND_WORK,
     MAX_FILE_BYTES,
     MAX_MEMORY,
     MAX_NONZEROS,
@@ -58,7 +59,7 @@ from .spec import PomdpSpec
 __all__ = ["PomdpSpec", "parse_pomdp", "read_pomdp", "make_pomdp_file", "data_path", "PROB_TOL",
            "PomdpxSpec", "FlatPomdpx", "parse_pomdpx", "read_pomdpx", "read_model",
            "MAX_FILE_BYTES", "MAX_STATES", "MAX_ACTIONS", "MAX_OBSERVATIONS", "MAX_MEMORY",
-           "MAX_NONZEROS", "MAX_ABS_VALUE", "memory_needed", "nonzero_budget"]
+           "MAX_NONZEROS", "MAX_ABS_VALUE", "MAX_BOUND_WORK", "memory_needed", "nonzero_budget"]
 
 
 def read_pomdp(path: str | os.PathLike[str]) -> DiscretePOMDP:

@@ -39,6 +39,7 @@ __all__ = [
     "MAX_NONZEROS",
     "BYTES_PER_NONZERO",
     "MAX_ABS_VALUE",
+    "MAX_BOUND_WORK",
     "memory_needed",
     "nonzero_budget",
     "format_bytes",
@@ -66,11 +67,16 @@ MAX_MEMORY = 2**30
 #: The most numbers the ``T:`` and ``O:`` entries may make together (a cell that a later
 #: entry overrides still counts while it is held); fewer where the shape leaves less room
 #: (:func:`nonzero_budget`).
-MAX_NONZEROS = 2**23
+MAX_NONZEROS = 6_000_000
 
 #: What one non-zero of ``T`` or ``O`` costs while a file is read and planned, in bytes: the
-#: reader's entries and their resolution into rows (about 90), the CSR matrices (12).
-BYTES_PER_NONZERO = 100
+#: reader's entries and their resolution into rows (about 150), the CSR matrices (12).
+BYTES_PER_NONZERO = 170
+
+#: The most multiply-adds ``A^2 S Z`` that one step of the planner's informed bounds may take
+#: (the fast informed bound backs up one vector per action through every action and
+#: observation: about 10 s a step at this size on this machine).
+MAX_BOUND_WORK = 10**9
 
 #: The largest magnitude of a number in a file: sums over the longest plan
 #: (10,000 steps) and the squares the simulator forms stay finite.

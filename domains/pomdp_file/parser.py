@@ -40,6 +40,7 @@ from beliefplan.errors import ParseError
 from .limits import (
     BYTES_PER_NONZERO,
     MAX_ABS_VALUE,
+    MAX_BOUND_WORK,
     MAX_COUNTS,
     MAX_MEMORY,
     format_bytes,
@@ -237,6 +238,15 @@ class _Parser(TokenCursor):
                 f"{kind}: {_shorten(text)} makes the model too large: {shape} need about "
                 f"{format_bytes(need)} with the fewest non-zeros a file can have, more than the limit "
                 f"of {format_bytes(MAX_MEMORY)} (see Limits in docs/pomdp-files.md)",
+                line,
+            )
+        work = A * A * S * counts["observations"]
+        if work > MAX_BOUND_WORK:
+            shape = ", ".join(f"{counts[k]:,} {k}" for k in _KINDS if k == kind or k in self.names)
+            raise self.error(
+                f"{kind}: {_shorten(text)} makes planning too slow: {shape} make the planner's bounds "
+                f"{work:,} multiply-adds per step (A^2 S Z), more than the limit of {MAX_BOUND_WORK:,} "
+                "(see Limits in docs/pomdp-files.md)",
                 line,
             )
 

@@ -21,6 +21,7 @@ from beliefplan.errors import BeliefPlanError, ParseError
 from domains.pomdp_file import (
     MAX_ABS_VALUE,
     MAX_ACTIONS,
+    MAX_BOUND_WORK,
     MAX_FILE_BYTES,
     MAX_MEMORY,
     MAX_NONZEROS,
@@ -557,11 +558,20 @@ def test_a_model_too_large_fails_at_the_line_that_makes_it_so():
         _peak_bytes(lambda: parse_pomdp(text, path="big.pomdp"))
     msg = str(info.value)
     assert info.value.line == 4 and msg.startswith("big.pomdp:4: actions: 64 makes the model too large")
-    assert "20,000 states, 64 actions, 64 observations need about 5.22 GiB with the fewest non-zeros" in msg
+    assert "20,000 states, 64 actions, 64 observations need about 5.39 GiB with the fewest non-zeros" in msg
     assert "more than the limit of 1 GiB" in msg
     names = " ".join(f"s{i}" for i in range(20_000))  # a list of names is checked the same way
     with pytest.raises(ParseError, match=r"^big.pomdp:4: states: 20000 names makes the model too large"):
         parse_pomdp(f"discount: 0.9\nactions: 64\nobservations: 64\nstates: {names}\n", path="big.pomdp")
+
+
+def test_planning_too_slow_fails_at_the_line_that_makes_it_so():
+    text = "discount: 0.9\nstates: 2000\nobservations: 1\nactions: 1000\nT: * identity\n"
+    assert 1000 * 1000 * 2000 > MAX_BOUND_WORK
+    with pytest.raises(ParseError, match=r"^big.pomdp:4: actions: 1000 makes planning too slow: 2,000 "
+                                         r"states, 1,000 actions, 1 observations make the planner's "
+                                         r"bounds 2,000,000,000 multiply-adds per step"):
+        parse_pomdp(text, path="big.pomdp")
 
 
 def test_memory_needed_counts_by_hand():
@@ -732,9 +742,9 @@ def test_the_cases_of_the_issue_give_one_line_on_the_command_line(tmp_path, caps
 
 
 #: The corners of docs/pomdp-files.md ("Limits"): (S, A, Z, how the observations are given).
-CORNERS = [(1_000_000, 1, 1, "uniform"), (800_000, 3, 2, "one"), (1895, 1, 256, "rows"),
-           (51_260, 16, 16, "one"), (1, 10_000, 1, "uniform"), (2, 699, 256, "rows"),
-           (3000, 1000, 1, "uniform"), (2895, 1, 1, "uniform T")]
+CORNERS = [(1_000_000, 1, 1, "uniform"), (628_000, 3, 2, "one"), (1843, 1, 256, "rows"),
+           (46_310, 16, 16, "one"), (1, 10_000, 1, "uniform"), (2, 691, 256, "rows"),
+           (1000, 1000, 1, "uniform"), (2351, 1, 1, "uniform T")]
 
 
 def corner_file(path: Path, S: int, A: int, Z: int, kind: str) -> None:
@@ -768,7 +778,7 @@ def test_the_corners_are_at_the_limits():
         return memory_needed(S, A, Z) + BYTES_PER_NONZERO * 2 * A * S <= MAX_MEMORY
 
     for S, A, Z, kind in CORNERS:
-        assert fits(S, A, Z) and S <= MAX_STATES and A <= MAX_ACTIONS
+        assert fits(S, A, Z) and S <= MAX_STATES and A <= MAX_ACTIONS and A * A * S * Z <= MAX_BOUND_WORK
         nnz = (S * S if kind == "uniform T" else A * S + 2 * min(S, 100))  # the T rows and the cells
         nnz += A * S * (Z if kind in ("uniform", "rows") else 1)
         assert nnz <= nonzero_budget(S, A, Z), (S, A, Z, nnz, nonzero_budget(S, A, Z))
