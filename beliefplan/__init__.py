@@ -47,10 +47,13 @@ from .interfaces import (
     Outcome,
     Pose,
     Problem,
+    SearchHints,
     SensorModel,
+    Simulator,
     Step,
+    Termination,
 )
-from .measurement import LinearGaussianMeasurement, MeasurementBins, bin_index
+from .measurement import LinearGaussianMeasurement, LinearGaussianSensor, MeasurementBins, bin_index
 from .planner import PlannerOptions, plan
 from .plans.evaluation import Evaluation, evaluate
 from .plans.executor import Executor
@@ -89,6 +92,7 @@ __all__ = [
     "InvalidProblem",
     "LeafNode",
     "LinearGaussianMeasurement",
+    "LinearGaussianSensor",
     "MeasurementBins",
     "Outcome",
     "OutsidePlan",
@@ -101,10 +105,13 @@ __all__ = [
     "Pose",
     "Problem",
     "Reading",
+    "SearchHints",
     "SensorModel",
     "SimulationError",
     "SimulationResult",
+    "Simulator",
     "Step",
+    "Termination",
     "ThresholdRule",
     "UnknownDomain",
     "bin_index",

@@ -306,7 +306,7 @@ class Reading:
     value : float or None
         The continuous measured value (the fused gap ``d`` in metres).
     label : str or None
-        An outcome label (what :meth:`Problem.step` reports when a domain
+        An outcome label (what :meth:`Simulator.step` reports when a domain
         gives no structured reading); matched against branch labels when the
         structured fields decide nothing.
     """

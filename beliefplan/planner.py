@@ -29,8 +29,9 @@ probability pruning
 branch-and-bound
     An action is abandoned once its partial value plus admissible lower bounds
     on its remaining outcomes cannot beat the incumbent (first, where the
-    problem supplies :meth:`~beliefplan.Problem.action_lower_bound`, before
-    its outcomes are enumerated at all).  Child values are
+    problem's :class:`~beliefplan.SearchHints` give an
+    :meth:`~beliefplan.SearchHints.action_lower_bound`, before its outcomes
+    are enumerated at all).  Child values are
     always computed in full, so this never changes the result or the memo.
 
 Finite POMDPs go through :mod:`beliefplan.pomdp.search`, the same
@@ -48,7 +49,7 @@ from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
 from .errors import InvalidBelief, InvalidProblem
-from .interfaces import Action, Belief, Decision, Pose, Problem
+from .interfaces import Action, Belief, Decision, Pose, Problem, SearchHints
 from .plans.plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
 from .pomdp import search as pomdp_search
 from .validation import check_number
@@ -172,7 +173,7 @@ class _NodeActions:
         self.exact: dict[int, float] = {}  # Q-values computed in full
         self.known_lb: dict[int, float] = {}  # Q(i) >= this, where i was abandoned
         self._outcomes: dict[int, Any] = {}
-        self._bounds: dict[int, float] = {}
+        self._bounds: dict[int, float | None] = {}
 
     def outcomes(self, i: int) -> Any:
         if i not in self._outcomes:
@@ -183,10 +184,12 @@ class _NodeActions:
             self._outcomes[i] = outs
         return self._outcomes[i]
 
-    def bound(self, i: int) -> float:
-        """The problem's cheap bound on action ``i`` (no outcome enumeration)."""
+    def bound(self, i: int) -> float | None:
+        """The hints' cheap bound on action ``i`` (no outcome enumeration); ``None``: they give none."""
         if i not in self._bounds:
-            self._bounds[i] = self.search.p.action_lower_bound(self.b, self.x, self.actions[i], self.h)
+            hints = self.search.hints
+            self._bounds[i] = (None if hints is None
+                               else hints.action_lower_bound(self.b, self.x, self.actions[i], self.h))
         return self._bounds[i]
 
     def evaluate(self, i: int, threshold: float) -> float:
@@ -207,10 +210,12 @@ class _NodeActions:
             threshold = math.inf
         if self.known_lb.get(i, -math.inf) >= threshold:
             return math.inf
-        if threshold < math.inf and s.has_alb and self.bound(i) >= threshold:
-            s.stats.bb_cutoffs += 1
-            self.known_lb[i] = self.bound(i)
-            return math.inf
+        if threshold < math.inf and s.hints is not None:
+            cheap = self.bound(i)
+            if cheap is not None and cheap >= threshold:
+                s.stats.bb_cutoffs += 1
+                self.known_lb[i] = cheap
+                return math.inf
         q = s.q_value(self.b, self.x, self.h, self.actions[i], self.outcomes(i), threshold, self.mass)
         self.worst_err = max(self.worst_err, q.error)
         if q.value == math.inf:
@@ -233,27 +238,28 @@ class _Search:
         self.memo: dict[tuple[Any, Belief, int], PlanNode] = {}
         # stop expanding at 90 % of the budget: what is in flight then still has to finish
         self.deadline = None if opts.time_budget is None else time.perf_counter() + 0.9 * opts.time_budget
-        graph = problem.viewpoint_graph() if opts.hill_climb else None
+        #: The problem's search hints (``None``: it declares none), asked for once.
+        self.hints = problem.capability(SearchHints)
+        graph = self.hints.viewpoint_graph() if opts.hill_climb and self.hints is not None else None
         self.graph = graph if graph is not None and graph.number_of_nodes() > 0 else None
-        cls = type(problem)
-        self.has_lb = cls.lower_bound is not Problem.lower_bound
-        self.has_alb = cls.action_lower_bound is not Problem.action_lower_bound
-        self.generic_bounds = cls.value_bounds is Problem.value_bounds
         self._vb_cache: dict[int, tuple[float, float]] = {}
 
     # ---------------------------------------------------------- bounds
     def value_bounds(self, b: Belief, x: Pose, h: int) -> tuple[float, float]:
-        if self.generic_bounds:
-            vb = self._vb_cache.get(h)
-            if vb is None:
-                vb = self._vb_cache[h] = self.p.value_bounds(b, x, h)
-            return vb
-        return self.p.value_bounds(b, x, h)
+        """The hints' value bounds at this node, else the cost model's range for ``h`` (kept per ``h``)."""
+        if self.hints is not None:
+            vb = self.hints.value_bounds(b, x, h)
+            if vb is not None:
+                return vb
+        cached = self._vb_cache.get(h)
+        if cached is None:
+            cached = self._vb_cache[h] = self.p.costs.value_range(h, self.g)
+        return cached
 
     def lower(self, b: Belief, x: Pose, h: int) -> float:
         lo = self.value_bounds(b, x, h)[0]
-        if self.has_lb:
-            lo = max(lo, self.p.lower_bound(b, x, h))
+        if self.hints is not None:
+            lo = max(lo, self.hints.lower_bound(b, x, h))
         return lo
 
     def past_deadline(self) -> bool:
@@ -280,8 +286,8 @@ class _Search:
             return replace(leaf, reason=reason)
         cost, d = self.p.horizon_cost(b, x)
         lo, hi = self.value_bounds(b, x, h)
-        if self.has_lb:
-            lo = max(lo, self.p.lower_bound(b, x, h))
+        if self.hints is not None:
+            lo = max(lo, self.hints.lower_bound(b, x, h))
         est = min(max(cost, lo), hi) if lo <= hi else cost
         err = max(est - lo, hi - est) if math.isfinite(lo) and math.isfinite(hi) else math.inf
         self.stats.leaves += 1
@@ -328,16 +334,14 @@ class _Search:
         actions = node.actions
         if self.graph is not None and len(actions) > 1:
             self.stats.hill_climbed = True
-            self.hill_climb(b, x, actions, node.evaluate, node.bound if self.has_alb else None,
-                            lambda: node.best.value)
+            self.hill_climb(b, x, actions, node.evaluate, node.bound, lambda: node.best.value)
         else:
             order: list[int] = list(range(len(actions)))
             if self.o.branch_and_bound and len(actions) > 1:
-                if self.has_alb:  # cheap: no outcome enumeration
-                    lbs = [node.bound(i) for i in order]
-                else:
-                    lbs = [self.action_lower_bound(b, x, h, a, node.outcomes(i))
-                           for i, a in enumerate(actions)]
+                # the hints' cheap bound (no outcome enumeration), else one from the outcomes
+                lbs = [node.bound(i) for i in order]
+                lbs = [self.action_lower_bound(b, x, h, a, node.outcomes(i)) if lb is None else lb
+                       for i, (a, lb) in enumerate(zip(actions, lbs))]
                 order = sorted(order, key=lambda i: (lbs[i], i))
             for i in order:
                 node.evaluate(i, node.best.value)
@@ -418,9 +422,9 @@ class _Search:
         the same paths and end at the same values with and without it.
 
         The starts are, in this order: the action with the least cheap lower
-        bound (where the problem supplies
-        :meth:`~beliefplan.Problem.action_lower_bound`), the problem's
-        :meth:`~beliefplan.Problem.hill_climb_starts`, and ``restarts + 1``
+        bound (among those for which the problem's hints give an
+        :meth:`~beliefplan.SearchHints.action_lower_bound`), the hints'
+        :meth:`~beliefplan.SearchHints.hill_climb_starts`, and ``restarts + 1``
         evenly spread actions.
         """
         assert self.graph is not None
@@ -433,9 +437,11 @@ class _Search:
         if not on_graph:
             return
         starts: list[int] = []
-        if alb is not None:
-            starts.append(min(on_graph, key=lambda i: (alb(i), i)))
-        starts += [index[a] for a in self.p.hill_climb_starts(b, x) if a in index]
+        bounded = [i for i in on_graph if alb(i) is not None]
+        if bounded:
+            starts.append(min(bounded, key=lambda i: (alb(i), i)))
+        assert self.hints is not None  # a graph comes from the hints
+        starts += [index[a] for a in self.hints.hill_climb_starts(b, x) if a in index]
         n = len(on_graph)
         k = min(n, self.o.restarts + 1)
         starts += [on_graph[(j * n) // k] for j in range(k)]
@@ -500,7 +506,7 @@ def plan(
     memoize : bool, optional
         Use the transposition table keyed by (pose, belief, steps left).
     hill_climb : bool or None, optional
-        Hill-climb over ``problem.viewpoint_graph()`` at each stage instead of
+        Hill-climb over the hints' ``viewpoint_graph()`` at each stage instead of
         trying every action; no effect when the problem has no graph.  ``None``
         (the default) takes ``problem.default_hill_climb``, which is ``False``
         (exhaustive, exact) unless a domain has measured that climbing is
@@ -549,11 +555,12 @@ def plan(
 
     What hill-climbing may miss: at each decision node it values only the
     actions its climbs visit.  The starts are the action with the least
-    :meth:`~beliefplan.Problem.action_lower_bound` (where the problem has
-    one), the problem's :meth:`~beliefplan.Problem.hill_climb_starts` and
+    :meth:`~beliefplan.SearchHints.action_lower_bound` (where the problem's
+    :class:`~beliefplan.SearchHints` give one), the hints'
+    :meth:`~beliefplan.SearchHints.hill_climb_starts` and
     ``restarts + 1`` evenly spread actions.  The first climb always runs; a
     later one runs only if its start is already better than the best found so
-    far.  A climb moves to the best neighbour in ``problem.viewpoint_graph()``
+    far.  A climb moves to the best neighbour in the hints' ``viewpoint_graph()``
     while that lowers the Q-value by more than round-off (:data:`CLIMB_TIE`):
     on a plateau of equal values it stops.  An optimal action is missed when no climb
     reaches it: it lies behind a ridge of worse neighbours, or in a basin whose

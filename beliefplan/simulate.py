@@ -4,7 +4,7 @@
 delivers: it draws true worlds from the initial belief, follows the plan
 through its :class:`~beliefplan.plans.executor.Executor` (what a robot runs, the
 branch picked by its condition) with measurements produced by the problem's
-own generative model (:meth:`~beliefplan.Problem.step`), and reports the mean realized cost with a
+own generative model (its :class:`~beliefplan.Simulator`), and reports the mean realized cost with a
 confidence interval and how often each leaf was reached.
 """
 
@@ -19,7 +19,7 @@ import numpy as np
 
 from .conditions import Reading
 from .errors import InvalidProblem
-from .interfaces import Problem, Step
+from .interfaces import Problem, Simulator, Step
 from .jsonsafe import jsonable
 from .plans.executor import Executor
 from .plans.plan import DecisionNode, LeafNode, Plan
@@ -101,8 +101,7 @@ def simulate(
     Parameters
     ----------
     problem : Problem
-        Must implement the simulation hooks ``sample_world``, ``step`` and
-        ``realized_decision_cost``.
+        Must declare a :class:`~beliefplan.Simulator` (its true world).
     plan : Plan
     episodes : int
     seed : int, Generator or None
@@ -114,6 +113,11 @@ def simulate(
     -------
     SimulationResult
 
+    Raises
+    ------
+    InvalidProblem
+        If ``episodes`` is not a positive integer, or the problem declares no simulator.
+
     Examples
     --------
     >>> import beliefplan
@@ -124,6 +128,10 @@ def simulate(
     """
     if not isinstance(episodes, (int, np.integer)) or episodes < 1:
         raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
+    world_model = problem.capability(Simulator)
+    if world_model is None:
+        raise InvalidProblem(f"{problem.name} cannot be simulated: it declares no Simulator "
+                             "(capabilities=[...]); see docs/contract.md")
     rng = as_generator(seed)
     g = problem.discount
     costs = np.empty(int(episodes))
@@ -132,14 +140,14 @@ def simulate(
     step_every = max(1, episodes // 20)
     run = Executor(plan)  # the executor a robot would use: branches picked by their conditions
     for e in range(int(episodes)):
-        world = problem.sample_world(rng)
+        world = world_model.sample_world(rng)
         run.reset()
         total, disc = 0.0, 1.0
         path: list[str] = []
         while not run.done:
             node = run.node
             assert isinstance(node, DecisionNode)
-            st = problem.step(world, node.belief, node.pose, node.action, rng)
+            st = world_model.step(world, node.belief, node.pose, node.action, rng)
             total += disc * st.cost
             disc *= g
             world = st.world
@@ -149,7 +157,7 @@ def simulate(
         leaf = run.node
         assert isinstance(leaf, LeafNode)
         if leaf.decision is not None:
-            total += disc * problem.realized_decision_cost(world, leaf.pose, leaf.decision)
+            total += disc * world_model.realized_decision_cost(world, leaf.pose, leaf.decision)
             path.append(leaf.decision.name)
         else:
             path.append(f"<{leaf.reason}>")

@@ -9,19 +9,23 @@ small :math:`\\delta`,
 (b) otherwise the detour is allowed, the pass is not, and observing again may pay.
 
 :class:`ThresholdRule` is that rule for any probability of success, with the
-decisions named by the domain.  A domain computes the probability and
-delegates :meth:`~beliefplan.Problem.decisions` and
-:meth:`~beliefplan.Problem.final_decision` to the rule.
+decisions named by the domain.  A domain gives the probability as a function
+of the belief and pose, and passes the rule applied to it
+(:meth:`ThresholdRule.on`) as the problem's ``termination``, which answers
+:meth:`~beliefplan.Problem.decisions` and
+:meth:`~beliefplan.Problem.final_decision`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
-from .interfaces import Decision
+from .interfaces import Belief, Decision, Pose
 from .validation import check_number
 
-__all__ = ["ThresholdRule", "PASS", "DETOUR"]
+__all__ = ["ThresholdRule", "ThresholdTest", "PASS", "DETOUR"]
 
 #: The paper's two final motions.
 PASS = Decision("pass")
@@ -48,6 +52,9 @@ class ThresholdRule:
     (Decision(name='pass', target=None), None, Decision(name='detour', target=None))
     >>> [d.name for d in rule.decisions(0.5)]
     ['detour']
+    >>> on_belief = rule.on(lambda belief, pose: belief)   # a Termination (here a belief is a probability)
+    >>> on_belief.final_decision(0.97, None).name, [d.name for d in on_belief.decisions(0.5, None)]
+    ('pass', ['detour'])
     """
 
     delta: float
@@ -68,3 +75,33 @@ class ThresholdRule:
         if p <= self.delta:
             return self.reject
         return None
+
+    def on(self, probability: Callable[[Belief, Pose], float]) -> ThresholdTest:
+        """This rule applied to ``probability(belief, pose)``: a problem's ``termination``.
+
+        ``probability`` is the probability of success at a node (``P(gap >= W)``).
+        """
+        if not callable(probability):
+            from .errors import InvalidProblem
+
+            raise InvalidProblem(f"probability must be a function of (belief, pose), got {probability!r}")
+        return ThresholdTest(self, probability)
+
+
+@dataclass(frozen=True)
+class ThresholdTest:
+    """A :class:`ThresholdRule` applied to a probability of success: a :class:`~beliefplan.Termination`.
+
+    Made by :meth:`ThresholdRule.on`.
+    """
+
+    rule: ThresholdRule
+    probability: Callable[[Belief, Pose], Any]
+
+    def decisions(self, belief: Belief, pose: Pose) -> tuple[Decision, ...]:
+        """Fig. 2: ``accept`` only when the probability is at least ``1 - delta``; ``reject`` always."""
+        return self.rule.decisions(self.probability(belief, pose))
+
+    def final_decision(self, belief: Belief, pose: Pose) -> Decision | None:
+        """Fig. 2 a and c: ``accept`` or ``reject`` without observing again; ``None`` in case b."""
+        return self.rule.final_decision(self.probability(belief, pose))

@@ -14,7 +14,7 @@ passed, which failed and why, and which were skipped and why:
     (:class:`~beliefplan.Condition`) no two of which overlap, so that a real
     measurement selects one outcome; for the core's
     belief types the posteriors average back to the prior
-    (:meth:`~beliefplan.Problem.predicted_belief`; Bayes' rule, eq. 1-2):
+    (:meth:`~beliefplan.SensorModel.predicted_belief`; Bayes' rule, eq. 1-2):
     exactly for discrete and grid beliefs, to a tenth of a prior standard
     deviation in the mean for Gaussians, whose binned posteriors keep either
     the mean or a threshold probability.
@@ -28,13 +28,13 @@ passed, which failed and why, and which were skipped and why:
     costs what the search said.
 ``simulation``
     The plan against execution: over ``episodes`` episodes of the domain's
-    generative model (:meth:`~beliefplan.Problem.step`), run through the
+    generative model (its :class:`~beliefplan.Simulator`), run through the
     plan's executor as a robot would run it, the mean realized
     cost lies within ``z_max`` (4) standard errors of the planned expected
     cost.  This is the check that catches a wrong model: a sensor whose
     predicted outcomes are not what the domain's own simulation produces,
     or a discretization whose binned plan misstates its cost.  Skipped, and
-    reported as skipped, when the domain has no simulation hooks.
+    reported as skipped, when the domain declares no simulator.
 
 Exceptions that a domain's hooks raise are caught and reported as failures
 of the check that called them, never escaping raw.
@@ -52,7 +52,7 @@ import numpy as np
 
 from .beliefs import DiscreteBelief, GaussianBelief, GridBelief
 from .errors import BeliefPlanError
-from .interfaces import Action, Belief, Decision, Outcome, Pose, Problem
+from .interfaces import Action, Belief, Decision, Outcome, Pose, Problem, SearchHints, Simulator
 from .planner import plan as run_plan
 from .plans.plan import Plan
 from .registry import make
@@ -252,7 +252,7 @@ class _NodeChecker:
         if why is not None:
             self.outcomes.fail(f"{where}: {a.name}: {why}")
         prior = _guard(self.outcomes, f"{where}: predicted_belief({a.name})",
-                       lambda: p.predicted_belief(b, x, a))
+                       lambda: p.sensor.predicted_belief(b, x, a))
         why = None if prior is None else _prior_average(prior, outs)
         if why is not None:
             self.outcomes.fail(f"{where}: {a.name}: {why}")
@@ -294,7 +294,10 @@ def _conditions_problem(outs: list[Outcome]) -> str | None:
 
 
 def _check_graph(problem: Problem, result: CheckResult) -> None:
-    graph = _guard(result, "viewpoint_graph()", problem.viewpoint_graph)
+    hints = problem.capability(SearchHints)
+    if hints is None:
+        return
+    graph = _guard(result, "viewpoint_graph()", hints.viewpoint_graph)
     if graph is not None:
         stray = [n for n in graph.nodes if not isinstance(n, Action)]
         if stray:
@@ -331,11 +334,6 @@ def _check_plan(problem: Problem, result: CheckResult, horizon: int, tol: float)
 
 
 # -------------------------------------------------------------- simulation
-def _has_simulation(problem: Problem) -> bool:
-    cls = type(problem)
-    return cls.step is not Problem.step and cls.realized_decision_cost is not Problem.realized_decision_cost
-
-
 def _check_simulation(
     problem: Problem, made: Plan | None, result: CheckResult, *, episodes: int, seed: Any, z_max: float,
     figures: dict[str, float],
@@ -346,8 +344,8 @@ def _check_simulation(
     if episodes <= 0:
         result.skip("episodes=0: plan against simulation not checked")
         return
-    if not _has_simulation(problem):
-        result.skip("no simulation hooks (step, realized_decision_cost): the model is not checked "
+    if problem.capability(Simulator) is None:
+        result.skip("no simulation hooks (the problem declares no Simulator): the model is not checked "
                     "against execution")
         return
     res = _guard(result, "simulate", lambda: simulate(problem, made, episodes=episodes, seed=seed))

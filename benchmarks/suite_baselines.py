@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 import beliefplan
-from beliefplan.plans.plan import LeafNode
 from beliefplan.plans.executor import select
+from beliefplan.plans.plan import LeafNode
 from beliefplan.simulate import step_reading
 from benchmarks.suite_variants import make_domain
 from benchmarks.suites import Context
@@ -45,8 +45,10 @@ def myopic_costs(problem: beliefplan.Problem, horizon: int, episodes: int, seed:
     cache: dict[Any, Any] = {}
     costs = np.empty(episodes)
     g = problem.discount
+    sim = problem.capability(beliefplan.Simulator)
+    assert sim is not None, f"{problem.name} declares no simulator"
     for e in range(episodes):
-        world = problem.sample_world(rng)
+        world = sim.sample_world(rng)
         b, x = problem.initial_belief, problem.initial_pose
         total, disc = 0.0, 1.0
         for t in range(horizon + 1):
@@ -57,9 +59,9 @@ def myopic_costs(problem: beliefplan.Problem, horizon: int, episodes: int, seed:
                                                     belief=b, pose=x).root
             if isinstance(root, LeafNode):
                 if root.decision is not None:
-                    total += disc * problem.realized_decision_cost(world, x, root.decision)
+                    total += disc * sim.realized_decision_cost(world, x, root.decision)
                 break
-            st = problem.step(world, b, x, root.action, rng)
+            st = sim.step(world, b, x, root.action, rng)
             total += disc * st.cost
             disc *= g
             world = st.world
@@ -67,6 +69,22 @@ def myopic_costs(problem: beliefplan.Problem, horizon: int, episodes: int, seed:
             b, x = nxt.belief, nxt.pose
         costs[e] = total
     return costs
+
+
+class _NoGraph(beliefplan.SearchHints):
+    """Another problem's search hints without their viewpoint graph (no hill-climbing)."""
+
+    def __init__(self, inner: beliefplan.SearchHints) -> None:
+        self.inner = inner
+
+    def lower_bound(self, belief: Any, pose: Any, horizon: int) -> float:
+        return self.inner.lower_bound(belief, pose, horizon)
+
+    def action_lower_bound(self, belief: Any, pose: Any, action: Any, horizon: int) -> float | None:
+        return self.inner.action_lower_bound(belief, pose, action, horizon)
+
+    def value_bounds(self, belief: Any, pose: Any, horizon: int) -> tuple[float, float] | None:
+        return self.inner.value_bounds(belief, pose, horizon)
 
 
 def start_only(problem: beliefplan.Problem) -> tuple[beliefplan.Problem, bool]:
@@ -84,7 +102,8 @@ def start_only(problem: beliefplan.Problem) -> tuple[beliefplan.Problem, bool]:
     moved = any(a.target is not None and a.target != x0 for a in all_actions)
     p = copy.copy(problem)
     p.actions = types.MethodType(actions, p)  # type: ignore[method-assign]
-    p.viewpoint_graph = types.MethodType(lambda self: None, p)  # type: ignore[method-assign]
+    p.capabilities = tuple(_NoGraph(c) if isinstance(c, beliefplan.SearchHints) else c
+                           for c in problem.capabilities)
     return p, moved
 
 

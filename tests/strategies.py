@@ -35,7 +35,9 @@ from beliefplan import (
     DiscretePOMDP,
     Outcome,
     Problem,
+    SearchHints,
     SensorModel,
+    Simulator,
     Step,
 )
 
@@ -240,6 +242,29 @@ class _ViewpointCosts(CostModel):
         return float(belief.probs @ p.D[k]) + p.spec.move_cost * p.dist[pose][p.goal]
 
 
+class _ViewpointHints(SearchHints):
+    def __init__(self, graph: nx.Graph) -> None:
+        self.graph = graph
+
+    def viewpoint_graph(self) -> nx.Graph:
+        return self.graph
+
+
+class _ViewpointWorld(Simulator):
+    problem: ViewpointProblem
+
+    def step(self, world: Any, belief: Any, pose: Hashable, action: Action, rng: Any) -> Step:
+        p = self.problem
+        lik = p.likelihoods[action.target][int(world)]
+        o = int(rng.choice(lik.size, p=lik))
+        return Step(f"saw-{o}", p.action_cost(belief, pose, action), world)
+
+    def realized_decision_cost(self, world: Any, pose: Hashable, decision: Decision) -> float:
+        p = self.problem
+        k = p.decision_index[decision]
+        return float(p.D[k, int(world)]) + p.spec.move_cost * p.dist[pose][p.goal]
+
+
 class ViewpointProblem(Problem):
     """A :class:`ViewpointSpec` as a Problem (``exclude`` drops one viewpoint)."""
 
@@ -270,6 +295,7 @@ class ViewpointProblem(Problem):
             initial_pose=nodes[spec.start],
             sensor=_ViewpointSensor(self),
             costs=_ViewpointCosts(self),
+            capabilities=(_ViewpointHints(self._graph), _ViewpointWorld(self)),
             discount=spec.discount,
             name="viewpoint",
         )
@@ -285,18 +311,6 @@ class ViewpointProblem(Problem):
         if t is not None and float(belief.probs.max()) >= t:
             return self._decisions[int(np.argmax(belief.probs))]
         return None
-
-    def viewpoint_graph(self) -> nx.Graph:
-        return self._graph
-
-    def step(self, world: Any, belief: Any, pose: Hashable, action: Action, rng: Any) -> Step:
-        lik = self.likelihoods[action.target][int(world)]
-        o = int(rng.choice(lik.size, p=lik))
-        return Step(f"saw-{o}", self.action_cost(belief, pose, action), world)
-
-    def realized_decision_cost(self, world: Any, pose: Hashable, decision: Decision) -> float:
-        k = self.decision_index[decision]
-        return float(self.D[k, int(world)]) + self.spec.move_cost * self.dist[pose][self.goal]
 
     def __repr__(self) -> str:
         return f"ViewpointProblem({self.spec!r}, exclude={self.exclude!r})"

@@ -245,7 +245,7 @@ def fused_mean_cells(
     and the representative :math:`m_k` whose :math:`N(m_k, \sigma_1^2)` gives
     the exact :math:`P(X \ge t \mid m \in \text{cell}_k)`.  This is how an
     outcome is cut where a plan made for another threshold changes branch
-    (:meth:`beliefplan.Problem.outcomes_cut`).
+    (:meth:`beliefplan.SensorModel.outcomes_cut`).
 
     Returns
     -------

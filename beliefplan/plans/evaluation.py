@@ -12,7 +12,7 @@ Outcomes are matched to branches by their conditions
 (:meth:`Condition.covers`).  Where one of the problem's outcomes straddles
 two branches (a plan that passes from another threshold), the problem is
 asked to cut its outcomes at the plan's interval ends
-(:meth:`Problem.outcomes_cut`); an outcome that no branch covers, or that the
+(:meth:`SensorModel.outcomes_cut`); an outcome that no branch covers, or that the
 problem cannot cut, stops the evaluation with :class:`~beliefplan.OutsidePlan`
 naming it.
 """
@@ -179,13 +179,13 @@ def _children(problem: Problem, node: DecisionNode, belief: Belief, pose: Pose,
     found, straddle = _match(node, outs)
     cut = False
     if straddle is not None:
-        cut_outs = problem.outcomes_cut(belief, pose, action, _cuts(node))
+        cut_outs = problem.sensor.outcomes_cut(belief, pose, action, _cuts(node))
         if cut_outs is None:
             cond = straddle.condition or Condition.from_label(straddle.label)
             raise OutsidePlan(
                 f"outcome {straddle.label!r} ({cond.text()}) of {action.name!r} at pose {pose!r} straddles "
                 f"branches of the plan ({'; '.join(b.text for b in node.branches)}), and {problem!r} cannot "
-                "cut its outcomes there (Problem.outcomes_cut returned None)")
+                "cut its outcomes there (SensorModel.outcomes_cut returned None)")
         outs, cut = list(cut_outs), True
         found, _ = _match(node, outs)
     out = []

@@ -53,7 +53,7 @@ class Executor:
         (:func:`beliefplan.load_plan`); only its ``root`` is read.
     problem : Problem, optional
         Turns raw measurements into readings through
-        :meth:`~beliefplan.Problem.reading` (a two-box look's stereo pair).
+        its sensor's :meth:`~beliefplan.SensorModel.reading` (a two-box look's stereo pair).
 
     Attributes
     ----------
@@ -95,7 +95,7 @@ class Executor:
         """``measurement`` as a :class:`~beliefplan.Reading` (through the problem's hook, if any)."""
         n = self._current()
         if self.problem is not None:
-            return self.problem.reading(n.belief, n.pose, n.action, measurement)
+            return self.problem.sensor.reading(n.belief, n.pose, n.action, measurement)
         return as_reading(measurement)
 
     def branch_for(self, measurement: Any) -> Branch:
@@ -107,7 +107,7 @@ class Executor:
 
         ``measurement`` is a :class:`~beliefplan.Reading`, an observation or
         hypothesis name, a number, a ``(name, value)`` pair, a mapping, or
-        whatever the problem's :meth:`~beliefplan.Problem.reading` reads.
+        whatever the problem's sensor reads (:meth:`~beliefplan.SensorModel.reading`).
         """
         n = self._current()
         reading = self.read(measurement)
@@ -121,7 +121,7 @@ def select(node: DecisionNode, reading: Reading) -> Branch:
     """The one branch of ``node`` whose condition ``reading`` satisfies.
 
     Structured conditions decide; when none holds and the reading carries an
-    outcome label (a domain whose :meth:`Problem.step` reports only labels),
+    outcome label (a domain whose :meth:`Simulator.step` reports only labels),
     the branch carrying that label is taken.
 
     Raises

@@ -149,8 +149,8 @@ class Plan:
     def executor(self, problem: Any = None) -> Executor:
         """An :class:`~beliefplan.plans.executor.Executor` that runs this plan in a robot's control loop.
 
-        With ``problem``, raw measurements go through its
-        :meth:`~beliefplan.Problem.reading` hook (a two-box look's matched
+        With ``problem``, raw measurements go through its sensor's
+        :meth:`~beliefplan.SensorModel.reading` hook (a two-box look's matched
         stereo pair); without it, a measurement is a
         :class:`~beliefplan.Reading`, a name, a number or a ``(name, value)`` pair.
         """

@@ -30,7 +30,19 @@ import numpy as np
 from ..beliefs import DiscreteBelief
 from ..conditions import Condition, Reading
 from ..errors import InvalidProblem
-from ..interfaces import Action, Belief, CostModel, Decision, Outcome, Pose, Problem, SensorModel, Step
+from ..interfaces import (
+    Action,
+    Belief,
+    CostModel,
+    Decision,
+    Outcome,
+    Pose,
+    Problem,
+    SearchHints,
+    SensorModel,
+    Simulator,
+    Step,
+)
 from .arrays import SparseArrays
 from .storage import Table, dense_search
 
@@ -63,6 +75,13 @@ class _Sensor(SensorModel):
         return [Outcome(v[0] / total, b, pose, "|".join(v[1]), Condition(observation=tuple(v[1])))
                 for b, v in merged.items()]
 
+    def predicted_belief(self, belief: Belief, pose: Pose, action: Action) -> Belief | None:
+        """:math:`b T_a`: the belief after the transition, before the observation (the prior of eq. 1)."""
+        assert isinstance(belief, DiscreteBelief)
+        m = self.m
+        pred = m._T.push(belief.probs, m.action_index[action])
+        return DiscreteBelief._trusted(pred / pred.sum(), belief.labels, belief.key_decimals)
+
 
 class _Costs(CostModel):
     def __init__(self, model: DiscretePOMDP) -> None:
@@ -83,6 +102,50 @@ class _Costs(CostModel):
             known = ", ".join(d.name for d in m.decision_index) or "none: it has no terminal decisions"
             raise InvalidProblem(f"{m.name!r} has no decision {decision.name!r} (its decisions: {known})")
         return float(belief.probs @ m.D[k])
+
+
+class _Hints(SearchHints):
+    """The model's informed value bounds (:meth:`DiscretePOMDP.alpha_bounds`), for the generic search."""
+
+    def __init__(self, model: DiscretePOMDP) -> None:
+        self.m = model
+
+    def value_bounds(self, belief: Belief, pose: Pose, horizon: int) -> tuple[float, float]:
+        """Bounds on the optimal cost at ``belief``: informed alpha vectors, within the cost ranges.
+
+        The alpha vectors bound the recurrence of the model's own hooks; a
+        subclass that overrides one of them gets the cost ranges only.
+        """
+        m = self.m
+        lo_r, hi_r = m.range_bounds(horizon)
+        if not isinstance(belief, DiscreteBelief) or not m._own_recurrence():
+            return lo_r, hi_r
+        return m.alpha_bounds(horizon).within(belief.probs, horizon, lo_r, hi_r)
+
+
+class _World(Simulator):
+    """The model's true world: a state that moves by ``T`` and is observed by ``O``."""
+
+    m: DiscretePOMDP
+
+    def __init__(self, model: DiscretePOMDP) -> None:
+        super().__init__(model)
+        self.m = model
+
+    def step(self, world: Any, belief: Belief | None, pose: Pose, action: Action,
+             rng: np.random.Generator) -> Step:
+        m = self.m
+        a = m.action_index[action]
+        s = int(world)
+        s2 = m._T.sample(a, s, rng)
+        o = m._O.sample(a, s2, rng)
+        name = m.observation_names[o]
+        return Step(name, float(m.C[a, s]), s2, reading=Reading(name=name))
+
+    def realized_decision_cost(self, world: Any, pose: Pose, decision: Decision) -> float:
+        m = self.m
+        assert m.D is not None
+        return float(m.D[m.decision_index[decision], int(world)])
 
 
 class DiscretePOMDP(Problem):
@@ -189,6 +252,7 @@ class DiscretePOMDP(Problem):
             initial_belief=b0,
             sensor=_Sensor(self),
             costs=_Costs(self),
+            capabilities=(_Hints(self), _World(self)),
             discount=discount,
             rewards=rewards,
             name=name,
@@ -239,12 +303,6 @@ class DiscretePOMDP(Problem):
                                   discount=float(self.discount), D=self.D, observed=self.observed)
             self.__dict__["_sparse_arrays"] = cached
         return cached
-
-    def predicted_belief(self, belief: Belief, pose: Pose, action: Action) -> Belief | None:
-        """:math:`b T_a`: the belief after the transition, before the observation (the prior of eq. 1)."""
-        assert isinstance(belief, DiscreteBelief)
-        pred = self._T.push(belief.probs, self.action_index[action])
-        return DiscreteBelief._trusted(pred / pred.sum(), belief.labels, belief.key_decimals)
 
     # ---------------------------------------------------------------- bounds
     def alpha_bounds(self, horizon: int, *, deadline: float | None = None) -> AlphaBounds:
@@ -300,11 +358,11 @@ class DiscretePOMDP(Problem):
 
         With this class's own recurrence and no decisions, every plan takes
         exactly ``h`` actions, so the range is :math:`\\sum_{j<h} \\gamma^j [c_{lo}, c_{hi}]`;
-        otherwise :meth:`Problem.value_bounds`.
+        otherwise the cost model's :meth:`~beliefplan.CostModel.value_range`.
         """
         if self.D is None and self._own_recurrence():
             return self.range_bounds_upto(horizon)[horizon]
-        return Problem.value_bounds(self, self.initial_belief, None, horizon)
+        return self.costs.value_range(horizon, self.discount)
 
     def range_bounds_upto(self, horizon: int) -> list[tuple[float, float]]:
         """:meth:`range_bounds` for ``h = 0 .. horizon`` in one pass (cached; the same numbers)."""
@@ -312,7 +370,7 @@ class DiscretePOMDP(Problem):
         if len(cached) > horizon:
             return cached
         if not self._own_recurrence():
-            out = [Problem.value_bounds(self, self.initial_belief, None, h) for h in range(horizon + 1)]
+            out = [self.costs.value_range(h, self.discount) for h in range(horizon + 1)]
             self._ranges = out
             return out
         a_lo, a_hi = self.costs.action_cost_range  # type: ignore[misc]
@@ -334,30 +392,5 @@ class DiscretePOMDP(Problem):
         self._ranges = out
         return out
 
-    def value_bounds(self, belief: Belief, pose: Pose, horizon: int) -> tuple[float, float]:
-        """Bounds on the optimal cost at ``belief``: informed alpha vectors, within the cost ranges.
-
-        The alpha vectors bound the recurrence of this class's own hooks; a
-        subclass that overrides one of them gets the cost ranges only.
-        """
-        lo_r, hi_r = self.range_bounds(horizon)
-        if not isinstance(belief, DiscreteBelief) or not self._own_recurrence():
-            return lo_r, hi_r
-        return self.alpha_bounds(horizon).within(belief.probs, horizon, lo_r, hi_r)
-
     def decisions(self, belief: Belief, pose: Pose) -> Sequence[Decision]:
         return self._decisions
-
-    # ------------------------------------------------------------ simulation
-    def step(self, world: Any, belief: Belief | None, pose: Pose, action: Action,
-             rng: np.random.Generator) -> Step:
-        a = self.action_index[action]
-        s = int(world)
-        s2 = self._T.sample(a, s, rng)
-        o = self._O.sample(a, s2, rng)
-        name = self.observation_names[o]
-        return Step(name, float(self.C[a, s]), s2, reading=Reading(name=name))
-
-    def realized_decision_cost(self, world: Any, pose: Pose, decision: Decision) -> float:
-        assert self.D is not None
-        return float(self.D[self.decision_index[decision], int(world)])

@@ -72,20 +72,18 @@ _LEAF, _ACT = 0, 1
 _PREDICTION_FLOATS = 1 << 24
 #: Observations with a smaller predicted probability are dropped (as in the generic sensor).
 _P_MIN = 1e-15
-#: The bound hooks the vectorized search computes itself (besides the recurrence's own hooks,
-#: which :meth:`DiscretePOMDP._own_recurrence` checks); a subclass overriding one goes the
-#: generic way.
-_BOUND_HOOKS = ("value_bounds", "lower_bound", "action_lower_bound", "viewpoint_graph")
 
 
 def applies(problem: Any) -> bool:
     """Whether :func:`solve` computes exactly what the generic search would for ``problem``."""
-    from .model import DiscretePOMDP
+    from ..interfaces import SearchHints
+    from .model import DiscretePOMDP, _Hints
 
     if not isinstance(problem, DiscretePOMDP) or not problem._own_recurrence():
         return False
-    cls = type(problem)
-    return all(getattr(cls, n) is getattr(DiscretePOMDP, n) for n in _BOUND_HOOKS)
+    # the vectorized search computes the model's own bounds itself (besides the recurrence's own
+    # hooks, which DiscretePOMDP._own_recurrence checks); other hints go the generic way
+    return type(problem.capability(SearchHints)) is _Hints
 
 
 class _Search:

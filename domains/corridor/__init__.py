@@ -23,23 +23,24 @@ gap, so the expected cost of "pass" is
 passageway entrance ``side`` metres to the side at the gap's depth, then runs
 ``detour_rest`` metres.  Measurements are discretized into ``bins`` equally
 probable outcomes at their conditional means (:func:`beliefplan.discretize_normal`)
-and fused by the Kalman update (eq. 2 for normals): the outcomes of the core's
-:class:`beliefplan.LinearGaussianMeasurement` with ``threshold=None`` (conditional-mean
-bins), computed by one array update for the bounds' sake.
+and fused by the Kalman update (eq. 2 for normals): the core's
+:class:`beliefplan.LinearGaussianSensor`, one
+:class:`beliefplan.LinearGaussianMeasurement` with ``threshold=None``
+(conditional-mean bins) per viewpoint, on its scalar fast path; the bounds use
+the same arithmetic over arrays (:func:`beliefplan.measurement.scalar_posteriors`).
 Each outcome's condition is its bin of the posterior mean of the width,
 ``lo <= w < hi`` in metres; a real measurement's reading is the Kalman mean
 of ``w`` after it (:attr:`beliefplan.Step.reading`), which a plan's executor
 matches against those intervals, also in a compressed plan
-(:meth:`beliefplan.Plan.compress`).  :meth:`Corridor.outcomes_cut` cuts the
-bins at further points exactly, by the core's
-:class:`beliefplan.LinearGaussianMeasurement`.
+(:meth:`beliefplan.Plan.compress`).  The sensor cuts the bins at further
+points exactly (:meth:`beliefplan.LinearGaussianSensor.outcomes_cut`).
 
 It is the smallest domain where both hill-climbing over viewpoints and
 Gaussian fusion matter: looking from close by is precise but leaves less room
 to choose the cheaper way round.
 
 Branch-and-bound gets admissible bounds from the structure of the domain
-(:meth:`Corridor.action_lower_bound`, :meth:`Corridor.lower_bound`): eq. 3 is
+(the search hints :class:`~.bounds.CorridorBounds`): eq. 3 is
 expanded one step further in numpy over every viewpoint, which makes the
 bounds exact with up to two steps left, and beyond that a plan that looks
 again is bounded by its least detour and a convex-order bound on its chance
@@ -53,9 +54,9 @@ True
 
 The modules, one concept each, from the bottom up:
 
-* :mod:`.sensor` -- :class:`~.sensor.WidthSensor`, a look's outcomes by one array Kalman update;
-* :mod:`.bounds` -- :class:`~.bounds.CorridorBounds`, eq. 3 one step deeper and the convex-order bound;
-* :mod:`.problem` -- :class:`Corridor`: parameters, costs, Fig. 2, the hooks and the simulated world.
+* :mod:`.bounds` -- :class:`~.bounds.CorridorBounds`, the search hints: the viewpoints' line, eq. 3
+  one step deeper and the convex-order bound;
+* :mod:`.problem` -- :class:`Corridor`: parameters, the sensor, costs, Fig. 2 and the simulated world.
 """
 
 from __future__ import annotations

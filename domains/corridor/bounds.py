@@ -1,28 +1,32 @@
-"""Admissible bounds of the corridor for branch-and-bound: eq. 3 one step deeper, then convex order.
+"""The corridor's search hints: its viewpoint line, and admissible bounds for branch-and-bound.
 
-:meth:`Corridor.lower_bound <domains.corridor.problem.Corridor.lower_bound>`
-and :meth:`~domains.corridor.problem.Corridor.action_lower_bound` read their
-values here.  Eq. 3 is expanded one step further in numpy over every viewpoint
-(:meth:`CorridorBounds.expand`), which makes the bounds exact with up to two
-steps left; beyond that a plan that looks again is bounded by its least detour
-and a convex-order bound on its chance of passing
+:class:`CorridorBounds` is the corridor's :class:`~beliefplan.SearchHints`:
+hill-climbing walks the line of viewpoints, and the bounds are eq. 3 one step
+deeper, then convex order.  Eq. 3 is expanded one step further in numpy over
+every viewpoint (:meth:`CorridorBounds.expand`), which makes the bounds exact
+with up to two steps left; beyond that a plan that looks again is bounded by
+its least detour and a convex-order bound on its chance of passing
 (:meth:`CorridorBounds.continuation`, :func:`pass_probability_bound`).  A
-look's outcomes come from the sensor's array update
-(:meth:`WidthSensor.posterior <domains.corridor.sensor.WidthSensor.posterior>`),
-the same arithmetic that predicts them for the planner.
+look's outcomes come from the core's array Kalman update
+(:func:`beliefplan.measurement.scalar_posteriors`), the arithmetic that
+predicts them for the planner.
 """
 
 from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from statistics import NormalDist
-from typing import Protocol
+from typing import Any, Protocol
 
+import networkx as nx
 import numpy as np
 from scipy.special import erfc, erfcx
 
-from .sensor import WidthSensor
+from beliefplan import DETOUR, PASS, Action, Belief, GaussianBelief, SearchHints, ThresholdRule
+from beliefplan.beliefs import discretize_normal
+from beliefplan.measurement import scalar_posteriors
 
 __all__ = ["CorridorBounds", "CorridorParameters", "pass_probability_bound", "slack"]
 
@@ -78,33 +82,117 @@ class CorridorParameters(Protocol):
     after_gap: float
     side: float
     detour_rest: float
+    bins: int
     viewpoints: tuple[float, ...]
+    looks: tuple[Action, ...]
+    rule: ThresholdRule
+
+    def noise_sd(self, x: float) -> float: ...
+
+    def p_wide(self, belief: Belief, pose: Any = None) -> float: ...
+
+    def pass_time(self, x: float, p_wide: float) -> float: ...
+
+    def detour_time(self, x: float) -> float: ...
+
+    def actions(self, belief: Belief, pose: Any) -> Sequence[Action]: ...
 
 
-class CorridorBounds:
-    """Lower bounds on the optimal cost of corridor nodes, over arrays of beliefs and viewpoints.
+class CorridorBounds(SearchHints):
+    """The corridor's search hints: its line of viewpoints and lower bounds over arrays of beliefs.
 
     Parameters
     ----------
     corridor : CorridorParameters
         The problem's parameters (read at every call).
-    sensor : WidthSensor
-        Its looks: noise variances, bins and the array Kalman update.
+
+    Attributes
+    ----------
+    noise_var : ndarray (V,)
+        The noise variance ``noise_sd(v)**2`` of each viewpoint (that of its look).
+    bin_probs, bin_means : ndarray (bins,)
+        The standard normal's bins: their probabilities and conditional means.
     """
 
-    def __init__(self, corridor: CorridorParameters, sensor: WidthSensor) -> None:
-        self.corridor, self.sensor = corridor, sensor
+    def __init__(self, corridor: CorridorParameters) -> None:
+        self.corridor = corridor
         self.viewpoints = np.array(corridor.viewpoints, dtype=float)
-        self.r_min = float(sensor.noise_var.min())  # the least noisy look: from the farthest viewpoint
+        self.index = {v: i for i, v in enumerate(corridor.viewpoints)}
+        self.noise_var = np.array([corridor.noise_sd(v) ** 2 for v in corridor.viewpoints])
+        self.bin_probs, self.bin_means = discretize_normal(0.0, 1.0, corridor.bins)
+        self.r_min = float(self.noise_var.min())  # the least noisy look: from the farthest viewpoint
         # P(w >= W) >= 1 - delta <=> mean >= W + c_pass sd
         self.c_pass = NormalDist().inv_cdf(1.0 - corridor.delta)
         self._cache: dict[tuple[float, float, float, int], np.ndarray] = {}
+        self._graph = nx.path_graph(corridor.looks)
+
+    # ------------------------------------------------------------------ the hints
+    def viewpoint_graph(self) -> nx.Graph:
+        """The viewpoints' line: each look's neighbours are the next one nearer and farther."""
+        return self._graph
+
+    def hill_climb_starts(self, belief: Belief, pose: Any) -> Sequence[Action]:
+        """Climb from the nearest viewpoint (cheapest) and the farthest one (most precise)."""
+        acts = self.corridor.actions(belief, pose)
+        return (acts[0], acts[-1]) if acts else ()
+
+    def lower_bound(self, belief: Belief, pose: Any, horizon: int) -> float:
+        """Admissible bound on the optimal cost with ``horizon`` steps left.
+
+        A decided node (Fig. 2 a/c) and a node with no step left are valued
+        exactly.  Otherwise every plan detours now or looks first, so the
+        optimum is at least ``min(detour now, min over viewpoints v of
+        action_lower_bound(v))``, which is what this returns: it is the exact
+        optimum with one or two steps left (see :meth:`action_lower_bound`).
+        """
+        assert isinstance(belief, GaussianBelief)
+        c = self.corridor
+        mu, var, x = float(belief.mean[0]), float(belief.cov[0, 0]), float(pose)
+        q = c.p_wide(belief)
+        final = c.rule.final_decision(q)
+        if final == PASS:
+            return c.pass_time(x, q)
+        if final == DETOUR or horizon <= 0:
+            return c.detour_time(x)
+        qs = self.action_bounds(mu, var, x, horizon)
+        best = float(qs.min()) if qs.size else math.inf
+        return min(c.detour_time(x), best - slack(best))
+
+    def action_lower_bound(self, belief: Belief, pose: Any, action: Action, horizon: int) -> float:
+        """Admissible bound on the value of ``action`` with ``horizon`` steps left, eq. 3 relaxed.
+
+        :math:`C_m + C_v + \\sum_s P(s)\\, \\underline{V}(v, D^s, h - 1)` over
+        the action's own outcomes :math:`D^s` (the same bins and Kalman
+        posteriors that the sensor gives, computed as arrays without
+        building beliefs), where :math:`\\underline{V}` is
+
+        * with no step left, or at a decided outcome: its exact value;
+        * otherwise one more step of eq. 3, exact in the action costs and the
+          outcomes, over every viewpoint ``v' >= v`` and "detour now", whose
+          outcomes are valued exactly where decided or out of steps and by
+          :meth:`continuation` elsewhere.
+
+        With ``horizon <= 2`` every leaf of that expansion is decided or out
+        of steps, so the bound is the exact value of the action.  Bounds are
+        lowered by a relative ``1e-9`` so that the arithmetic of the planner
+        (which may sum in another order) never ends above them.  All viewpoints
+        of a node are bounded in one numpy expression and cached per
+        ``(mean, variance, pose, horizon)``.  ``-inf`` for a viewpoint off the grid.
+        """
+        assert isinstance(belief, GaussianBelief)
+        i = self.index.get(action.target)
+        if i is None:
+            return -math.inf
+        qs = self.action_bounds(float(belief.mean[0]), float(belief.cov[0, 0]), float(pose), horizon)
+        v = float(qs[i])
+        return v - slack(v)
+
+    # --------------------------------------------------------- over arrays
 
     def action_bounds(self, mu: float, var: float, x: float, horizon: int) -> np.ndarray:
         """The bound of looking from every viewpoint (``inf`` behind the robot), cached.
 
-        What :meth:`Corridor.action_lower_bound
-        <domains.corridor.problem.Corridor.action_lower_bound>` returns, before
+        What :meth:`action_lower_bound` returns, before
         :func:`slack`, for the node ``(x, N(mu, var), horizon)``; cached per
         ``(mu, var, x, horizon)``.
         """
@@ -155,13 +243,14 @@ class CorridorBounds:
 
     def expand(self, mu: np.ndarray, var: np.ndarray, x: np.ndarray, horizon: int, depth: int) -> np.ndarray:
         """Eq. 3 one step deep: the bound of looking from each viewpoint (last axis); see :meth:`values`."""
-        c, vp, r = self.corridor, self.viewpoints, self.sensor.noise_var
+        c, vp, r = self.corridor, self.viewpoints, self.noise_var
         mu_b, var_b = np.broadcast_arrays(mu, var)
-        means, post = self.sensor.posterior(mu_b[..., None], var_b[..., None], r)  # (..., V, bins), (..., V)
+        # means (..., V, bins), variances (..., V)
+        means, post = scalar_posteriors(mu_b[..., None], var_b[..., None], r, self.bin_means)
         x_b = np.broadcast_to(x, mu_b.shape)[..., None]
         at = np.broadcast_to(vp[:, None], means.shape)
         child = self.values(means, post[..., None], at, horizon - 1, depth)
-        q = c.move_cost * np.abs(vp - x_b) + c.observe_cost + child @ self.sensor.bin_probs
+        q = c.move_cost * np.abs(vp - x_b) + c.observe_cost + child @ self.bin_probs
         return np.where(vp >= x_b - 1e-9, q, np.inf)
 
     def continuation(self, mu: np.ndarray, var: np.ndarray, x: np.ndarray, horizon: int) -> np.ndarray:

@@ -1,11 +1,11 @@
 """The corridor problem: its parameters, costs, Fig. 2's decisions and the hooks of eq. 3.
 
 :class:`Corridor` ties the parts together: the viewpoint grid on the approach
-line, the width sensor (:class:`~domains.corridor.sensor.WidthSensor`), the
-costs of the pass and the detour, Fig. 2's termination rule, the admissible
-bounds of :mod:`domains.corridor.bounds`, and the simulated world (a true
-width drawn from the initial belief).  The model is described in
-:mod:`domains.corridor`.
+line, the width sensor (the core's :class:`beliefplan.LinearGaussianSensor`,
+one look per viewpoint), the costs of the pass and the detour, Fig. 2's
+termination rule, the search hints of :mod:`domains.corridor.bounds`, and the
+simulated world (a true width drawn from the initial belief, measured by the
+sensor).  The model is described in :mod:`domains.corridor`.
 """
 
 from __future__ import annotations
@@ -14,33 +14,34 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-import networkx as nx
-import numpy as np
-
 from beliefplan import (
     DETOUR,
     PASS,
     Action,
     Belief,
-    Condition,
     CostModel,
     Decision,
     GaussianBelief,
-    Outcome,
+    LinearGaussianMeasurement,
+    LinearGaussianSensor,
     Problem,
-    Step,
+    Simulator,
     ThresholdRule,
     check_params,
 )
 from beliefplan.errors import InvalidProblem
 
-from .bounds import CorridorBounds, slack
-from .sensor import WIDTH, WidthSensor
+from .bounds import CorridorBounds
 
-__all__ = ["Corridor", "MAX_BINS", "MAX_VIEWPOINTS", "MAX_LOOK_OUTCOMES", "MIN_LENGTH", "MAX_LENGTH",
-           "MAX_COST", "MIN_DELTA"]
+__all__ = ["Corridor", "WIDTH", "UNIT", "MAX_BINS", "MAX_VIEWPOINTS", "MAX_LOOK_OUTCOMES", "MIN_LENGTH",
+           "MAX_LENGTH", "MAX_COST", "MIN_DELTA"]
 
 # PASS and DETOUR, imported above, are the core's final motions (beliefplan.PASS, beliefplan.DETOUR)
+
+#: The measured variable of a look's outcomes: the gap's width (its posterior mean after the look).
+WIDTH = "w"
+#: Its unit.
+UNIT = "m"
 
 _OWNER = "corridor"  # the prefix of the messages of bad parameters
 
@@ -196,7 +197,7 @@ class Corridor(Problem):
                                  f"gap_position {gap_position:g}) give {(n + 1) * bins} outcomes per belief; "
                                  f"at most {MAX_LOOK_OUTCOMES} (viewpoints x bins)")
         self.gap_position, self.robot_width, self.delta = gap_position, p["robot_width"], p["delta"]
-        #: Fig. 2's termination rule on ``P(w >= W)``; :meth:`decisions` and :meth:`final_decision` apply it.
+        #: Fig. 2's termination rule on ``P(w >= W)`` (the problem's ``termination``: :meth:`p_wide`).
         self.rule = ThresholdRule(self.delta, accept=PASS, reject=DETOUR)
         self.sigma0, self.sigma_per_m = p["sigma0"], p["sigma_per_m"]
         self.spacing = spacing
@@ -204,17 +205,17 @@ class Corridor(Problem):
         self.after_gap, self.side, self.detour_rest = p["after_gap"], p["side"], p["detour_rest"]
         self.bins = bins
         self.viewpoints = tuple(round(i * spacing, 9) for i in range(n + 1))
-        self._actions = tuple(Action(f"look@{v:g}", target=v) for v in self.viewpoints)
-        self._graph = nx.path_graph(self._actions)
-        #: The looks' outcomes, predicted by one array Kalman update (also the problem's ``sensor``).
-        self.width_sensor = WidthSensor(self.viewpoints, self.noise_sd, bins)
-        #: The admissible bounds that :meth:`lower_bound` and :meth:`action_lower_bound` read.
-        self.branch_bounds = CorridorBounds(self, self.width_sensor)
+        #: The looks, one per viewpoint, nearest first.
+        self.looks = tuple(Action(f"look@{v:g}", target=v) for v in self.viewpoints)
+        #: The search hints: the viewpoints' line and the admissible bounds (:mod:`domains.corridor.bounds`).
+        self.branch_bounds = CorridorBounds(self)
         super().__init__(
             initial_belief=GaussianBelief([p["gap_mean"]], [[p["gap_std"] ** 2]]),
             initial_pose=0.0,
-            sensor=self.width_sensor,
+            sensor=LinearGaussianSensor(self._look),
             costs=_Costs(self),
+            termination=self.rule.on(self.p_wide),
+            capabilities=(self.branch_bounds, _World(self)),
             name=_OWNER,
         )
 
@@ -223,8 +224,12 @@ class Corridor(Problem):
         """Standard deviation of a width measurement taken at ``x``."""
         return self.sigma0 + self.sigma_per_m * (self.gap_position - x)
 
-    def p_wide(self, belief: Belief) -> float:
-        """:math:`P(w \\ge W)` under a Gaussian belief."""
+    def _look(self, x: float) -> LinearGaussianMeasurement:
+        """The width measurement from ``x``: conditional-mean bins of the posterior mean of ``w`` (m)."""
+        return LinearGaussianMeasurement(self.noise_sd(x) ** 2, bins=self.bins, name=WIDTH, unit=UNIT)
+
+    def p_wide(self, belief: Belief, pose: Any = None) -> float:
+        """:math:`P(w \\ge W)` under a Gaussian belief (the same from every pose)."""
         assert isinstance(belief, GaussianBelief)
         t = (self.robot_width - float(belief.mean[0])) / math.sqrt(float(belief.cov[0, 0]))
         return 0.5 * math.erfc(t / math.sqrt(2.0))
@@ -239,118 +244,16 @@ class Corridor(Problem):
 
     # -------------------------------------------------------------- hooks
     def actions(self, belief: Belief, pose: Any) -> Sequence[Action]:
-        return tuple(a for a in self._actions if a.target >= float(pose) - 1e-9)
+        return tuple(a for a in self.looks if a.target >= float(pose) - 1e-9)
 
-    def decisions(self, belief: Belief, pose: Any) -> Sequence[Decision]:
-        """Fig. 2 by :attr:`rule`: the pass needs ``P(w >= W) >= 1 - delta``; the detour is always allowed."""
-        return self.rule.decisions(self.p_wide(belief))
 
-    def final_decision(self, belief: Belief, pose: Any) -> Decision | None:
-        """Fig. 2 (a) and (c) by :attr:`rule`; ``None`` in case (b), where looking again may pay."""
-        return self.rule.final_decision(self.p_wide(belief))
+class _World(Simulator):
+    """The true width, drawn from the initial belief; the looks are the sensor's (a static world)."""
 
-    def outcomes_cut(self, belief: Belief, pose: Any, action: Action,
-                     cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome]:
-        """The look's outcomes with its bins of ``w`` also cut at the points ``cuts`` gives for ``w``.
-
-        The key is ``Condition.interval("w").discrete``.
-
-        Exact for every cut: the cells between the bins' edges and the cuts
-        get their probabilities and conditional means, and the Kalman
-        posteriors at them (eq. 2 for normals), by the core's
-        :class:`~beliefplan.LinearGaussianMeasurement` (:meth:`WidthSensor.look
-        <domains.corridor.sensor.WidthSensor.look>`), the same arithmetic as
-        :meth:`outcomes`.  Without cut points for ``w`` the outcomes are
-        :meth:`outcomes` themselves; keys of other variables are ignored.
-        """
-        assert isinstance(belief, GaussianBelief)
-        points = cuts.get(Condition.interval(WIDTH).discrete, ())
-        if len(points) == 0:
-            return self.outcomes(belief, pose, action)
-        x = float(action.target)
-        return self.width_sensor.look(x).outcomes(belief, action.target, cuts=points)
-
-    def viewpoint_graph(self) -> nx.Graph:
-        return self._graph
-
-    def hill_climb_starts(self, belief: Belief, pose: Any) -> Sequence[Action]:
-        """Climb from the nearest viewpoint (cheapest) and the farthest one (most precise)."""
-        acts = self.actions(belief, pose)
-        return (acts[0], acts[-1]) if acts else ()
-
-    def lower_bound(self, belief: Belief, pose: Any, horizon: int) -> float:
-        """Admissible bound on the optimal cost with ``horizon`` steps left.
-
-        A decided node (Fig. 2 a/c) and a node with no step left are valued
-        exactly.  Otherwise every plan detours now or looks first, so the
-        optimum is at least ``min(detour now, min over viewpoints v of
-        action_lower_bound(v))``, which is what this returns: it is the exact
-        optimum with one or two steps left (see :meth:`action_lower_bound`).
-        """
-        assert isinstance(belief, GaussianBelief)
-        mu, var, x = float(belief.mean[0]), float(belief.cov[0, 0]), float(pose)
-        q = self.p_wide(belief)
-        final = self.rule.final_decision(q)
-        if final == PASS:
-            return self.pass_time(x, q)
-        if final == DETOUR or horizon <= 0:
-            return self.detour_time(x)
-        qs = self.branch_bounds.action_bounds(mu, var, x, horizon)
-        best = float(qs.min()) if qs.size else math.inf
-        return min(self.detour_time(x), best - slack(best))
-
-    def action_lower_bound(self, belief: Belief, pose: Any, action: Action, horizon: int) -> float:
-        """Admissible bound on the value of ``action`` with ``horizon`` steps left, eq. 3 relaxed.
-
-        :math:`C_m + C_v + \\sum_s P(s)\\, \\underline{V}(v, D^s, h - 1)` over
-        the action's own outcomes :math:`D^s` (the same bins and Kalman
-        posteriors that :meth:`outcomes` gives, computed as arrays without
-        building beliefs), where :math:`\\underline{V}` is
-
-        * with no step left, or at a decided outcome: its exact value;
-        * otherwise one more step of eq. 3, exact in the action costs and the
-          outcomes, over every viewpoint ``v' >= v`` and "detour now", whose
-          outcomes are valued exactly where decided or out of steps and by
-          :meth:`CorridorBounds.continuation
-          <domains.corridor.bounds.CorridorBounds.continuation>` elsewhere.
-
-        With ``horizon <= 2`` every leaf of that expansion is decided or out
-        of steps, so the bound is the exact value of the action.  Bounds are
-        lowered by a relative ``1e-9`` so that the arithmetic of the planner
-        (which may sum in another order) never ends above them.  All viewpoints
-        of a node are bounded in one numpy expression and cached per
-        ``(mean, variance, pose, horizon)``.
-        """
-        assert isinstance(belief, GaussianBelief)
-        i = self.width_sensor.index.get(action.target)
-        if i is None:
-            return -math.inf
-        qs = self.branch_bounds.action_bounds(float(belief.mean[0]), float(belief.cov[0, 0]), float(pose),
-                                              horizon)
-        v = float(qs[i])
-        return v - slack(v)
-
-    # --------------------------------------------------------- simulation
-    def sample_world(self, rng: np.random.Generator) -> float:
-        return float(self.initial_belief.sample(rng)[0])
-
-    def step(self, world: Any, belief: Belief, pose: Any, action: Action, rng: np.random.Generator) -> Step:
-        """Measure the true width ``world`` from the action's viewpoint.
-
-        The step's reading is the Kalman mean of ``w`` after the measurement
-        (metres, :meth:`WidthSensor.reading <domains.corridor.sensor.WidthSensor.reading>`),
-        which the plan's executor matches against the branches' intervals;
-        its label is that of the bin the reading falls in.
-        """
-        assert isinstance(belief, GaussianBelief)
-        x = float(action.target)
-        z = float(world) + rng.normal(0.0, self.noise_sd(x))
-        reading = self.width_sensor.reading(belief, x, z)
-        cost = self.move_cost * abs(x - float(pose)) + self.observe_cost
-        return Step(str(reading.label), cost, world, reading=reading)
+    problem: Corridor
 
     def realized_decision_cost(self, world: Any, pose: Any, decision: Decision) -> float:
+        c = self.problem
         if decision == PASS:
-            return self.pass_time(float(pose), 1.0 if float(world) >= self.robot_width else 0.0)
-        return self.detour_time(float(pose))
-
+            return c.pass_time(float(pose), 1.0 if float(world[0]) >= c.robot_width else 0.0)
+        return c.detour_time(float(pose))

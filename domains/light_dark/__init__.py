@@ -39,7 +39,8 @@ The model, as a beliefplan :class:`~beliefplan.Problem`:
   with the remaining uncertainty.  It is taken at once (Fig. 2 a) when the
   trace falls under ``decide_below``.
 
-In execution (:meth:`LightDark.step`) the robot knows its real measurement
+In execution (:meth:`LightDarkWorld.step <domains.light_dark.problem.LightDarkWorld.step>`) the
+robot knows its real measurement
 and keeps the exact Kalman estimate; the plan's branch stands for it with the
 representative of its bin.  The covariance after a measurement does not depend
 on the measured value, so planned and realized uncertainty agree exactly; only
@@ -50,15 +51,15 @@ Every covariance of the domain is a multiple of the identity, so a bin is a
 rectangle of the estimated position after the look.  An outcome's condition
 is that rectangle: ``x`` in its interval, and ``y`` in its interval as a
 further range (:attr:`Condition.also`); a real measurement's reading holds
-the estimate's ``x`` and ``y`` (:meth:`LightDark.reading` reads a raw
-position).  :meth:`LightDark.outcomes_cut` cuts the ``x`` intervals exactly,
-but not the ``y`` cells.
+the estimate's ``x`` and ``y`` (the sensor's :meth:`~beliefplan.LinearGaussianSensor.reading`
+reads a raw position).  :meth:`~beliefplan.LinearGaussianSensor.outcomes_cut` cuts the ``x``
+intervals exactly, but not the ``y`` cells.
 
 Motion noise (``motion_noise``, a standard deviation per square root of unit
 distance) is optional; it grows with the nominal distance.
 
 Branch-and-bound gets admissible bounds from the structure of the domain
-(:meth:`LightDark.lower_bound`, :meth:`LightDark.action_lower_bound`): every
+(the search hints :class:`~domains.light_dark.bounds.LightDarkBounds`): every
 plan ends by driving to the goal, so it either decides now or looks again,
 and a plan that looks again pays a look, ends no sharper than its least
 noisy viewpoint allows, and travels through that viewpoint to the goal.
@@ -68,9 +69,11 @@ by the action bound, exact and faster than hill-climbing on this domain
 
 The modules, one concept each, from the bottom up:
 
-* :mod:`.looks` -- :class:`~.looks.PositionSensor`, a look's outcomes by one vectorized Kalman update;
-* :mod:`.bounds` -- :class:`~.bounds.LightDarkBounds`, the admissible bounds and the per-belief nodes;
-* :mod:`.problem` -- :class:`LightDark`: parameters, the grid, costs, the hooks and the simulated world;
+* :mod:`.looks` -- :class:`~.looks.PositionSensor`, the core's linear-Gaussian sensor, one look per
+  viewpoint, shared by the beliefs of one covariance;
+* :mod:`.bounds` -- :class:`~.bounds.LightDarkBounds`, the search hints: the grid's graph, the
+  admissible bounds and the per-belief nodes;
+* :mod:`.problem` -- :class:`LightDark`: parameters, the grid, costs, Fig. 2, and the simulated world;
 * :mod:`.plots` -- the plan's picture (imported when drawing).
 """
 

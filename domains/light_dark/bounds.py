@@ -1,4 +1,8 @@
-"""Admissible bounds of light-dark for branch-and-bound.
+"""The light-dark search hints: the grid of viewpoints, and admissible bounds for branch-and-bound.
+
+:class:`LightDarkBounds` is the problem's :class:`~beliefplan.SearchHints`:
+hill-climbing moves over the 4-neighbour grid of viewpoints from the one
+nearest the estimate and the one nearest the light.
 
 Every plan ends by driving to the goal, so it either decides now or looks
 again, and a plan that looks again pays a look, ends no sharper than its least
@@ -14,13 +18,17 @@ per belief what the bounds, the decision cost and the termination test need.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any, Protocol
 
+import networkx as nx
 import numpy as np
 
-from beliefplan import GaussianBelief
+from beliefplan import Action, Belief, GaussianBelief, SearchHints
+from beliefplan.beliefs import discretize_normal
+from beliefplan.measurement import AxesBins
 
-from .looks import CACHE_LIMIT, Look, PositionSensor
+from .looks import CACHE_LIMIT, PositionSensor
 
 __all__ = ["LightDarkBounds", "LightDarkParameters", "Node"]
 
@@ -34,11 +42,17 @@ class LightDarkParameters(Protocol):
     miss_cost: float
     motion_noise: float
     decide_below: float
+    light_x: float
+    looks: tuple[Action, ...]
 
     @property
     def viewpoints(self) -> np.ndarray: ...
 
     def noise_sd(self, x: float) -> float: ...
+
+    def estimate(self, belief: Belief, pose: Any) -> np.ndarray: ...
+
+    def hop(self, pose: Any, target: Any) -> float: ...
 
 
 class Node:
@@ -64,29 +78,79 @@ class Node:
         self.bounds: dict[int, float] = {}
 
 
-class LightDarkBounds:
-    """Lower bounds on the optimal cost of light-dark nodes and actions, with their caches.
+class LightDarkBounds(SearchHints):
+    """The light-dark search hints: the viewpoint grid and lower bounds on nodes and actions, with caches.
 
     Parameters
     ----------
     world : LightDarkParameters
-        The problem's parameters (read at every call) and viewpoints.
+        The problem's parameters (read at every call), viewpoints and looks.
     sensor : PositionSensor
-        Its looks (for the standard bins' probabilities and means).
+        Its looks.
+    graph : networkx.Graph
+        The neighbour graph over the looks.
     """
 
-    def __init__(self, world: LightDarkParameters, sensor: PositionSensor) -> None:
-        self.world, self.sensor = world, sensor
+    def __init__(self, world: LightDarkParameters, sensor: PositionSensor, graph: nx.Graph) -> None:
+        self.world, self.sensor, self.graph = world, sensor, graph
         targets = world.viewpoints
         goal = world.goal
-        self.c_max = float(np.max(np.abs(sensor.means)))  # the largest standard bin mean
+        # the largest standard bin mean
+        self.c_max = float(np.max(np.abs(discretize_normal(0.0, 1.0, sensor.n_outcomes)[1])))
         self.precision = np.array([world.noise_sd(x) ** -2.0 for x in targets[:, 0]])  # per viewpoint
         self.targets = targets
         self.to_goal = np.hypot(targets[:, 0] - goal[0], targets[:, 1] - goal[1])
         self._nodes: dict[int, Node] = {}
         self._lb_cache: dict[Any, float] = {}
         self._route_cache: dict[Any, tuple[np.ndarray, np.ndarray]] = {}
+        self._tails: dict[tuple[int, int], tuple[AxesBins, float]] = {}
 
+    # ------------------------------------------------------------------ the hints
+    def viewpoint_graph(self) -> nx.Graph:
+        """The grid of viewpoints, each joined to its four neighbours."""
+        return self.graph
+
+    def hill_climb_starts(self, belief: Belief, pose: Any) -> Sequence[Action]:
+        """The viewpoint nearest the estimate, and the one nearest the light at the estimate's ``y``."""
+        w = self.world
+        est = w.estimate(belief, pose)
+        here = int(np.argmin(np.hypot(*(self.targets - est).T)))
+        light = int(np.argmin(np.hypot(self.targets[:, 0] - w.light_x, self.targets[:, 1] - est[1])))
+        return (w.looks[here], w.looks[light])
+
+    def lower_bound(self, belief: Belief, pose: Any, horizon: int) -> float:
+        """Admissible bound on the optimal cost with ``horizon`` steps left.
+
+        The cheaper of deciding now (exact) and looking again
+        (:meth:`continuation`); the light-dark domain of Platt et al. (2010)
+        only ever ends by driving to the goal, so every plan is one of the two.
+        """
+        assert isinstance(belief, GaussianBelief)
+        return self.lower(self.node(belief, pose), horizon)
+
+    def action_lower_bound(self, belief: Belief, pose: Any, action: Action, horizon: int) -> float:
+        """Admissible bound on the value of ``action``: its cost plus its outcomes' :meth:`lower_bound`.
+
+        :math:`C_m + C_v + \\sum_s P(s)\\, \\underline{V}(D^s, h - 1)`, eq. 3 of Miura
+        & Shirai with every child's value replaced by its lower bound.  It is
+        computed from the look's posterior covariance and mean offsets, shared
+        by every belief with the same covariance (:meth:`PositionSensor.predict
+        <domains.light_dark.looks.PositionSensor.predict>`), without building
+        the outcomes' beliefs.
+        """
+        assert isinstance(belief, GaussianBelief)
+        w = self.world
+        look = self.sensor.predict(belief, pose, action)
+        tail = self.expected_child_bound(look, horizon)
+        return w.move_cost * w.hop(pose, action.target) + w.look_cost + tail
+
+    def value_bounds(self, belief: Belief, pose: Any, horizon: int) -> tuple[float, float]:
+        """Deciding now is always allowed, so its cost bounds the optimum from above."""
+        assert isinstance(belief, GaussianBelief)
+        node = self.node(belief, pose)
+        return (self.lower(node, horizon), node.go)
+
+    # ------------------------------------------------------------------ nodes
     def node(self, belief: GaussianBelief, pose: Any) -> Node:
         """The cached :class:`Node` of a belief at a pose (by identity: beliefs are immutable)."""
         node = self._nodes.get(id(belief))
@@ -115,26 +179,30 @@ class LightDarkBounds:
             lb = node.bounds[horizon] = min(node.go, cont)
         return lb
 
-    def expected_child_bound(self, look: Look, horizon: int) -> float:
+    def expected_child_bound(self, look: AxesBins, horizon: int) -> float:
         """:math:`\\sum_s P(s)\\, \\underline{V}(D^s, h - 1)` over a look's outcomes (``horizon`` = h).
 
-        :meth:`tail` with ``h - 1`` steps left, cached in ``look.tails[h]``.
+        :meth:`tail` with ``h - 1`` steps left, cached per look and ``h``.
         """
-        tail = look.tails.get(horizon)
-        if tail is None:
-            tail = look.tails[horizon] = self.tail(look, horizon - 1)
+        hit = self._tails.get((id(look), horizon))
+        if hit is not None and hit[0] is look:
+            return hit[1]
+        if len(self._tails) > CACHE_LIMIT:
+            self._tails.clear()
+        tail = self.tail(look, horizon - 1)
+        self._tails[(id(look), horizon)] = (look, tail)
         return tail
 
-    def tail(self, look: Look, horizon: int) -> float:
+    def tail(self, look: AxesBins, horizon: int) -> float:
         """:math:`\\sum_s P(s)\\, \\underline{V}(D^s, h)` over a look's outcomes, vectorized."""
         w = self.world
-        t, m, c = look.target, look.means, look.cov
+        t, m, c = tuple(look.origin.tolist()), look.means, look.cov  # t: the viewpoint, as a pose
         d = np.hypot(w.goal[0] - t[0] - m[:, 0], w.goal[1] - t[1] - m[:, 1])
         trace = float(c[0, 0] + c[1, 1])
         go = w.move_cost * d + w.miss_cost * (trace + 2.0 * w.motion_noise**2 * d)
         if horizon > 0 and trace > w.decide_below:
             go = np.minimum(go, self.continuation(c, t, horizon))
-        return float(self.sensor.bin_prob_array @ go)
+        return float(look.probabilities @ go)
 
     def continuation(self, cov: np.ndarray, pose: Any, horizon: int) -> float:
         """Lower bound on any plan from ``pose`` and covariance ``cov`` that looks again.

@@ -1,10 +1,11 @@
 """The light-dark problem: its parameters, the viewpoint grid, the costs and the hooks of eq. 3.
 
-:class:`LightDark` ties the parts together: the grid of candidate viewpoints
-and its graph, the position sensor (:class:`~domains.light_dark.looks.PositionSensor`),
-the cost of a look and of "go-to-goal", the termination test, the admissible
-bounds of :mod:`domains.light_dark.bounds`, and the simulated world (the true
-and the estimated position).  The model is described in :mod:`domains.light_dark`.
+:class:`LightDark` ties the parts together: the grid of candidate viewpoints,
+the position sensor (:class:`~domains.light_dark.looks.PositionSensor`), the
+cost of a look and of "go-to-goal", the termination test, the search hints of
+:mod:`domains.light_dark.bounds` (the grid's graph and the admissible bounds),
+and the simulated world (the true and the estimated position,
+:class:`LightDarkWorld`).  The model is described in :mod:`domains.light_dark`.
 """
 
 from __future__ import annotations
@@ -23,9 +24,9 @@ from beliefplan import (
     CostModel,
     Decision,
     GaussianBelief,
-    Outcome,
+    GaussianLikelihood,
     Problem,
-    Reading,
+    Simulator,
     Step,
     check_params,
 )
@@ -34,7 +35,7 @@ from beliefplan.errors import InvalidProblem
 from .bounds import LightDarkBounds
 from .looks import PositionSensor
 
-__all__ = ["LightDark", "GO", "MAX_VIEWPOINTS", "MAX_VIEWPOINTS_MOVING", "MAX_N_OUTCOMES",
+__all__ = ["LightDark", "LightDarkWorld", "GO", "MAX_VIEWPOINTS", "MAX_VIEWPOINTS_MOVING", "MAX_N_OUTCOMES",
            "MAX_LOOK_OUTCOMES", "MAX_LOOK_OUTCOMES_MOVING", "MIN_LENGTH", "MAX_LENGTH", "MAX_COST"]
 
 #: The final decision: drive from the estimated position to the goal.
@@ -235,24 +236,27 @@ class LightDark(Problem):
         ys = [round(ymin + j * spacing, 9) for j in range(ny_)]
         grid = {(i, j): Action(f"look@{x:g},{y:g}", target=(x, y)) for i, x in enumerate(xs)
                 for j, y in enumerate(ys)}
-        self._actions = tuple(grid.values())
-        self._graph = nx.Graph()
-        self._graph.add_nodes_from(self._actions)
+        #: The looks, one per grid point.
+        self.looks = tuple(grid.values())
+        graph = nx.Graph()
+        graph.add_nodes_from(self.looks)
         for (i, j), a in grid.items():
             for nb in ((i + 1, j), (i, j + 1)):
                 if nb in grid:
-                    self._graph.add_edge(a, grid[nb])
-        self._targets = np.array([a.target for a in self._actions])
+                    graph.add_edge(a, grid[nb])
+        self._targets = np.array([a.target for a in self.looks])
         #: The looks' outcomes, one vectorized Kalman update per look (also the problem's ``sensor``).
         self.position_sensor = PositionSensor(self.noise_sd, self.motion_noise, n_outcomes)
-        #: The admissible bounds, the decision cost and the termination test, computed once per belief.
-        self.branch_bounds = LightDarkBounds(self, self.position_sensor)
+        #: The search hints: the grid's graph and the admissible bounds, the decision cost and the
+        #: termination test, computed once per belief.
+        self.branch_bounds = LightDarkBounds(self, self.position_sensor, graph)
         b0 = GaussianBelief([0.0, 0.0], np.eye(2) * self.initial_std**2)
         super().__init__(
             initial_belief=b0,
             initial_pose=self.start,
             sensor=self.position_sensor,
             costs=_Costs(self),
+            capabilities=(self.branch_bounds, LightDarkWorld(self)),
             name=_OWNER,
         )
 
@@ -286,166 +290,18 @@ class LightDark(Problem):
         assert isinstance(belief, GaussianBelief)
         return self.branch_bounds.node(belief, pose).go
 
-    def predict_outcomes(self, belief: Belief, pose: Any, action: Action) -> list[Outcome]:
-        """The discretized measurement outcomes of ``action`` (see :mod:`domains.light_dark.looks`)."""
-        assert isinstance(belief, GaussianBelief)
-        return self.position_sensor.look(belief, pose, action.target).outcomes
-
     # ------------------------------------------------------------------ hooks
     def actions(self, belief: Belief, pose: Any) -> Sequence[Action]:
-        return self._actions
-
-    def predicted_belief(self, belief: Belief, pose: Any, action: Action) -> Belief:
-        """The belief after the move to ``action.target`` and before the look: the prior of the look.
-
-        The robot drives from its estimate to the target, so the mean offset
-        is zero; the covariance is the prior's plus the motion noise.  The
-        outcomes' posterior means average back to it.
-        """
-        assert isinstance(belief, GaussianBelief)
-        cov = self.position_sensor.prior_cov(belief, pose, action.target)
-        return GaussianBelief(np.zeros(2), cov, key_decimals=belief.key_decimals)
+        return self.looks
 
     def decisions(self, belief: Belief, pose: Any) -> Sequence[Decision]:
+        """Going to the goal is always allowed (every plan ends by it)."""
         return (GO,)
 
     def final_decision(self, belief: Belief, pose: Any) -> Decision | None:
+        """Go at once (Fig. 2 a) when the covariance's trace is under ``decide_below``."""
         assert isinstance(belief, GaussianBelief)
         return GO if self.branch_bounds.node(belief, pose).decided else None
-
-    def viewpoint_graph(self) -> nx.Graph:
-        return self._graph
-
-    def hill_climb_starts(self, belief: Belief, pose: Any) -> Sequence[Action]:
-        est = self.estimate(belief, pose)
-        here = int(np.argmin(np.hypot(*(self._targets - est).T)))
-        light = int(np.argmin(np.hypot(self._targets[:, 0] - self.light_x, self._targets[:, 1] - est[1])))
-        return (self._actions[here], self._actions[light])
-
-    def lower_bound(self, belief: Belief, pose: Any, horizon: int) -> float:
-        """Admissible bound on the optimal cost with ``horizon`` steps left.
-
-        The cheaper of deciding now (exact) and looking again
-        (:meth:`LightDarkBounds.continuation
-        <domains.light_dark.bounds.LightDarkBounds.continuation>`); the light-dark domain of Platt
-        et al. (2010) only ever ends by driving to the goal, so every plan is one of the two.
-        """
-        assert isinstance(belief, GaussianBelief)
-        bounds = self.branch_bounds
-        return bounds.lower(bounds.node(belief, pose), horizon)
-
-    def action_lower_bound(self, belief: Belief, pose: Any, action: Action, horizon: int) -> float:
-        """Admissible bound on the value of ``action``: its cost plus its outcomes' :meth:`lower_bound`.
-
-        :math:`C_m + C_v + \\sum_s P(s)\\, \\underline{V}(D^s, h - 1)`, eq. 3 of Miura
-        & Shirai with every child's value replaced by its lower bound.  It is
-        computed from the look's posterior covariance and mean offsets, shared
-        by every belief with the same covariance (:class:`~domains.light_dark.looks.Look`), without
-        building the outcomes' beliefs.
-        """
-        assert isinstance(belief, GaussianBelief)
-        look = self.position_sensor.look(belief, pose, action.target)
-        tail = self.branch_bounds.expected_child_bound(look, horizon)
-        return self.move_cost * self.hop(pose, action.target) + self.look_cost + tail
-
-    def value_bounds(self, belief: Belief, pose: Any, horizon: int) -> tuple[float, float]:
-        """Deciding now is always allowed, so its cost bounds the optimum from above."""
-        assert isinstance(belief, GaussianBelief)
-        node = self.branch_bounds.node(belief, pose)
-        return (self.branch_bounds.lower(node, horizon), node.go)
-
-    # ------------------------------------------------------------- simulation
-    def sample_world(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """``(true position, estimated position)``."""
-        start = np.asarray(self.start)
-        return start + self.initial_belief.sample(rng), start.copy()
-
-    def step(self, world: Any, belief: Belief, pose: Any, action: Action, rng: np.random.Generator) -> Step:
-        """Drive from the robot's own estimate to the target, measure, and Kalman-update.
-
-        The world is ``(true position, estimated position)``; the estimate is the
-        exact Kalman mean of the real measurement, while the plan's branch
-        stands for it with its bin's representative.  The step's reading is
-        the estimate's ``y`` cell and its ``x`` (:meth:`Cells.reading
-        <domains.light_dark.looks.Cells.reading>`), which the plan's executor
-        matches against the branches' conditions; its label is the bin's.
-        """
-        assert isinstance(belief, GaussianBelief)
-        x, est = (np.asarray(w, float) for w in world)
-        target = np.asarray(action.target, float)
-        move = target - est
-        x = x + move
-        prior_cov = self.position_sensor.prior_cov(belief, pose, action.target)
-        if self.motion_noise:
-            x = x + rng.multivariate_normal(np.zeros(2), prior_cov - belief.cov)
-        z = x + rng.normal(0.0, self.noise_sd(target[0]), size=2)
-        label, post = self.position_sensor.fuse(prior_cov, target, z)
-        estimate = target + post.mean
-        cells = self.position_sensor.look(belief, pose, action.target).cells
-        reading = None if cells is None else cells.reading(estimate)
-        cost = self.move_cost * self.hop(pose, action.target) + self.look_cost
-        return Step(label if reading is None else str(reading.label), cost, (x, estimate), reading=reading)
-
-    def reading(self, belief: Belief | None, pose: Any, action: Action, measurement: Any) -> Reading:
-        """The :class:`~beliefplan.Reading` of a real measurement: a position ``z`` (a pair of numbers, m).
-
-        ``z`` is fused by the Kalman update at the plan's node, and the
-        estimate gives the reading (its ``x`` as the value and its ``y`` among
-        the values, as in :meth:`step`).  Anything else (a ``Reading``, a ``(name, value)``
-        pair, ...) is read by :func:`beliefplan.conditions.as_reading`.
-
-        Raises
-        ------
-        InvalidProblem
-            If ``z`` is given at a node without a belief (a plan read from
-            JSON): pass ``Reading(value=<estimated x>, values={"y": <estimated y>})`` instead.
-        """
-        m = measurement
-        raw = (isinstance(m, (list, tuple, np.ndarray)) and np.ndim(m) == 1 and len(m) == 2
-               and all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool) for v in m))
-        if not raw:
-            return super().reading(belief, pose, action, m)
-        if not isinstance(belief, GaussianBelief):
-            raise InvalidProblem(f"{_OWNER}: the position measurement {list(m)!r} needs the plan's belief at "
-                                 f"{action.name} (a plan read from JSON has none); pass "
-                                 "Reading(value=<estimated x>, values={'y': <estimated y>}) instead")
-        z = np.asarray(m, dtype=float)
-        if not np.all(np.isfinite(z)):
-            raise InvalidProblem(f"{_OWNER}: a position measurement must be 2 finite numbers, "
-                                 f"got {list(m)!r}")
-        target = np.asarray(action.target, float)
-        prior_cov = self.position_sensor.prior_cov(belief, pose, action.target)
-        label, post = self.position_sensor.fuse(prior_cov, target, z)
-        cells = self.position_sensor.look(belief, pose, action.target).cells
-        return Reading(label=label) if cells is None else cells.reading(target + post.mean)
-
-    def outcomes_cut(self, belief: Belief, pose: Any, action: Action,
-                     cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome] | None:
-        """The look's outcomes with their ``x`` bins also cut, per ``y`` cell, at ``cuts``.
-
-        ``cuts`` maps an outcome's discrete part (:attr:`Condition.discrete`:
-        the variable ``x`` and its ``y`` cell) to points of the estimated ``x``.  Exact, with or without motion
-        noise (the look's prior is then the belief grown by the motion's
-        covariance, a fixed normal): each cell's probability is that of its
-        ``x`` cell times its ``y`` bin's, its posterior the Kalman posterior
-        at the innovation's conditional mean in it, the rule of
-        :meth:`outcomes` (:meth:`Look.cut <domains.light_dark.looks.Look.cut>`).
-        The ``y`` cells are not cut (cuts act on a condition's main variable):
-        a key naming another ``y`` cell than the look's own is ignored, and an
-        evaluation whose plan has other ``y`` cells stops with
-        :class:`~beliefplan.OutsidePlan` naming the outcome.  ``None`` for a belief whose
-        look has no conditions (a covariance that is not a multiple of the
-        identity, which this domain never produces).
-        """
-        assert isinstance(belief, GaussianBelief)
-        return self.position_sensor.look(belief, pose, action.target).cut(cuts)
-
-    def realized_decision_cost(self, world: Any, pose: Any, decision: Decision) -> float:
-        x, est = (np.asarray(w, float) for w in world)
-        d = float(np.hypot(*(np.asarray(self.goal) - est)))
-        miss = float(np.sum((x - est) ** 2))  # the drive carries the estimate's error to the goal
-        # the final drive's own noise is charged at its expectation
-        return self.move_cost * d + self.miss_cost * (miss + 2.0 * self.motion_noise**2 * d)
 
     # ---------------------------------------------------------------- drawing
     def plot_plan(self, plan: Any, path: str) -> None:
@@ -454,3 +310,56 @@ class LightDark(Problem):
 
         plot_plan(self, plan, path)
 
+
+
+class LightDarkWorld(Simulator):
+    """The true and the estimated position: the robot drives by its estimate, measures and updates it.
+
+    A world is ``(true position, estimated position)``; the estimate is the
+    exact Kalman mean of the real measurements, while the plan's branch stands
+    for it with its bin's representative.
+    """
+
+    problem: LightDark
+
+    def sample_world(self, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """``(true position, estimated position)``."""
+        p = self.problem
+        start = np.asarray(p.start)
+        return start + p.initial_belief.sample(rng), start.copy()
+
+    def step(self, world: Any, belief: Belief | None, pose: Any, action: Action,
+             rng: np.random.Generator) -> Step:
+        """Drive from the robot's own estimate to the target, measure, and Kalman-update.
+
+        The robot's estimate is the exact Kalman update of its own prior
+        (eq. 2 for normals).  The step's reading is the estimate's ``x`` and
+        ``y`` in the look's boxes (:meth:`AxesBins.reading_at
+        <beliefplan.measurement.AxesBins.reading_at>`), which the plan's
+        executor matches against the branches' conditions; its label is the bin's.
+        """
+        assert isinstance(belief, GaussianBelief)
+        p, sensor = self.problem, self.problem.position_sensor
+        x, est = (np.asarray(w, float) for w in world)
+        target = np.asarray(action.target, float)
+        move = target - est
+        x = x + move
+        prior_cov = sensor.prior_cov(belief, pose, action.target)
+        if p.motion_noise:
+            x = x + rng.multivariate_normal(np.zeros(2), prior_cov - belief.cov)
+        z = x + rng.normal(0.0, p.noise_sd(target[0]), size=2)
+        post, _ = GaussianBelief(np.zeros(2), prior_cov).update(
+            GaussianLikelihood(z - target, sensor.look(action.target).R))
+        estimate = target + post.mean
+        bins = sensor.predict(belief, pose, action)
+        reading = bins.reading_at(estimate) if bins.aligned else bins.reading(z)
+        cost = p.move_cost * p.hop(pose, action.target) + p.look_cost
+        return Step(str(reading.label), cost, (x, estimate), reading=reading if bins.aligned else None)
+
+    def realized_decision_cost(self, world: Any, pose: Any, decision: Decision) -> float:
+        p = self.problem
+        x, est = (np.asarray(w, float) for w in world)
+        d = float(np.hypot(*(np.asarray(p.goal) - est)))
+        miss = float(np.sum((x - est) ** 2))  # the drive carries the estimate's error to the goal
+        # the final drive's own noise is charged at its expectation
+        return p.move_cost * d + p.miss_cost * (miss + 2.0 * p.motion_noise**2 * d)

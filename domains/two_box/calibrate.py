@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from beliefplan import InvalidProblem, ParseError, check_number
-from beliefplan.progress import report
+from beliefplan.plugins import report
 
 from .belief import TwoBoxBelief
 from .calibration import DEFAULT_CALIBRATION_PATH, Calibration, scenario_fingerprint

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from beliefplan import InvalidProblem, ParseError
-from beliefplan.plotting import write_atomically
+from beliefplan.plugins import write_atomically
 
 from .scenario import TwoBoxScenario
 

@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from beliefplan.cli import UsageError, check_plot_path, nonneg_int, parse_param, positive_int
 from beliefplan.errors import InvalidProblem
+from beliefplan.plugins import UsageError, check_plot_path, nonneg_int, parse_param, positive_int
 
 __all__ = ["add_command", "handler", "add_two_box_command", "figures_handler"]
 
@@ -120,7 +120,7 @@ def figures_handler(args: argparse.Namespace) -> int:
     """Run ``two-box figures``; return the exit code (0)."""
     import json
 
-    from beliefplan.progress import quiet, report
+    from beliefplan.plugins import quiet, report
 
     from .figures import figure_names, write_figures
     from .problem import TwoBoxProblem

@@ -106,7 +106,7 @@ class TwoBoxCosts(CostModel):
         that is too narrow ends in the detour from the gap, which is no shorter
         than :math:`D_x` (triangle inequality).  :math:`F` is linear in
         :math:`p`, which the planner's bounds rely on
-        (:meth:`domains.two_box.problem.TwoBoxProblem.lower_bound`); it
+        (:meth:`domains.two_box.hints.TwoBoxHints.lower_bound`); it
         decreases in :math:`p`, and with motion noise :math:`p` (:meth:`p_pass`)
         can only fall along a path, so :math:`F` at ``x`` still bounds every
         continuation from ``x``.

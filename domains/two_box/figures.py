@@ -24,8 +24,7 @@ from matplotlib.patches import Ellipse, Patch, Rectangle  # noqa: E402
 
 from beliefplan import GaussianBelief, InvalidProblem  # noqa: E402
 from beliefplan.beliefs import chi2_gate  # noqa: E402
-from beliefplan.plotting import save_figure  # noqa: E402
-from beliefplan.progress import report  # noqa: E402
+from beliefplan.plugins import report, save_figure  # noqa: E402
 
 from .belief import cov_matrix  # noqa: E402
 from .plots import draw_world, plan_paths, plot_plan  # noqa: E402

@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from beliefplan import DecisionNode, GaussianBelief, LeafNode  # noqa: E402
-from beliefplan.plotting import save_figure  # noqa: E402
+from beliefplan.plugins import save_figure  # noqa: E402
 
 from .belief import cov_matrix  # noqa: E402
 

@@ -14,7 +14,8 @@ into equal-probability bins whose representatives keep
 so that :math:`P(gap \\ge W)` is a martingale over every look.  A wrong report
 tells nothing about the true gap: every bin is as likely and the other
 hypotheses keep their prior normals.  The simulation maps a real look to one
-of these outcomes (:mod:`domains.two_box.simulation`).
+of these outcomes (:mod:`domains.two_box.simulation`), and a robot's real
+look (a stereo pair) is read by :meth:`TwoBoxSensor.reading`.
 
 Motion noise (section III: "P2 is calculated considering such uncertainty")
 ---------------------------------------------------------------------------
@@ -52,6 +53,7 @@ from beliefplan import (
     InvalidProblem,
     Outcome,
     Pose,
+    Reading,
     SensorModel,
     bin_index,
     discretize_fused_mean,
@@ -60,11 +62,13 @@ from beliefplan import (
     normal_bin_edges,
     normal_cells,
 )
-from sensors.stereo import point_covariances
+from beliefplan.conditions import as_reading
+from sensors.stereo import StereoPair, StereoRig, point_covariances
 
 from .belief import Hypothesis, TwoBoxBelief, cov_matrix, cov_tuple, joint_cov, pass_probability
 from .calibration import Calibration
 from .scenario import TwoBoxScenario
+from .simulation import Look, look_at_pair, look_at_uncertain_pose
 from .viewpoints import Viewpoints, position
 from .vision import FirstView
 
@@ -445,6 +449,102 @@ class TwoBoxSensor(SensorModel):
         except _Uncuttable:
             return None
         return _as_outcomes(preds, action)
+
+    # ------------------------------------------------------------ real looks
+    def rig(self, action: Action) -> StereoRig:
+        """The stereo rig at the action's viewpoint."""
+        vp = self.viewpoints
+        return vp.rig_at(vp.index_of(action.target))
+
+    def pose_var(self, belief: Belief, pose: Pose, action: Action) -> float:
+        """Position-error variance per axis at the action's viewpoint after the move from ``pose``."""
+        return self.scenario.pose_var_after(belief.pose_var, pose,  # type: ignore[attr-defined]
+                                            position(action.target))
+
+    def pair_rig(self, pair: StereoPair, action: Action) -> StereoRig:
+        """The rig at the action's viewpoint, checking that ``pair`` was taken there.
+
+        Raises
+        ------
+        InvalidProblem
+            If the pair was not taken from the action's viewpoint.
+        """
+        rig = self.rig(action)
+        if not np.allclose(pair.rig.pose, rig.pose, rtol=0.0, atol=1e-6):
+            raise InvalidProblem(f"the stereo pair was taken at pose {tuple(pair.rig.pose)!r}, "
+                                 f"not at the viewpoint of {action.name!r} ({tuple(rig.pose)!r})")
+        return rig
+
+    def look_at(self, pair: StereoPair, action: Action, belief: Belief) -> Look:
+        """Match and fuse the stereo ``pair`` taken by ``action``: what the look reports.
+
+        :func:`~domains.two_box.simulation.look_at_pair` with the rig at the
+        action's viewpoint; ``belief`` is where the matcher searches (the
+        plan's belief at the node).
+
+        Raises
+        ------
+        InvalidProblem
+            If the pair was not taken from the action's viewpoint.
+        """
+        return look_at_pair(self.scenario, self.pair_rig(pair, action), pair, belief)  # type: ignore[arg-type]
+
+    def look_reading(self, belief: TwoBoxBelief, action: Action, seen: Look,
+                     pose: Pose = None) -> tuple[Reading, Prediction]:
+        """The reading of a look and the predicted outcomes it falls in.
+
+        A report the model gives no probability (the ideal sensor, when the
+        real look errs) reads as the likeliest reported combination
+        (:meth:`prediction_for`), in the simulation as on a robot.
+        """
+        pr = self.prediction_for(belief, action, seen.combination, pose=pose)
+        return Reading(name=pr.label, value=seen.distance), pr
+
+    def reading(self, belief: Belief | None, pose: Pose, action: Action, measurement: Any) -> Reading:
+        """The reading of a look: the reported combination and the fused gap ``d`` (m).
+
+        ``measurement`` is what the robot has after the look:
+
+        * a :class:`~sensors.stereo.StereoPair` taken at the action's
+          viewpoint: matched and fused here (:meth:`look_at`), as the
+          simulation does (needs the plan's ``belief``, which a plan read
+          from JSON lacks);
+        * a :class:`~domains.two_box.simulation.Look` (a pair already matched);
+        * a :class:`~beliefplan.Reading`, a combination name, a
+          ``(name, d)`` pair or a mapping
+          (:func:`beliefplan.conditions.as_reading`).
+
+        A pair or look whose report the model gives no probability reads as
+        the likeliest report, as in the simulation (only with a ``belief``).
+
+        Raises
+        ------
+        InvalidProblem
+            For anything else, naming it; for a pair taken elsewhere or
+            without a belief.
+        """
+        if isinstance(measurement, StereoPair):
+            if belief is None:
+                raise InvalidProblem(
+                    f"cannot match a stereo pair for {action.name!r} without the plan's belief at the node "
+                    "(a plan read from JSON has none): pass the matched Look or a Reading instead")
+            if self.scenario.motion_noise > 0:  # matched and fused allowing for the pose error
+                measurement = look_at_uncertain_pose(self.scenario, self.pair_rig(measurement, action),
+                                                     measurement,
+                                                     belief, self.pose_var(belief, pose, action))  # type: ignore
+            else:
+                measurement = self.look_at(measurement, action, belief)
+        if isinstance(measurement, Look):
+            if belief is None:
+                return Reading(name=measurement.combination, value=measurement.distance)
+            return self.look_reading(belief, action, measurement, pose)[0]  # type: ignore[arg-type]
+        try:
+            return as_reading(measurement)
+        except InvalidProblem:
+            raise InvalidProblem(
+                f"cannot read the measurement {measurement!r} of {action.name!r}: expected a StereoPair "
+                "taken at its viewpoint, a Look, a Reading, a combination name such as 'L1-R1', "
+                "a (name, d) pair or a mapping with 'name' and 'value'") from None
 
 
 class _Uncuttable(Exception):

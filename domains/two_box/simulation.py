@@ -10,8 +10,8 @@ and the hypothesis with the most posterior mass is reported with its fused
 position.  :func:`render_look` makes the pair and :func:`look_at_pair` matches
 and fuses it; :func:`look` is the two in turn.  A robot has the pair from its
 cameras and runs only the second (through
-:meth:`domains.two_box.problem.TwoBoxProblem.reading`).  The same look serves
-the simulation (:meth:`domains.two_box.problem.TwoBoxProblem.step`) and the
+:meth:`domains.two_box.sensor.TwoBoxSensor.reading`).  The same look serves
+the simulation (:meth:`domains.two_box.world.TwoBoxWorld.step`) and the
 calibration (:func:`domains.two_box.calibrate.calibrate`), which counts its
 reports.
 
@@ -97,7 +97,7 @@ def look_at_pair(s: TwoBoxScenario, rig: StereoRig, pair: StereoPair, belief: Tw
 
     The second half of :func:`look`, and what a robot runs on the pair its
     cameras took at the viewpoint
-    (:meth:`domains.two_box.problem.TwoBoxProblem.reading` calls it).
+    (:meth:`domains.two_box.sensor.TwoBoxSensor.reading` calls it).
 
     Parameters
     ----------

@@ -46,7 +46,7 @@ def _plot(result: MatchResult, left: np.ndarray, path: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from beliefplan.plotting import save_figure
+    from beliefplan.plugins import save_figure
 
     from .plots import picture_format
 
@@ -80,7 +80,7 @@ class _RowProgress:
         self.start = self.last = time.monotonic()
 
     def __call__(self, done: int, total: int) -> None:
-        from beliefplan.progress import report
+        from beliefplan.plugins import report
 
         now = time.monotonic()
         if done < total and now - self.last >= self.every:
@@ -90,7 +90,7 @@ class _RowProgress:
 
 def _write_json(result: MatchResult, out: IO[str], chunk: int = 4096) -> None:
     """``dumps(result.to_json())``, written a chunk of features at a time."""
-    from beliefplan.jsonsafe import dumps
+    from beliefplan.plugins import dumps
 
     out.write("[")
     items: list[dict[str, Any]] = []
@@ -138,7 +138,7 @@ def check_plot(path: str | None) -> None:
     if path is None:
         return
     if os.path.splitext(path)[1]:
-        from beliefplan.cli import check_plot_path
+        from beliefplan.plugins import check_plot_path
 
         check_plot_path(path)
     folder = os.path.dirname(os.path.abspath(path))

@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from beliefplan.beliefs import GaussianMixtureBelief  # noqa: E402
-from beliefplan.plotting import save_figure  # noqa: E402
+from beliefplan.plugins import save_figure  # noqa: E402
 
 from .hypotheses import Feature  # noqa: E402
 from .render import Box  # noqa: E402

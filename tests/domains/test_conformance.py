@@ -87,7 +87,17 @@ def test_check_domain_reports_costs_outside_their_declared_range():
 def _boxes(*, ranges=True, decision_cost=True, simulation=False, name=""):
     with_ranges, with_decision_cost, with_simulation = ranges, decision_cost, simulation
     """The README's two boxes, with parts switched off."""
-    from beliefplan import Action, CostModel, Decision, DiscreteBelief, Outcome, Problem, SensorModel, Step
+    from beliefplan import (
+        Action,
+        CostModel,
+        Decision,
+        DiscreteBelief,
+        Outcome,
+        Problem,
+        SensorModel,
+        Simulator,
+        Step,
+    )
 
     look, open_a, open_b = Action("look"), Decision("open-a"), Decision("open-b")
 
@@ -119,15 +129,18 @@ def _boxes(*, ranges=True, decision_cost=True, simulation=False, name=""):
         def decisions(self, belief, pose):
             return [open_a, open_b]
 
-        if with_simulation:
-            def step(self, world, belief, pose, action, rng):
-                saw = world if rng.random() < 0.8 else 1 - world
-                return Step(("saw-a", "saw-b")[saw], 1.0, world)
+    class World(Simulator):
+        def step(self, world, belief, pose, action, rng):
+            saw = world if rng.random() < 0.8 else 1 - world
+            return Step(("saw-a", "saw-b")[saw], 1.0, world)
 
-            def realized_decision_cost(self, world, pose, decision):
-                return 0.0 if (decision == open_a) == (world == 0) else 10.0
+        def realized_decision_cost(self, world, pose, decision):
+            return 0.0 if (decision == open_a) == (world == 0) else 10.0
 
-    return Boxes(initial_belief=DiscreteBelief([0.5, 0.5]), sensor=Eye(), costs=Costs(), name=name)
+    boxes = Boxes(initial_belief=DiscreteBelief([0.5, 0.5]), sensor=Eye(), costs=Costs(), name=name)
+    if with_simulation:
+        boxes.capabilities = (World(boxes),)
+    return boxes
 
 
 def test_a_domain_without_simulation_hooks_is_reported_skipped_not_passed():
@@ -147,7 +160,8 @@ def test_a_domain_with_simulation_hooks_passes_every_check():
 def test_a_simulation_that_disagrees_with_the_sensor_fails_the_simulation_check():
     wrong = _boxes(simulation=True)
     # the real eye is right only 60 % of the time; the model says 80 %
-    type(wrong).step = lambda self, world, belief, pose, action, rng: beliefplan.Step(
+    sim_type = type(wrong.capability(beliefplan.Simulator))
+    sim_type.step = lambda self, world, belief, pose, action, rng: beliefplan.Step(
         ("saw-a", "saw-b")[world if rng.random() < 0.6 else 1 - world], 1.0, world)
     with pytest.raises(ConformanceError, match="plan against simulation") as info:
         check_domain(wrong, horizon=2, episodes=4000)

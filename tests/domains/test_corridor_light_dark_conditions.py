@@ -9,8 +9,8 @@ import pytest
 
 import beliefplan
 from beliefplan import Condition, GaussianBelief, Reading
-from beliefplan.plans.compress import post_order
 from beliefplan.errors import InvalidProblem
+from beliefplan.plans.compress import post_order
 from beliefplan.plans.plan import DecisionNode
 from domains.corridor import Corridor
 from domains.light_dark import LightDark
@@ -84,8 +84,8 @@ def test_the_intervals_of_one_actions_outcomes_tile_the_line(situation) -> None:
         else:  # one group per y cell; the cells' names come from edges that tile y
             n = problem.n_outcomes
             assert len(groups) == n and all(len(v) == n for v in groups.values())
-            cells = problem.position_sensor.look(b, x, a.target).cells
-            ys = [-math.inf, *cells.y_edges.tolist(), math.inf]
+            bins = problem.position_sensor.predict(b, x, a)
+            ys = [-math.inf, *bins.edges[1].tolist(), math.inf]
             assert all(lo < hi for lo, hi in zip(ys, ys[1:]))
         for ivs in groups.values():
             assert _tiles(ivs), (name, a, ivs)
@@ -147,11 +147,12 @@ def test_light_dark_executor_reads_a_raw_position_through_the_problem() -> None:
         est = target + post.mean
         b = ex.branch_for(z.tolist())
         assert b.when.contains_value(float(est[0]))
-        cells = problem.position_sensor.look(root.belief, root.pose, root.action.target).cells
-        j = cells.bin_of(est)[1]
-        assert b.when.range_of("y") == cells.y_cells[j].intervals
+        bins = problem.position_sensor.predict(root.belief, root.pose, root.action)
+        ys = [-math.inf, *bins.edges[1].tolist(), math.inf]
+        j = int(beliefplan.bin_index(bins.edges[1], float(est[1])))
+        assert b.when.range_of("y") == ((ys[j], ys[j + 1]),)
     with pytest.raises(InvalidProblem, match="needs the plan's belief"):
-        problem.reading(None, root.pose, root.action, [1.0, 2.0])
+        problem.sensor.reading(None, root.pose, root.action, [1.0, 2.0])
 
 
 @pytest.mark.parametrize("name", ["corridor", "light-dark"])
@@ -162,8 +163,8 @@ def test_step_reading_is_matched_by_the_outcome_of_its_label(name: str) -> None:
     acts = problem.actions(b, x)
     for _ in range(100):
         a = acts[int(rng.integers(len(acts)))]
-        world = problem.sample_world(rng)
-        st = problem.step(world, b, x, a, rng)
+        world = problem.capability(beliefplan.Simulator).sample_world(rng)
+        st = problem.capability(beliefplan.Simulator).step(world, b, x, a, rng)
         assert st.reading is not None and st.reading.value is not None
         hits = [o.label for o in problem.outcomes(b, x, a) if o.condition.matches(st.reading)]
         assert hits == [st.label]
@@ -190,7 +191,7 @@ def test_outcomes_cut_at_the_own_edges_reproduces_the_outcomes(situation) -> Non
     name, problem, cases = situation
     for b, x, a in cases:
         outs = problem.outcomes(b, x, a)
-        cut = problem.outcomes_cut(b, x, a, _own_cuts(outs))
+        cut = problem.sensor.outcomes_cut(b, x, a, _own_cuts(outs))
         assert cut is not None
         mine = {o.label: o for o in outs}
         assert sorted(o.label for o in cut) == sorted(mine)
@@ -200,7 +201,7 @@ def test_outcomes_cut_at_the_own_edges_reproduces_the_outcomes(situation) -> Non
             np.testing.assert_allclose(o.belief.mean, q.belief.mean, rtol=0, atol=1e-12)
             np.testing.assert_allclose(o.belief.cov, q.belief.cov, rtol=0, atol=1e-12)
             assert o.pose == q.pose and o.condition.same_as(q.condition)
-        assert problem.outcomes_cut(b, x, a, {}) is not None
+        assert problem.sensor.outcomes_cut(b, x, a, {}) is not None
 
 
 def test_outcomes_cut_elsewhere_cuts_inside_the_outcomes_and_keeps_bayes(situation) -> None:
@@ -213,7 +214,7 @@ def test_outcomes_cut_elsewhere_cuts_inside_the_outcomes_and_keeps_bayes(situati
         lo, hi = own[key][0], own[key][-1]
         width = max(hi - lo, 0.1)
         extra = tuple(sorted(rng.uniform(lo - width, hi + width, size=3).tolist()))
-        cut = problem.outcomes_cut(b, x, a, {key: extra, ("elsewhere", (), "q"): (0.0,)})
+        cut = problem.sensor.outcomes_cut(b, x, a, {key: extra, ("elsewhere", (), "q"): (0.0,)})
         assert cut is not None
         assert len(cut) == len(outs) + 3
         assert len({o.label for o in cut}) == len(cut)
@@ -239,4 +240,4 @@ def test_light_dark_outcomes_cut_is_none_without_axis_aligned_bins() -> None:
     a = problem.actions(b, problem.start)[0]
     outs = problem.outcomes(b, problem.start, a)
     assert all(o.condition is None for o in outs)
-    assert problem.outcomes_cut(b, problem.start, a, {}) is None
+    assert problem.sensor.outcomes_cut(b, problem.start, a, {}) is None

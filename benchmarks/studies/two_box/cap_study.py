@@ -109,7 +109,9 @@ def cap_study(caps: Sequence[int] = (0, 2, 1), *, episodes: int = 1000, seed: in
         problem = full if cap == 0 else make_two_box(max_hypotheses=cap, **overrides)
         plan = beliefplan.plan(problem, horizon=problem.default_horizon)
         kept = {h.label for h in problem.initial_belief.hypotheses}
-        problem.sample_world = full.sample_world  # type: ignore[method-assign]
+        # the capped problem's own looks and costs, in the worlds of the uncapped belief
+        problem.capability(beliefplan.Simulator).sample_world = (  # type: ignore[method-assign,union-attr]
+            full.capability(beliefplan.Simulator).sample_world)  # type: ignore[union-attr]
         sim = beliefplan.simulate(problem, plan, episodes=episodes, seed=seed)
         note = problem.view.dropped_text() or ""
         rows.append(CapRow(cap, len(kept), note, sum(w for k, w in prior.items() if k not in kept),

@@ -7,7 +7,7 @@ detour``), while each width's own optimal plan would move them or not look at
 all.  :func:`robustness` evaluates the fixed plan exactly on every width's
 problem (:func:`beliefplan.evaluate`, which cuts that problem's gap bins at
 the plan's branch points through
-:meth:`~domains.two_box.problem.TwoBoxProblem.outcomes_cut`) and compares it
+:meth:`~domains.two_box.sensor.TwoBoxSensor.outcomes_cut`) and compares it
 with the width's own optimum: the *regret* is what following the wrong plan
 costs in expected time.
 

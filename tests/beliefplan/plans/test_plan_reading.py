@@ -134,6 +134,10 @@ class _Look(SensorModel):
     def outcomes(self, belief: Any, pose: Hashable, action: Action) -> Sequence[Outcome]:
         return self.p.bins(belief, action, None)
 
+    def outcomes_cut(self, belief: Any, pose: Hashable, action: Action,
+                     cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome] | None:
+        return self.p.bins(belief, action, cuts.get(Condition.interval("y").discrete, ()))
+
 
 class _Costs(CostModel):
     def __init__(self, p: ThresholdProblem) -> None:
@@ -191,10 +195,6 @@ class ThresholdProblem(Problem):
         return [Outcome(float(p), GaussianBelief([float(m)], [[s1 * s1]]), None, f"y~{m:.4f}",
                         Condition.interval("y", ends[i], ends[i + 1], unit="m"))
                 for i, (p, m) in enumerate(zip(probs, reps)) if p > 0]
-
-    def outcomes_cut(self, belief: Any, pose: Hashable, action: Action,
-                     cuts: dict[Any, tuple[float, ...]]) -> Sequence[Outcome]:
-        return self.bins(belief, action, cuts.get(Condition.interval("y").discrete, ()))
 
 
 @st.composite
@@ -271,9 +271,14 @@ def test_an_outcome_a_problem_cannot_cut_is_named():
     plan = beliefplan.plan(ThresholdProblem(**kw), horizon=1).compress()
     assert len(plan.root.branches) == 2
 
-    class NoCut(ThresholdProblem):
+    class NoCutLook(_Look):
         def outcomes_cut(self, belief, pose, action, cuts):
             return None
+
+    class NoCut(ThresholdProblem):
+        def __init__(self, **kw):
+            super().__init__(**kw)
+            self.sensor = NoCutLook(self)
 
     # equal-probability bins of the fused mean do not move with the width, but they do with the noise
     assert beliefplan.evaluate(NoCut(**{**kw, "width": 0.64}), plan).cut_actions == 0

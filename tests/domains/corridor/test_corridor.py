@@ -75,14 +75,24 @@ def test_unknown_parameter_is_refused():
         beliefplan.make("corridor", wheels=3)
 
 
+def _with_hints(problem, hints_type):
+    """``problem`` with its search hints replaced by an instance of ``hints_type`` (a CorridorBounds)."""
+    hints = hints_type(problem)
+    problem.branch_bounds = hints
+    problem.capabilities = tuple(hints if isinstance(c, beliefplan.SearchHints) else c
+                                 for c in problem.capabilities)
+    return problem
+
+
 def test_cheap_action_bounds_never_change_the_optimum():
     from domains.corridor import Corridor
+    from domains.corridor.bounds import CorridorBounds
 
-    class NoActionBound(Corridor):  # the same problem without the cheap bound
+    class NoActionBound(CorridorBounds):  # the same hints without the cheap bound
         def action_lower_bound(self, belief, pose, action, horizon):
             return -math.inf
 
-    class Counting(Corridor):
+    class Counting(CorridorBounds):
         calls = 0
 
         def action_lower_bound(self, belief, pose, action, horizon):
@@ -90,10 +100,11 @@ def test_cheap_action_bounds_never_change_the_optimum():
             return super().action_lower_bound(belief, pose, action, horizon)
 
     params = dict(spacing=1.0, bins=3)
-    counted = Counting(**params)
+    counted = _with_hints(Corridor(**params), Counting)
     with_bound = beliefplan.plan(counted, horizon=2, hill_climb=False)
-    without = beliefplan.plan(NoActionBound(**params), horizon=2, hill_climb=False)
-    off = beliefplan.plan(NoActionBound(**params), horizon=2, hill_climb=False, branch_and_bound=False)
+    without = beliefplan.plan(_with_hints(Corridor(**params), NoActionBound), horizon=2, hill_climb=False)
+    off = beliefplan.plan(_with_hints(Corridor(**params), NoActionBound), horizon=2, hill_climb=False,
+                          branch_and_bound=False)
     assert Counting.calls > 0
     assert with_bound.expected_cost == pytest.approx(off.expected_cost, abs=1e-9)
     assert without.expected_cost == pytest.approx(off.expected_cost, abs=1e-9)
@@ -106,7 +117,7 @@ def test_cheap_action_bounds_never_change_the_optimum():
             * beliefplan.plan(counted, horizon=0, belief=o.belief, pose=o.pose).expected_cost
             for o in counted.outcomes(b, x, a)
         )
-        assert counted.action_lower_bound(b, x, a, 1) <= q + 1e-9
+        assert counted.branch_bounds.action_lower_bound(b, x, a, 1) <= q + 1e-9
 
 
 # --------------------------------------------------------------------------
@@ -151,7 +162,7 @@ def _exact_q(prob, belief, pose, action, horizon):
 def _check_bounds(prob, belief, pose, horizon, exact_to):
     v = beliefplan.plan(prob, horizon=horizon, belief=belief, pose=pose, **EXHAUSTIVE).expected_cost
     tol = 1e-9 * (1 + abs(v))
-    lb = prob.lower_bound(belief, pose, horizon)
+    lb = prob.branch_bounds.lower_bound(belief, pose, horizon)
     assert lb <= v + tol
     if horizon <= exact_to:
         assert lb == pytest.approx(v, abs=1e-6)
@@ -159,7 +170,7 @@ def _check_bounds(prob, belief, pose, horizon, exact_to):
     for a in prob.actions(belief, pose):
         q = _exact_q(prob, belief, pose, a, horizon)
         looks.append(q)
-        alb = prob.action_lower_bound(belief, pose, a, horizon)
+        alb = prob.branch_bounds.action_lower_bound(belief, pose, a, horizon)
         assert alb <= q + 1e-9 * (1 + abs(q))
         if horizon <= exact_to:
             assert alb == pytest.approx(q, abs=1e-6)
@@ -314,7 +325,7 @@ def test_termination_is_the_core_threshold_rule(delta, mu, sd, horizon):
     # a node the rule decides is valued by its decision in the bound too
     final = rule.final_decision(p)
     if final is not None:
-        assert prob.lower_bound(b, 0.0, horizon) == prob.decision_cost(b, 0.0, final)
+        assert prob.branch_bounds.lower_bound(b, 0.0, horizon) == prob.decision_cost(b, 0.0, final)
 
 
 def test_step_bins_a_measurement_as_the_standardized_predictive_did():
@@ -333,7 +344,8 @@ def test_step_bins_a_measurement_as_the_standardized_predictive_did():
         mu, var = float(b.mean[0]), float(b.cov[0, 0])
         sd = math.sqrt(var + prob.noise_sd(x) ** 2)
         k = min(int(stats.norm.cdf(z, mu, sd) * n), n - 1)
-        step = prob.step(world, b, 0.0, a, np.random.default_rng(seed))
+        step = prob.capability(beliefplan.Simulator).step(np.array([world]), b, 0.0, a,
+                                                        np.random.default_rng(seed))
         assert step.label == prob.outcomes(b, 0.0, a)[k].label
         # the core's sensor part classifies the same measurement alike
         look = beliefplan.LinearGaussianMeasurement(prob.noise_sd(x) ** 2, bins=n, name="w")
@@ -432,7 +444,7 @@ def test_sizes_and_ranges_are_refused_before_any_work(params, message, monkeypat
     def built(*args, **kwargs):
         raise AssertionError("the sensor was built before the parameters were checked")
 
-    monkeypatch.setattr(corridor_problem, "WidthSensor", built)
+    monkeypatch.setattr(corridor_problem, "LinearGaussianSensor", built)
     with _deadline(5), pytest.raises(InvalidProblem, match=rf"^corridor: {message}"):
         Corridor(**params)
 

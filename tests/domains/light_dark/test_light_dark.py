@@ -119,14 +119,14 @@ def test_bounds_are_admissible(case: Any, data: Any) -> None:
     p, b, x, h = case
     v = _exact(p, b, x, h)
     lo, hi = p.value_bounds(b, x, h)
-    assert p.lower_bound(b, x, h) <= v + _tol(v)
+    assert p.branch_bounds.lower_bound(b, x, h) <= v + _tol(v)
     assert lo <= v + _tol(v) and v <= hi + _tol(hi)
     actions = p.actions(b, x)
     a = actions[data.draw(st.integers(0, len(actions) - 1))]
     q = p.action_cost(b, x, a) + sum(
         o.probability * _exact(p, o.belief, o.pose, h - 1) for o in p.outcomes(b, x, a)
     )
-    assert p.action_lower_bound(b, x, a, h) <= q + _tol(q)
+    assert p.branch_bounds.action_lower_bound(b, x, a, h) <= q + _tol(q)
 
 
 @settings(max_examples=25)
@@ -221,7 +221,7 @@ def test_step_bins_the_innovation_by_its_quantiles(n: int, motion_noise: float) 
         a = p.actions(b, p.start)[int(rng.integers(len(p.viewpoints)))]
         world = (np.asarray(p.start) + b.sample(rng), np.asarray(p.start, float))
         seed = int(rng.integers(2**32))
-        step = p.step(world, b, p.start, a, np.random.default_rng(seed))
+        step = p.capability(beliefplan.Simulator).step(world, b, p.start, a, np.random.default_rng(seed))
         # the same draws as step: the motion noise (if any), then the measurement noise
         draw = np.random.default_rng(seed)
         target = np.asarray(a.target, float)
@@ -242,7 +242,7 @@ def test_predicted_belief_is_the_prior_of_the_look(motion_noise: float) -> None:
     p = LightDark(motion_noise=motion_noise)
     b = GaussianBelief([0.3, -0.2], [[0.5, 0.1], [0.1, 0.4]])
     a = next(a for a in p.actions(b, p.start) if a.target == (5.0, 1.0))
-    prior = p.predicted_belief(b, p.start, a)
+    prior = p.sensor.predicted_belief(b, p.start, a)
     d = math.hypot(5.0 - p.start[0], 1.0 - p.start[1])
     np.testing.assert_array_equal(prior.mean, [0.0, 0.0])
     np.testing.assert_allclose(prior.cov, b.cov + np.eye(2) * motion_noise**2 * d, rtol=1e-12)

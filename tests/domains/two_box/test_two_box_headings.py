@@ -177,7 +177,7 @@ def test_targets_read_back_from_json(panned):
 
 
 def test_hill_climbing_neighbours_turn_one_step(panned):
-    g = panned.viewpoint_graph()
+    g = panned.capability(beliefplan.SearchHints).viewpoint_graph()
     by_name = {a.name: a for a in panned.all_actions}
     a = by_name["look@(-0.75,0.50,pan-10)"]
     names = {n.name for n in g.neighbors(a)}

@@ -236,7 +236,7 @@ def test_realized_pass_uses_the_true_pose_error(paper):
     for ex, leg, want in ((0.004, 0.0, passes), (0.006, 0.0, blocked), (0.0, 0.45, passes),
                           (0.0, 0.55, blocked), (0.0, -0.55, blocked), (0.003, 0.5, blocked)):
         w = {**world, "pose_error": np.array([ex, 0.03]), "final_leg": np.array([leg, -2.0])}
-        assert prob.realized_decision_cost(w, pose, d) == pytest.approx(want)
+        assert prob.capability(beliefplan.Simulator).realized_decision_cost(w, pose, d) == pytest.approx(want)
 
 
 # ------------------------------------------------------------------ the simulated look
@@ -273,12 +273,12 @@ def test_simulation_moves_the_pose_error(paper):
     """A simulated step adds the move's error to the world; without noise the world has none."""
     prob = with_noise(paper, 0.02)
     rng = np.random.default_rng(4)
-    world = prob.sample_world(rng)
+    world = prob.capability(beliefplan.Simulator).sample_world(rng)
     assert np.all(world["pose_error"] == 0) and world["final_leg"].shape == (2,)
     a = prob.actions(prob.initial_belief, prob.initial_pose)[0]
-    st = prob.step(world, prob.initial_belief, prob.initial_pose, a, rng)
+    st = prob.capability(beliefplan.Simulator).step(world, prob.initial_belief, prob.initial_pose, a, rng)
     assert np.any(st.world["pose_error"] != 0) and np.all(world["pose_error"] == 0)
-    assert "pose_error" not in paper.sample_world(np.random.default_rng(4))
+    assert "pose_error" not in paper.capability(beliefplan.Simulator).sample_world(np.random.default_rng(4))
 
 
 # ------------------------------------------------------------------ the field

@@ -15,8 +15,8 @@ from beliefplan.conditions import Condition
 from beliefplan.errors import InvalidProblem, OutsidePlan
 from beliefplan.plans.executor import select
 from beliefplan.plans.plan import DecisionNode, LeafNode
-from domains.two_box import Look, make_two_box
 from benchmarks.studies.two_box.robustness import RobustnessRow, robustness, robustness_table
+from domains.two_box import Look, make_two_box
 from domains.two_box.sensor import GAP
 
 
@@ -144,8 +144,8 @@ def test_a_step_reads_the_report_and_the_fused_gap(problem, default_plan):
     rng = np.random.default_rng(11)
     action, b, pose = default_plan.first_action, problem.initial_belief, problem.initial_pose
     for _ in range(4):
-        world = problem.sample_world(rng)
-        st = problem.step(world, b, pose, action, rng)
+        world = problem.capability(beliefplan.Simulator).sample_world(rng)
+        st = problem.capability(beliefplan.Simulator).step(world, b, pose, action, rng)
         r = st.reading
         assert r is not None and r.label is None, "structured readings only"
         assert r.name in COMBINATIONS and 0.3 < r.value < 2.0
@@ -172,18 +172,19 @@ def test_a_rendered_pair_picks_the_branch_the_simulation_picks(problem, compress
     action, b, pose = root.action, problem.initial_belief, problem.initial_pose
     rng = np.random.default_rng(5)
     seen = set()
+    sim = problem.capability(beliefplan.Simulator)
     for e in range(8):
-        world = problem.sample_world(rng)
-        st = problem.step(world, b, pose, action, np.random.default_rng(100 + e))
+        world = sim.sample_world(rng)
+        st = sim.step(world, b, pose, action, np.random.default_rng(100 + e))
         want = select(root, st.reading)
-        pair = problem.render_pair(world, action, np.random.default_rng(100 + e))
+        pair = sim.render_pair(world, action, np.random.default_rng(100 + e))
         ex = compressed.executor(problem)
         # a decision, or the second look of an L1-R1 reading in the band
         nxt = want.node.decision if isinstance(want.node, LeafNode) else want.node.action
         assert ex.observe(pair) is nxt
         assert ex.history[-1].branch is want and ex.history[-1].reading == st.reading
         ex.reset()
-        ex.observe(problem.look_at(pair, action, b))  # the matched pair, as a Look
+        ex.observe(problem.sensor.look_at(pair, action, b))  # the matched pair, as a Look
         assert ex.history[-1].branch is want
         seen.add(want.text)
     assert len(seen) >= 2
@@ -191,18 +192,19 @@ def test_a_rendered_pair_picks_the_branch_the_simulation_picks(problem, compress
 
 def test_a_pair_needs_the_viewpoint_and_the_belief(problem, compressed):
     action = compressed.root.action
-    world = problem.sample_world(np.random.default_rng(2))
+    world = problem.capability(beliefplan.Simulator).sample_world(np.random.default_rng(2))
     other = next(a for a in problem.all_actions if a.target != action.target)
-    pair = problem.render_pair(world, other, 1)
+    pair = problem.capability(beliefplan.Simulator).render_pair(world, other, 1)
     with pytest.raises(InvalidProblem, match="taken at pose"):
-        problem.reading(problem.initial_belief, problem.initial_pose, action, pair)
+        problem.sensor.reading(problem.initial_belief, problem.initial_pose, action, pair)
     with pytest.raises(InvalidProblem, match="without the plan's belief"):
-        problem.reading(None, problem.initial_pose, action, problem.render_pair(world, action, 1))
+        pair = problem.capability(beliefplan.Simulator).render_pair(world, action, 1)
+        problem.sensor.reading(None, problem.initial_pose, action, pair)
     looked = Look(("L1", "R2"), (np.zeros(2), np.array([0.9, 0.0])), ("clean", "clean"))
-    r = problem.reading(None, problem.initial_pose, action, looked)
+    r = problem.sensor.reading(None, problem.initial_pose, action, looked)
     assert (r.name, r.value) == ("L1-R2", pytest.approx(0.9))
     with pytest.raises(InvalidProblem, match=r"viewpoint \(9\.0, 9\.0\)"):
-        problem.reading(problem.initial_belief, problem.initial_pose,
+        problem.sensor.reading(problem.initial_belief, problem.initial_pose,
                         beliefplan.Action("look@far", (9.0, 9.0)), pair)
 
 
@@ -210,10 +212,10 @@ def test_readings_pass_through(problem, compressed):
     root = compressed.root
     b, x, a = root.belief, root.pose, root.action
     r = beliefplan.Reading("L2-R1", 0.8)
-    assert problem.reading(b, x, a, r) is r
-    assert problem.reading(b, x, a, ("L2-R1", 0.8)) == r
-    assert problem.reading(b, x, a, {"name": "L2-R1", "value": 0.8}) == r
-    assert problem.reading(b, x, a, "L2-R1") == beliefplan.Reading("L2-R1")
+    assert problem.sensor.reading(b, x, a, r) is r
+    assert problem.sensor.reading(b, x, a, ("L2-R1", 0.8)) == r
+    assert problem.sensor.reading(b, x, a, {"name": "L2-R1", "value": 0.8}) == r
+    assert problem.sensor.reading(b, x, a, "L2-R1") == beliefplan.Reading("L2-R1")
 
 
 # ------------------------------------------------------------------ cutting outcomes
@@ -230,7 +232,7 @@ def test_cut_outcomes_sum_to_one_and_keep_the_pass_probability(problem, default_
     cuts = {_key("L1-R1"): (0.58, 0.6, 0.6155, 0.64), _key("L2-R1"): (0.8,), _key("L2-R2"): (1.2, 1.4),
             _key("L7-R7"): (0.5,), ("L1-R2", (), "w"): (0.1,)}
     for b, a in _cases(problem, default_plan):
-        outs = problem.outcomes_cut(b, x0, a, cuts)
+        outs = problem.sensor.outcomes_cut(b, x0, a, cuts)
         assert outs is not None
         assert sum(o.probability for o in outs) == pytest.approx(1.0, abs=1e-12)
         lhs = sum(o.probability * o.belief.p_pass(w) for o in outs)
@@ -284,7 +286,7 @@ def test_cutting_at_the_own_edges_reproduces_the_outcomes(problem, default_plan)
         for o in outs:
             cuts.setdefault(o.condition.discrete, set()).update(o.condition.cuts)
         cuts = {k: tuple(sorted(v)) for k, v in cuts.items() if v}
-        cut = problem.outcomes_cut(b, x0, a, cuts)
+        cut = problem.sensor.outcomes_cut(b, x0, a, cuts)
         assert len(cut) == len(outs)
         for o, c in zip(outs, cut):
             assert c.probability == pytest.approx(o.probability, abs=1e-12)
@@ -305,16 +307,16 @@ def test_cut_points_within_round_off_of_an_edge_add_no_cell(problem, default_pla
     outs = problem.outcomes(b, x0, a)
     edges = [c for o in outs if o.condition.hypothesis == "L1-R1" for c in o.condition.cuts]
     t = sorted(set(edges))[2]
-    cut = problem.outcomes_cut(b, x0, a, {_key("L1-R1"): (t * (1 + 1e-14),)})
+    cut = problem.sensor.outcomes_cut(b, x0, a, {_key("L1-R1"): (t * (1 + 1e-14),)})
     assert len(cut) == len(outs)
 
 
 def test_a_bad_cut_is_named(problem, default_plan):
     b, x0, a = problem.initial_belief, problem.initial_pose, default_plan.first_action
     with pytest.raises(InvalidProblem, match="inf"):
-        problem.outcomes_cut(b, x0, a, {_key("L1-R1"): (math.inf,)})
+        problem.sensor.outcomes_cut(b, x0, a, {_key("L1-R1"): (math.inf,)})
     with pytest.raises(InvalidProblem, match="'x'"):
-        problem.outcomes_cut(b, x0, a, {_key("L1-R1"): ("x",)})
+        problem.sensor.outcomes_cut(b, x0, a, {_key("L1-R1"): ("x",)})
 
 
 # ------------------------------------------------------------------ robustness to the width

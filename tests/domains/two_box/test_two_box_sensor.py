@@ -138,10 +138,11 @@ def test_a_real_distance_falls_in_its_bin_closed_below(problem):
 
 def test_a_step_returns_its_events_and_keeps_nothing_on_the_problem(problem):
     rng = np.random.default_rng(3)
-    world = problem.sample_world(rng)
+    world = problem.capability(beliefplan.Simulator).sample_world(rng)
     action = problem.all_actions[0]
     before = dict(vars(problem))
-    st = problem.step(world, problem.initial_belief, problem.initial_pose, action, rng)
+    sim = problem.capability(beliefplan.Simulator)
+    st = sim.step(world, problem.initial_belief, problem.initial_pose, action, rng)
     assert st.world is world and st.cost == problem.action_cost(
         problem.initial_belief, problem.initial_pose, action)
     assert {e.split(" ")[0] for e in st.events} >= {"left", "right"}
@@ -168,8 +169,9 @@ def _check_bounds_on_the_exact_plan(p, horizon: int) -> None:
     while stack:
         node = stack.pop()
         if isinstance(node, DecisionNode):
-            assert p.lower_bound(node.belief, node.pose, node.horizon) <= node.expected_cost + 1e-12
-            alb = p.action_lower_bound(node.belief, node.pose, node.action, node.horizon)
+            hints = p.capability(beliefplan.SearchHints)
+            assert hints.lower_bound(node.belief, node.pose, node.horizon) <= node.expected_cost + 1e-12
+            alb = hints.action_lower_bound(node.belief, node.pose, node.action, node.horizon)
             assert alb <= node.expected_cost + 1e-12
             checked += 1
             stack.extend(b.node for b in node.branches)
