@@ -7,10 +7,13 @@
 * :mod:`.arrays` -- :class:`SparseArrays`, the model's arrays with transitions and
   observations held sparse, which the solvers read;
 * :mod:`.storage` -- how the model holds each table, dense or as CSR matrices
-  (whichever is smaller), and when the search uses dense products.
+  (whichever is smaller), and when the search uses dense products;
+  :func:`~.storage.dense_search` and :func:`~.storage.row_products`, which a file reader
+  also uses, are exported here for it.
 """
 
 from .arrays import SparseArrays
 from .model import DiscretePOMDP
+from .storage import dense_search, row_products
 
-__all__ = ["DiscretePOMDP", "SparseArrays"]
+__all__ = ["DiscretePOMDP", "SparseArrays", "dense_search", "row_products"]

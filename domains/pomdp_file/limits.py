@@ -27,7 +27,7 @@ True
 
 from __future__ import annotations
 
-from beliefplan.pomdp.storage import dense_search
+from beliefplan.pomdp import dense_search
 
 __all__ = [
     "MAX_FILE_BYTES",

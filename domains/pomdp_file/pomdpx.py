@@ -81,8 +81,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from beliefplan.errors import ParseError
-from beliefplan.pomdp import DiscretePOMDP
-from beliefplan.pomdp.storage import row_products
+from beliefplan.pomdp import DiscretePOMDP, row_products
 
 from .limits import MAX_ABS_VALUE, MAX_MEMORY, format_bytes, memory_needed
 from .tokens import NUMBER_PATTERN

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from beliefplan.pomdp.storage import row_products
+from beliefplan.pomdp import row_products
 
 __all__ = ["RewardEntry", "expected_rewards", "dense_rewards"]
 
