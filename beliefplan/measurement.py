@@ -44,6 +44,7 @@ cuts and readings of the contract and the sampled readings of a static world.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable, Hashable, Mapping, Sequence
@@ -98,14 +99,27 @@ def _axes_label(k: int, index: tuple[int, ...]) -> str:
     return "bin" + "".join(map(str, index))
 
 
-def _axes_grid(n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+def _frozen(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    for a in arrays:
+        a.setflags(write=False)
+    return arrays
+
+
+@functools.lru_cache(maxsize=64)
+def _standard_bins(n: int) -> tuple[np.ndarray, ...]:
+    """A standard normal's ``n`` equally probable bins: their conditional means and inner edges (shared)."""
+    return _frozen(discretize_normal(0.0, 1.0, n)[1], normal_bin_edges(n)[1:-1])
+
+
+@functools.lru_cache(maxsize=64)
+def _axes_grid(n: int, m: int) -> tuple[np.ndarray, ...]:
     """The standard bins of an ``m``-vector, ``n`` per axis, row-major: points (n**m, m), probabilities."""
     probs, means = discretize_normal(0.0, 1.0, n)
     idx = np.array(list(itertools.product(range(n), repeat=m)), dtype=int).reshape(-1, m)
     p = probs[idx[:, 0]]
     for a in range(1, m):
         p = p * probs[idx[:, a]]
-    return means[idx], p
+    return _frozen(means[idx], p)
 
 
 @dataclass(frozen=True)
@@ -148,7 +162,8 @@ class MeasurementBins:
     _gain: np.ndarray  # a = K^T c: y moves by a . (z - H mu)
     _offset: float  # c . mu - a . H mu
     _decimals: int = 9  # the beliefs' key_decimals
-    _beliefs: list[tuple[GaussianBelief, ...]] = field(default_factory=list, compare=False, repr=False)
+    # the posteriors, once made, then the outcome list of the last pose asked for
+    _beliefs: list[Any] = field(default_factory=list, compare=False, repr=False)
 
     @property
     def beliefs(self) -> tuple[GaussianBelief, ...]:
@@ -200,9 +215,19 @@ class MeasurementBins:
         return Reading(value=value, label=self.labels[bin_index(self.edges, value)])
 
     def outcomes(self, pose: Hashable) -> list[Outcome]:
-        """The planner's :class:`~beliefplan.Outcome` list, every outcome at ``pose``, with its condition."""
-        return [Outcome(float(p), b, pose, lab, cond) for p, b, lab, cond
-                in zip(self.probabilities.tolist(), self.beliefs, self.labels, self.conditions)]
+        """The planner's :class:`~beliefplan.Outcome` list, every outcome at ``pose``, with its condition.
+
+        The list is kept for the last ``pose`` asked for (the planner asks
+        again at every node the belief reaches); do not change it.
+        """
+        kept = self._beliefs[1] if len(self._beliefs) > 1 else None
+        if kept is not None and kept[0] == pose:
+            return kept[1]
+        out = [Outcome(float(p), b, pose, lab, cond) for p, b, lab, cond
+               in zip(self.probabilities.tolist(), self.beliefs, self.labels, self.conditions)]
+        del self._beliefs[1:]
+        self._beliefs.append((pose, out))  # type: ignore[arg-type]
+        return out
 
 
 class AxesBins:
@@ -226,9 +251,6 @@ class AxesBins:
     spread : ndarray (m,) or None
         How far the estimate moves per standard deviation of the innovation
         along each axis (``None`` when the bins are not boxes).
-    edges : tuple of ndarray (n - 1,)
-        Per axis, the inner edges of the bins on the estimate's scale (empty
-        when they are not boxes).
     """
 
     def __init__(self, *, look: LinearGaussianMeasurement, probabilities: np.ndarray, means: np.ndarray,
@@ -240,10 +262,8 @@ class AxesBins:
         assert look.origin is not None and look.axes is not None
         self.origin, self.names = look.origin, look.axes
         self.n, self.m = look.bins, len(look.axes)
-        centre = self.origin + prior_mean
-        inner = look._std_edges
-        self.edges: tuple[np.ndarray, ...] = () if spread is None else tuple(
-            centre[a] + spread[a] * inner for a in range(self.m))
+        self._edges: tuple[np.ndarray, ...] | None = None
+        self._outcomes: tuple[Hashable, list[Outcome]] | None = None
         self._beliefs: tuple[GaussianBelief, ...] | None = None
         self._conditions: tuple[Condition | None, ...] | None = None
         self._labels: tuple[str, ...] | None = None
@@ -252,6 +272,15 @@ class AxesBins:
     def aligned(self) -> bool:
         """Whether the bins are boxes of the estimate (and carry conditions)."""
         return self.spread is not None
+
+    @property
+    def edges(self) -> tuple[np.ndarray, ...]:
+        """Per axis, the inner edges of the bins on the estimate's scale (none when they are not boxes)."""
+        if self._edges is None:
+            spread, inner = self.spread, self.look._std_edges
+            centre = self.origin + self._mu
+            self._edges = () if spread is None else tuple(centre[a] + spread[a] * inner for a in range(self.m))
+        return self._edges
 
     @property
     def beliefs(self) -> tuple[GaussianBelief, ...]:
@@ -297,9 +326,16 @@ class AxesBins:
         return self._conditions
 
     def outcomes(self, pose: Hashable) -> list[Outcome]:
-        """The planner's :class:`~beliefplan.Outcome` list, every outcome at ``pose``, with its condition."""
-        return [Outcome(p, b, pose, lab, cond) for p, b, lab, cond
-                in zip(self.probabilities.tolist(), self.beliefs, self.labels, self.conditions)]
+        """The planner's :class:`~beliefplan.Outcome` list, every outcome at ``pose``, with its condition.
+
+        Kept for the last ``pose`` asked for (a look's is its viewpoint); do not change it.
+        """
+        if self._outcomes is not None and self._outcomes[0] == pose:
+            return self._outcomes[1]
+        out = [Outcome(p, b, pose, lab, cond) for p, b, lab, cond
+               in zip(self.probabilities.tolist(), self.beliefs, self.labels, self.conditions)]
+        self._outcomes = (pose, out)
+        return out
 
     def value_of(self, z: Any) -> np.ndarray:
         """The estimate after the real measurement ``z``: ``origin`` plus the Kalman posterior mean."""
@@ -566,9 +602,10 @@ class LinearGaussianMeasurement:
         self.label: Callable[[int, Any], str] = label if label is not None else (
             _default_label(name) if self.axes is None else _axes_label)
         # standard bins: the representatives of a N(0, 1) (conditional means) and the edges
-        self._cond = discretize_normal(0.0, 1.0, self.bins)[1]
-        self._std_edges = normal_bin_edges(self.bins)[1:-1]
+        self._cond, self._std_edges = _standard_bins(self.bins)
         self._cache: dict[Hashable, MeasurementBins | AxesBins] = {}
+        # along axes: the standard bins of the m-vector, row-major, and their probabilities
+        self._grid = None if self.axes is None else _axes_grid(self.bins, len(self.axes))
         #: A scalar look of a scalar state: the fast path (:func:`scalar_posteriors`) applies.
         self.scalar = (self.R.shape == (1, 1) and self.H is None
                        and (self.direction is None or self.direction.tolist() == [1.0]))
@@ -639,7 +676,8 @@ class LinearGaussianMeasurement:
         if hit is None:
             if len(self._cache) >= _CACHE_LIMIT:
                 self._cache.clear()
-            hit = self._predict(belief) if self.axes is None else self._predict_axes(belief)
+            hit = (self._predict(belief) if self.axes is None
+                   else self._predict_axes(belief.mean, belief.cov, belief.key_decimals))
             self._cache[belief] = hit
         if cuts is None:
             return hit
@@ -730,16 +768,21 @@ class LinearGaussianMeasurement:
             std = (np.asarray(reps, dtype=float) - mu) / math.sqrt(moved)
         n = std.size
         spread = math.sqrt(moved)
-        means, post = scalar_posteriors(mu, var, r, std)
+        # scalar_posteriors on numbers (the same operations, so the same bits)
+        zs = mu + math.sqrt(s) * std
+        z0 = float(zs[0])
+        first = mu + a * (z0 - mu)
+        post = ((1.0 - a) * var) * (1.0 - a) + (a * r) * a
+        means = first + (zs - z0) * (post * (1.0 / r))
         values = mu + spread * std
         edges = mu + spread * self._std_edges if n > 1 else np.zeros(0)
         return MeasurementBins(
             probabilities=np.full(n, 1.0 / n),
             means=means[:, None],
-            cov=np.array([[float(post)]]),
+            cov=np.array([[post]]),
             values=values,
             edges=edges,
-            measurements=(mu + math.sqrt(s) * std)[:, None],
+            measurements=zs[:, None],
             labels=tuple(self.label(k, v) for k, v in enumerate(values.tolist())),
             conditions=self._conditions(edges),
             _gain=np.array([a]),
@@ -817,7 +860,22 @@ class LinearGaussianMeasurement:
         points = cuts.get(Condition.interval(self.name).discrete, ())
         return list(self.outcomes(belief, pose, cuts=points if len(points) else None))
 
-    def _predict_axes(self, belief: GaussianBelief) -> AxesBins:
+    def predict_moments(self, mean: Any, cov: Any, *, key_decimals: int = 9) -> MeasurementBins | AxesBins:
+        """:meth:`predict` at the prior ``N(mean, cov)``, given by its moments and not kept.
+
+        For a sensor that keeps its predictions itself (light-dark's, shared
+        by every belief with one covariance): no belief is built for the
+        prior, and nothing is cached here.  ``mean`` and ``cov`` must be a
+        valid normal's, as those of a :class:`~beliefplan.GaussianBelief`
+        are; the outcomes' posterior covariance is validated when their
+        beliefs are made.
+        """
+        mu, c = np.asarray(mean, dtype=float), np.asarray(cov, dtype=float)
+        if self.axes is not None:
+            return self._predict_axes(mu, c, key_decimals)
+        return self._predict(GaussianBelief._trusted(mu, c, key_decimals))
+
+    def _predict_axes(self, mean: np.ndarray, P: np.ndarray, decimals: int) -> AxesBins:
         """Every bin along every principal axis of ``S = P + R`` at once, by one vectorized Kalman update.
 
         With :math:`K = P S^{-1}` the posterior of bin ``(i, j, ...)`` is
@@ -826,22 +884,26 @@ class LinearGaussianMeasurement:
         in the bin along the principal axes of ``S`` (eq. 2 for normals).
         """
         m = self.R.shape[0]
-        if belief.dim != m:
-            raise InvalidBelief(f"the look measures {m} coordinates, the belief has {belief.dim}")
-        P, R = belief.cov, self.R
+        if mean.shape != (m,) or P.shape != (m, m):
+            raise InvalidBelief(f"the look measures {m} coordinates, the belief has {mean.size}")
+        R = self.R
         lam, u = np.linalg.eigh(P + R)
         sq = np.sqrt(np.maximum(lam, 0.0))
         k = P @ np.linalg.inv(P + R)
         i_k = np.eye(m) - k
         post = i_k @ P @ i_k.T + k @ R @ k.T
         post = (post + post.T) / 2.0
-        grid, probs = _axes_grid(self.bins, m)
-        means = belief.mean + ((grid * sq) @ u.T) @ k.T
-        off = k - np.diag(np.diag(k))
-        aligned = bool(np.array_equal(u, np.eye(m)) and not np.any(off))
-        return AxesBins(look=self, probabilities=probs, means=means, cov=post, prior_mean=belief.mean,
+        assert self._grid is not None
+        grid, probs = self._grid
+        means = ((grid * sq) @ u.T) @ k.T
+        if mean.any():  # (a zero prior mean, a look from the believed pose, adds nothing)
+            means = mean + means
+        kl = k.tolist()
+        aligned = np.array_equal(u, np.eye(m)) and all(kl[i][j] == 0.0 for i in range(m) for j in range(m)
+                                                      if i != j)
+        return AxesBins(look=self, probabilities=probs, means=means, cov=post, prior_mean=mean,
                         gain=k, axes_u=u, axes_sd=sq, spread=np.diag(k) * sq if aligned else None,
-                        decimals=belief.key_decimals)
+                        decimals=decimals)
 
     def classify(self, belief: GaussianBelief, z: Any) -> int:
         """Index of the outcome of a look at ``belief`` that the real measurement ``z`` falls in."""

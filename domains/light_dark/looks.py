@@ -115,8 +115,8 @@ class PositionSensor(LinearGaussianSensor):
         if bins is None:
             if len(self._cache) > CACHE_LIMIT:
                 self._cache.clear()
-            prior = self.predicted_belief(belief, pose, action)
-            found = self.look(action.target).predict(prior)
+            cov = self.prior_cov(belief, pose, action.target)
+            found = self.look(action.target).predict_moments(np.zeros(2), cov, key_decimals=belief.key_decimals)
             assert isinstance(found, AxesBins)
             bins = self._cache[key] = found
         return bins
