@@ -226,7 +226,7 @@ class MeasurementBins:
         out = [Outcome(float(p), b, pose, lab, cond) for p, b, lab, cond
                in zip(self.probabilities.tolist(), self.beliefs, self.labels, self.conditions)]
         del self._beliefs[1:]
-        self._beliefs.append((pose, out))  # type: ignore[arg-type]
+        self._beliefs.append((pose, out))
         return out
 
 
@@ -279,7 +279,8 @@ class AxesBins:
         if self._edges is None:
             spread, inner = self.spread, self.look._std_edges
             centre = self.origin + self._mu
-            self._edges = () if spread is None else tuple(centre[a] + spread[a] * inner for a in range(self.m))
+            self._edges = () if spread is None else tuple(centre[a] + spread[a] * inner
+                                                          for a in range(self.m))
         return self._edges
 
     @property

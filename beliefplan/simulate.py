@@ -93,6 +93,15 @@ def step_reading(step: Step) -> Reading:
     return step.reading if step.reading is not None else Reading(name=step.label, label=step.label)
 
 
+def _simulator(problem: Problem) -> Simulator:
+    """The problem's declared :class:`~beliefplan.Simulator`, or an error saying it has none."""
+    world_model = problem.capability(Simulator)
+    if world_model is None:
+        raise InvalidProblem(f"{problem.name} cannot be simulated: it declares no Simulator "
+                             "(capabilities=[...]); see docs/contract.md")
+    return world_model
+
+
 def simulate(
     problem: Problem, plan: Plan, *, episodes: int, seed: Any = None, progress: Any = None
 ) -> SimulationResult:
@@ -128,12 +137,7 @@ def simulate(
     """
     if not isinstance(episodes, (int, np.integer)) or episodes < 1:
         raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
-    world_model = problem.capability(Simulator)
-    if world_model is None:
-        raise InvalidProblem(f"{problem.name} cannot be simulated: it declares no Simulator "
-                             "(capabilities=[...]); see docs/contract.md")
-    rng = as_generator(seed)
-    g = problem.discount
+    world_model, rng, g = _simulator(problem), as_generator(seed), problem.discount
     costs = np.empty(int(episodes))
     counts: Counter[str] = Counter()
     events: Counter[str] = Counter()

@@ -116,7 +116,8 @@ class PositionSensor(LinearGaussianSensor):
             if len(self._cache) > CACHE_LIMIT:
                 self._cache.clear()
             cov = self.prior_cov(belief, pose, action.target)
-            found = self.look(action.target).predict_moments(np.zeros(2), cov, key_decimals=belief.key_decimals)
+            look = self.look(action.target)
+            found = look.predict_moments(np.zeros(2), cov, key_decimals=belief.key_decimals)
             assert isinstance(found, AxesBins)
             bins = self._cache[key] = found
         return bins

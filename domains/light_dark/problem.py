@@ -93,6 +93,19 @@ def _coordinates(name: str, value: Any, size: int, what: str) -> tuple[float, ..
         raise InvalidProblem(message) from None
 
 
+def _grid_graph(xs: Sequence[float], ys: Sequence[float]) -> nx.Graph:
+    """The looks from every grid point ``(x, y)``, x-major, each joined to its four neighbours."""
+    grid = {(i, j): Action(f"look@{x:g},{y:g}", target=(x, y)) for i, x in enumerate(xs)
+            for j, y in enumerate(ys)}
+    graph = nx.Graph()
+    graph.add_nodes_from(grid.values())
+    for (i, j), a in grid.items():
+        for nb in ((i + 1, j), (i, j + 1)):
+            if nb in grid:
+                graph.add_edge(a, grid[nb])
+    return graph
+
+
 class _Costs(CostModel):
     """The costs of eq. 3: a look's nominal motion and measurement, and "go-to-goal"."""
 
@@ -234,16 +247,9 @@ class LightDark(Problem):
 
         xs = [round(xmin + i * spacing, 9) for i in range(nx_)]
         ys = [round(ymin + j * spacing, 9) for j in range(ny_)]
-        grid = {(i, j): Action(f"look@{x:g},{y:g}", target=(x, y)) for i, x in enumerate(xs)
-                for j, y in enumerate(ys)}
+        graph = _grid_graph(xs, ys)
         #: The looks, one per grid point.
-        self.looks = tuple(grid.values())
-        graph = nx.Graph()
-        graph.add_nodes_from(self.looks)
-        for (i, j), a in grid.items():
-            for nb in ((i + 1, j), (i, j + 1)):
-                if nb in grid:
-                    graph.add_edge(a, grid[nb])
+        self.looks = tuple(graph.nodes)
         self._targets = np.array([a.target for a in self.looks])
         #: The looks' outcomes, one vectorized Kalman update per look (also the problem's ``sensor``).
         self.position_sensor = PositionSensor(self.noise_sd, self.motion_noise, n_outcomes)
