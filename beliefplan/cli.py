@@ -36,6 +36,8 @@ Every error prints one line on stderr and exits with status 2 (set
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import math
 import os
@@ -636,13 +638,29 @@ def main(argv: Sequence[str] | None = None) -> int:
             signal.signal(signal.SIGTERM, previous)
 
 
+def _parse(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespace:
+    """``parser.parse_args(argv)``; with ``--json``, the help that ``-h`` prints is a JSON object
+    ``{"help": text}`` (every output of ``--json`` is strict JSON)."""
+    words = argv[:argv.index("--")] if "--" in argv else argv
+    if "--json" not in words:
+        return parser.parse_args(argv)
+    text = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(text):
+            return parser.parse_args(argv)
+    except SystemExit as exc:
+        if exc.code in (0, None) and text.getvalue():
+            print(json.dumps({"help": text.getvalue()}))
+        raise
+
+
 def _main(argv: Sequence[str] | None, debug: bool) -> int:
     try:
         with warnings.catch_warnings():
             if not debug:
                 warnings.simplefilter("ignore")
             parser = build_parser()
-            args = parser.parse_args(argv)
+            args = _parse(parser, list(sys.argv[1:] if argv is None else argv))
             with progress.quiet(bool(getattr(args, "json", False))):
                 return int(args.func(args) or 0)
     except SystemExit as exc:  # --help

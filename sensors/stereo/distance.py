@@ -117,7 +117,7 @@ def distance_sf(mean: Any, cov: Any, W: float) -> tuple[float, float]:
         raise InvalidProblem(f"the width W must be a positive finite number, got {W!r}")
     if not (np.all(np.isfinite(c)) and np.allclose(c, c.T) and np.linalg.eigvalsh(c)[0] > 0):
         raise InvalidProblem(f"cov must be a symmetric positive definite 2 x 2 matrix, got {c.tolist()!r}")
-    d = float(np.linalg.norm(mu))
+    d = math.hypot(float(mu[0]), float(mu[1]))  # no underflow of the squares (|mu| ~ 1e-162)
     u = mu / d if d > 0 else np.array([1.0, 0.0])
     rot = np.array([u, [-u[1], u[0]]])
     cr = rot @ c @ rot.T

@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from strategies import pomdp_specs
 
 import beliefplan
+from beliefplan import Simulator
 from beliefplan.errors import InvalidProblem
 from beliefplan.pomdp import DiscretePOMDP
 from beliefplan.pomdp.bounds import informed_bounds
@@ -85,10 +86,12 @@ def test_a_simulated_step_draws_the_same_dense_or_sparse(spec, seed):
     a, b = (DiscretePOMDP(T=spec.T, O=spec.O, C=spec.C, start=spec.start, D=spec.D,
                           discount=spec.discount, storage=s) for s in ("dense", "sparse"))
     ra, rb = np.random.default_rng(seed), np.random.default_rng(seed)
+    wa, wb = a.capability(Simulator), b.capability(Simulator)
+    assert wa is not None and wb is not None
     sa = sb = 0
     for _ in range(5):
         act = a.actions(a.initial_belief, None)[0]
-        x, y = a.step(sa, None, None, act, ra), b.step(sb, None, None, act, rb)
+        x, y = wa.step(sa, None, None, act, ra), wb.step(sb, None, None, act, rb)
         assert (x.label, x.world) == (y.label, y.world) and x.cost == y.cost
         sa, sb = x.world, y.world
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
@@ -17,12 +17,15 @@ from sensors.stereo.distance import distance_sf, prob_distance_at_least
 @settings(max_examples=60, deadline=None)
 @given(d=st.floats(0.0, 5.0), sigma=st.floats(0.01, 2.0), w=st.floats(0.05, 6.0),
        angle=st.floats(0.0, 2 * math.pi))
+@example(d=6.570620198706568e-162, sigma=1.0, w=1.0, angle=0.0)  # |mu|^2 underflowed (was 0.5975)
 def test_an_isotropic_difference_is_rice_distributed(d, sigma, w, angle):
     """|v| / sigma is Rice(d / sigma) for v ~ N(mu, sigma^2 I), |mu| = d (scipy.stats.rice)."""
     mu = d * np.array([math.cos(angle), math.sin(angle)])
     sf, cdf = distance_sf(mu, sigma**2 * np.eye(2), w)
-    want_sf = float(stats.rice.sf(w / sigma, d / sigma))
-    want_cdf = float(stats.rice.cdf(w / sigma, d / sigma))
+    # Below b = 1e-100 the Rice law is the Rayleigh law to the last bit; scipy's rice is not
+    # reliable there (rice.sf(2, 6.57e-162) = 0.2368, against exp(-2) = 0.1353)
+    law = stats.rice(d / sigma) if d / sigma > 1e-100 else stats.rayleigh()
+    want_sf, want_cdf = float(law.sf(w / sigma)), float(law.cdf(w / sigma))
     assert sf == pytest.approx(want_sf, abs=1e-10)
     assert cdf == pytest.approx(want_cdf, abs=1e-10)
     assert sf + cdf == pytest.approx(1.0, abs=1e-10)
