@@ -29,18 +29,33 @@ def python_blocks(path: Path) -> list[str]:
     return re.findall(r"```python\n(.*?)```", path.read_text(encoding="utf-8"), flags=re.S)
 
 
-def test_new_domain_tutorial_runs(tmp_path, monkeypatch, capsys):
-    """docs/new-domain.md, block after block in one namespace, as a reader would paste it."""
+def _run_tutorial(tmp_path, monkeypatch, *, checks: bool) -> None:
+    """docs/new-domain.md, block after block in one namespace (its 40,000-episode checks if ``checks``)."""
     monkeypatch.chdir(tmp_path)
     namespace: dict = {"__name__": "tutorial"}
     blocks = python_blocks(ROOT / "docs" / "new-domain.md")
     assert len(blocks) >= 5
     try:
         for block in blocks:
-            exec(compile(block, "docs/new-domain.md", "exec"), namespace)
+            if checks or "episodes=40000" not in block:
+                exec(compile(block, "docs/new-domain.md", "exec"), namespace)
+            elif "gap" not in namespace:
+                namespace["gap"] = namespace["Gap"]()  # what the first check's block makes
     finally:
         _unregister("gap")
     assert (tmp_path / "gap-plan.png").stat().st_size > 0
+
+
+def test_new_domain_tutorial_runs(tmp_path, monkeypatch):
+    """docs/new-domain.md as a reader would paste it, but for its two conformance checks of 40,000
+    simulated episodes each (about 13 s): the slow twin below runs every block."""
+    _run_tutorial(tmp_path, monkeypatch, checks=False)
+
+
+@pytest.mark.slow
+def test_new_domain_tutorial_runs_with_its_conformance_checks(tmp_path, monkeypatch, capsys):
+    """docs/new-domain.md, every block in one namespace, as a reader would paste it."""
+    _run_tutorial(tmp_path, monkeypatch, checks=True)
     out = capsys.readouterr().out
     assert "FAIL  simulation" in out and "plan against simulation" in out
 

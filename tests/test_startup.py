@@ -1,7 +1,8 @@
 """Start-up: what ``import beliefplan`` and the first commands import, and the ``.POMDP`` suffix.
 
-Each check runs a fresh interpreter and reads its :data:`sys.modules` at the
-end, so that what other tests imported does not hide an eager import.  No
+Each check runs a fresh interpreter and reads its :data:`sys.modules`, so that
+what other tests imported does not hide an eager import (the light commands run
+one after the other in one interpreter, each checked for what it adds).  No
 timing is asserted here (see ``benchmarks/bench_startup.py`` for the figures).
 """
 
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_contract import run_main
 
 import beliefplan
 from beliefplan import InvalidProblem, cli
@@ -31,31 +33,44 @@ TIGER = Path(__file__).resolve().parents[1] / "domains" / "data" / "tiger.95.pom
 
 _MARK = "@@modules@@"
 
-# Runs the CLI as ``python -m beliefplan.cli ARGS`` does, then prints the watched
-# modules that were imported.
+# Runs the CLI as ``python -m beliefplan.cli ARGS`` does, once for each ARGS in order, and
+# prints, for each, its exit code, its output and the watched modules that it imported (those
+# not already imported by the runs before it: a module an earlier run imported fails that run).
 _RUN_CLI = f"""
-import json, runpy, sys
+import io, json, runpy, sys, warnings
+warnings.filterwarnings("ignore", category=RuntimeWarning, module="runpy")  # runs 2, 3, ...
 watched = json.loads(sys.argv[1])
-sys.argv = ["beliefplan", *json.loads(sys.argv[2])]
-try:
-    runpy.run_module("beliefplan.cli", run_name="__main__", alter_sys=True)
-    code = 0
-except SystemExit as exc:
-    code = exc.code
-sys.stdout.flush()
-print("{_MARK}" + json.dumps({{"code": code, "loaded": [m for m in watched if m in sys.modules]}}))
+results = []
+for argv in json.loads(sys.argv[2]):
+    before = {{m for m in watched if m in sys.modules}}
+    sys.argv = ["beliefplan", *argv]
+    out = io.StringIO()
+    real = sys.stdout, sys.stderr
+    sys.stdout = sys.stderr = out
+    try:
+        runpy.run_module("beliefplan.cli", run_name="__main__", alter_sys=True)
+        code = 0
+    except SystemExit as exc:
+        code = exc.code
+    finally:
+        sys.stdout, sys.stderr = real
+    results.append({{"code": code, "out": out.getvalue(),
+                    "loaded": [m for m in watched if m in sys.modules and m not in before]}})
+print("{_MARK}" + json.dumps(results))
 """
 
 
-def _run_cli(*argv: str, watched: tuple[str, ...] = HEAVY + HEAVY_DOMAINS) -> tuple[int, list[str], str]:
+def _run_cli(*argvs: tuple[str, ...], watched: tuple[str, ...] = HEAVY + HEAVY_DOMAINS
+             ) -> list[tuple[int, list[str], str]]:
+    """Each command line of ``argvs`` in turn in one fresh interpreter: (exit code, modules, output)."""
     proc = subprocess.run(
-        [sys.executable, "-c", _RUN_CLI, json.dumps(list(watched)), json.dumps(list(argv))],
+        [sys.executable, "-c", _RUN_CLI, json.dumps(list(watched)), json.dumps([list(a) for a in argvs])],
         capture_output=True, text=True, timeout=60, check=False,
     )
     out, mark, report = proc.stdout.rpartition(_MARK)
     assert mark, f"no report from the child: stdout {proc.stdout!r}, stderr {proc.stderr!r}"
-    info = json.loads(report)
-    return info["code"], info["loaded"], out + proc.stderr
+    assert proc.stderr == "", proc.stderr
+    return [(r["code"], r["loaded"], r["out"]) for r in json.loads(report)]
 
 
 def test_import_beliefplan_loads_no_heavy_module() -> None:
@@ -66,30 +81,44 @@ def test_import_beliefplan_loads_no_heavy_module() -> None:
     assert proc.stdout.strip() == "[]"
 
 
-def test_domains_imports_no_domain(tmp_path: Path) -> None:
-    code, loaded, out = _run_cli("domains")
+SUFFIXES = (".POMDP", ".pomdp", ".Pomdp")
+
+
+@pytest.fixture(scope="module")
+def light_runs(tmp_path_factory) -> dict[str, tuple[int, list[str], str]]:
+    """The light commands, one after the other in one fresh interpreter (one start-up, not seven)."""
+    folder = tmp_path_factory.mktemp("startup")
+    argvs = {"domains": ("domains",), "plan tiger": ("plan", "tiger", "--horizon", "2"),
+             "--help": ("--help",)}
+    for suffix in SUFFIXES:
+        path = folder / f"tiger95{suffix}"
+        shutil.copyfile(TIGER, path)
+        argvs[suffix] = ("plan", str(path), "--horizon", "2", "--json")
+    return dict(zip(argvs, _run_cli(*argvs.values())))
+
+
+def test_domains_imports_no_domain(light_runs) -> None:
+    code, loaded, out = light_runs["domains"]
     assert code == 0 and loaded == []
     names = [line.split()[0] for line in out.strip().splitlines()]
     assert {"tiger", "two-box", "light-dark", "pomdp-file"} <= set(names)
 
 
-def test_plan_tiger_loads_no_heavy_module() -> None:
-    code, loaded, out = _run_cli("plan", "tiger", "--horizon", "2")
+def test_plan_tiger_loads_no_heavy_module(light_runs) -> None:
+    code, loaded, out = light_runs["plan tiger"]
     assert code == 0 and loaded == [], out
     assert "nodes expanded" in out
 
 
-@pytest.mark.parametrize("suffix", [".POMDP", ".pomdp", ".Pomdp"])
-def test_plan_pomdp_file_in_any_case_loads_no_heavy_module(tmp_path: Path, suffix: str) -> None:
-    path = tmp_path / f"tiger95{suffix}"
-    shutil.copyfile(TIGER, path)
-    code, loaded, out = _run_cli("plan", str(path), "--horizon", "2", "--json")
+@pytest.mark.parametrize("suffix", SUFFIXES)
+def test_plan_pomdp_file_in_any_case_loads_no_heavy_module(light_runs, suffix: str) -> None:
+    code, loaded, out = light_runs[suffix]
     assert code == 0 and loaded == [], out
     assert json.loads(out.splitlines()[0])["first_action"] == "listen"
 
 
-def test_help_lists_the_plug_ins_without_importing_them() -> None:
-    code, loaded, out = _run_cli("--help")
+def test_help_lists_the_plug_ins_without_importing_them(light_runs) -> None:
+    code, loaded, out = light_runs["--help"]
     assert code == 0 and loaded == []
     assert "stereo-match" in out and "two-box-calibrate" in out
 
@@ -98,9 +127,9 @@ def test_help_lists_the_plug_ins_without_importing_them() -> None:
     ("command", "option"), [("stereo-match", "--disparity-range"), ("two-box-calibrate", "--worlds")]
 )
 def test_plug_in_commands_still_work(command: str, option: str) -> None:
-    code, _, out = _run_cli(command, "--help", watched=())
-    assert code == 0
-    assert f"usage: beliefplan {command}" in out and option in out
+    proc = run_main(command, "--help")  # (in this process: what is imported is not the question)
+    assert proc.returncode == 0
+    assert f"usage: beliefplan {command}" in proc.stdout and option in proc.stdout
 
 
 def test_plug_in_command_parses_its_own_arguments(capsys: pytest.CaptureFixture[str]) -> None:

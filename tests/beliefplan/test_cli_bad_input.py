@@ -1,8 +1,9 @@
 """Bad input never hangs and never lies (issue 14): strict JSON, one line in our words, exit 2.
 
-The fuzz tests run the real command in a subprocess with a time and a memory
-limit: every run must exit 0 or 2, print at most one line on stderr when it
-fails, and never a traceback or the name of a Python exception.
+The fuzz tests run the command, through ``main`` in this process by default
+(a fixed set of examples) and in a subprocess with a time and a memory limit in
+the slow cases: every run must exit 0 or 2, print at most one line on stderr
+when it fails, and never a traceback or the name of a Python exception.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import sys
 import time
 
 import pytest
-from cli_contract import PYTHON_NAMES, ROOT, TIGER_FILE, assert_contract, cli, strict_json
+from cli_contract import PYTHON_NAMES, ROOT, TIGER_FILE, assert_contract, cli, run_main, strict_json
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -108,21 +109,27 @@ WORDS = st.sampled_from([
 FAST = ("--time-budget", "2")
 
 
-@settings(max_examples=int(os.environ.get("FUZZ_EXAMPLES", "12")), deadline=None,
-          suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(WORDS, min_size=1, max_size=7))
-def test_fuzz_random_command_lines(tmp_path_factory, words):
+def _fuzz_once(folder, words, run=cli) -> None:
+    """One fuzzed command line through ``run``: a subprocess (:func:`cli`) or :func:`run_main`."""
     args = tuple(words)
     if args[0] in ("plan", "simulate") and "--time-budget" not in args:
         args = args + FAST  # bound the search itself: the fuzz is about the input, not the planner
     if "two-box" in args:
         return  # building two-box renders and matches stereo pairs: covered by its own fuzz test
-    proc = cli(*args, cwd=tmp_path_factory.mktemp("fuzz"))
+    proc = run(*args, cwd=folder)
     assert_contract(proc, args)
+
+
+# derandomized: the same examples every run, safe to run without the subprocess's memory limit
+@settings(max_examples=int(os.environ.get("FUZZ_EXAMPLES", "12")), deadline=None, derandomize=True,
+          database=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(WORDS, min_size=1, max_size=7))
+def test_fuzz_random_command_lines(tmp_path_factory, words):
+    _fuzz_once(tmp_path_factory.mktemp("fuzz"), words, run=run_main)
 
 
 @pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(WORDS, min_size=1, max_size=9))
 def test_fuzz_random_command_lines_many(tmp_path_factory, words):
-    test_fuzz_random_command_lines.hypothesis.inner_test(tmp_path_factory, words)
+    _fuzz_once(tmp_path_factory.mktemp("fuzz"), words)

@@ -14,7 +14,7 @@ import re
 import subprocess
 
 import pytest
-from cli_contract import assert_contract, cli, strict_json
+from cli_contract import assert_contract, cli, run_main, strict_json
 
 import beliefplan
 from beliefplan import cli as cli_module
@@ -44,16 +44,13 @@ def what(m: re.Match[str]) -> str:
 
 
 @pytest.fixture(scope="module")
-def two_box_files(tmp_path_factory):
-    """The two-box plan written by ``plan --json``, compressed and expanded (built once)."""
+def two_box_files(two_box_runs, tmp_path_factory):
+    """The two-box plan written by ``plan --json``, compressed and expanded."""
     folder = tmp_path_factory.mktemp("two-box")
     out = {}
-    for name, extra in (("compressed", ()), ("expanded", ("--expand",))):
-        proc = cli("plan", "two-box", "--json", *extra)
-        assert_contract(proc, ("plan", "two-box", "--json", *extra))
-        assert proc.returncode == 0, proc.stderr
+    for name in ("compressed", "expanded"):
         path = folder / f"{name}.json"
-        path.write_text(proc.stdout, encoding="utf-8")
+        path.write_text(two_box_runs[name], encoding="utf-8")
         out[name] = path
     return out
 
@@ -99,13 +96,13 @@ def _l1_r1_band(conds: list[str]) -> list[tuple[float, float]]:
     return cells
 
 
-def test_two_box_plan_prints_its_branches_and_the_second_looks(capsys):
+def test_two_box_plan_prints_its_branches_and_the_second_looks(two_box_runs):
     """24 bins, the exact gap and the decision cuts (the defaults): L1-R1 detours below 0.6132 m,
     looks again from (-1.00,0.75) on four cells up to 0.6165 m (the cut where P(gap >= W) is
     0.95) and passes above; L2-R3 detours and every other
     report passes at once; a second look decides for every report, indented under its
     branch."""
-    text = run(capsys, "plan", "two-box").stdout
+    text = two_box_runs["text"]
     assert text.startswith("plan for two-box: expected cost 7.89162, exact\n"), text
     branches = root_branches(text)
     conds = [m["cond"] for m in branches]
@@ -136,8 +133,8 @@ def test_two_box_plan_prints_its_branches_and_the_second_looks(capsys):
     assert re.search(r"^size: tree nodes \d+, plan nodes \d+$", text, flags=re.M), text
 
 
-def test_two_box_plan_expanded_shows_every_l1_r1_bin(capsys):
-    text = run(capsys, "plan", "two-box", "--expand").stdout
+def test_two_box_plan_expanded_shows_every_l1_r1_bin(two_box_runs):
+    text = two_box_runs["text-expanded"]
     conds = [m["cond"] for m in root_branches(text)]
     l1r1 = [c for c in conds if c.startswith("L1-R1")]
     # the 24 bins and one decision cut (where P(gap >= W) reaches 0.95)
@@ -182,8 +179,8 @@ def test_two_box_json_branches_carry_the_condition_fields(two_box_files):
     assert d["expected_cost"] == pytest.approx(expanded["expected_cost"], abs=1e-12)
 
 
-def test_text_and_json_show_the_same_threshold(capsys, two_box_files):
-    text = run(capsys, "plan", "two-box").stdout
+def test_text_and_json_show_the_same_threshold(two_box_runs, two_box_files):
+    text = two_box_runs["text"]
     shown = re.search(r"L1-R1, d < ([0-9.]+) m", text)[1]
     d = strict_json(two_box_files["compressed"].read_text(encoding="utf-8"))
     threshold = d["nodes"][d["root"]]["outcomes"][0]["interval"][1]
@@ -259,11 +256,11 @@ def test_plot_draws_the_plan_that_is_printed(capsys, tmp_path, monkeypatch):
 # ------------------------------------------------------------------- evaluate
 def test_evaluate_round_trip_tiger(tmp_path):
     plan_file = tmp_path / "p.json"
-    proc = cli("plan", "tiger", "--horizon", "4", "--json")
+    proc = run_main("plan", "tiger", "--horizon", "4", "--json")
     assert_contract(proc, ("plan", "--json"))
     plan_file.write_text(proc.stdout, encoding="utf-8")
     planned = strict_json(proc.stdout)["expected_cost"]
-    proc = cli("evaluate", "tiger", str(plan_file), "--json")
+    proc = run_main("evaluate", "tiger", str(plan_file), "--json")
     assert_contract(proc, ("evaluate", "--json"))
     assert proc.returncode == 0, proc.stderr
     ev = strict_json(proc.stdout)

@@ -111,7 +111,7 @@ def test_branch_and_bound_never_changes_a_pomdp_result(spec: Any, h: int, memo: 
     )
 
 
-@pytest.mark.parametrize("width", [0.615, 0.62])
+@pytest.mark.parametrize("width", [0.615, pytest.param(0.62, marks=pytest.mark.slow)])
 def test_two_box_defaults_find_the_exhaustive_optimum(width: float) -> None:
     """The cases of issue 9: default options returned the detour (8.2439).
 

@@ -64,13 +64,25 @@ def test_independent_tiger_reference() -> None:
     assert v[400] == pytest.approx(19.371, abs=1e-3)  # the literature's infinite-horizon value
 
 
-@pytest.mark.parametrize("args", [["--suite", "huge"], ["--only", "nope"], ["--bogus"]])
-def test_argument_errors_exit_2_with_one_line(args: list[str]) -> None:
-    proc = subprocess.run([sys.executable, "-m", "benchmarks", *args], capture_output=True, text=True,
-                          timeout=60)
-    assert proc.returncode == 2
-    assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
-    assert "Traceback" not in proc.stderr
+@pytest.mark.parametrize("args, in_process", [
+    pytest.param(["--suite", "huge"], True, id="suite"),
+    pytest.param(["--only", "nope"], True, id="only"),
+    pytest.param(["--bogus"], False, id="bogus-python-m"),  # the real command, once
+])
+def test_argument_errors_exit_2_with_one_line(args: list[str], in_process: bool, capsys) -> None:
+    if in_process:
+        from benchmarks.runner import main
+
+        with pytest.raises(SystemExit) as exc:
+            main(args)
+        returncode, stderr = exc.value.code, capsys.readouterr().err
+    else:
+        proc = subprocess.run([sys.executable, "-m", "benchmarks", *args], capture_output=True, text=True,
+                              timeout=60)
+        returncode, stderr = proc.returncode, proc.stderr
+    assert returncode == 2
+    assert len(stderr.strip().splitlines()) == 1, stderr
+    assert "Traceback" not in stderr
 
 
 def test_peers_skip_cleanly_without_pomdp_py(tmp_path, monkeypatch) -> None:

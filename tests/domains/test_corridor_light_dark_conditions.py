@@ -170,12 +170,16 @@ def test_step_reading_is_matched_by_the_outcome_of_its_label(name: str) -> None:
         assert hits == [st.label]
 
 
-@pytest.mark.parametrize("name", ["corridor", "light-dark"])
-def test_simulating_the_compressed_plan_agrees_with_its_expected_cost(name: str) -> None:
+@pytest.mark.parametrize("name, episodes", [
+    pytest.param("corridor", 3000, id="corridor"),
+    pytest.param("light-dark", 500, id="light-dark"),  # 2 ms an episode
+    pytest.param("light-dark", 3000, marks=pytest.mark.slow, id="light-dark-3000"),
+])
+def test_simulating_the_compressed_plan_agrees_with_its_expected_cost(name: str, episodes: int) -> None:
     problem = beliefplan.make(name)
     plan = beliefplan.plan(problem, horizon=problem.default_horizon)
     small = plan.compress()
-    res = beliefplan.simulate(problem, small, episodes=3000, seed=2024)
+    res = beliefplan.simulate(problem, small, episodes=episodes, seed=2024)
     assert abs(res.mean_cost - plan.expected_cost) < 4 * res.stderr, res
     assert res.planned_cost == pytest.approx(plan.expected_cost, rel=1e-12)
 

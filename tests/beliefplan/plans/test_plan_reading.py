@@ -210,7 +210,7 @@ def threshold_problems(draw: Any, **fixed: Any) -> dict[str, Any]:
     return kw
 
 
-@settings(deadline=None, max_examples=40)
+@settings(deadline=None)  # the profile's examples: 25 by default, 200 in CI
 @given(threshold_problems(), st.integers(0, 2))
 def test_threshold_problems_compress_share_and_evaluate_to_the_plans_cost(kw, horizon):
     problem = ThresholdProblem(**kw)
@@ -248,7 +248,7 @@ def one_look_cost(plan: beliefplan.Plan, problem: ThresholdProblem) -> float:
     return problem.look_costs[k] + total
 
 
-@settings(deadline=None, max_examples=40)
+@settings(deadline=None)  # the profile's examples: 25 by default, 200 in CI
 @given(threshold_problems(bins=6), st.floats(-0.05, 0.05), st.floats(0.5, 2.0))
 def test_a_plan_evaluated_for_another_width_and_noise_equals_the_integral(kw, shift, noise_factor):
     made = ThresholdProblem(**{**kw, "look_costs": [0.01] * len(kw["noises"])})
@@ -291,11 +291,14 @@ def test_an_outcome_a_problem_cannot_cut_is_named():
 
 
 @pytest.mark.parametrize("name", [n for n in beliefplan.domain_names() if n != "pomdp-file"] + ["pomdp-file"])
-def test_every_registered_domain_evaluates_its_own_plan_to_its_cost(name):
-    params = {"path": "domains/data/tiger.95.pomdp"} if name == "pomdp-file" else {}
-    problem = beliefplan.make(name, **params)
-    horizon = min(problem.default_horizon, 4)
-    plan = beliefplan.plan(problem, horizon=horizon)
+def test_every_registered_domain_evaluates_its_own_plan_to_its_cost(name, request):
+    if name == "two-box":  # the shared default problem and its plan (horizon 3)
+        problem, plan = request.getfixturevalue("two_box"), request.getfixturevalue("two_box_plan")
+        assert plan.root.horizon == min(problem.default_horizon, 4)
+    else:
+        params = {"path": "domains/data/tiger.95.pomdp"} if name == "pomdp-file" else {}
+        problem = beliefplan.make(name, **params)
+        plan = beliefplan.plan(problem, horizon=min(problem.default_horizon, 4))
     for version in (plan, plan.compress(), plan.policy_graph()):
         assert beliefplan.evaluate(problem, version).expected_cost == pytest.approx(
             plan.expected_cost, rel=1e-9, abs=1e-9)

@@ -119,9 +119,12 @@ _AT_061 = ("look -> {L1-R1, d<t1: detour; "
     # the cuts, the bin holding that reading averaged below 0.95, and L1-R1 always detoured)
     (0.62, "look -> {L1-R1, d<t1: detour; L2-R3: detour; else: pass}"),
 ], ids=["0.48-pass", "0.55-look", "0.61-look-twice", "0.62-look"])
-def test_two_box_patterns_at_a_few_widths(width: float, expected: str) -> None:
+def test_two_box_patterns_at_a_few_widths(width: float, expected: str, request) -> None:
     p = beliefplan.make("two-box", robot_width=width)
-    plan = beliefplan.plan(p, horizon=p.default_horizon)
+    if width == p.scenario.robot_width == request.getfixturevalue("two_box").scenario.robot_width:
+        plan = request.getfixturevalue("two_box_plan")  # the default problem's, planned once
+    else:
+        plan = beliefplan.plan(p, horizon=p.default_horizon)
     assert pattern(plan) == expected
     assert pattern(plan_from_dict(plan.compress().to_dict())) == expected
 

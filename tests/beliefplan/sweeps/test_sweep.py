@@ -79,6 +79,11 @@ def test_serial_equals_distributed(serial, cluster, tmp_path):
     assert on_cluster.workers == cluster.scheduler_address
     assert comparable(on_cluster.rows) == comparable(serial.rows)
     assert comparable(read_rows(tmp_path / "c")) == comparable(serial.rows)
+
+
+@pytest.mark.slow
+def test_serial_equals_distributed_on_its_own_local_cluster(serial, tmp_path):
+    """As above on the LocalCluster that ``workers=2`` starts (two more worker processes)."""
     local = sweep("tiger", TIGER, horizon=3, out=tmp_path / "l", workers=2)  # its own LocalCluster
     assert local.workers == 2 and comparable(local.rows) == comparable(serial.rows)
 

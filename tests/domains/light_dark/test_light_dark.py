@@ -57,11 +57,16 @@ def test_outcomes_keep_the_mean_and_shrink_the_covariance() -> None:
         np.testing.assert_allclose(np.diag(o.belief.cov), expected, rtol=1e-9)
 
 
-@pytest.mark.parametrize("kw", [{}, {"motion_noise": 0.1}])
-def test_simulation_agrees_with_the_plan(kw: dict) -> None:
+@pytest.mark.parametrize("kw, episodes", [
+    pytest.param({}, 400, id="still-400"),
+    pytest.param({"motion_noise": 0.1}, 400, id="motion-400"),
+    pytest.param({}, 1500, marks=pytest.mark.slow, id="still-1500"),
+    pytest.param({"motion_noise": 0.1}, 1500, marks=pytest.mark.slow, id="motion-1500"),
+])
+def test_simulation_agrees_with_the_plan(kw: dict, episodes: int) -> None:
     p = beliefplan.make("light-dark", **kw)
     plan = beliefplan.plan(p, horizon=2 if not kw else 1)
-    res = beliefplan.simulate(p, plan, episodes=1500, seed=11)
+    res = beliefplan.simulate(p, plan, episodes=episodes, seed=11)
     assert abs(res.mean_cost - plan.expected_cost) <= 4 * res.stderr
 
 
@@ -112,7 +117,7 @@ def _tol(v: float) -> float:
     return 1e-9 * (1.0 + abs(v))
 
 
-@settings(max_examples=40)
+@settings(max_examples=settings.default.max_examples // 2)  # 12 by default, 100 in CI
 @given(small_problems(), st.data())
 def test_bounds_are_admissible(case: Any, data: Any) -> None:
     """lower_bound <= V <= value_bounds' upper end, and action_lower_bound <= Q, against the exact search."""

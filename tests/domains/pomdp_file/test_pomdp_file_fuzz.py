@@ -5,10 +5,11 @@ deleted, duplicated, swapped or added, numbers replaced by huge, negative,
 non-finite or garbage words, counts made huge, the text truncated, random
 bytes (UTF-8 or not) inserted -- are
 
-* planned by the real command in a subprocess with a time and a memory limit
-  (the contract of ``tests/cli_contract.py``: exit 0 or 2, one line in
-  our words on stderr when it fails, no traceback, no Python exception name,
-  and strict JSON on stdout when it succeeds), and
+* planned by the command (the contract of ``tests/cli_contract.py``: exit 0
+  or 2, one line in our words on stderr when it fails, no traceback, no Python
+  exception name, and strict JSON on stdout when it succeeds): a fixed set
+  through ``main`` in this process by default, random ones in a subprocess
+  with a time and a memory limit in the slow cases, and
 * read in-process by :func:`~domains.pomdp_file.read_pomdp`, many more of
   them: each is a problem, or a :class:`~beliefplan.errors.ParseError` with
   the file's path, or an :class:`~beliefplan.errors.InvalidProblem`.
@@ -24,7 +25,7 @@ from datetime import timedelta
 from pathlib import Path
 
 import pytest
-from cli_contract import assert_contract, cli  # the CLI's contract, in one place
+from cli_contract import assert_contract, cli, run_main  # the CLI's contract, in one place
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -113,11 +114,14 @@ def _check_in_process(data: bytes) -> None:
             pass
 
 
-def _check_command(data: bytes) -> None:
+def _check_command(data: bytes, in_process: bool = False) -> None:
     with tempfile.TemporaryDirectory() as folder:
         path = _write(data, folder)
         args = ("plan", path, "--horizon", "2", "--time-budget", "2", "--json")
-        proc = cli(*args, timeout=TIME_LIMIT, cwd=Path(folder))
+        if in_process:
+            proc = run_main(*args, cwd=Path(folder))
+        else:
+            proc = cli(*args, timeout=TIME_LIMIT, cwd=Path(folder))
         assert_contract(proc, args)
         if proc.returncode == 2:
             assert path in proc.stderr, proc.stderr
@@ -134,10 +138,11 @@ def test_read_pomdp_of_a_mutated_file_is_a_problem_or_a_parse_error(data):
     _check_in_process(data)
 
 
-@settings(_SUBPROCESS, max_examples=10)
+# derandomized: the same files every run, safe to plan without the subprocess's memory limit
+@settings(_SUBPROCESS, max_examples=10, derandomize=True, database=None)
 @given(mutated_tiger())
 def test_plan_of_a_mutated_file_exits_0_or_2_with_one_line(data):
-    _check_command(data)
+    _check_command(data, in_process=True)
 
 
 @pytest.mark.slow

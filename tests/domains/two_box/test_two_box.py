@@ -17,13 +17,13 @@ from domains.two_box.plots import plan_paths
 
 
 @pytest.fixture(scope="module")
-def problem():
-    return make_two_box()
+def problem(two_box):
+    return two_box
 
 
 @pytest.fixture(scope="module")
-def default_plan(problem):
-    return beliefplan.plan(problem, horizon=problem.scenario.horizon)
+def default_plan(two_box_plan):
+    return two_box_plan
 
 
 @pytest.fixture(scope="module")
@@ -391,8 +391,12 @@ def test_roadmap_is_networkx_and_costs_consistent(problem):
     assert r.pass_cost(x) < r.detour_cost(x) < r.blocked_cost(x)
 
 
-def test_full_planner_matches_exhaustive_on_coarse_grid():
-    p = make_two_box(search_spacing=0.5)
+@pytest.mark.parametrize("area", [
+    pytest.param(dict(search_x_min=-1.0, search_x_max=0.0), id="4-viewpoints"),  # 0.7 s exhaustive
+    pytest.param({}, marks=pytest.mark.slow, id="9-viewpoints"),  # 4 s
+])
+def test_full_planner_matches_exhaustive_on_coarse_grid(area):
+    p = make_two_box(search_spacing=0.5, **area)
     full = beliefplan.plan(p, horizon=2)
     exact = beliefplan.plan(p, horizon=2, hill_climb=False, memoize=False, branch_and_bound=False)
     assert exact.exact

@@ -4,7 +4,8 @@ Sizes are refused before anything is rendered, matched or calibrated, with the
 field, the value and the limit (``FILE:LINE:`` from a scenario file); the
 geometry is checked; a broken calibration cache is a miss that heals; and a
 fuzz test writes scenario files with random, mostly invalid, values and runs
-the real command on them in a subprocess with a time and a memory limit.
+the command on them: in this process by default, and in a subprocess with a time
+and a memory limit in the slow cases.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import time
 
 import numpy as np
 import pytest
-from cli_contract import PYTHON_NAMES, assert_contract, cli  # the CLI's contract, in one place
+from cli_contract import PYTHON_NAMES, assert_contract, cli, run_main  # the CLI's contract, in one place
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -26,7 +27,7 @@ from domains.two_box import TwoBoxProblem, make_two_box
 from domains.two_box import calibrate as calibrate_module
 from domains.two_box import problem as problem_module
 from domains.two_box.calibrate import cache_path, estimated_seconds
-from domains.two_box.calibration import DEFAULT_CALIBRATION_PATH, Calibration, scenario_fingerprint
+from domains.two_box.calibration import DEFAULT_CALIBRATION_PATH, Calibration
 from domains.two_box.scenario import (
     LIMITS,
     MAX_DISPARITIES,
@@ -198,31 +199,6 @@ def row_problem():
     return TwoBoxProblem.from_scenario(s, calibration=False)
 
 
-@pytest.fixture
-def quick_calibrate(monkeypatch):
-    """A stand-in for the real calibration (about 4 s a viewpoint): every look reports the truth.
-
-    The cache logic is under test here; the real look is run by the progress test below.
-    """
-    calls = []
-
-    def fake(s, belief, viewpoints, *, worlds_per_combination, seed, progress, indices):
-        calls.append(list(indices))
-        labels = (tuple(dict.fromkeys(h.left for h in belief.hypotheses)),
-                  tuple(dict.fromkeys(h.right for h in belief.hypotheses)))
-        n, looks = len(indices), len(belief.hypotheses) * worlds_per_combination
-        counts = tuple(np.broadcast_to(np.eye(len(lab)) * looks / len(lab),
-                                       (n, len(lab), len(lab))).copy() for lab in labels)
-        for done in range(1, n + 1):
-            progress(done, n)
-        return Calibration(viewpoints.points[indices].copy(), labels, counts,
-                           worlds_per_combination, seed, scenario_fingerprint(s), {},
-                           float(s.search_spacing))
-
-    monkeypatch.setattr(calibrate_module, "calibrate", fake)
-    return calls
-
-
 @pytest.mark.parametrize("content", [
     pytest.param(b"", id="empty"),
     pytest.param(b'{"version": 1, "fingerprint": "bd', id="truncated"),
@@ -307,11 +283,25 @@ def test_a_cache_that_cannot_be_written_is_one_warning(row_problem, tmp_path, mo
 
 
 # ------------------------------------------------------------------ 5. progress
-def test_a_calibrating_plan_shows_progress_on_stderr(tmp_path, monkeypatch, capsys):
+def test_a_calibrating_plan_shows_progress_on_stderr(tmp_path, monkeypatch, capsys, quick_calibrate):
+    """The CLI's progress lines, the cache and the quiet ``--json``, with the look stood in for.
+
+    The same on the real matcher (about 4 s a look): the slow twin below.
+    """
+    _calibrating_plan_shows_progress(tmp_path, monkeypatch, capsys, "--horizon=1")
+    assert [len(c) for c in quick_calibrate] == [1, 1]  # the plan, then the --json plan in a new cache
+
+
+@pytest.mark.slow
+def test_a_calibrating_plan_shows_progress_on_stderr_on_the_real_matcher(tmp_path, monkeypatch, capsys):
+    _calibrating_plan_shows_progress(tmp_path, monkeypatch, capsys)
+
+
+def _calibrating_plan_shows_progress(tmp_path, monkeypatch, capsys, *extra: str) -> None:
     from beliefplan.cli import main
 
     monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path / "shown"))
-    args = ["plan", "two-box"] + [f"--param={k}={v}" for k, v in _ROW.items()]
+    args = ["plan", "two-box", *extra] + [f"--param={k}={v}" for k, v in _ROW.items()]
     assert main(args) == 0
     err = capsys.readouterr().err
     assert re.search(r"calibrating the second look on the real matcher: 1/1 viewpoints", err), err
@@ -401,14 +391,17 @@ def scenario_files(draw):
     return data
 
 
-def _run_fuzz(data: bytes, tmp_path, monkeypatch) -> None:
-    """``plan two-box`` on the scenario ``data``: the CLI's contract, refusals within 10 s, no noise."""
+def _run_fuzz(data: bytes, tmp_path, monkeypatch, run=cli) -> None:
+    """``plan two-box`` on the scenario ``data``: the CLI's contract, refusals within 10 s, no noise.
+
+    ``run`` is :func:`cli_contract.cli` (a subprocess) or :func:`cli_contract.run_main`.
+    """
     f = tmp_path / "fuzz.toml"
     f.write_bytes(data)
     monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path / "cache"))
     args = ("plan", "two-box", "--scenario", str(f), "--json", "--time-budget", "5")
     t0 = time.perf_counter()
-    proc = cli(*args)
+    proc = run(*args)
     seconds = time.perf_counter() - t0
     assert_contract(proc, args)
     where = f"scenario {data!r}"
@@ -427,13 +420,13 @@ _FUZZ = dict(deadline=None, derandomize=True, database=None,
 @settings(max_examples=8, **_FUZZ)
 @given(data=scenario_files())
 def test_fuzz_scenario_files(tmp_path, monkeypatch, data):
-    """8 random scenario files (each refused in about a second, or planned in a few)."""
-    _run_fuzz(data, tmp_path, monkeypatch)
+    """8 random scenario files through ``main`` in this process (a refusal takes 10 ms, a plan 1 s)."""
+    _run_fuzz(data, tmp_path, monkeypatch, run=run_main)
 
 
 @pytest.mark.slow
 @settings(max_examples=120, **_FUZZ)
 @given(data=scenario_files())
 def test_fuzz_scenario_files_more(tmp_path, monkeypatch, data):
-    """120 more (a few minutes)."""
+    """120 more, each in a subprocess with a time and a memory limit (a few minutes)."""
     _run_fuzz(data, tmp_path, monkeypatch)

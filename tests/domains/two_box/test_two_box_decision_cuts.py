@@ -75,8 +75,10 @@ def _check_look(problem, belief, action) -> int:
 
 
 @pytest.fixture(scope="module")
-def cut_problem():
-    return make_two_box(decision_cuts=1)
+def cut_problem(two_box):
+    """``make_two_box(decision_cuts=1)``: the default problem."""
+    assert two_box.scenario.decision_cuts == 1
+    return two_box
 
 
 def test_the_cuts_are_where_the_posterior_meets_the_thresholds(cut_problem):
@@ -115,8 +117,9 @@ def test_unreachable_thresholds_give_no_cut():
     assert decision_cuts(h, 0.0, [(1.0, sure)], 1e-4, 0.61, 0.05) == []
 
 
-def test_the_cut_plan_is_exact_and_evaluates_to_its_cost(cut_problem):
-    plan = beliefplan.plan(cut_problem, horizon=cut_problem.default_horizon)
+def test_the_cut_plan_is_exact_and_evaluates_to_its_cost(cut_problem, two_box_plan):
+    plan = two_box_plan  # at the default horizon
+    assert plan.root.horizon == cut_problem.default_horizon
     assert plan.exact
     ev = beliefplan.evaluate(cut_problem, plan.compress())
     assert ev.expected_cost == pytest.approx(plan.expected_cost, abs=1e-9)

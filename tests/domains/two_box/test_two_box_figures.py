@@ -1,8 +1,9 @@
 """``beliefplan two-box figures``: every figure of the two-box experiment is a real PNG.
 
-The figures are drawn once in-process (:func:`domains.two_box.figures.write_figures`);
-the command is run in a subprocess for its contract: ``--only``, ``--json`` and
-one-line errors with exit 2.
+The figures are drawn in-process (:func:`domains.two_box.figures.write_figures`:
+two by default, every one in the slow cases); the command runs through ``main``
+in this process (``--only``, ``--json`` and one-line errors with exit 2: the
+contract of ``tests/cli_contract.py``) and once in a subprocess.
 """
 
 from __future__ import annotations
@@ -11,9 +12,8 @@ import os
 
 import pytest
 
-from domains.two_box import make_two_box
 from domains.two_box.figures import FIGURES, figure_names, plan_look, write_figures
-from tests.cli_contract import assert_contract, cli, strict_json
+from tests.cli_contract import assert_contract, cli, run_main, strict_json
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -24,16 +24,21 @@ def _is_png(path: str) -> bool:
 
 
 @pytest.fixture(scope="module")
-def problem():
-    return make_two_box()
+def problem(two_box):
+    return two_box
 
 
-def test_every_figure_is_a_png_over_10_kb(problem, tmp_path):
-    written = write_figures(problem, str(tmp_path))
-    assert [os.path.basename(p) for p in written] == [f"{n}.png" for n in FIGURES]
+@pytest.mark.parametrize("only", [
+    pytest.param(("fig11", "fig12"), id="fig11-fig12"),  # fig12 makes write_figures plan
+    pytest.param(None, marks=pytest.mark.slow, id="every-figure"),  # about 4 s of drawing
+])
+def test_every_figure_is_a_png_over_10_kb(problem, tmp_path, only):
+    written = write_figures(problem, str(tmp_path), only=only)
+    names = list(FIGURES) if only is None else list(only)
+    assert [os.path.basename(p) for p in written] == [f"{n}.png" for n in names]
     for path in written:
         assert _is_png(path), path
-    assert sorted(os.listdir(tmp_path)) == sorted(f"{n}.png" for n in FIGURES)  # no temporary left
+    assert sorted(os.listdir(tmp_path)) == sorted(f"{n}.png" for n in names)  # no temporary left
 
 
 def test_fig10_at_a_chosen_viewpoint_needs_no_plan(problem, tmp_path):
@@ -41,10 +46,9 @@ def test_fig10_at_a_chosen_viewpoint_needs_no_plan(problem, tmp_path):
     assert len(written) == 1 and _is_png(written[0])
 
 
-def test_the_plan_looks_where_fig10_looks_by_default(problem):
-    import beliefplan
-
-    plan = beliefplan.plan(problem, horizon=problem.default_horizon).compress()
+def test_the_plan_looks_where_fig10_looks_by_default(problem, two_box_plan):
+    assert problem.default_horizon == problem.scenario.horizon  # the plan write_figures makes
+    plan = two_box_plan.compress()
     look = plan_look(plan)
     assert look is not None and plan.first_action.target == pytest.approx(look)
 
@@ -61,7 +65,7 @@ def test_figure_names_keep_paper_order_and_refuse_unknown_ones():
 def test_only_and_json_write_just_those_files(tmp_path):
     out = tmp_path / "new"  # created: its parent exists
     args = ("two-box", "figures", "--out", str(out), "--only", "fig11,fig7", "--json")
-    proc = cli(*args)
+    proc = run_main(*args)
     assert_contract(proc, args)
     assert proc.returncode == 0, proc.stderr
     files = strict_json(proc.stdout)
@@ -82,7 +86,7 @@ def test_only_and_json_write_just_those_files(tmp_path):
 ])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, extra, needle):
     args = ("two-box", "figures", "--out", str(tmp_path / "o"), *extra)
-    proc = cli(*args)
+    proc = run_main(*args)
     assert_contract(proc, args)
     assert proc.returncode == 2 and needle in proc.stderr
     assert not (tmp_path / "o").exists()
@@ -93,10 +97,10 @@ def test_bad_out_folders_are_one_line_and_exit_2(tmp_path):
     a_file.write_text("x")
     for out, needle in ((tmp_path / "no" / "deeper", "does not exist"), (a_file, "not a folder")):
         args = ("two-box", "figures", "--out", str(out), "--only", "fig11")
-        proc = cli(*args)
+        proc = run_main(*args)
         assert_contract(proc, args)
         assert proc.returncode == 2 and needle in proc.stderr
     args = ("two-box", "figures")
-    proc = cli(*args)
+    proc = cli(*args)  # the real command, once
     assert_contract(proc, args)
     assert proc.returncode == 2 and "--out" in proc.stderr

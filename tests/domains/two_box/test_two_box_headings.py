@@ -187,18 +187,21 @@ def test_hill_climbing_neighbours_turn_one_step(panned):
 
 
 # ------------------------------------------------------------------ plans
-def test_more_headings_never_cost_more(flat, panned):
+@pytest.mark.parametrize("horizon", [2, pytest.param(3, marks=pytest.mark.slow, id="3-the-scenario's")])
+def test_more_headings_never_cost_more(flat, panned, horizon):
     """An exact search over a superset of looks: the panned plan is no dearer, and its expected
-    cost is what beliefplan.evaluate finds by walking it."""
-    a = beliefplan.plan(flat, horizon=flat.scenario.horizon)
-    b = beliefplan.plan(panned, horizon=panned.scenario.horizon)
+    cost is what beliefplan.evaluate finds by walking it (the scenario's horizon 3: slow)."""
+    assert flat.scenario.horizon == panned.scenario.horizon == 3
+    a = beliefplan.plan(flat, horizon=horizon)
+    b = beliefplan.plan(panned, horizon=horizon)
     assert b.expected_cost <= a.expected_cost + 1e-9
     ev = beliefplan.evaluate(panned, b)
     assert abs(ev.expected_cost - b.expected_cost) < 1e-9
     assert isinstance(b.root, DecisionNode)
 
 
-@pytest.mark.parametrize("width", [0.58, 0.61, 0.63])
+@pytest.mark.parametrize("width", [pytest.param(0.58, marks=pytest.mark.slow), 0.61,
+                                   pytest.param(0.63, marks=pytest.mark.slow)])
 def test_more_headings_never_cost_more_for_other_widths(flat, panned, width):
     fa = TwoBoxProblem(flat.scenario.with_overrides(robot_width=width), flat.view, flat.viewpoints)
     fb = TwoBoxProblem(panned.scenario.with_overrides(robot_width=width), panned.view,
@@ -266,13 +269,15 @@ def test_turned_looks_have_the_shipped_calibration(calibrated):
         assert np.array_equal(cal.counts[1][cal.nearest(tuple(pt))], c)
 
 
-def test_shipped_turned_rows_are_what_the_look_reports(calibrated):
-    """Three turned rows measured again on the real renderer and matcher give the same counts."""
+@pytest.mark.parametrize("count", [1, pytest.param(3, marks=pytest.mark.slow)])
+def test_shipped_turned_rows_are_what_the_look_reports(calibrated, count):
+    """Turned rows measured again on the real renderer and matcher give the same counts (one row,
+    about 3 s; three rows: slow)."""
     from domains.two_box.calibrate import calibrate
 
     p = calibrated
     vp, cal, s = p.viewpoints, p.calibration, p.scenario
-    rows = [i for i, pan in enumerate(vp.pan_of) if pan != 0][:: 17][:3]
+    rows = [i for i, pan in enumerate(vp.pan_of) if pan != 0][:: 17][:count]
     again = calibrate(s, p.initial_belief, vp, worlds_per_combination=s.calibration_worlds,
                       seed=s.calibration_seed, processes=1, indices=rows)
     for k, i in enumerate(rows):

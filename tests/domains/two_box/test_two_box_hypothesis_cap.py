@@ -2,8 +2,9 @@
 read back), and :func:`domains.two_box.vision.cap_hypotheses` keeps the heaviest hypotheses
 renormalized, in the ratios the matcher's votes gave them.
 
-The plans here use the ideal sensor (``calibration_worlds=0``): the notes come from the first
-view, not from the calibration, and no calibration has to be computed for the capped scenario.
+The plans here use the ideal sensor (``calibration_worlds=0``) and look one step ahead: the
+notes come from the first view, not from the calibration or the depth of the search, and no
+calibration has to be computed for the capped scenario.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ DROPPED_R3 = "R: disparity 68.09 px (weight 0.169)"
 
 def _plan(**overrides):
     p = make_two_box(calibration_worlds=0, **overrides)
-    return p, beliefplan.plan(p, horizon=p.scenario.horizon)
+    return p, beliefplan.plan(p, horizon=1)
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +81,7 @@ def test_a_cap_that_drops_nothing_has_no_note():
 def test_the_cli_prints_the_note(capsys):
     from beliefplan.cli import main
 
-    code = main(["plan", "two-box", "--param", "max_hypotheses=2",
+    code = main(["plan", "two-box", "--horizon", "1", "--param", "max_hypotheses=2",
                  "--param", "calibration_worlds=0"])
     out = capsys.readouterr().out
     assert code == 0

@@ -65,10 +65,11 @@ def test_zero_noise_is_the_paper(paper):
     assert eq4.initial_belief.pose_var == 0.0
 
 
-def test_vanishing_noise_takes_the_motion_path_to_the_same_plan(paper):
+@pytest.mark.parametrize("horizon", [2, pytest.param(3, marks=pytest.mark.slow)])
+def test_vanishing_noise_takes_the_motion_path_to_the_same_plan(paper, horizon):
     """k = 1e-9 runs the joint 4-d fusion and the Owen's-T bins; the plan and cost are k = 0's."""
-    base = beliefplan.plan(paper, horizon=3)
-    tiny = beliefplan.plan(with_noise(paper, 1e-9), horizon=3)
+    base = beliefplan.plan(paper, horizon=horizon)
+    tiny = beliefplan.plan(with_noise(paper, 1e-9), horizon=horizon)
     assert abs(tiny.expected_cost - base.expected_cost) < 1e-7
     assert tiny.root.action == base.root.action
     assert [b.probability for b in tiny.root.branches] == pytest.approx(
@@ -140,7 +141,11 @@ def test_joint_fusion_limits(paper):
         np.testing.assert_allclose(st.var1, np.einsum("i,nij,j->n", g, post, g), rtol=1e-5)
 
 
-def test_growing_noise_never_makes_a_look_more_informative(paper):
+@pytest.mark.parametrize("plan_ks", [
+    pytest.param((0.0, 0.005, 0.05), id="3-plans"),
+    pytest.param((0.0, 0.002, 0.005, 0.01, 0.02, 0.05), marks=pytest.mark.slow, id="6-plans"),
+])
+def test_growing_noise_never_makes_a_look_more_informative(paper, plan_ks):
     """Fused gap variance at every viewpoint and the plan's cost never fall as k grows."""
     b, pose = paper.initial_belief, paper.initial_pose
     ks = [0.0, 1e-3, 3e-3, 0.01, 0.03, 0.1]
@@ -148,8 +153,7 @@ def test_growing_noise_never_makes_a_look_more_informative(paper):
             for k in ks]
     for lo, hi in zip(var1, var1[1:]):
         assert np.all(hi >= lo * (1 - 1e-12))
-    costs = [beliefplan.plan(with_noise(paper, k), horizon=2).expected_cost
-             for k in (0.0, 0.002, 0.005, 0.01, 0.02, 0.05)]
+    costs = [beliefplan.plan(with_noise(paper, k), horizon=2).expected_cost for k in plan_ks]
     assert all(b_ >= a_ - 1e-9 for a_, b_ in zip(costs, costs[1:])), costs
 
 
@@ -215,10 +219,14 @@ def test_lateral_error_only_grows_along_a_path(paper):
     assert here == pytest.approx(0.05 ** 2 * math.dist(x, prob.roadmap.pos["gap"]))
 
 
-def test_branch_and_bound_is_exact_with_motion_noise(paper):
+@pytest.mark.parametrize("area", [
+    pytest.param(dict(search_x_min=-1.0, search_x_max=0.0), id="one-row-of-x"),
+    pytest.param({}, marks=pytest.mark.slow, id="the-search-area"),
+])
+def test_branch_and_bound_is_exact_with_motion_noise(paper, area):
     """The admissible bounds hold with the motion pass test: the same cost with and without them."""
     prob = TwoBoxProblem.from_scenario(
-        load_scenario(motion_noise=0.02, search_spacing=0.5, outcome_bins=4), calibration=False)
+        load_scenario(motion_noise=0.02, search_spacing=0.5, outcome_bins=4, **area), calibration=False)
     on = beliefplan.plan(prob, horizon=2)
     off = beliefplan.plan(prob, horizon=2, branch_and_bound=False, hill_climb=False)
     assert on.expected_cost == pytest.approx(off.expected_cost, abs=1e-9)

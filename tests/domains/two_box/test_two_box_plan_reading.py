@@ -16,18 +16,18 @@ from beliefplan.errors import InvalidProblem, OutsidePlan
 from beliefplan.plans.executor import select
 from beliefplan.plans.plan import DecisionNode, LeafNode
 from benchmarks.studies.two_box.robustness import RobustnessRow, robustness, robustness_table
-from domains.two_box import Look, make_two_box
+from domains.two_box import Look
 from domains.two_box.sensor import GAP
 
 
 @pytest.fixture(scope="module")
-def problem():
-    return make_two_box()
+def problem(two_box):
+    return two_box
 
 
 @pytest.fixture(scope="module")
-def default_plan(problem):
-    return beliefplan.plan(problem, horizon=problem.scenario.horizon)
+def default_plan(two_box_plan):
+    return two_box_plan
 
 
 @pytest.fixture(scope="module")
@@ -154,16 +154,18 @@ def test_a_step_reads_the_report_and_the_fused_gap(problem, default_plan):
         assert st.label == pr.labels[k] and pr.conditions()[k].matches(r)
 
 
-def test_simulating_the_compressed_plan_is_simulating_the_plan(problem, default_plan, compressed):
+@pytest.mark.parametrize("episodes", [10, pytest.param(40, marks=pytest.mark.slow)])
+def test_simulating_the_compressed_plan_is_simulating_the_plan(problem, default_plan, compressed,
+                                                              episodes):
     """The same seed takes the same branches: realized costs equal episode by episode."""
-    full = beliefplan.simulate(problem, default_plan, episodes=40, seed=7)
-    comp = beliefplan.simulate(problem, compressed, episodes=40, seed=7)
+    full = beliefplan.simulate(problem, default_plan, episodes=episodes, seed=7)
+    comp = beliefplan.simulate(problem, compressed, episodes=episodes, seed=7)
     assert np.array_equal(full.costs, comp.costs)
     assert full.events == comp.events
     assert comp.planned_cost == default_plan.expected_cost
     assert abs(comp.z_score) < 4.0, comp.to_dict()
     leaves = sum(1 for n in compressed.nodes() if isinstance(n, LeafNode))
-    assert sum(comp.leaf_counts.values()) == 40 and len(comp.leaf_counts) <= leaves
+    assert sum(comp.leaf_counts.values()) == episodes and len(comp.leaf_counts) <= leaves
 
 
 def test_a_rendered_pair_picks_the_branch_the_simulation_picks(problem, compressed):
@@ -322,7 +324,9 @@ def test_a_bad_cut_is_named(problem, default_plan):
 # ------------------------------------------------------------------ robustness to the width
 @pytest.fixture(scope="module")
 def rows():
-    return robustness(0.61)
+    """The fixed 0.61 m plan on a 0.60 m robot and on its own width (every width of the study:
+    the slow twin of the test below)."""
+    return robustness(0.61, [0.6, 0.61])
 
 
 def test_the_fixed_plan_on_its_own_width_costs_what_it_planned(rows, default_plan):
@@ -332,8 +336,7 @@ def test_the_fixed_plan_on_its_own_width_costs_what_it_planned(rows, default_pla
     assert own.regret == pytest.approx(0.0, abs=1e-9)
 
 
-def test_no_width_does_better_with_the_fixed_plan_than_with_its_own(rows):
-    assert [r.width for r in rows] == [round(0.55 + 0.01 * k, 2) for k in range(11)]
+def _no_width_does_better(rows) -> None:
     for r in rows:
         assert r.error is None, r
         if r.own_exact:
@@ -342,12 +345,24 @@ def test_no_width_does_better_with_the_fixed_plan_than_with_its_own(rows):
     assert any(r.cut_actions for r in rows)
 
 
+def test_no_width_does_better_with_the_fixed_plan_than_with_its_own(rows):
+    assert [r.width for r in rows] == [0.6, 0.61]
+    _no_width_does_better(rows)
+
+
+@pytest.mark.slow
+def test_no_width_of_the_study_does_better_with_the_fixed_plan_than_with_its_own():
+    rows = robustness(0.61)
+    assert [r.width for r in rows] == [round(0.55 + 0.01 * k, 2) for k in range(11)]
+    _no_width_does_better(rows)
+
+
 def test_an_evaluation_error_is_reported_in_its_row(monkeypatch):
     def refuse(problem, plan, **kw):
         raise OutsidePlan("the plan's action 'look@(-0.50,0.50)' is not available")
 
     monkeypatch.setattr(beliefplan, "evaluate", refuse)
-    (row,) = robustness(0.61, [0.6])
+    (row,) = robustness(0.61, [0.6], horizon=1)  # (one look deep: the row is under test, not the plan)
     assert row.evaluated_cost is None and row.regret is None
     assert "OutsidePlan" in row.error and "look@(-0.50,0.50)" in row.error
     assert "error: OutsidePlan" in robustness_table([row])

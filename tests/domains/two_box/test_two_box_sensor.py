@@ -24,8 +24,8 @@ from domains.two_box.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")
-def problem():
-    return make_two_box()
+def problem(two_box):
+    return two_box
 
 
 def _posteriors(problem, belief, action):
@@ -259,10 +259,10 @@ def test_views_out_of_the_matchers_disparity_range_are_excluded(problem):
                 assert s.disparity_min <= rig.disparity(comp.mean) <= s.disparity_max
 
 
-def test_a_wrong_report_can_change_the_decision(problem):
+def test_a_wrong_report_can_change_the_decision(problem, two_box_plan):
     """The calibrated model knows that "L1-R2" may really be the narrow L1-R1."""
     w = problem.scenario.robot_width
-    plan = beliefplan.plan(problem, horizon=problem.scenario.horizon)
+    plan = two_box_plan
     wide = [b for b in plan.root.branches if b.label.startswith("L1-R2")]
     assert wide and wide[0].node.decision == PASS
     hyps = {h.label: h for h in wide[0].node.belief.hypotheses}
@@ -345,12 +345,21 @@ def _check_missing_viewpoints_are_added(problem, tmp_path, monkeypatch, **area) 
     assert np.array_equal(again.calibration.counts[1], finer.calibration.counts[1])
 
 
+_ROW = dict(search_x_min=-1.0, search_x_max=0.0, search_z_min=0.25, search_z_max=0.25)
+
+
 def test_a_calibration_serves_its_area_and_missing_viewpoints_are_added(problem, tmp_path,
-                                                                          monkeypatch):
-    """On one row of the finer grid (seven viewpoints, one of them uncovered: about 2 s); the whole
-    finer grid (three uncovered, calibrated in worker processes) is marked slow."""
-    _check_missing_viewpoints_are_added(problem, tmp_path, monkeypatch, search_x_min=-1.0,
-                                        search_x_max=0.0, search_z_min=0.25, search_z_max=0.25)
+                                                                          monkeypatch, quick_calibrate):
+    """On one row of the finer grid (seven viewpoints, one of them uncovered), with the look stood
+    in for: only the uncovered viewpoint is run, merged and cached.  On the real matcher (about
+    2 s) and over the whole finer grid (three uncovered, calibrated in worker processes): slow."""
+    _check_missing_viewpoints_are_added(problem, tmp_path, monkeypatch, **_ROW)
+    assert [len(c) for c in quick_calibrate] == [1]
+
+
+@pytest.mark.slow
+def test_a_calibration_serves_its_area_on_the_real_matcher(problem, tmp_path, monkeypatch):
+    _check_missing_viewpoints_are_added(problem, tmp_path, monkeypatch, **_ROW)
 
 
 @pytest.mark.slow

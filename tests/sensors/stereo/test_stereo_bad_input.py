@@ -4,8 +4,10 @@ Sizes are refused before any work, against the limits of
 :mod:`sensors.stereo.limits`, in the API as in ``beliefplan stereo-match``;
 damaged image files give our one line on stderr, not libpng's; ``--plot`` is
 checked first; ``--json`` is strict JSON; long matches report progress.  The
-fuzz test runs random command lines in a subprocess with the time and memory
-limits of ``tests/cli_contract.py``, the contract every command keeps.
+fuzz test runs random command lines through ``main`` in this process (what
+reaches the file descriptors is recorded, as a subprocess's pipes would), and
+its slow twin runs more of them in subprocesses with the time and memory limits
+of ``tests/cli_contract.py``, the contract every command keeps.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from cli_contract import PYTHON_NAMES, assert_contract, cli, strict_json  # the CLI's contract, in one place
+from cli_contract import PYTHON_NAMES, assert_contract, cli, run_main, strict_json  # the CLI's contract
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -60,10 +62,14 @@ def pair_120x200(tmp_path_factory):
     return paths
 
 
-def _run(args, **kw):
-    """``beliefplan stereo-match ARGS`` in a subprocess with the fuzz test's time and memory limits."""
+def _run(args):
+    """``beliefplan stereo-match ARGS`` through ``main`` in this process, as a subprocess would record it.
+
+    What reaches the file descriptors is recorded (libpng's own lines too); the
+    real subprocess with a time and a memory limit runs in the slow fuzz cases.
+    """
     args = ("stereo-match", *args)
-    proc = cli(*args, **kw)
+    proc = run_main(*args)
     assert_contract(proc, args)
     return proc
 
@@ -81,7 +87,7 @@ def _main(args, capfd):
 # ------------------------------------------------------------ 1. limits before work
 def test_a_huge_disparity_range_is_refused_at_once_in_the_cli(pair_120x200):
     start = time.monotonic()
-    proc = _run((*pair_120x200, "--disparity-range", "0", "100000"), timeout=30)
+    proc = _run((*pair_120x200, "--disparity-range", "0", "100000"))
     assert proc.returncode == 2 and time.monotonic() - start < 20
     assert "100,001 disparities" in proc.stderr and "MAX_DISPARITIES" in proc.stderr
 
@@ -112,7 +118,7 @@ def test_an_image_above_max_pixels_is_refused_from_its_header(tmp_path):
     with pytest.raises(ImageError, match=r"30000x40000 = 1,200,000,000 pixels, more than the limit"):
         image_shape(str(big))
     start = time.monotonic()
-    proc = _run((str(big), str(big)), timeout=30)
+    proc = _run((str(big), str(big)))
     assert proc.returncode == 2 and "MAX_PIXELS" in proc.stderr and time.monotonic() - start < 20
 
 
@@ -403,10 +409,11 @@ def command_lines(draw, max_side: int = 24) -> tuple[tuple[ImageSpec, ImageSpec]
     return pair, words
 
 
-def _fuzz_once(folder: Path, pair: tuple[ImageSpec, ImageSpec], words: list[str]) -> None:
+def _fuzz_once(folder: Path, pair: tuple[ImageSpec, ImageSpec], words: list[str], run=cli) -> None:
+    """One fuzzed command line, through ``run``: a subprocess (:func:`cli`) or :func:`run_main`."""
     paths = [spec.write(folder, name) for spec, name in zip(pair, ("left", "right"), strict=True)]
     args = ("stereo-match", *paths, *words)
-    proc = cli(*args, cwd=folder)
+    proc = run(*args, cwd=folder)
     assert_contract(proc, args)  # exit 0 or 2; on error one line in our words; --json parses strictly
     assert not PYTHON_NAMES.search(proc.stdout)
     if proc.returncode == 0 and ("--json" in words or "--quiet" in words):
@@ -416,7 +423,8 @@ def _fuzz_once(folder: Path, pair: tuple[ImageSpec, ImageSpec], words: list[str]
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(command_lines())
 def test_fuzz_random_stereo_match_command_lines(tmp_path_factory, case):
-    _fuzz_once(tmp_path_factory.mktemp("fuzz"), *case)
+    """8 command lines through ``main`` in this process (the slow twin: 150 in subprocesses)."""
+    _fuzz_once(tmp_path_factory.mktemp("fuzz"), *case, run=run_main)
 
 
 @pytest.mark.slow

@@ -14,8 +14,8 @@ SLOW = [b for b in BLOCKS if b.slow]
 
 
 @pytest.fixture(scope="module")
-def rendered():
-    return doc_numbers.render_blocks(slow=False)  # one make_two_box() and one plan, a few seconds
+def rendered(two_box):
+    return doc_numbers.render_blocks(two_box, slow=False)  # make_two_box()'s, and one plan
 
 
 def _copy_docs(tmp_path):
@@ -49,11 +49,8 @@ def test_slow_generated_block_is_current(block):
     _check_current(block, doc_numbers.render_blocks())
 
 
-def test_the_default_plan_block_is_what_the_cli_prints(rendered, capsys):
-    from beliefplan.cli import main
-
-    assert main(["plan", "two-box"]) == 0
-    out = capsys.readouterr().out
+def test_the_default_plan_block_is_what_the_cli_prints(rendered, two_box_runs):
+    out = two_box_runs["text"]  # beliefplan plan two-box
     assert rendered["default-plan"].strip("`\n") in out
     assert {b.doc for b in BLOCKS if b.name == "default-plan"} == {"../README.md", "plans.md", "two-box.md"}
 

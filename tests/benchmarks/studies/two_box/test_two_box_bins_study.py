@@ -6,10 +6,9 @@ import math
 
 import pytest
 
-import beliefplan
 from beliefplan import InvalidProblem
-from domains.two_box import make_two_box
 from benchmarks.studies.two_box.bins_study import (
+    SENSORS,
     BinsRow,
     bins_study,
     bins_table,
@@ -18,17 +17,23 @@ from benchmarks.studies.two_box.bins_study import (
     nested_check,
     verdict,
 )
+from domains.two_box import load_scenario
 
 
-@pytest.fixture(scope="module")
-def rows() -> list[BinsRow]:
-    return bins_study([4, 6, 24], sensors=("ideal", "calibrated"))
+@pytest.fixture(scope="module", params=[
+    pytest.param(("ideal",), id="ideal"),  # 6 plans, about 4 s
+    pytest.param(("ideal", "calibrated"), marks=pytest.mark.slow, id="ideal-calibrated"),
+])
+def study(request) -> tuple[tuple[str, ...], list[BinsRow], list[BinsRow]]:
+    """The sensors, and the study of 4, 6 and 24 bins with the decision cuts and without them."""
+    sensors = request.param
+    return (sensors, bins_study([4, 6, 24], sensors=sensors),
+            bins_study([4, 6, 24], sensors=sensors, decision_cuts=0))
 
 
-def test_rows_are_finite_and_exact(rows):
-    assert [(r.sensor, r.bins) for r in rows] == [("ideal", 4), ("ideal", 6), ("ideal", 24),
-                                                   ("calibrated", 4), ("calibrated", 6),
-                                                   ("calibrated", 24)]
+def test_rows_are_finite_and_exact(study):
+    sensors, rows, _ = study
+    assert [(r.sensor, r.bins) for r in rows] == [(s, n) for s in sensors for n in (4, 6, 24)]
     for r in rows:
         assert math.isfinite(r.expected_cost) and r.exact
         assert 1 <= r.looks_likeliest <= r.looks_worst <= 3
@@ -38,53 +43,54 @@ def test_rows_are_finite_and_exact(rows):
         assert 0.0 <= r.unoffered_on_finest <= 1.0
 
 
-def test_the_default_is_the_24_calibrated_bins(rows):
-    default = make_two_box()
-    assert default.scenario.outcome_bins == 24
-    plan = beliefplan.plan(default, horizon=default.default_horizon)
-    row = next(r for r in rows if (r.sensor, r.bins) == ("calibrated", 24))
-    assert abs(row.expected_cost - plan.expected_cost) < 1e-9
+def test_the_study_s_calibrated_sensor_is_the_default_problem():
+    """The cheap twin of the next test: the calibrated 24 bins are ``make_two_box()``'s problem."""
+    assert SENSORS["calibrated"] == {}
+    assert load_scenario().outcome_bins == 24
+
+
+@pytest.mark.slow
+def test_the_default_is_the_24_calibrated_bins(two_box, two_box_plan):
+    (row,) = bins_study([24], sensors=("calibrated",))
+    assert two_box.scenario.outcome_bins == 24
+    assert abs(row.expected_cost - two_box_plan.expected_cost) < 1e-9
     assert row.looks_worst == 2 and 0.0 < row.p_look_again < 0.1
 
 
-@pytest.fixture(scope="module")
-def uncut_rows() -> list[BinsRow]:
-    return bins_study([4, 6, 24], sensors=("ideal", "calibrated"), decision_cuts=0)
-
-
-def test_a_one_look_plan_on_the_finest_bins_keeps_its_cost_but_may_break_the_risk_rule(
-        rows, uncut_rows):
+def test_a_one_look_plan_on_the_finest_bins_keeps_its_cost_but_may_break_the_risk_rule(study):
     """After one look the plan decides, and a decision's cost is linear in P(gap >= W), which the
     finer cells split exactly (a martingale): the cost on the finest bins is the plan's own.  (A
     plan that looks again is not: its second look's sub-plan meets other posteriors.)  What
     changes is whether its passes are still allowed there: without the decision cuts, 6
-    calibrated bins pass on more than 1 % of the probability where the finer bins forbid it;
-    with them, on less than 0.2 %.
+    bins pass on more than 1 % of the probability where the finer bins forbid it (1.5 % ideal,
+    more calibrated); with them, on less than 0.2 %.
     """
+    sensors, rows, uncut_rows = study
     for r in rows + uncut_rows:
         assert math.isfinite(r.on_finest)
         if r.looks_worst == 1:
             assert abs(r.on_finest - r.expected_cost) < 1e-9, r
-    six = next(r for r in uncut_rows if (r.sensor, r.bins) == ("calibrated", 6))
-    assert six.unoffered_on_finest > 0.01
-    six_cut = next(r for r in rows if (r.sensor, r.bins) == ("calibrated", 6))
-    assert six_cut.unoffered_on_finest < 0.002
-    for rs in (rows, uncut_rows):
-        finest = next(r for r in rs if (r.sensor, r.bins) == ("calibrated", 24))
-        assert finest.unoffered_on_finest == 0.0
+    for sensor in sensors:
+        six = next(r for r in uncut_rows if (r.sensor, r.bins) == (sensor, 6))
+        assert six.unoffered_on_finest > 0.01
+        six_cut = next(r for r in rows if (r.sensor, r.bins) == (sensor, 6))
+        assert six_cut.unoffered_on_finest < 0.002
+        for rs in (rows, uncut_rows):
+            finest = next(r for r in rs if (r.sensor, r.bins) == (sensor, 24))
+            assert finest.unoffered_on_finest == 0.0
 
 
-def test_the_cuts_bring_coarse_bins_close_to_fine_ones(rows, uncut_rows):
+def test_the_cuts_bring_coarse_bins_close_to_fine_ones(study):
     """With the cuts, 4 and 6 bins are within 0.005 s of 24 for both sensors; without them the
     calibrated 6 bins are 0.02 s below 24 (the cost of a forbidden risk)."""
-    for rs, tol in ((rows, 0.005), (uncut_rows, None)):
-        for sensor in ("ideal", "calibrated"):
-            by = {r.bins: r for r in rs if r.sensor == sensor}
-            if tol is not None:
-                assert abs(by[4].expected_cost - by[24].expected_cost) < tol, sensor
-                assert abs(by[6].expected_cost - by[24].expected_cost) < tol, sensor
-    by = {r.bins: r for r in uncut_rows if r.sensor == "calibrated"}
-    assert by[24].expected_cost - by[6].expected_cost > 0.02
+    sensors, rows, uncut_rows = study
+    for sensor in sensors:
+        by = {r.bins: r for r in rows if r.sensor == sensor}
+        assert abs(by[4].expected_cost - by[24].expected_cost) < 0.005, sensor
+        assert abs(by[6].expected_cost - by[24].expected_cost) < 0.005, sensor
+    if "calibrated" in sensors:  # (the slow parametrization)
+        by = {r.bins: r for r in uncut_rows if r.sensor == "calibrated"}
+        assert by[24].expected_cost - by[6].expected_cost > 0.02
     table = comparison_table(rows, uncut_rows)
     assert table.count("\n") == 1 + len(rows)
     with pytest.raises(InvalidProblem, match="same sensors and bin counts"):
@@ -110,14 +116,16 @@ def test_from_12_bins_with_the_cuts_every_cost_is_within_a_millisecond_of_64():
     assert convergence(rows, 0.001) == {"ideal": 12, "calibrated": 12}
 
 
-def test_the_brief_s_shapes_under_the_first_release_s_model():
+@pytest.mark.parametrize("sensor, bins, looks, cost, tol", [
+    pytest.param("calibrated", 6, 1, 7.84098, 1e-5, id="calibrated-6-fig12"),
+    pytest.param("calibrated", 4, 2, 7.930, 5e-4, marks=pytest.mark.slow, id="calibrated-4"),
+    pytest.param("ideal", 6, 2, 7.789, 5e-4, marks=pytest.mark.slow, id="ideal-6"),
+])
+def test_the_brief_s_shapes_under_the_first_release_s_model(sensor, bins, looks, cost, tol):
     """With two hypotheses per corner and the linearized gap (the first release): 4 calibrated bins
     look twice (7.930), 6 calibrated bins are Fig. 12 (7.841), 6 ideal bins look twice (7.789)."""
-    by = {(r.sensor, r.bins): r for r in bins_study([4, 6], max_hypotheses=2, exact_gap=0,
-                                                     decision_cuts=0)}
-    assert by["calibrated", 4].looks_worst == 2 and abs(by["calibrated", 4].expected_cost - 7.930) < 5e-4
-    assert by["calibrated", 6].looks_worst == 1 and abs(by["calibrated", 6].expected_cost - 7.84098) < 1e-5
-    assert by["ideal", 6].looks_worst == 2 and abs(by["ideal", 6].expected_cost - 7.789) < 5e-4
+    (r,) = bins_study([bins], sensors=(sensor,), max_hypotheses=2, exact_gap=0, decision_cuts=0)
+    assert r.looks_worst == looks and abs(r.expected_cost - cost) < tol
 
 
 def test_nested_bins_need_not_lower_the_cost_without_the_cuts():
@@ -161,10 +169,14 @@ def test_bad_input():
         convergence([], -1.0)
 
 
-def test_with_the_cuts_the_first_nested_refinements_do_not_raise_the_cost():
+@pytest.mark.parametrize("sensors", [
+    pytest.param(("ideal",), id="ideal"),
+    pytest.param(("ideal", "calibrated"), marks=pytest.mark.slow, id="ideal-calibrated"),
+])
+def test_with_the_cuts_the_first_nested_refinements_do_not_raise_the_cost(sensors):
     """With the cuts no cell of the first look straddles a threshold: 4 -> 8 and 8 -> 16 bins cost
     the same or less, and the coarse plan stays within the finer problem's rule (up to the second
     look, whose cuts depend on the first reading)."""
-    for r in nested_check([(4, 8), (8, 16)]):
+    for r in nested_check([(4, 8), (8, 16)], sensors=sensors):
         assert r.fine_cost <= r.coarse_cost + 1e-9, r
         assert r.unoffered_mass < 1e-3, r
