@@ -48,6 +48,8 @@ import time
 from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
+from ._budget import Budget, clipped_estimate
+from .beliefs import PROBABILITY_TOL  # how far outcome probabilities may sum from one
 from .errors import InvalidBelief, InvalidProblem
 from .interfaces import Action, Belief, Decision, Pose, Problem, SearchHints
 from .plans.plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
@@ -63,8 +65,6 @@ ENGINES = ("auto", "generic")
 #: The longest horizon :func:`plan` accepts: the search recurses once per step, and a
 #: plan's JSON nests no deeper than its nodes (docs/limits.md).
 MAX_HORIZON = 10_000
-#: How far outcome probabilities may sum from one before the planner refuses them.
-PROBABILITY_TOL = 1e-6
 #: A hill-climbing step must lower the Q-value by more than this, relative to it
 #: (``max(1, |Q|)``): smaller differences are round-off, and a climb that followed
 #: them would walk a plateau by the last bits of its values, which memoization
@@ -203,7 +203,7 @@ class _NodeActions:
         s = self.search
         if i in self.exact:
             return self.exact[i]
-        if s.past_deadline():  # the rest of this node is covered by its bound
+        if s.budget.past_deadline():  # the rest of this node is covered by its bound
             self.skipped = True
             return math.inf
         if not s.o.branch_and_bound:
@@ -230,14 +230,14 @@ class _NodeActions:
 class _Search:
     """One run of the search; holds the memo and the statistics."""
 
-    def __init__(self, problem: Problem, opts: PlannerOptions) -> None:
+    def __init__(self, problem: Problem, opts: PlannerOptions, stats: PlanStats) -> None:
         self.p = problem
         self.o = opts
         self.g = problem.discount
-        self.stats = PlanStats()
+        self.stats = stats
         self.memo: dict[tuple[Any, Belief, int], PlanNode] = {}
-        # stop expanding at 90 % of the budget: what is in flight then still has to finish
-        self.deadline = None if opts.time_budget is None else time.perf_counter() + 0.9 * opts.time_budget
+        # stop expanding at 90 % of the time budget: what is in flight then still has to finish
+        self.budget = Budget(self.stats, opts.node_budget, opts.time_budget, 0.9)
         #: The problem's search hints (``None``: it declares none), asked for once.
         self.hints = problem.capability(SearchHints)
         graph = self.hints.viewpoint_graph() if opts.hill_climb and self.hints is not None else None
@@ -262,22 +262,6 @@ class _Search:
             lo = max(lo, self.hints.lower_bound(b, x, h))
         return lo
 
-    def past_deadline(self) -> bool:
-        if self.deadline is not None and time.perf_counter() >= self.deadline:
-            self.stats.budget_exhausted = True
-            return True
-        return False
-
-    def out_of_budget(self) -> bool:
-        if self.stats.budget_exhausted:
-            return True
-        o = self.o
-        if (o.node_budget is not None and self.stats.nodes_expanded >= o.node_budget) or (
-            self.deadline is not None and time.perf_counter() >= self.deadline
-        ):
-            self.stats.budget_exhausted = True
-        return self.stats.budget_exhausted
-
     def estimate_leaf(self, b: Belief, x: Pose, h: int, reason: str) -> LeafNode:
         """Value a node without expanding it, with the error that may cost."""
         if h == 0:  # no step left: the value is exact, the leaf that expand() makes
@@ -288,8 +272,7 @@ class _Search:
         lo, hi = self.value_bounds(b, x, h)
         if self.hints is not None:
             lo = max(lo, self.hints.lower_bound(b, x, h))
-        est = min(max(cost, lo), hi) if lo <= hi else cost
-        err = max(est - lo, hi - est) if math.isfinite(lo) and math.isfinite(hi) else math.inf
+        est, err = clipped_estimate(cost, lo, hi)
         self.stats.leaves += 1
         return LeafNode(b, x, h, est, d, reason, err)
 
@@ -319,7 +302,7 @@ class _Search:
             cost, d = p.horizon_cost(b, x)
             self.stats.leaves += 1
             return LeafNode(b, x, 0, cost, d, "horizon")
-        if self.out_of_budget():
+        if self.budget.exhausted():
             return self.estimate_leaf(b, x, h, "budget")
         self.stats.nodes_expanded += 1
 
@@ -608,8 +591,7 @@ def plan(
         if engine == "auto" and memoize and x0 is None and pomdp_search.applies(problem):
             root = pomdp_search.solve(problem, opts, b0, stats)  # type: ignore[arg-type]
         else:
-            search = _Search(problem, opts)
-            search.stats = stats
+            search = _Search(problem, opts, stats)
             root = search.solve(b0, x0, horizon, 1.0)
     finally:
         sys.setrecursionlimit(limit)

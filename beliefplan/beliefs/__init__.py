@@ -28,7 +28,7 @@ The numerics that turn a continuous measurement into finitely many outcomes
 
 from __future__ import annotations
 
-from ._checks import DEFAULT_TOL
+from ._checks import PROBABILITY_TOL
 from .discrete import DiscreteBelief
 from .discretize import (
     bivariate_normal_cdf,
@@ -43,7 +43,7 @@ from .grid import GridBelief
 from .mixture import GaussianMixtureBelief
 
 __all__ = [
-    "DEFAULT_TOL",
+    "PROBABILITY_TOL",
     "DiscreteBelief",
     "GaussianBelief",
     "GaussianLikelihood",

@@ -8,8 +8,10 @@ import numpy as np
 
 from ..errors import InvalidBelief
 
-#: Tolerance within which probabilities must sum to one.
-DEFAULT_TOL = 1e-6
+#: How far from one the probabilities of a belief, of a model's rows or of an action's outcomes may
+#: sum (and how far below zero one may be) before they are refused: the one tolerance of the core,
+#: :data:`beliefplan.beliefs.PROBABILITY_TOL`.
+PROBABILITY_TOL = 1e-6
 
 
 def as_array(name: str, value: Any, ndim: int | None = None) -> np.ndarray:

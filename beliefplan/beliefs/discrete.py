@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import FusionError, InvalidBelief
 from ..interfaces import Belief
-from ._checks import DEFAULT_TOL, as_array, check_labels, check_probabilities, round_key
+from ._checks import PROBABILITY_TOL, as_array, check_labels, check_probabilities, round_key
 
 __all__ = ["DiscreteBelief"]
 
@@ -43,7 +43,7 @@ class DiscreteBelief(Belief):
         probs: Any,
         labels: Sequence[str] | None = None,
         *,
-        tol: float = DEFAULT_TOL,
+        tol: float = PROBABILITY_TOL,
         key_decimals: int = 10,
     ) -> None:
         p = check_probabilities("probs", as_array("probs", probs, ndim=1), tol)
@@ -105,7 +105,7 @@ class DiscreteBelief(Belief):
 
     def _replace(self, probs: np.ndarray) -> DiscreteBelief:
         return DiscreteBelief(
-            probs / probs.sum(), self.labels, tol=1e-6, key_decimals=self.key_decimals
+            probs / probs.sum(), self.labels, tol=PROBABILITY_TOL, key_decimals=self.key_decimals
         )
 
     def __repr__(self) -> str:

@@ -16,7 +16,11 @@ from typing import Any
 
 import numpy as np
 
+from .._lazy import deferred_module
 from ..errors import InvalidProblem
+
+# scipy.special (Owen's T, the normal quantiles) takes a few tenths of a second to import
+special = deferred_module("scipy.special")
 
 __all__ = ["discretize_normal", "discretize_fused_mean", "bivariate_normal_cdf", "normal_bin_edges",
            "normal_cells", "fused_mean_cells"]
@@ -57,9 +61,7 @@ def normal_bin_edges(n: int) -> np.ndarray:
     >>> normal_bin_edges(2).tolist()
     [-inf, 0.0, inf]
     """
-    from scipy.special import ndtri
-
-    return np.asarray(ndtri(np.linspace(0.0, 1.0, n + 1)), dtype=float)
+    return np.asarray(special.ndtri(np.linspace(0.0, 1.0, n + 1)), dtype=float)
 
 
 @functools.lru_cache(maxsize=64)
@@ -86,8 +88,6 @@ def bivariate_normal_cdf(h: Any, k: Any, rho: Any) -> np.ndarray:
     >>> round(float(bivariate_normal_cdf(0.0, 0.0, 0.5)), 12)  # 1/4 + asin(rho) / (2 pi)
     0.333333333333
     """
-    from scipy import special
-
     h, k, r = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (h, k, rho)))
     if np.any(np.abs(r) >= 1.0) or np.any(np.isnan(h)) or np.any(np.isnan(k)):
         raise InvalidProblem("need |rho| < 1 and h, k not NaN")
@@ -168,8 +168,6 @@ def discretize_fused_mean(
     >>> bool(abs((p * stats.norm.sf((0.1 - m) / 0.6)).sum() - stats.norm.sf(0.1)) < 1e-12)
     True
     """
-    from scipy.special import ndtri
-
     if n < 1:
         raise InvalidProblem(f"n must be >= 1, got {n!r}")
     if not prior_std > 0:
@@ -188,7 +186,7 @@ def discretize_fused_mean(
     tiny = np.finfo(float).tiny
     p_hi = np.clip(1.0 - q, tiny, 1.0)
     q_lo = np.clip(q, tiny, 1.0)
-    z = np.where(q < 0.5, -ndtri(q_lo), ndtri(p_hi))
+    z = np.where(q < 0.5, -special.ndtri(q_lo), special.ndtri(p_hi))
     reps = threshold + s1[..., None] * z
     edges = mean + spread[..., None] * e[1:-1]
     # far in a tail, 1 - q rounds to 0 or 1 and the quantile leaves the bin; the probability there
@@ -221,12 +219,10 @@ def normal_cells(mean: float, std: float, cuts: Any) -> tuple[np.ndarray, np.nda
     >>> p.tolist(), [round(v, 6) for v in z.tolist()]
     ([0.5, 0.5], [-0.797885, 0.797885])
     """
-    from scipy.special import ndtr
-
     if not std > 0:
         raise InvalidProblem(f"std must be > 0, got {std!r}")
     e = _cells(mean, std, cuts)
-    probs = np.diff(ndtr(e))
+    probs = np.diff(special.ndtr(e))
     pdf = np.exp(-(e**2) / 2.0) / _SQRT_2PI
     with np.errstate(divide="ignore", invalid="ignore"):
         cond = (pdf[:-1] - pdf[1:]) / probs
@@ -259,8 +255,6 @@ def fused_mean_cells(
     >>> bool(abs((p * stats.norm.sf((0.1 - m) / 0.6)).sum() - stats.norm.sf(0.1)) < 1e-12)
     True
     """
-    from scipy.special import ndtri
-
     if not prior_std > 0:
         raise InvalidProblem(f"prior_std must be > 0, got {prior_std!r}")
     s1 = float(post_std)
@@ -270,14 +264,12 @@ def fused_mean_cells(
     rho = spread / prior_std
     e = _cells(mean, spread, cuts)
     c = (threshold - mean) / prior_std
-    from scipy.special import ndtr
-
-    probs = np.diff(ndtr(e))
+    probs = np.diff(special.ndtr(e))
     below = np.diff(bivariate_normal_cdf(e, c, rho))  # P(cell, X < t)
     with np.errstate(divide="ignore", invalid="ignore"):
         q = np.where(probs > 0, np.clip(below / probs, 0.0, 1.0), 0.5)
     tiny = np.finfo(float).tiny
-    z = np.where(q < 0.5, -ndtri(np.clip(q, tiny, 1.0)), ndtri(np.clip(1.0 - q, tiny, 1.0)))
+    z = np.where(q < 0.5, -special.ndtri(np.clip(q, tiny, 1.0)), special.ndtri(np.clip(1.0 - q, tiny, 1.0)))
     reps = threshold + s1 * z
     lo, hi = mean + spread * e[:-1], mean + spread * e[1:]
     inside = 1e-9 * spread

@@ -16,8 +16,9 @@ from ..errors import InvalidBelief, InvalidProblem
 from ..interfaces import Belief
 from ._checks import as_array, check_covariance, round_key
 
-# scipy.stats takes about a second to import; only pdf() needs it
+# scipy.stats takes about a second to import; only pdf() needs it (scipy.special: chi2_gate)
 stats = deferred_module("scipy.stats")
+special = deferred_module("scipy.special")
 
 __all__ = ["GaussianBelief", "GaussianLikelihood", "mahalanobis2", "chi2_gate"]
 
@@ -61,10 +62,8 @@ def chi2_gate(confidence: float, dof: int) -> float:
         raise InvalidProblem(f"confidence must be in (0, 1), got {confidence!r}")
     if not dof > 0:
         raise InvalidProblem(f"dof (degrees of freedom) must be > 0, got {dof!r}")
-    from scipy.special import gammaincinv
-
     # the chi-square quantile: chi2(k) is Gamma(k/2, scale 2), so Q_k(p) = 2 P^-1(k/2, p)
-    return float(2.0 * gammaincinv(dof / 2.0, confidence))
+    return float(2.0 * special.gammaincinv(dof / 2.0, confidence))
 
 
 class GaussianLikelihood(NamedTuple):

@@ -10,7 +10,7 @@ import numpy as np
 from .._lazy import deferred_module
 from ..errors import FusionError, InvalidBelief
 from ..interfaces import Belief
-from ._checks import DEFAULT_TOL, as_array, check_probabilities, round_key
+from ._checks import PROBABILITY_TOL, as_array, check_probabilities, round_key
 
 # scipy.stats takes about a second to import; only from_gaussian needs it
 stats = deferred_module("scipy.stats")
@@ -46,7 +46,7 @@ class GridBelief(Belief):
     __slots__ = ("axes", "probs", "key_decimals", "_key")
 
     def __init__(
-        self, axes: Sequence[Any], probs: Any, *, tol: float = DEFAULT_TOL, key_decimals: int = 10
+        self, axes: Sequence[Any], probs: Any, *, tol: float = PROBABILITY_TOL, key_decimals: int = 10
     ) -> None:
         axes_t = tuple(as_array(f"axes[{i}]", a, ndim=1) for i, a in enumerate(axes))
         for i, a in enumerate(axes_t):

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import FusionError, InvalidBelief
 from ..interfaces import Belief
-from ._checks import DEFAULT_TOL, as_array, check_labels, check_probabilities, round_key
+from ._checks import PROBABILITY_TOL, as_array, check_labels, check_probabilities, round_key
 from .gaussian import GaussianBelief, GaussianLikelihood, chi2_gate
 
 __all__ = ["GaussianMixtureBelief"]
@@ -44,7 +44,7 @@ class GaussianMixtureBelief(Belief):
         components: Sequence[GaussianBelief],
         labels: Sequence[str] | None = None,
         *,
-        tol: float = DEFAULT_TOL,
+        tol: float = PROBABILITY_TOL,
     ) -> None:
         w = check_probabilities("weights", as_array("weights", weights, ndim=1), tol)
         comps = tuple(components)
@@ -94,7 +94,7 @@ class GaussianMixtureBelief(Belief):
             mixture of normals (another view's hypotheses), or a direct
             ``GaussianLikelihood(z, R)`` (``H`` the identity).
         confidence : float
-            Pairs whose :func:`~beliefplan.mahalanobis2` exceeds the chi-square
+            Pairs whose :func:`~beliefplan.beliefs.mahalanobis2` exceeds the chi-square
             quantile at ``confidence`` cannot be one point and are dropped.
 
         Returns

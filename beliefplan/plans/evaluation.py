@@ -13,7 +13,7 @@ Outcomes are matched to branches by their conditions
 two branches (a plan that passes from another threshold), the problem is
 asked to cut its outcomes at the plan's interval ends
 (:meth:`SensorModel.outcomes_cut`); an outcome that no branch covers, or that the
-problem cannot cut, stops the evaluation with :class:`~beliefplan.OutsidePlan`
+problem cannot cut, stops the evaluation with :class:`~beliefplan.errors.OutsidePlan`
 naming it.
 """
 
@@ -25,6 +25,7 @@ from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..beliefs import PROBABILITY_TOL
 from ..conditions import Condition
 from ..errors import InvalidProblem, OutsidePlan
 from ..interfaces import Action, Belief, Decision, Outcome, Pose, Problem
@@ -35,7 +36,6 @@ __all__ = ["Evaluation", "evaluate"]
 
 #: Distinct (plan node, belief, pose) triples an evaluation may visit before it stops with an error.
 MAX_NODES = 500_000
-_PROBABILITY_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -173,7 +173,7 @@ def _children(problem: Problem, node: DecisionNode, belief: Belief, pose: Pose,
     """The outcomes of ``action`` on the problem, each with the plan node it leads to; and whether cut."""
     outs = list(problem.outcomes(belief, pose, action))
     total = sum(float(o.probability) for o in outs)
-    if not abs(total - 1.0) <= _PROBABILITY_TOL:
+    if not abs(total - 1.0) <= PROBABILITY_TOL:
         raise InvalidProblem(f"{problem!r}: the outcomes of {action.name!r} at pose {pose!r} have "
                              f"probabilities summing to {total!r}, expected 1")
     found, straddle = _match(node, outs)

@@ -42,6 +42,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 import scipy.sparse as sp
 
+from .._budget import Budget, clipped_estimate
 from ..beliefs import DiscreteBelief
 from ..plans.plan import Branch, DecisionNode, LeafNode, PlanNode, PlanStats
 from .storage import row_products
@@ -105,11 +106,10 @@ class _Search:
         self.predictions: dict[bytes, list[Any]] = {}
         self.room = _PREDICTION_FLOATS
         self.built: dict[tuple[int, bytes], PlanNode] = {}
-        # stop expanding at 80 % of the budget: building the plan tree afterwards takes the rest
-        self.deadline = None if opts.time_budget is None else time.perf_counter() + 0.8 * opts.time_budget
+        # stop expanding at 80 % of the time budget: building the plan tree afterwards takes the rest
+        self.budget = _AnytimeBudget(stats, opts.node_budget, opts.time_budget, 0.8)
         self.bnb = opts.branch_and_bound
         self.floor = 0  # nodes with this many steps left or fewer are estimated (iterative deepening)
-        self.anytime = False  # past the deadline: raise _OutOfTime instead of estimating
         # under a time budget, at most a quarter of it goes to the bounds
         bounds_deadline = None if opts.time_budget is None else time.perf_counter() + opts.time_budget / 4
         self.bounds = m.alpha_bounds(opts.horizon, deadline=bounds_deadline) if (
@@ -162,26 +162,8 @@ class _Search:
         cost, d = self.horizon_cost(probs)
         if h == 0:
             return (cost, 0.0, _LEAF, (d, reason), probs, 0)
-        lo, hi = self.value_bounds(probs, h)
-        est = min(max(cost, lo), hi) if lo <= hi else cost
-        err = max(est - lo, hi - est) if math.isfinite(lo) and math.isfinite(hi) else math.inf
+        est, err = clipped_estimate(cost, *self.value_bounds(probs, h))
         return (est, err, _LEAF, (d, reason), probs, h)
-
-    def past_deadline(self) -> bool:
-        if self.deadline is not None and time.perf_counter() >= self.deadline:
-            self.stats.budget_exhausted = True
-            if self.anytime:
-                raise _OutOfTime
-            return True
-        return False
-
-    def out_of_budget(self) -> bool:
-        st, o = self.stats, self.o
-        if st.budget_exhausted:
-            return True
-        if o.node_budget is not None and st.nodes_expanded >= o.node_budget:
-            st.budget_exhausted = True
-        return st.budget_exhausted or self.past_deadline()
 
     def all_outcomes(self, joint: np.ndarray, p_obs: np.ndarray) -> list[list[tuple[Any, ...]]]:
         """Every action's outcomes: (probability, posterior, label, key, observation index).
@@ -264,7 +246,7 @@ class _Search:
             cost, d = self.horizon_cost(probs)
             st.leaves += 1
             return (cost, 0.0, _LEAF, (d, "horizon"), probs, 0)
-        if h <= self.floor or self.out_of_budget():  # below the depth limit, or out of budget
+        if h <= self.floor or self.budget.exhausted():  # below the depth limit, or out of budget
             return self.estimate_leaf(probs, h, "budget")
         st.nodes_expanded += 1
         g = self.g
@@ -304,7 +286,7 @@ class _Search:
         cl = costs.tolist()
         skipped = False
         for a in order:
-            if self.past_deadline():  # the rest of this node is covered by its bound
+            if self.budget.past_deadline():  # the rest of this node is covered by its bound
                 skipped = True
                 break
             if lbs is not None and best_val < math.inf and lbs[a] >= best_val:
@@ -522,6 +504,25 @@ class _OutOfTime(Exception):
     """The time budget ran out during an iteration of the anytime search."""
 
 
+class _AnytimeBudget(Budget):
+    """A :class:`~beliefplan._budget.Budget` that raises :class:`_OutOfTime` at the deadline while
+    ``anytime`` is set (an iteration of the anytime search is then dropped, not estimated)."""
+
+    __slots__ = ("anytime",)
+
+    def __init__(self, stats: PlanStats, node_budget: int | None, time_budget: float | None,
+                 share: float) -> None:
+        super().__init__(stats, node_budget, time_budget, share)
+        self.anytime = False
+
+    def past_deadline(self) -> bool:
+        if Budget.past_deadline(self):
+            if self.anytime:
+                raise _OutOfTime
+            return True
+        return False
+
+
 def solve(problem: DiscretePOMDP, opts: _Options, belief: Any, stats: PlanStats) -> PlanNode:
     """Run the vectorized search from ``belief`` (a :class:`DiscreteBelief` of the problem).
 
@@ -543,7 +544,7 @@ def solve(problem: DiscretePOMDP, opts: _Options, belief: Any, stats: PlanStats)
     if opts.time_budget is None or h == 0:
         rec = s.solve(probs, key, h, 1.0)
     else:
-        s.anytime = True
+        s.budget.anytime = True
         rec = s.estimate_leaf(probs, h, "budget")  # if not even one step can be solved in time
         memo = s.memo
         depth, complete = 1, False
@@ -555,6 +556,6 @@ def solve(problem: DiscretePOMDP, opts: _Options, belief: Any, stats: PlanStats)
                 break
             memo, complete = s.memo, s.floor == 0
             depth *= 2
-        s.memo, s.anytime = memo, False
+        s.memo, s.budget.anytime = memo, False
         stats.budget_exhausted = not complete or stats.budget_exhausted
     return s.materialize(rec)

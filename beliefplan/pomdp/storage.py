@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from ..beliefs import PROBABILITY_TOL
 from ..errors import InvalidProblem
 
 __all__ = ["Table", "STORAGES", "DENSE_VIEW_LIMIT", "DENSE_SEARCH_LIMIT", "csr_bytes", "format_size",
@@ -42,7 +43,6 @@ DENSE_SEARCH_SMALL = 2**18
 DENSE_SEARCH_DENSITY = 0.25
 
 #: How far a probability may be below 0, or a row's sum from 1.
-_TOL = 1e-6
 
 
 def csr_bytes(nnz: int, rows: int) -> int:
@@ -115,10 +115,10 @@ def _canonical(m: Any, shape: tuple[int, int]) -> sp.csr_matrix:
 def _check_dense(name: str, arr: np.ndarray) -> None:
     if not np.all(np.isfinite(arr)):
         raise InvalidProblem(f"{name} must be finite")
-    if np.any(arr < -_TOL):
+    if np.any(arr < -PROBABILITY_TOL):
         raise InvalidProblem(f"{name} must be >= 0, found {float(arr.min())!r}")
     sums = arr.sum(axis=2)
-    bad = np.argwhere(np.abs(sums - 1.0) > _TOL)
+    bad = np.argwhere(np.abs(sums - 1.0) > PROBABILITY_TOL)
     if bad.size:
         idx = tuple(int(i) for i in bad[0])
         raise InvalidProblem(f"{name} rows must sum to 1; row {idx} sums to {float(sums[idx])!r}")
@@ -128,10 +128,10 @@ def _check_sparse(name: str, mats: Sequence[sp.csr_matrix]) -> None:
     for a, m in enumerate(mats):
         if not np.all(np.isfinite(m.data)):
             raise InvalidProblem(f"{name} must be finite")
-        if m.data.size and m.data.min() < -_TOL:
+        if m.data.size and m.data.min() < -PROBABILITY_TOL:
             raise InvalidProblem(f"{name} must be >= 0, found {float(m.data.min())!r}")
         sums = np.asarray(m.sum(axis=1)).ravel()
-        bad = np.flatnonzero(np.abs(sums - 1.0) > _TOL)
+        bad = np.flatnonzero(np.abs(sums - 1.0) > PROBABILITY_TOL)
         if bad.size:
             r = int(bad[0])
             raise InvalidProblem(f"{name} rows must sum to 1; row {(a, r)} sums to {float(sums[r])!r}")

@@ -1,0 +1,96 @@
+"""What the two searches share: when to stop expanding, and what an unexpanded node is worth.
+
+The generic search (:mod:`beliefplan.planner`) and the vectorized search for
+finite POMDPs (:mod:`beliefplan.pomdp.search`) compute the same recurrence
+(eq. 3) and stop the same way.  A :class:`Budget` says when a node budget or a
+time budget has run out, and records it in the run's statistics; a node left
+unexpanded then (or pruned, or below the anytime search's depth) is valued by
+:func:`clipped_estimate`: the cost of ending there, clipped into the node's
+value bounds, with the most that value may be off.  That error is what the
+plan's ``bound`` adds up.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .plans.plan import PlanStats
+
+__all__ = ["Budget", "clipped_estimate"]
+
+
+class Budget:
+    """The node and time budget of one search, recorded in its statistics.
+
+    Parameters
+    ----------
+    stats : PlanStats
+        The run's statistics: ``nodes_expanded`` is read, ``budget_exhausted``
+        set once the budget runs out (and never cleared).
+    node_budget : int or None
+        Most decision nodes to expand.
+    time_budget : float or None
+        Seconds for the whole run, of which the search may spend ``share``
+        expanding nodes (what is in flight at the deadline still has to finish,
+        and the plan tree has to be built).
+    share : float
+        The fraction of ``time_budget`` before the deadline.
+    """
+
+    __slots__ = ("stats", "node_budget", "deadline")
+
+    def __init__(self, stats: PlanStats, node_budget: int | None, time_budget: float | None,
+                 share: float) -> None:
+        self.stats = stats
+        self.node_budget = node_budget
+        self.deadline = None if time_budget is None else time.perf_counter() + share * time_budget
+
+    def past_deadline(self) -> bool:
+        """Whether the time is up (then the budget is exhausted)."""
+        if self.deadline is not None and time.perf_counter() >= self.deadline:
+            self.stats.budget_exhausted = True
+            return True
+        return False
+
+    def exhausted(self) -> bool:
+        """Whether to stop expanding: the budget ran out before, or the nodes or the time are used up."""
+        st = self.stats
+        if st.budget_exhausted:
+            return True
+        if self.node_budget is not None and st.nodes_expanded >= self.node_budget:
+            st.budget_exhausted = True
+            return True
+        return self.past_deadline()
+
+
+def clipped_estimate(cost: float, lo: float, hi: float) -> tuple[float, float]:
+    """The value of a node valued without expanding it, and the most it may be off.
+
+    Parameters
+    ----------
+    cost : float
+        The cost of ending at the node now (its best final decision, or the
+        horizon's cost).
+    lo, hi : float
+        Admissible bounds on the node's value.
+
+    Returns
+    -------
+    (float, float)
+        ``cost`` clipped into ``[lo, hi]`` (left alone if the bounds cross),
+        and ``max(value - lo, hi - value)``: infinite unless both bounds are
+        finite.
+
+    Examples
+    --------
+    >>> clipped_estimate(5.0, 1.0, 3.0)
+    (3.0, 2.0)
+    >>> clipped_estimate(2.0, 1.0, float("inf"))
+    (2.0, inf)
+    """
+    value = min(max(cost, lo), hi) if lo <= hi else cost
+    err = max(value - lo, hi - value) if math.isfinite(lo) and math.isfinite(hi) else math.inf
+    return value, err
