@@ -4,41 +4,20 @@ A generalization of Miura & Shirai, "Vision-Motion Planning with Uncertainty"
 (ICRA 1992): find the plan of where to look from and what to do after each
 possible result that minimizes the expected total cost (their eq. 3).
 
-Everything a domain author or a user needs is importable from here; the
-modules behind the names are listed in ``docs/api.md``.  ``beliefplan.testing``
-(the conformance checks) and ``beliefplan.sweep`` (plans for many situations,
-:mod:`beliefplan.sweeps`) are imported on first use.
+What a domain author writes against and what a user calls is importable from
+here: the interfaces of the domain contract and the parts a domain is built
+from (the belief types, the linear-Gaussian look, Fig. 2's rule), the errors
+of bad input, ``plan``, ``simulate`` and ``evaluate``, and the registry.  The
+rest (the discretization helpers, the plan's node types, the statistics, the
+other errors, the sweeps, the conformance checks in ``beliefplan.testing``) is
+imported from its module; ``docs/api.md`` lists both.
 """
 
 from __future__ import annotations
 
-from .beliefs import (
-    DiscreteBelief,
-    GaussianBelief,
-    GaussianLikelihood,
-    GaussianMixtureBelief,
-    GridBelief,
-    bivariate_normal_cdf,
-    chi2_gate,
-    discretize_fused_mean,
-    discretize_normal,
-    fused_mean_cells,
-    mahalanobis2,
-    normal_bin_edges,
-    normal_cells,
-)
+from .beliefs import DiscreteBelief, GaussianBelief, GaussianLikelihood, GaussianMixtureBelief, GridBelief
 from .conditions import Condition, Reading
-from .errors import (
-    BeliefPlanError,
-    FusionError,
-    ImageError,
-    InvalidBelief,
-    InvalidProblem,
-    OutsidePlan,
-    ParseError,
-    SimulationError,
-    UnknownDomain,
-)
+from .errors import BeliefPlanError, InvalidBelief, InvalidProblem, ParseError
 from .interfaces import (
     Action,
     Belief,
@@ -53,18 +32,15 @@ from .interfaces import (
     Step,
     Termination,
 )
-from .measurement import LinearGaussianMeasurement, LinearGaussianSensor, MeasurementBins, bin_index
-from .planner import PlannerOptions, plan
-from .plans.evaluation import Evaluation, evaluate
-from .plans.executor import Executor
+from .measurement import LinearGaussianMeasurement, LinearGaussianSensor
+from .planner import plan
+from .plans.evaluation import evaluate
 from .plans.io import load_plan
-from .plans.plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
-from .plans.policy_graph import PolicyGraph
+from .plans.plan import Plan
 from .pomdp.model import DiscretePOMDP
-from .registry import domain_names, make, register, registry
-from .simulate import SimulationResult, simulate
-from .termination import DETOUR, PASS, ThresholdRule
-from .validation import check_number, check_params
+from .registry import make, register, registry
+from .simulate import simulate
+from .termination import ThresholdRule
 
 __version__ = "0.1.0"
 
@@ -72,80 +48,36 @@ __all__ = [
     "Action",
     "Belief",
     "BeliefPlanError",
-    "Branch",
     "Condition",
     "CostModel",
-    "DETOUR",
     "Decision",
-    "DecisionNode",
     "DiscreteBelief",
     "DiscretePOMDP",
-    "Evaluation",
-    "Executor",
-    "FusionError",
     "GaussianBelief",
     "GaussianLikelihood",
     "GaussianMixtureBelief",
     "GridBelief",
-    "ImageError",
     "InvalidBelief",
     "InvalidProblem",
-    "LeafNode",
     "LinearGaussianMeasurement",
     "LinearGaussianSensor",
-    "MeasurementBins",
     "Outcome",
-    "OutsidePlan",
-    "PASS",
     "ParseError",
     "Plan",
-    "PlanStats",
-    "PlannerOptions",
-    "PolicyGraph",
     "Pose",
     "Problem",
     "Reading",
     "SearchHints",
     "SensorModel",
-    "SimulationError",
-    "SimulationResult",
     "Simulator",
     "Step",
     "Termination",
     "ThresholdRule",
-    "UnknownDomain",
-    "bin_index",
-    "bivariate_normal_cdf",
-    "check_number",
-    "check_params",
-    "chi2_gate",
-    "discretize_fused_mean",
-    "discretize_normal",
-    "domain_names",
     "evaluate",
-    "fused_mean_cells",
     "load_plan",
-    "mahalanobis2",
     "make",
-    "normal_bin_edges",
-    "normal_cells",
     "plan",
     "register",
     "registry",
     "simulate",
-    "sweep",
-    "testing",
 ]
-
-
-def __getattr__(name: str) -> object:
-    # beliefplan.testing imports the planner's whole conformance machinery; load it on first use
-    if name == "testing":
-        import importlib
-
-        return importlib.import_module(".testing", __name__)
-    if name == "sweep":  # the sweep extra's entry (dask is imported only when a sweep runs)
-        from .sweeps.run import sweep
-
-        return sweep
-    raise AttributeError(f"module 'beliefplan' has no attribute {name!r}")

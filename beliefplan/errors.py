@@ -16,9 +16,7 @@ __all__ = [
     "UnknownDomain",
     "ParseError",
     "FusionError",
-    "SimulationError",
     "OutsidePlan",
-    "ImageError",
 ]
 
 
@@ -80,11 +78,7 @@ class FusionError(BeliefPlanError, ValueError):
     """
 
 
-class SimulationError(BeliefPlanError, RuntimeError):
-    """Executing a plan met an observation the plan did not predict."""
-
-
-class OutsidePlan(SimulationError):
+class OutsidePlan(BeliefPlanError, RuntimeError):
     """A measurement falls in none of a plan's branches (or in more than one).
 
     Raised by the executor (:meth:`beliefplan.Plan.executor`) and by
@@ -93,6 +87,3 @@ class OutsidePlan(SimulationError):
     lists the branches' conditions.
     """
 
-
-class ImageError(BeliefPlanError, ValueError):
-    """An image given to a sensor model is empty, of the wrong shape or type."""

@@ -13,10 +13,10 @@ the variance the look removes, :math:`c^T (\\Sigma - \\Sigma_1) c`
 measurement :math:`z_k` whose :math:`m` is the bin's representative:
 
 * ``threshold=None``: the bin's conditional mean
-  (:func:`~beliefplan.discretize_normal`): the outcomes' posterior means
+  (:func:`~beliefplan.beliefs.discretize_normal`): the outcomes' posterior means
   average back to the prior mean;
 * ``threshold=t``: the representative that keeps :math:`P(y \\ge t)` exact in
-  every bin (:func:`~beliefplan.discretize_fused_mean`): the choice for a
+  every bin (:func:`~beliefplan.beliefs.discretize_fused_mean`): the choice for a
   decision by Fig. 2's threshold rule (:class:`~beliefplan.ThresholdRule`),
   whose expected cost is then exact for the binned plan.
 
@@ -77,8 +77,8 @@ def bin_index(edges: Any, value: Any) -> Any:
     """The bin that ``value`` falls in, for bins ``(-inf, e_0), [e_0, e_1), ..., [e_last, inf)``.
 
     The one rule every sensor uses to map a real measurement to its outcome
-    (the bins of :func:`~beliefplan.discretize_normal` and
-    :func:`~beliefplan.discretize_fused_mean` are closed below).  ``value``
+    (the bins of :func:`~beliefplan.beliefs.discretize_normal` and
+    :func:`~beliefplan.beliefs.discretize_fused_mean` are closed below).  ``value``
     may be an array; ``edges`` must be increasing.
 
     Examples

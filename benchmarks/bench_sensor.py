@@ -97,8 +97,8 @@ def run(profile: str = "quick", log: Any = print) -> dict[str, Any]:
     corridor = beliefplan.make("corridor")
     act = corridor.actions(corridor.initial_belief, 0.0)[10]
     r = corridor.noise_sd(act.target) ** 2
-    bin_probs, bin_means = beliefplan.discretize_normal(0.0, 1.0, corridor.bins)
-    inner = beliefplan.normal_bin_edges(corridor.bins)[1:-1]
+    bin_probs, bin_means = beliefplan.beliefs.discretize_normal(0.0, 1.0, corridor.bins)
+    inner = beliefplan.beliefs.normal_bin_edges(corridor.bins)[1:-1]
 
     def core_looks() -> list[Any]:
         corridor.sensor.look(act.target)._cache.clear()  # every belief a miss

@@ -36,8 +36,8 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from sensors.stereo import MATCH_PRESETS, MatchOptions, StereoRig, uncertainty_map  # noqa: E402
 from benchmarks.studies.stereo.validate import motorcycle_report  # noqa: E402
+from sensors.stereo import MATCH_PRESETS, MatchOptions, StereoRig, uncertainty_map  # noqa: E402
 
 
 def naive_map(f1, f2, xs, zs, rig, *, k_sigma=3.0, n_angles=360):

@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from beliefplan import check_params
 from beliefplan.pomdp import DiscretePOMDP
+from beliefplan.validation import check_params
 
 __all__ = ["make_tiger", "make_tiger_reset", "MAX_PAYOFF"]
 

@@ -123,14 +123,16 @@ def _core_public_names() -> dict[str, str]:
     return owner
 
 
-def test_every_core_name_the_docs_use_is_importable_from_beliefplan():
+def test_every_core_name_the_docs_use_is_in_the_api_page():
+    """A core name the docs use is importable from beliefplan or listed in docs/api.md under its module."""
     owner = _core_public_names()
     text = "".join(p.read_text(encoding="utf-8") for p in TEXTS)
     used = set(re.findall(r"`([A-Za-z_]\w*)(?:\(|`)", text))
+    api = (ROOT / "docs" / "api.md").read_text(encoding="utf-8")
     missing = sorted(n for n in used if n in owner and n not in MODULE_SCOPED
-                     and not hasattr(beliefplan, n))
+                     and not hasattr(beliefplan, n) and f"`{n}`" not in api)
     where = [owner[n] for n in missing]
-    assert not missing, f"the docs use {missing}, not importable from beliefplan (they are in {where})"
+    assert not missing, f"the docs use {missing}, neither in beliefplan nor in docs/api.md (they are in {where})"
 
 
 def test_all_is_sorted_complete_and_resolves():

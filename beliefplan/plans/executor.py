@@ -16,7 +16,7 @@ now (an :class:`~beliefplan.Action`, or the final
 the loop passes the real measurement to :meth:`Executor.observe`, which picks
 the branch whose condition holds (:meth:`Condition.matches`) and returns the
 next thing to do.  A measurement outside every branch raises
-:class:`~beliefplan.OutsidePlan` naming it and the branches.
+:class:`~beliefplan.errors.OutsidePlan` naming it and the branches.
 :func:`beliefplan.simulate` runs plans through this class, so what is
 simulated is what a robot runs.
 """

@@ -255,7 +255,7 @@ class RegretRow:
     error : str or None
     unoffered : float
         Probability that the rule's plan makes a final decision the situation
-        does not offer (:attr:`beliefplan.Evaluation.unoffered_mass`: it passes
+        does not offer (:attr:`beliefplan.plans.evaluation.Evaluation.unoffered_mass`: it passes
         where Fig. 2's rule forbids it there).  Such a plan may cost less than
         the situation's optimum, which keeps the rule: its regret is then
         negative, and it is not a plan the situation's robot should follow.
@@ -293,7 +293,7 @@ class RegretSummary:
     evaluated : int
         Those whose rule plan could be evaluated.
     failed : int
-        Those whose evaluation raised (say :class:`~beliefplan.OutsidePlan`:
+        Those whose evaluation raised (say :class:`~beliefplan.errors.OutsidePlan`:
         the rule's plan meets an outcome it has no branch for).
     mean, max, min : float or None
         Over the evaluated ones (``None`` when there are none).  A negative
@@ -650,7 +650,7 @@ def regret(rules: Rules, rows: Iterable[Mapping[str, Any]]) -> RegretSummary:
     on the situation's problem (:func:`beliefplan.evaluate`) less the row's
     own optimal ``expected_cost``.  An evaluation that raises a
     :class:`~beliefplan.BeliefPlanError` (the rule's plan meets an outcome it
-    has no branch for, :class:`~beliefplan.OutsidePlan`) is counted as failed,
+    has no branch for, :class:`~beliefplan.errors.OutsidePlan`) is counted as failed,
     with its message.
     """
     from ..plans.evaluation import evaluate

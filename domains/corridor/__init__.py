@@ -64,7 +64,7 @@ from __future__ import annotations
 import inspect
 from typing import Any
 
-from beliefplan import DETOUR, PASS
+from beliefplan.termination import DETOUR, PASS
 
 from .problem import Corridor
 

@@ -24,9 +24,10 @@ import networkx as nx
 import numpy as np
 from scipy.special import erfc, erfcx
 
-from beliefplan import DETOUR, PASS, Action, Belief, GaussianBelief, SearchHints, ThresholdRule
+from beliefplan import Action, Belief, GaussianBelief, SearchHints, ThresholdRule
 from beliefplan.beliefs import discretize_normal
 from beliefplan.measurement import scalar_posteriors
+from beliefplan.termination import DETOUR, PASS
 
 __all__ = ["CorridorBounds", "CorridorParameters", "pass_probability_bound", "slack"]
 

@@ -15,8 +15,6 @@ from collections.abc import Sequence
 from typing import Any
 
 from beliefplan import (
-    DETOUR,
-    PASS,
     Action,
     Belief,
     CostModel,
@@ -27,16 +25,17 @@ from beliefplan import (
     Problem,
     Simulator,
     ThresholdRule,
-    check_params,
 )
 from beliefplan.errors import InvalidProblem
+from beliefplan.termination import DETOUR, PASS
+from beliefplan.validation import check_params
 
 from .bounds import CorridorBounds
 
 __all__ = ["Corridor", "WIDTH", "UNIT", "MAX_BINS", "MAX_VIEWPOINTS", "MAX_LOOK_OUTCOMES", "MIN_LENGTH",
            "MAX_LENGTH", "MAX_COST", "MIN_DELTA"]
 
-# PASS and DETOUR, imported above, are the core's final motions (beliefplan.PASS, beliefplan.DETOUR)
+# PASS and DETOUR, imported above, are the core's final motions (beliefplan.termination.PASS, beliefplan.termination.DETOUR)
 
 #: The measured variable of a look's outcomes: the gap's width (its posterior mean after the look).
 WIDTH = "w"

@@ -28,7 +28,7 @@ The model, as a beliefplan :class:`~beliefplan.Problem`:
   the position ``z = x + v``, ``v ~ N(0, sigma(x,y)^2 I)``;
 * the predicted innovation ``z - target ~ N(0, S)`` is discretized into
   ``n_outcomes`` equally probable bins along each principal axis of ``S``
-  (:func:`beliefplan.discretize_normal`); each bin's posterior is the Kalman
+  (:func:`beliefplan.beliefs.discretize_normal`); each bin's posterior is the Kalman
   posterior at the bin's conditional mean.  All bins share one posterior
   covariance, so a look is predicted by one vectorized Kalman update (the
   Joseph form filterpy uses) per prior covariance and target, shared by every

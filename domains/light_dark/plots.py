@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Ellipse  # noqa: E402
 
-from beliefplan import DecisionNode  # noqa: E402
+from beliefplan.plans import DecisionNode  # noqa: E402
 
 __all__ = ["plot_plan"]
 

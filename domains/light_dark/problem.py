@@ -28,9 +28,9 @@ from beliefplan import (
     Problem,
     Simulator,
     Step,
-    check_params,
 )
 from beliefplan.errors import InvalidProblem
+from beliefplan.validation import check_params
 
 from .bounds import LightDarkBounds
 from .looks import PositionSensor

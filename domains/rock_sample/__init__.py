@@ -53,9 +53,9 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from beliefplan import check_params
 from beliefplan.errors import InvalidProblem
 from beliefplan.pomdp import DiscretePOMDP
+from beliefplan.validation import check_params
 
 __all__ = ["make_rock_sample", "RockSample", "LAYOUTS", "LIMITS", "MAX_STATES"]
 

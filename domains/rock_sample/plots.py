@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from beliefplan import DecisionNode  # noqa: E402
+from beliefplan.plans import DecisionNode
 
 __all__ = ["plot_plan", "draw_grid"]
 

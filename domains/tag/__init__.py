@@ -50,9 +50,9 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from beliefplan import check_params
 from beliefplan.errors import InvalidProblem
 from beliefplan.pomdp import DiscretePOMDP
+from beliefplan.validation import check_params
 
 __all__ = ["make_tag", "Tag", "CELLS", "VARIANTS", "LIMITS"]
 

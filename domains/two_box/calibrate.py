@@ -31,8 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from beliefplan import InvalidProblem, ParseError, check_number
+from beliefplan import InvalidProblem, ParseError
 from beliefplan.plugins import report
+from beliefplan.validation import check_number
 
 from .belief import TwoBoxBelief
 from .calibration import DEFAULT_CALIBRATION_PATH, Calibration, scenario_fingerprint

@@ -11,7 +11,7 @@ width) the linearized :math:`P(d \\ge W)` is 0.486, while worlds sampled from
 the same corner normals pass with probability 0.498.
 
 The planner's machinery (the bins that keep :math:`P(d \\ge W)` a martingale,
-:func:`beliefplan.discretize_fused_mean`, and the bounds) needs a normal
+:func:`beliefplan.beliefs.discretize_fused_mean`, and the bounds) needs a normal
 :math:`d`.  So the gap keeps the linearized standard deviation and takes as
 its mean the **exact median** of :math:`d` (where
 :func:`sensors.stereo.distance_sf`, no linearization, is 1/2).  That is

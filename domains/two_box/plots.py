@@ -16,7 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
-from beliefplan import DecisionNode, GaussianBelief, LeafNode  # noqa: E402
+from beliefplan import GaussianBelief
+from beliefplan.plans import DecisionNode, LeafNode
 from beliefplan.plugins import save_figure  # noqa: E402
 
 from .belief import cov_matrix  # noqa: E402

@@ -34,7 +34,8 @@ from typing import Any
 
 import numpy as np
 
-from beliefplan import InvalidProblem, ParseError, check_number
+from beliefplan import InvalidProblem, ParseError
+from beliefplan.validation import check_number
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -74,7 +75,7 @@ _COORDINATES = ("start_x", "start_z", "destination_x", "destination_z", "passage
                 *(f"{b}_{a}" for b in ("left_box", "right_box")
                   for a in ("x_min", "x_max", "z_min", "z_max")))
 
-#: The range of every field, as keywords of :func:`beliefplan.check_number` (every
+#: The range of every field, as keywords of :func:`beliefplan.validation.check_number` (every
 #: field must be a finite number; ``int`` fields a whole one).  The upper limits
 #: keep the work and the arithmetic bounded (docs/two-box.md, "Limits").
 LIMITS: dict[str, dict[str, float]] = {

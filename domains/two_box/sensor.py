@@ -10,7 +10,7 @@ calibration (the paper's ideal sensor) a look reports the truth.
 The reported hypothesis is fused: its distance mean is normal around the prior
 mean with the variance the look removes, :math:`\\sigma_0^2 - \\sigma_1^2`, split
 into equal-probability bins whose representatives keep
-:math:`P(gap \\ge W \\mid \\text{bin})` exact (:func:`beliefplan.discretize_fused_mean`),
+:math:`P(gap \\ge W \\mid \\text{bin})` exact (:func:`beliefplan.beliefs.discretize_fused_mean`),
 so that :math:`P(gap \\ge W)` is a martingale over every look.  A wrong report
 tells nothing about the true gap: every bin is as likely and the other
 hypotheses keep their prior normals.  The simulation maps a real look to one
@@ -46,16 +46,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from beliefplan import (
-    Action,
-    Belief,
-    Condition,
-    InvalidProblem,
-    Outcome,
-    Pose,
-    Reading,
-    SensorModel,
-    bin_index,
+from beliefplan import Action, Belief, Condition, InvalidProblem, Outcome, Pose, Reading, SensorModel
+from beliefplan.beliefs import (
     discretize_fused_mean,
     discretize_normal,
     fused_mean_cells,
@@ -63,6 +55,7 @@ from beliefplan import (
     normal_cells,
 )
 from beliefplan.conditions import as_reading
+from beliefplan.measurement import bin_index
 from sensors.stereo import StereoPair, StereoRig, point_covariances
 
 from .belief import Hypothesis, TwoBoxBelief, cov_matrix, cov_tuple, joint_cov, pass_probability
@@ -330,7 +323,7 @@ class TwoBoxSensor(SensorModel):
             the cells between the union of its own inner edges and these,
             each with its exact probability and a representative that keeps
             :math:`P(gap \\ge W \\mid \\text{cell})` exact
-            (:func:`beliefplan.fused_mean_cells`).
+            (:func:`beliefplan.beliefs.fused_mean_cells`).
         pose : tuple, optional
             Where the robot moves from to make the look (default: the start);
             it matters only with motion noise (:meth:`grid_stats`).

@@ -21,7 +21,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from beliefplan import FusionError, GaussianBelief, GaussianMixtureBelief, InvalidProblem
+from beliefplan import GaussianBelief, GaussianMixtureBelief, InvalidProblem
+from beliefplan.errors import FusionError
 from sensors.stereo import Box, Feature, StereoPair, StereoRig, feature_hypotheses, match, render_pair
 
 from .scenario import TwoBoxScenario

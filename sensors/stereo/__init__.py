@@ -23,7 +23,8 @@ One concept per module, each importing only the ones above it in this list:
 * :mod:`.plots` -- the paper's figures; :mod:`.image_files` -- image files read
   header first, in our words; :mod:`.cli` -- ``beliefplan stereo-match``;
 * :mod:`.synthetic` -- random rectified pairs of slanted textured planes with
-  exact ground truth (held-out data for choosing matcher settings).
+  exact ground truth (held-out data for choosing matcher settings);
+* :mod:`.errors` -- :class:`ImageError`, an image the matcher cannot use.
 
 Every public name of these modules but :mod:`.limits`, :mod:`.plots`,
 :mod:`.cli` and :mod:`.synthetic` is importable from this
@@ -62,6 +63,7 @@ from .distance import (
     distance_support_width,
     prob_distance_at_least,
 )
+from .errors import ImageError
 from .hypotheses import Cluster, Feature, accepted_hypotheses, feature_clusters, feature_mixture
 from .ldh import MatchResult, feature_hypotheses, match
 from .match_options import MATCH_PRESETS, MatchOptions
@@ -79,6 +81,7 @@ __all__ = [
     "Cluster",
     "EdgeMap",
     "Feature",
+    "ImageError",
     "MatchOptions",
     "MatchResult",
     "StereoPair",

@@ -24,8 +24,9 @@ from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
-from beliefplan.errors import ImageError, InvalidProblem
+from beliefplan.errors import InvalidProblem
 
+from .errors import ImageError
 from .image_files import image_shape, read_gray
 
 if TYPE_CHECKING:

@@ -27,8 +27,7 @@ from typing import Any, NamedTuple
 import cv2
 import numpy as np
 
-from beliefplan.errors import ImageError
-
+from .errors import ImageError
 from .limits import check_pixels
 from .match_options import MatchOptions
 

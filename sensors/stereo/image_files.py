@@ -8,7 +8,7 @@ grayscale uint8 array.  libpng, libjpeg and OpenCV print their own lines on
 the process's stderr when a file is damaged, and OpenCV returns a truncated
 JPEG half decoded, with a warning only: their lines are captured while
 decoding, and a file they report as damaged is refused with an
-:class:`~beliefplan.ImageError` that quotes them.  OpenCV and Pillow are
+:class:`~sensors.stereo.errors.ImageError` that quotes them.  OpenCV and Pillow are
 imported when a file is read.
 """
 
@@ -23,8 +23,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from beliefplan.errors import ImageError
-
+from .errors import ImageError
 from .limits import check_pixels
 
 __all__ = ["image_shape", "read_gray", "FORMATS"]

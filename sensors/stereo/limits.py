@@ -45,7 +45,9 @@ from __future__ import annotations
 import math
 from typing import Protocol
 
-from beliefplan.errors import ImageError, InvalidProblem
+from beliefplan.errors import InvalidProblem
+
+from .errors import ImageError
 
 
 class _MatchSettings(Protocol):

@@ -8,6 +8,7 @@ import os
 import pytest
 
 from beliefplan.cli import main, parse_param
+from beliefplan.registry import domain_names
 
 
 def run(capsys, *argv):
@@ -17,12 +18,11 @@ def run(capsys, *argv):
 
 
 def test_domains_lists_every_registered_domain(capsys):
-    import beliefplan
 
     code, out, _ = run(capsys, "domains")
     assert code == 0
     names = [line.split()[0] for line in out.strip().splitlines()]
-    assert names == beliefplan.domain_names()
+    assert names == domain_names()
 
 
 def test_plan_json_has_the_documented_keys(capsys):

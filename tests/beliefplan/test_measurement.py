@@ -18,8 +18,8 @@ from beliefplan import (
     InvalidProblem,
     LinearGaussianMeasurement,
     ThresholdRule,
-    check_number,
 )
+from beliefplan.validation import check_number
 
 means = st.floats(-2.0, 2.0)
 sds = st.floats(0.05, 1.0)

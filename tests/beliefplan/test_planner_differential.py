@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from strategies import pomdp_specs, viewpoint_specs
 
 import beliefplan
-from beliefplan import DecisionNode
+from beliefplan.plans import DecisionNode
 
 
 # ------------------------------------------------------------------- oracle

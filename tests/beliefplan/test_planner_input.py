@@ -23,6 +23,7 @@ from beliefplan import (
     SensorModel,
 )
 from beliefplan.planner import MAX_HORIZON
+from beliefplan.termination import DETOUR
 
 
 @pytest.mark.parametrize("options, message", [
@@ -69,7 +70,7 @@ def _liar(probabilities: list[float], cost: float = 1.0) -> Problem:
             return [Action("look")]
 
         def decisions(self, belief, pose):
-            return [beliefplan.DETOUR]
+            return [DETOUR]
 
     return Liar(initial_belief=DiscreteBelief([1.0]), sensor=Eye(), costs=Costs(), name="liar")
 

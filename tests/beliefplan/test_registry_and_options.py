@@ -10,13 +10,10 @@ import numpy as np
 import pytest
 
 import beliefplan
-from beliefplan import (
-    BeliefPlanError,
-    DiscretePOMDP,
-    InvalidProblem,
-    PlannerOptions,
-    UnknownDomain,
-)
+from beliefplan import BeliefPlanError, DiscretePOMDP, InvalidProblem
+from beliefplan.errors import UnknownDomain
+from beliefplan.planner import PlannerOptions
+from beliefplan.registry import domain_names
 
 # ``beliefplan.registry`` is the function; the module is reached by its full name
 registry_module = importlib.import_module("beliefplan.registry")
@@ -46,7 +43,7 @@ def test_unknown_parameter_is_named() -> None:
 
 
 def test_builtin_domains_are_registered() -> None:
-    names = beliefplan.domain_names()
+    names = domain_names()
     assert {"tiger", "tiger-reset"} <= set(names)
     assert names == sorted(names)
     assert beliefplan.make("tiger", accuracy=0.7).O[0, 0, 0] == pytest.approx(0.7)
@@ -61,7 +58,7 @@ def _custom(*, cost: float = 2.0) -> DiscretePOMDP:
 @pytest.mark.usefixtures("scratch_registry")
 def test_register_and_make_a_custom_factory() -> None:
     beliefplan.register("core-test-custom", _custom)
-    assert "core-test-custom" in beliefplan.domain_names()
+    assert "core-test-custom" in domain_names()
     assert beliefplan.registry()["core-test-custom"].description == "A one-action test domain."
     problem = beliefplan.make("core-test-custom", cost=3.0)
     assert beliefplan.plan(problem, horizon=2).expected_cost == pytest.approx(6.0)
@@ -94,7 +91,7 @@ def test_register_rejects_non_callables() -> None:
 
 
 def test_scratch_registry_did_not_leak() -> None:
-    assert not any(n.startswith("core-test-") for n in beliefplan.domain_names())
+    assert not any(n.startswith("core-test-") for n in domain_names())
 
 
 # ---------------------------------------------------------------- options

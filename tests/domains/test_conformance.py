@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 
 import beliefplan
+from beliefplan.registry import domain_names
 from beliefplan.testing import ConformanceError, check_domain
 
 DATA = Path(__file__).resolve().parents[2] / "domains" / "data"
@@ -19,7 +20,7 @@ EXAMPLE_PARAMS = {"pomdp-file": {"path": str(DATA / "tiger.95.pomdp")}}
 EPISODES = {"two-box": 40, "light-dark": 500}
 
 
-@pytest.mark.parametrize("name", beliefplan.domain_names())
+@pytest.mark.parametrize("name", domain_names())
 def test_registered_domain_conforms(name):
     problem = beliefplan.make(name, **EXAMPLE_PARAMS.get(name, {}))
     report = check_domain(problem, horizon=1, episodes=EPISODES.get(name, 1000))
@@ -27,7 +28,7 @@ def test_registered_domain_conforms(name):
 
 
 def test_builtin_domains_are_registered():
-    names = set(beliefplan.domain_names())
+    names = set(domain_names())
     assert {"tiger", "tiger-reset", "corridor", "pomdp-file"} <= names or {
         "tiger",
         "tiger-reset",

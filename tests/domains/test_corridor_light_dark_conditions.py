@@ -149,7 +149,7 @@ def test_light_dark_executor_reads_a_raw_position_through_the_problem() -> None:
         assert b.when.contains_value(float(est[0]))
         bins = problem.position_sensor.predict(root.belief, root.pose, root.action)
         ys = [-math.inf, *bins.edges[1].tolist(), math.inf]
-        j = int(beliefplan.bin_index(bins.edges[1], float(est[1])))
+        j = int(beliefplan.measurement.bin_index(bins.edges[1], float(est[1])))
         assert b.when.range_of("y") == ((ys[j], ys[j + 1]),)
     with pytest.raises(InvalidProblem, match="needs the plan's belief"):
         problem.sensor.reading(None, root.pose, root.action, [1.0, 2.0])

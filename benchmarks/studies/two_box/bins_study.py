@@ -2,7 +2,7 @@
 
 A look's fused gap ``d`` is a continuous measurement; the planner sees it
 through ``outcome_bins`` equal-probability bins per reported combination
-(:func:`beliefplan.discretize_fused_mean`), and, by default
+(:func:`beliefplan.beliefs.discretize_fused_mean`), and, by default
 (``decision_cuts=1``), also cut where the posterior :math:`P(gap \\ge W)`
 crosses Fig. 2's thresholds :math:`\\delta` and :math:`1 - \\delta`
 (:func:`domains.two_box.sensor.decision_cuts`).  :func:`bins_study` plans the

@@ -94,7 +94,6 @@ def cap_study(caps: Sequence[int] = (0, 2, 1), *, episodes: int = 1000, seed: in
         ``episodes``.
     """
     from beliefplan.sweeps.patterns import pattern
-
     from domains.two_box import make_two_box
 
     if "max_hypotheses" in overrides:

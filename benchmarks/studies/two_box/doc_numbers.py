@@ -168,7 +168,13 @@ def robustness_block(problem: Any) -> str:
 
 def bins_study_block(problem: Any) -> str:
     """The bin-count study (:mod:`benchmarks.studies.two_box.bins_study`) without its planning times."""
-    from benchmarks.studies.two_box.bins_study import bins_study, bins_table, nested_check, nesting_table, verdict
+    from benchmarks.studies.two_box.bins_study import (
+        bins_study,
+        bins_table,
+        nested_check,
+        nesting_table,
+        verdict,
+    )
 
     rows = bins_study()
     return (bins_table(rows, seconds=False) + "\n\nThe verdict (the smallest bin count from which "

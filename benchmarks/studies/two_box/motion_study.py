@@ -24,7 +24,6 @@ from typing import Any
 import beliefplan
 from beliefplan.cli import ScriptParser
 from beliefplan.plans.plan import DecisionNode, LeafNode
-
 from domains.two_box.plots import plan_paths
 from domains.two_box.problem import TwoBoxProblem
 from domains.two_box.scenario import load_scenario

@@ -25,7 +25,6 @@ from typing import Any
 import beliefplan
 from beliefplan.cli import ScriptParser
 from beliefplan.plans.plan import DecisionNode
-
 from domains.two_box.problem import TwoBoxProblem
 from domains.two_box.scenario import load_scenario
 

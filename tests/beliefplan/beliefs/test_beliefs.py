@@ -14,16 +14,14 @@ from strategies import prob_vectors, spd_covariances
 
 from beliefplan import (
     DiscreteBelief,
-    FusionError,
     GaussianBelief,
     GaussianLikelihood,
     GaussianMixtureBelief,
     GridBelief,
     InvalidBelief,
-    chi2_gate,
-    discretize_normal,
-    mahalanobis2,
 )
+from beliefplan.beliefs import chi2_gate, discretize_normal, mahalanobis2
+from beliefplan.errors import FusionError
 
 likelihoods = st.lists(st.floats(0.01, 1.0), min_size=3, max_size=3)
 coords = st.floats(-1.0, 1.0)

@@ -38,7 +38,7 @@ def test_executor_tracks_the_belief(tiger_plan):
     ex.observe("hear-left")
     assert ex.belief[0] == pytest.approx(0.85)
     assert ex.observe("hear-left").name == "open-right"
-    with pytest.raises(beliefplan.OutsidePlan):
+    with pytest.raises(beliefplan.errors.OutsidePlan):
         ex.observe("a roar")
 
 

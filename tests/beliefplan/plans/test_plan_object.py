@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from strategies import ViewpointSpec, pomdp_specs, viewpoint_specs
 
 import beliefplan
-from beliefplan import DecisionNode, LeafNode
+from beliefplan.plans import DecisionNode, LeafNode
 
 STATS_KEYS = {"nodes_expanded", "memo_hits", "pruned", "seconds"}
 

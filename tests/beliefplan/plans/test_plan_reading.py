@@ -26,19 +26,18 @@ from beliefplan import (
     Condition,
     CostModel,
     Decision,
-    DecisionNode,
     GaussianBelief,
-    LeafNode,
     Outcome,
-    OutsidePlan,
     Problem,
     Reading,
     SensorModel,
-    discretize_fused_mean,
-    fused_mean_cells,
 )
+from beliefplan.beliefs import discretize_fused_mean, fused_mean_cells
+from beliefplan.errors import OutsidePlan
 from beliefplan.jsonsafe import dumps
+from beliefplan.plans import DecisionNode, LeafNode
 from beliefplan.plans.io import plan_from_dict
+from beliefplan.registry import domain_names
 from tests.strategies import pomdp_specs, viewpoint_specs
 
 # ---------------------------------------------------------------- helpers
@@ -290,7 +289,7 @@ def test_an_outcome_a_problem_cannot_cut_is_named():
 # ----------------------------------------------------- registered domains
 
 
-@pytest.mark.parametrize("name", [n for n in beliefplan.domain_names() if n != "pomdp-file"] + ["pomdp-file"])
+@pytest.mark.parametrize("name", [n for n in domain_names() if n != "pomdp-file"] + ["pomdp-file"])
 def test_every_registered_domain_evaluates_its_own_plan_to_its_cost(name, request):
     if name == "two-box":  # the shared default problem and its plan (horizon 3)
         problem, plan = request.getfixturevalue("two_box"), request.getfixturevalue("two_box_plan")

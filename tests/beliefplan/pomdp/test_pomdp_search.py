@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 from strategies import pomdp_specs, prob_vectors
 
 import beliefplan
+from beliefplan.plans import DecisionNode
 from beliefplan.pomdp import search as discrete_search
 
 TOL = 1e-9
@@ -79,7 +80,7 @@ def test_the_plan_tree_is_consistent(spec: Any, h: int) -> None:
     plan = beliefplan.plan(p, horizon=h)
 
     def check(node: Any) -> None:
-        if isinstance(node, beliefplan.DecisionNode):
+        if isinstance(node, DecisionNode):
             assert sum(b.probability for b in node.branches) == pytest.approx(1.0)
             mean = sum(b.probability * b.node.expected_cost for b in node.branches)
             assert node.expected_cost == pytest.approx(node.action_cost + p.discount * mean, abs=1e-9)

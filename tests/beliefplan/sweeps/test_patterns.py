@@ -13,8 +13,8 @@ from strategies import pomdp_specs
 import beliefplan
 from beliefplan.conditions import Condition
 from beliefplan.interfaces import Action, Decision
-from beliefplan.plans.plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
 from beliefplan.plans.io import plan_from_dict
+from beliefplan.plans.plan import Branch, DecisionNode, LeafNode, Plan, PlanStats
 from beliefplan.sweeps.patterns import action_kind, pattern
 
 INF = math.inf

@@ -9,7 +9,9 @@ import pytest
 from scipy import stats
 
 import beliefplan
+from beliefplan.beliefs import discretize_normal
 from beliefplan.errors import InvalidProblem
+from beliefplan.termination import DETOUR, PASS
 
 
 def test_fig2_termination_cases():
@@ -221,7 +223,7 @@ def test_outcomes_are_filterpys_update_to_the_bit(mu, sd, i, bins):
     b = GaussianBelief([mu], [[sd**2]])
     a = prob.actions(b, 0.0)[i]
     r = prob.noise_sd(a.target) ** 2
-    probs, zs = beliefplan.discretize_normal(mu, math.sqrt(sd**2 + r), bins)
+    probs, zs = discretize_normal(mu, math.sqrt(sd**2 + r), bins)
     reference, _ = b.update_batch(zs, [[r]])
     outs = prob.outcomes(b, 0.0, a)
     assert [o.probability for o in outs] == probs.tolist()
@@ -321,7 +323,7 @@ def test_termination_is_the_core_threshold_rule(delta, mu, sd, horizon):
     assert prob.rule == rule
     assert tuple(prob.decisions(b, 0.0)) == rule.decisions(p)
     assert prob.final_decision(b, 0.0) == rule.final_decision(p)
-    assert corridor.PASS is beliefplan.PASS and corridor.DETOUR is beliefplan.DETOUR
+    assert corridor.PASS is PASS and corridor.DETOUR is DETOUR
     # a node the rule decides is valued by its decision in the bound too
     final = rule.final_decision(p)
     if final is not None:

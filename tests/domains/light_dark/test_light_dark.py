@@ -15,12 +15,13 @@ from strategies import spd_covariances
 import beliefplan
 from beliefplan import GaussianBelief
 from beliefplan.errors import InvalidProblem
+from beliefplan.registry import domain_names
 from beliefplan.testing import check_domain
 from domains.light_dark import GO, LightDark
 
 
 def test_registered_and_conformant() -> None:
-    assert "light-dark" in beliefplan.domain_names()
+    assert "light-dark" in domain_names()
     p = beliefplan.make("light-dark")
     assert isinstance(p, LightDark)
     check_domain(p, horizon=1, episodes=20)

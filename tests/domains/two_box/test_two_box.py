@@ -12,6 +12,7 @@ import pytest
 import beliefplan
 from beliefplan.errors import InvalidProblem, ParseError
 from beliefplan.plans.plan import DecisionNode, LeafNode
+from beliefplan.termination import DETOUR, PASS
 from domains.two_box import TwoBoxBelief, TwoBoxProblem, load_scenario, make_two_box
 from domains.two_box.plots import plan_paths
 
@@ -238,8 +239,8 @@ def test_decisions_are_the_threshold_rule_of_fig2(problem, default_plan):
     h = problem.initial_belief.hypotheses[0]
     narrow = TwoBoxBelief([h._replace(weight=1.0, gap_mean=w - 0.1)])  # case (c): detour
     beliefs = [problem.initial_belief, narrow] + [b.node.belief for b in default_plan.root.branches]
-    assert {rule.final_decision(b.p_pass(w)) for b in beliefs} == {None, beliefplan.PASS,
-                                                                   beliefplan.DETOUR}
+    assert {rule.final_decision(b.p_pass(w)) for b in beliefs} == {None, PASS,
+                                                                   DETOUR}
     for b in beliefs:
         p = b.p_pass(w)
         assert tuple(problem.decisions(b, problem.initial_pose)) == rule.decisions(p)

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import beliefplan
+from beliefplan.beliefs import normal_bin_edges
 from beliefplan.errors import InvalidProblem
 from beliefplan.plans.plan import DecisionNode, LeafNode
 from domains.two_box import TwoBoxBelief, TwoBoxProblem, load_scenario
@@ -175,7 +176,7 @@ def test_motion_bins_keep_the_pass_probability_a_martingale():
     var1 = np.array([0.004, 0.008, 0.0119]) ** 2
     lv = np.array([2e-5, 1e-4, 1e-6])
     tau = np.sqrt(var0 - var1)
-    edges = mu + tau[:, None] * beliefplan.normal_bin_edges(6)[1:-1]
+    edges = mu + tau[:, None] * normal_bin_edges(6)[1:-1]
     probs, reps, avg = motion_cells(mu, var0, var1, lv, edges, w)
     np.testing.assert_allclose(probs, 1 / 6, rtol=1e-12)
     f0 = pass_probability(mu, var0, w, lv)

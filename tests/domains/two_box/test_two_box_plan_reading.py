@@ -264,7 +264,7 @@ def test_cutting_at_the_own_edges_reproduces_the_outcomes(problem, default_plan)
     where they are defined by more than rounding.
 
     A representative keeps P(gap >= W | bin) exact; in a bin where that is below about 1e-8
-    (the bins far from W), both beliefplan.discretize_fused_mean and fused_mean_cells get it
+    (the bins far from W), both beliefplan.beliefs.discretize_fused_mean and fused_mean_cells get it
     from a difference rounded to nothing, and their representatives differ (by up to 1.6 mm
     here) while both give the probability to rounding.
     """

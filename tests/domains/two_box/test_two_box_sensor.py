@@ -11,7 +11,10 @@ import numpy as np
 import pytest
 
 import beliefplan
-from beliefplan import DETOUR, PASS, DecisionNode, InvalidProblem, LeafNode, ParseError
+from beliefplan import InvalidProblem, ParseError
+from beliefplan.measurement import bin_index
+from beliefplan.plans import DecisionNode, LeafNode
+from beliefplan.termination import DETOUR, PASS
 from domains.two_box import TwoBoxProblem, make_two_box
 from domains.two_box.calibrate import calibrate
 from domains.two_box.calibration import (
@@ -118,7 +121,7 @@ def test_pass_probability_is_a_martingale_over_every_look(problem):
 
 
 def test_a_real_distance_falls_in_its_bin_closed_below(problem):
-    """The simulation maps a fused distance to its outcome with beliefplan.bin_index."""
+    """The simulation maps a fused distance to its outcome with beliefplan.measurement.bin_index."""
     b = problem.initial_belief
     action = beliefplan.plan(problem, horizon=problem.scenario.horizon).first_action
     preds = problem.sensor.predict(b, action)
@@ -126,7 +129,7 @@ def test_a_real_distance_falls_in_its_bin_closed_below(problem):
     assert split, "the reported L1-R1 is split into bins"
     for pr in split:
         for k, e in enumerate(pr.edges):
-            assert pr.classify(e) == k + 1 == beliefplan.bin_index(pr.edges, e)
+            assert pr.classify(e) == k + 1 == bin_index(pr.edges, e)
             assert pr.classify(np.nextafter(e, -np.inf)) == k
         assert pr.classify(-np.inf) == 0 and pr.classify(np.inf) == len(pr.labels) - 1
     for pr in preds:

@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from beliefplan import GaussianBelief, InvalidProblem, chi2_gate, mahalanobis2
+from beliefplan import GaussianBelief, InvalidProblem
+from beliefplan.beliefs import chi2_gate, mahalanobis2
 from sensors.stereo import Box, StereoRig, mahalanobis_test, occludes, worst_case_resolves
 
 RIG = StereoRig()

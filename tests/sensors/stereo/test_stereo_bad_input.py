@@ -26,9 +26,9 @@ from cli_contract import PYTHON_NAMES, assert_contract, cli, run_main, strict_js
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from beliefplan import ImageError, InvalidProblem
+from beliefplan import InvalidProblem
 from beliefplan.cli import UsageError, main
-from sensors.stereo import MatchOptions, feature_hypotheses, limits, match
+from sensors.stereo import ImageError, MatchOptions, feature_hypotheses, limits, match
 from sensors.stereo.cli import add_command, image_shape, read_gray
 
 

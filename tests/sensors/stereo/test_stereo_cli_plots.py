@@ -10,9 +10,10 @@ import cv2
 import numpy as np
 import pytest
 
-from beliefplan import BeliefPlanError, ImageError
+from beliefplan import BeliefPlanError
 from sensors.stereo import (
     Box,
+    ImageError,
     StereoRig,
     feature_hypotheses,
     feature_mixture,

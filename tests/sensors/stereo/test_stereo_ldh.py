@@ -9,10 +9,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from beliefplan import GaussianMixtureBelief, ImageError, InvalidProblem
+from beliefplan import GaussianMixtureBelief, InvalidProblem
 from sensors.stereo import (
     Box,
     Cluster,
+    ImageError,
     MatchOptions,
     StereoRig,
     accepted_hypotheses,
