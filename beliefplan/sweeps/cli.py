@@ -145,7 +145,8 @@ def _rules_show(args: Any) -> int:
 def _rules_apply(args: Any) -> int:
     from ..jsonsafe import dumps
     from ..plans.io import plan_from_dict
-    from .rules import Rules, _problem
+    from .rules import Rules
+    from .rules.situations import situation_problem
 
     rules = Rules.load(args.rules)
     params = _rules_params(args.param)
@@ -157,7 +158,7 @@ def _rules_apply(args: Any) -> int:
     if args.evaluate:
         from ..plans.evaluation import evaluate
 
-        evaluated = evaluate(_problem(rules.domain, {**rules.fixed, **params}, rules.scenario), plan)
+        evaluated = evaluate(situation_problem(rules.domain, {**rules.fixed, **params}, rules.scenario), plan)
     if args.json:
         out = {"pattern": predicted, "params": params,
                "example": {"id": chosen["id"], "params": chosen["params"],
