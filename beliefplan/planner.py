@@ -37,7 +37,29 @@ branch-and-bound
 Finite POMDPs go through :mod:`beliefplan.pomdp.search`, the same
 recurrence vectorized per node (``engine="generic"`` keeps them here).
 Budgets: a node or time budget stops expanding; unexpanded nodes are valued
-like pruned ones and the bound covers them.
+like pruned ones and the bound covers them (both searches share that code,
+:mod:`beliefplan._budget`).
+
+What is exact, and what hill-climbing may miss
+----------------------------------------------
+With ``hill_climb=False`` and ``prune_below=0`` (and no budget) :func:`plan`
+returns the exact optimum of the recurrence; memoization and branch-and-bound
+never change it (with hill-climbing on or off: a property test over random
+viewpoint problems checks both).
+
+With hill-climbing, each decision node values only the actions its climbs
+visit.  The starts are the action with the least
+:meth:`~beliefplan.SearchHints.action_lower_bound` (where the problem's
+:class:`~beliefplan.SearchHints` give one), the hints'
+:meth:`~beliefplan.SearchHints.hill_climb_starts` and
+``restarts + 1`` evenly spread actions.  The first climb always runs; a later
+one runs only if its start is already better than the best found so far.  A
+climb moves to the best neighbour in the hints' ``viewpoint_graph()`` while that
+lowers the Q-value by more than round-off (:data:`CLIMB_TIE`): on a plateau of
+equal values it stops.  An optimal action is missed when no climb reaches it:
+it lies behind a ridge of worse neighbours, or in a basin whose only starts
+were no better than the incumbent.  ``plan.bound`` does not cover that loss,
+and ``plan.exact`` is then False.
 """
 
 from __future__ import annotations
@@ -74,7 +96,50 @@ CLIMB_TIE = 1e-9
 
 @dataclass(frozen=True)
 class PlannerOptions:
-    """Options of :func:`plan` (see there)."""
+    """Options of :func:`plan`, as the plan keeps them (``plan.options``).
+
+    Attributes
+    ----------
+    horizon : int
+        Most non-terminal steps (observations, moves) before a branch ends; at
+        the horizon the best final decision is taken (cost 0 if none exist).
+    prune_below : float
+        Outcome branches with conditional probability under this are not
+        expanded (``0`` keeps all).  The plan's ``bound`` covers the loss.
+    memoize : bool
+        Use the transposition table keyed by (pose, belief, steps left).
+    hill_climb : bool
+        Hill-climb over the hints' ``viewpoint_graph()`` at each stage instead of
+        trying every action; no effect when the problem has no graph.
+        :func:`plan`'s default ``None`` takes ``problem.default_hill_climb``,
+        which is ``False`` (exhaustive, exact) unless a domain has measured
+        that climbing is faster and keeps its optimum.  Branch-and-bound and
+        memoization never change what a climb returns; the module docstring
+        says what it may miss.
+    restarts : int
+        Extra evenly spread hill-climbing starts besides the problem's own.
+    branch_and_bound : bool
+        Abandon actions that admissible lower bounds show cannot win.
+    time_budget, node_budget : float or None, int or None
+        Stop expanding after this many seconds or decision nodes; unexpanded
+        nodes are valued like pruned ones, once the time is up a node whose
+        actions were not all valued keeps the best found, and ``plan.bound``
+        says what that may cost (finite wherever the problem's value bounds
+        are).  The search returns within one action evaluation of the time
+        budget.
+    engine : {"auto", "generic"}
+        ``"auto"`` runs finite POMDPs (:class:`~beliefplan.DiscretePOMDP`
+        overriding none of the search's hooks, with ``memoize=True``) through
+        the vectorized search of :mod:`beliefplan.pomdp.search`, which
+        computes the same values; ``"generic"`` forces the generic search.
+    check_model : bool
+        Refuse what a domain returns when it cannot be right: outcome
+        probabilities that are negative, not finite or do not sum to one
+        (within :data:`~beliefplan.beliefs.PROBABILITY_TOL`), costs that are
+        not finite; the :class:`~beliefplan.InvalidProblem` names the domain,
+        the action and the outcome.  ``False`` skips the checks
+        (``benchmarks/bench_checks.py`` measures what they cost).
+    """
 
     horizon: int
     prune_below: float = 0.0
@@ -484,71 +549,39 @@ def plan(
         or ``target_gap``; it returns an :class:`~beliefplan.plans.alpha.AlphaPlan`
         (the other options do not apply).
     prune_below : float, optional
-        Outcome branches with conditional probability under this are not
-        expanded (``0`` keeps all).  The plan's ``bound`` covers the loss.
+        Outcomes less likely than this are not expanded; ``plan.bound`` covers the loss.
     memoize : bool, optional
-        Use the transposition table keyed by (pose, belief, steps left).
+        The transposition table keyed by (pose, belief, steps left).
     hill_climb : bool or None, optional
-        Hill-climb over the hints' ``viewpoint_graph()`` at each stage instead of
-        trying every action; no effect when the problem has no graph.  ``None``
-        (the default) takes ``problem.default_hill_climb``, which is ``False``
-        (exhaustive, exact) unless a domain has measured that climbing is
-        faster and keeps its optimum.  Branch-and-bound and memoization never
-        change what a climb returns; see the Notes for what it may miss.
+        Climb the hints' ``viewpoint_graph()`` instead of trying every action (``None``:
+        ``problem.default_hill_climb``, exhaustive and exact unless a domain says otherwise).
     restarts : int, optional
         Extra evenly spread hill-climbing starts besides the problem's own.
     branch_and_bound : bool, optional
         Abandon actions that admissible lower bounds show cannot win.
     time_budget, node_budget : optional
-        Stop expanding after this many seconds or decision nodes; unexpanded
-        nodes are valued like pruned ones, once the time is up a node whose
-        actions were not all valued keeps the best found, and ``plan.bound`` says what that may cost
-        (finite wherever the problem's value bounds are).  The search returns
-        within one action evaluation of the time budget.
+        Stop expanding after this many seconds or decision nodes; ``plan.bound`` covers it.
     belief, pose : optional
         Plan from here instead of the problem's initial belief and pose.
     engine : {"auto", "generic"}, optional
-        ``"auto"`` runs finite POMDPs (:class:`~beliefplan.DiscretePOMDP`
-        overriding none of the search's hooks, with ``memoize=True``) through
-        the vectorized search of :mod:`beliefplan.pomdp.search`, which
-        computes the same values; ``"generic"`` forces the generic search.
+        ``"auto"``: finite POMDPs through the vectorized :mod:`beliefplan.pomdp.search`.
     target_gap : float, optional
         With ``horizon=None``: stop once the upper minus the lower bound at the
         start belief is at most this (default 1e-3).
     check_model : bool, optional
-        Refuse what a domain returns when it cannot be right: outcome
-        probabilities that are negative, not finite or do not sum to one
-        (within ``PROBABILITY_TOL``), costs that are not finite; the
-        :class:`~beliefplan.InvalidProblem` names the domain, the action and
-        the outcome.  ``False`` skips the checks (``benchmarks/bench_checks.py``
-        measures what they cost).
+        Refuse outcome probabilities and costs that cannot be right (``InvalidProblem``).
+
+    :class:`PlannerOptions` says more about each option.
 
     Returns
     -------
     Plan
-        With ``expected_cost``, ``first_action``, the contingent tree,
-        ``bound`` and ``stats``.
+        With ``expected_cost``, ``first_action``, the contingent tree, ``bound`` and ``stats``.
 
     Notes
     -----
-    With ``hill_climb=False`` and ``prune_below=0`` (and no budget) the result
-    is the exact optimum of the recurrence; memoization and branch-and-bound
-    never change it (with hill-climbing on or off: a property test over
-    random viewpoint problems checks both).
-
-    What hill-climbing may miss: at each decision node it values only the
-    actions its climbs visit.  The starts are the action with the least
-    :meth:`~beliefplan.SearchHints.action_lower_bound` (where the problem's
-    :class:`~beliefplan.SearchHints` give one), the hints'
-    :meth:`~beliefplan.SearchHints.hill_climb_starts` and
-    ``restarts + 1`` evenly spread actions.  The first climb always runs; a
-    later one runs only if its start is already better than the best found so
-    far.  A climb moves to the best neighbour in the hints' ``viewpoint_graph()``
-    while that lowers the Q-value by more than round-off (:data:`CLIMB_TIE`):
-    on a plateau of equal values it stops.  An optimal action is missed when no climb
-    reaches it: it lies behind a ridge of worse neighbours, or in a basin whose
-    only starts were no better than the incumbent.  ``plan.bound`` does not
-    cover that loss, and ``plan.exact`` is then False.
+    The result is exact without hill-climbing, pruning and budgets; the
+    module docstring says what hill-climbing may miss.
 
     Examples
     --------
@@ -568,42 +601,36 @@ def plan(
     if hill_climb is None:
         hill_climb = bool(getattr(problem, "default_hill_climb", False))
     opts = PlannerOptions(
-        horizon=horizon,
-        prune_below=prune_below,
-        memoize=memoize,
-        hill_climb=bool(hill_climb),
-        restarts=restarts,
-        branch_and_bound=branch_and_bound,
-        time_budget=time_budget,
-        node_budget=node_budget,
-        engine=engine,
-        check_model=bool(check_model),
+        horizon=horizon, prune_below=prune_below, memoize=memoize, hill_climb=bool(hill_climb),
+        restarts=restarts, branch_and_bound=branch_and_bound, time_budget=time_budget,
+        node_budget=node_budget, engine=engine, check_model=bool(check_model),
     )
     if belief is not None:
         _check_start_belief(problem, belief)
     b0 = problem.initial_belief if belief is None else belief
     x0 = problem.initial_pose if pose is None else pose
-    limit = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(limit, 6 * horizon + 2000))
-    t0 = time.perf_counter()
     stats = PlanStats()
+    root = _search(problem, opts, b0, x0, stats)
+    return Plan(root=root, expected_cost=float(root.expected_cost), bound=float(root.bound), stats=stats,
+                options=replace(opts), rewards=problem.rewards, problem_name=problem.name,
+                discount=problem.discount, notes=tuple(str(n) for n in problem.notes()))
+
+
+def _search(problem: Problem, opts: PlannerOptions, b0: Belief, x0: Pose, stats: PlanStats) -> PlanNode:
+    """The root of the plan from ``(b0, x0)``: the vectorized search where it applies, else the generic one.
+
+    The recursion limit is raised for the horizon's depth while the search runs,
+    and ``stats.seconds`` is the time it took.
+    """
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 6 * opts.horizon + 2000))
+    t0 = time.perf_counter()
     try:
-        if engine == "auto" and memoize and x0 is None and pomdp_search.applies(problem):
+        if opts.engine == "auto" and opts.memoize and x0 is None and pomdp_search.applies(problem):
             root = pomdp_search.solve(problem, opts, b0, stats)  # type: ignore[arg-type]
         else:
-            search = _Search(problem, opts, stats)
-            root = search.solve(b0, x0, horizon, 1.0)
+            root = _Search(problem, opts, stats).solve(b0, x0, opts.horizon, 1.0)
     finally:
         sys.setrecursionlimit(limit)
     stats.seconds = time.perf_counter() - t0
-    return Plan(
-        root=root,
-        expected_cost=float(root.expected_cost),
-        bound=float(root.bound),
-        stats=stats,
-        options=replace(opts),
-        rewards=problem.rewards,
-        problem_name=problem.name,
-        discount=problem.discount,
-        notes=tuple(str(n) for n in problem.notes()),
-    )
+    return root

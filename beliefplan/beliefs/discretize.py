@@ -187,14 +187,21 @@ def discretize_fused_mean(
     p_hi = np.clip(1.0 - q, tiny, 1.0)
     q_lo = np.clip(q, tiny, 1.0)
     z = np.where(q < 0.5, -special.ndtri(q_lo), special.ndtri(p_hi))
-    reps = threshold + s1[..., None] * z
     edges = mean + spread[..., None] * e[1:-1]
-    # far in a tail, 1 - q rounds to 0 or 1 and the quantile leaves the bin; the probability there
-    # is 0 or 1 to rounding, which the bin's nearest edge keeps as well
+    return probs, _inside_bins(threshold + s1[..., None] * z, edges, spread), edges
+
+
+def _inside_bins(reps: np.ndarray, edges: np.ndarray, spread: np.ndarray) -> np.ndarray:
+    """The representatives clipped a hair inside their bins (``edges``: the inner edges).
+
+    Far in a tail, ``1 - q`` rounds to 0 or 1 and the quantile leaves the bin; the probability
+    there is 0 or 1 to rounding, which the bin's nearest edge keeps as well.  A hair inside, so
+    that a round trip through ``z`` stays in the bin.
+    """
     lo = np.concatenate([np.full(edges.shape[:-1] + (1,), -np.inf), edges], axis=-1)
     hi = np.concatenate([edges, np.full(edges.shape[:-1] + (1,), np.inf)], axis=-1)
-    inside = 1e-9 * spread[..., None]  # a hair inside, so that a round trip through z stays in the bin
-    return probs, np.clip(reps, lo + inside, hi - inside), edges
+    inside = 1e-9 * spread[..., None]
+    return np.clip(reps, lo + inside, hi - inside)
 
 
 

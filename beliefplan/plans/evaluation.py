@@ -248,15 +248,37 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
     t0 = time.perf_counter()
     b0 = problem.initial_belief if belief is None else belief
     x0 = problem.initial_pose if pose is None else pose
+    memo, cut_actions = _walk(problem, plan.root, b0, x0, max_nodes)
+    cost, incomplete, unoffered = memo[(id(plan.root), b0, x0)]
+    return Evaluation(
+        expected_cost=cost,
+        planned_cost=plan.expected_cost,
+        nodes=len(memo),
+        cut_actions=cut_actions,
+        incomplete_mass=incomplete,
+        unoffered_mass=unoffered,
+        seconds=time.perf_counter() - t0,
+        rewards=problem.rewards,
+        problem_name=problem.name,
+    )
+
+
+#: Per (plan node, belief, pose): (expected cost, probability of reaching an incomplete leaf,
+#: probability of making a decision the problem does not offer there).
+_Memo = dict[tuple[int, Belief, Any], tuple[float, float, float]]
+
+
+def _walk(problem: Problem, root: PlanNode, b0: Belief, x0: Pose, max_nodes: int) -> tuple[_Memo, int]:
+    """Every (plan node, belief, pose) below ``root`` valued bottom-up, and the actions cut.
+
+    An explicit stack, as plans may be thousands of levels deep; a frame is
+    ``[node, belief, pose, key, children (None before expansion), next child, cost sum,
+    action cost, incomplete mass sum, unoffered mass sum]``.
+    """
     g = problem.discount
-    # per (plan node, belief, pose): (expected cost, probability of reaching an incomplete leaf,
-    # probability of making a decision the problem does not offer there)
-    memo: dict[tuple[int, Belief, Any], tuple[float, float, float]] = {}
+    memo: _Memo = {}
     cut_actions = 0
-    # an explicit stack, as plans may be thousands of levels deep; a frame is
-    # [node, belief, pose, key, children (None before expansion), next child, cost sum, action cost,
-    #  incomplete mass sum, unoffered mass sum]
-    stack: list[list[Any]] = [[plan.root, b0, x0, (id(plan.root), b0, x0), None, 0, 0.0, 0.0, 0.0, 0.0]]
+    stack: list[list[Any]] = [[root, b0, x0, (id(root), b0, x0), None, 0, 0.0, 0.0, 0.0, 0.0]]
     while stack:
         f = stack[-1]
         node, b, x, key, kids = f[0], f[1], f[2], f[3], f[4]
@@ -268,11 +290,7 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
                 raise InvalidProblem(f"evaluating the plan visited more than {max_nodes} distinct "
                                      "(node, belief, pose) triples (max_nodes)")
             if isinstance(node, LeafNode):
-                if node.decision is None:
-                    memo[key] = (0.0, 1.0 if node.reason in ("pruned", "budget") else 0.0, 0.0)
-                else:
-                    c, offered = _decision_cost(problem, b, x, node.decision)
-                    memo[key] = (c, 0.0, 0.0 if offered else 1.0)
+                memo[key] = _leaf_value(problem, node, b, x)
                 stack.pop()
                 continue
             assert isinstance(node, DecisionNode)
@@ -295,15 +313,12 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
         else:
             memo[key] = (f[7] + g * f[6], f[8], f[9])
             stack.pop()
-    cost, incomplete, unoffered = memo[(id(plan.root), b0, x0)]
-    return Evaluation(
-        expected_cost=cost,
-        planned_cost=plan.expected_cost,
-        nodes=len(memo),
-        cut_actions=cut_actions,
-        incomplete_mass=incomplete,
-        unoffered_mass=unoffered,
-        seconds=time.perf_counter() - t0,
-        rewards=problem.rewards,
-        problem_name=problem.name,
-    )
+    return memo, cut_actions
+
+
+def _leaf_value(problem: Problem, node: LeafNode, b: Belief, x: Pose) -> tuple[float, float, float]:
+    """A leaf's (cost, incomplete mass, unoffered mass): its decision's cost where it has one."""
+    if node.decision is None:
+        return (0.0, 1.0 if node.reason in ("pruned", "budget") else 0.0, 0.0)
+    c, offered = _decision_cost(problem, b, x, node.decision)
+    return (c, 0.0, 0.0 if offered else 1.0)

@@ -46,51 +46,34 @@ def plan_from_dict(d: Mapping[str, Any]) -> Plan:
     """
     if not isinstance(d, Mapping) or not isinstance(d.get("nodes"), list):
         raise InvalidProblem("a plan's JSON must be an object with a 'nodes' list (Plan.to_dict)")
-    raw = d["nodes"]
+    by_id = _nodes_by_id(d["nodes"])
+    root_id = d.get("root", 0)
+    if root_id not in by_id:
+        raise InvalidProblem(f"the plan's root {root_id!r} is not among its node ids")
+    built = _build(by_id, root_id)
+    fields = PlanStats.__dataclass_fields__
+    stats = PlanStats(**{k: v for k, v in (d.get("stats") or {}).items() if k in fields})
+    return Plan(root=built[root_id], expected_cost=_number(d.get("expected_cost"), "expected_cost"),
+                bound=_number(d.get("bound", 0.0), "bound"), stats=stats, options=None,
+                rewards=d.get("expected_reward") is not None, problem_name=str(d.get("problem", "")),
+                notes=_notes(d.get("notes", [])))
+
+
+def _nodes_by_id(raw: list[Any]) -> dict[Any, Mapping[str, Any]]:
+    """The JSON nodes by id, each checked to be an object with an id and a type."""
     by_id: dict[Any, Mapping[str, Any]] = {}
     for k, n in enumerate(raw):
         if not isinstance(n, Mapping) or "id" not in n or n.get("type") not in ("leaf", "decision"):
             raise InvalidProblem(f"plan node {k} must be an object with an 'id' and a 'type' "
                                  f"of 'leaf' or 'decision', got {n!r:.120}")
         by_id[n["id"]] = n
-    root_id = d.get("root", 0)
-    if root_id not in by_id:
-        raise InvalidProblem(f"the plan's root {root_id!r} is not among its node ids")
+    return by_id
+
+
+def _build(by_id: Mapping[Any, Mapping[str, Any]], root_id: Any) -> dict[Any, PlanNode]:
+    """The plan nodes reachable from ``root_id``, children before parents, iteratively (plans may be
+    thousands of levels deep); a node met again while open is a cycle."""
     built: dict[Any, PlanNode] = {}
-
-    def make(n: Mapping[str, Any]) -> PlanNode:
-        i = n["id"]
-        pose = _hashable(n.get("pose"))
-        horizon = int(n.get("horizon", 0))
-        cost = _number(n.get("expected_cost", math.nan), f"node {i}: expected_cost")
-        bound = _number(n.get("bound", 0.0), f"node {i}: bound")
-        if n["type"] == "leaf":
-            dec = n.get("decision")
-            if dec is not None and not isinstance(dec, str):
-                raise InvalidProblem(f"node {i}: decision must be a name or null, got {dec!r}")
-            return LeafNode(None, pose, horizon, cost, None if dec is None else Decision(dec),
-                            str(n.get("reason", "decided")), bound)
-        name = n.get("action")
-        if not isinstance(name, str):
-            raise InvalidProblem(f"node {i}: a decision node needs an 'action' name, got {name!r}")
-        branches = []
-        for o in n.get("outcomes", []):
-            child = o.get("node") if isinstance(o, Mapping) else None
-            if child not in built:
-                raise InvalidProblem(f"node {i}: outcome {o!r:.80} names no known node")
-            cond = None
-            if any(k in o for k in _CONDITION_KEYS):
-                cond = Condition.from_dict(o)
-            label = str(o.get("label", cond.text() if cond is not None else ""))
-            branches.append(Branch(_number(o.get("probability"), f"node {i}: probability"), label,
-                                   built[child], cond))
-        if not branches:
-            raise InvalidProblem(f"node {i}: a decision node needs at least one outcome")
-        return DecisionNode(None, pose, horizon, cost, Action(name, _hashable(n.get("target"))),
-                            _number(n.get("action_cost", math.nan), f"node {i}: action_cost"),
-                            tuple(branches), bound)
-
-    # children before parents, iteratively; a node met again while open is a cycle
     state: dict[Any, int] = {}
     stack: list[Any] = [root_id]
     while stack:
@@ -113,14 +96,43 @@ def plan_from_dict(d: Mapping[str, Any]) -> Plan:
                     raise InvalidProblem(f"the plan's nodes form a cycle through node {c!r}")
                 stack.append(c)
             continue
-        built[i] = make(n)
+        built[i] = _node(n, built)
         stack.pop()
-    fields = PlanStats.__dataclass_fields__
-    stats = PlanStats(**{k: v for k, v in (d.get("stats") or {}).items() if k in fields})
-    return Plan(root=built[root_id], expected_cost=_number(d.get("expected_cost"), "expected_cost"),
-                bound=_number(d.get("bound", 0.0), "bound"), stats=stats, options=None,
-                rewards=d.get("expected_reward") is not None, problem_name=str(d.get("problem", "")),
-                notes=_notes(d.get("notes", [])))
+    return built
+
+
+def _node(n: Mapping[str, Any], built: Mapping[Any, PlanNode]) -> PlanNode:
+    """One JSON node as a plan node, its children already ``built``."""
+    i = n["id"]
+    pose = _hashable(n.get("pose"))
+    horizon = int(n.get("horizon", 0))
+    cost = _number(n.get("expected_cost", math.nan), f"node {i}: expected_cost")
+    bound = _number(n.get("bound", 0.0), f"node {i}: bound")
+    if n["type"] == "leaf":
+        dec = n.get("decision")
+        if dec is not None and not isinstance(dec, str):
+            raise InvalidProblem(f"node {i}: decision must be a name or null, got {dec!r}")
+        return LeafNode(None, pose, horizon, cost, None if dec is None else Decision(dec),
+                        str(n.get("reason", "decided")), bound)
+    name = n.get("action")
+    if not isinstance(name, str):
+        raise InvalidProblem(f"node {i}: a decision node needs an 'action' name, got {name!r}")
+    branches = []
+    for o in n.get("outcomes", []):
+        child = o.get("node") if isinstance(o, Mapping) else None
+        if child not in built:
+            raise InvalidProblem(f"node {i}: outcome {o!r:.80} names no known node")
+        cond = None
+        if any(k in o for k in _CONDITION_KEYS):
+            cond = Condition.from_dict(o)
+        label = str(o.get("label", cond.text() if cond is not None else ""))
+        branches.append(Branch(_number(o.get("probability"), f"node {i}: probability"), label,
+                               built[child], cond))
+    if not branches:
+        raise InvalidProblem(f"node {i}: a decision node needs at least one outcome")
+    return DecisionNode(None, pose, horizon, cost, Action(name, _hashable(n.get("target"))),
+                        _number(n.get("action_cost", math.nan), f"node {i}: action_cost"),
+                        tuple(branches), bound)
 
 
 def _notes(value: Any) -> tuple[str, ...]:

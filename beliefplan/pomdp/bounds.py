@@ -474,15 +474,8 @@ def informed_bounds(
     -----
     Time per level: :math:`O(A Z S^2 n)` for the lower bound with
     :math:`n = K + A` vectors, :math:`O(A S^2 m)` for the upper bound with
-    :math:`m \\le K + S + 1 + |points|` vectors.  See the module docstring for
-    the recurrences and why they are admissible.
-
-    References
-    ----------
-    M. Hauskrecht, "Value-function approximations for partially observable
-    Markov decision processes", JAIR 13:33-94, 2000.
-    M. L. Littman, A. R. Cassandra, L. P. Kaelbling, "Learning policies for
-    partially observable environments: scaling up", ICML 1995.
+    :math:`m \\le K + S + 1 + |points|` vectors.  The module docstring gives the
+    recurrences, the papers they come from, and why they are admissible.
 
     Examples
     --------
@@ -494,15 +487,18 @@ def informed_bounds(
     (-10.0, -10.0)
     """
     T, O, C, D = _check_arrays(T, O, C, D, discount, horizon, method)  # noqa: E741
-    g = float(discount)
-    n_a, n_s = C.shape
     if not (isinstance(tol, (int, float)) and tol >= 0.0):
         raise InvalidProblem(f"tol must be >= 0, got {tol!r}")
     if not (isinstance(rel_slack, (int, float)) and rel_slack >= 0.0):
         raise InvalidProblem(f"rel_slack must be >= 0, got {rel_slack!r}")
+    it = _Iteration(T, O, C, D, float(discount), method, _reference_beliefs(points, C.shape[1]), tol)
+    it.run(horizon, deadline)
+    return it.bounds(float(rel_slack))
 
-    # reference beliefs of the upper bound: the corners (while S is small) and these
-    corners = n_s <= MAX_CORNER_STATES
+
+def _reference_beliefs(points: Any, n_s: int) -> np.ndarray:
+    """The beliefs at which the upper bound keeps its best candidate besides the corners: the
+    uniform belief and ``points``."""
     ref = [np.full((1, n_s), 1.0 / n_s)]
     if points is not None:
         pts = np.asarray(points, dtype=float)
@@ -511,108 +507,132 @@ def informed_bounds(
         if pts.ndim != 2 or pts.shape[1] != n_s or not np.all(np.isfinite(pts)):
             raise InvalidProblem(f"points must be finite with shape (m, {n_s}), got {pts.shape}")
         ref.append(pts)
-    R = np.vstack(ref)
+    return np.vstack(ref)
 
-    dec = D if D is not None else np.zeros((0, n_s))
-    base = D if D is not None else np.zeros((1, n_s))
-    scale = max(1.0, float(np.abs(C).max(initial=0.0)), float(np.abs(dec).max(initial=0.0)))
-    conv_tol = tol * scale
 
-    sparse = isinstance(T, list)
-    fib_dense = method == "fib" and not sparse
-    has_d = D is not None
+def _settled(new: np.ndarray, old: np.ndarray, conv_tol: float) -> float | None:
+    """``_dominance_gap(new, old)`` if the two levels dominate each other within ``conv_tol``, else None."""
+    d = _dominance_gap(new, old, conv_tol)
+    if d <= conv_tol and _dominance_gap(old, new, conv_tol) <= conv_tol:
+        return d
+    return None
 
-    lows: list[np.ndarray] = [base]
-    acts: list[np.ndarray | None] = [None]
-    ups: list[np.ndarray] = [base]
-    low_delta: float | None = None
-    up_delta: float | None = None
-    low_done = up_done = False
-    for h in range(1, horizon + 1):
-        if deadline is not None and time.perf_counter() >= deadline:
-            break
-        if not low_done:
-            prev = lows[-1]
-            if n_a == 0:
-                alpha = np.zeros((0, n_s))
-            elif sparse:
-                if method == "fib":
-                    alpha = _fib_backup(T, O, C, prev, g)
-                else:
-                    low = prev.min(axis=0)
-                    alpha = C + g * np.stack([T[a] @ low for a in range(n_a)])
-            elif fib_dense:
-                # X[s, o, i] = sum_s' T[a, s, s'] O[a, s', o] prev[i, s'], one matrix product per
-                # action (memory S Z n, never A Z S^2)
-                n_v = prev.shape[0]
-                alpha = np.empty((n_a, n_s))
-                for a in range(n_a):
-                    W = (O[a][:, :, None] * prev.T[:, None, :]).reshape(n_s, -1)
-                    X = (T[a] @ W).reshape(n_s, -1, n_v)
-                    alpha[a] = C[a] + g * X.min(axis=2).sum(axis=1)
+
+class _Iteration:
+    """The value iterations of :func:`informed_bounds` over states: the lower bound's levels
+    (with the action vectors) and the upper bound's, each until it converges."""
+
+    def __init__(self, T: np.ndarray, O: np.ndarray, C: np.ndarray, D: np.ndarray | None,  # noqa: E741
+                 g: float, method: str, R: np.ndarray, tol: float) -> None:
+        n_s = C.shape[1]
+        self.T, self.O, self.C, self.D, self.g, self.method, self.R = T, O, C, D, g, method, R
+        self.sparse = isinstance(T, list)  # CSR rows per action
+        self.corners = n_s <= MAX_CORNER_STATES  # the upper bound is also kept at the corners
+        self.dec = D if D is not None else np.zeros((0, n_s))
+        base = D if D is not None else np.zeros((1, n_s))
+        scale = max(1.0, float(np.abs(C).max(initial=0.0)), float(np.abs(self.dec).max(initial=0.0)))
+        self.conv_tol = tol * scale
+        self.lows: list[np.ndarray] = [base]
+        self.acts: list[np.ndarray | None] = [None]
+        self.ups: list[np.ndarray] = [base]
+        self.low_delta: float | None = None
+        self.up_delta: float | None = None
+
+    def run(self, horizon: int, deadline: float | None) -> None:
+        """Levels ``1..horizon`` (or until both converge, or the deadline)."""
+        for h in range(1, horizon + 1):
+            if deadline is not None and time.perf_counter() >= deadline:
+                break
+            if self.low_delta is None:
+                self.lower_level(h)
+            if self.up_delta is None:
+                self.upper_level(h)
+            if self.low_delta is not None and self.up_delta is not None:
+                break
+
+    def lower_level(self, h: int) -> None:
+        """FIB (or QMDP) backup of the last lower level: the action vectors and the decisions."""
+        T, C, g, prev = self.T, self.C, self.g, self.lows[-1]
+        n_a, n_s = C.shape
+        if n_a == 0:
+            alpha = np.zeros((0, n_s))
+        elif self.sparse:
+            if self.method == "fib":
+                alpha = _fib_backup(T, self.O, C, prev, g)
             else:
-                alpha = C + g * T @ prev.min(axis=0)
-            gam = np.vstack([dec, alpha]) if (has_d or n_a) else np.zeros((1, n_s))
-            lows.append(gam)
-            acts.append(alpha)
-            if h >= 2:
-                d = _dominance_gap(gam, prev, conv_tol)  # what the tail needs
-                if d <= conv_tol and _dominance_gap(prev, gam, conv_tol) <= conv_tol:  # both ways
-                    low_delta, low_done = d, True
-        if not up_done:
-            prevu = ups[-1]
-            if n_a:
-                # cand[a, i, s] = C[a, s] + g sum_s' T[a, s, s'] prevu[i, s'], one product per action
-                cand = np.vstack([C[a][None, :] + g * np.asarray(T[a] @ prevu.T).T for a in range(n_a)])
-            else:
-                cand = np.zeros((0, n_s))
-            if has_d:
-                cand = np.vstack([cand, prevu])
-            if cand.shape[0]:
-                # the best candidate at each reference belief (at a corner s: the least cand[:, s])
-                best = [np.argmin(R @ cand.T, axis=1)]
-                if corners:
-                    best.insert(0, np.argmin(cand, axis=0))
-                pick = np.unique(np.concatenate(best))
-                chosen = cand[pick]
-            else:
-                chosen = cand
-            ub = np.vstack([dec, chosen]) if has_d else chosen
-            if ub.shape[0] == 0:
-                ub = np.zeros((1, n_s))
-            ups.append(ub)
-            if h >= 2:
-                d = _dominance_gap(prevu, ub, conv_tol)  # every old vector >= some new one - d
-                if d <= conv_tol and _dominance_gap(ub, prevu, conv_tol) <= conv_tol:
-                    up_delta, up_done = d, True
-        if low_done and up_done:
-            break
+                low = prev.min(axis=0)
+                alpha = C + g * np.stack([T[a] @ low for a in range(n_a)])
+        elif self.method == "fib":
+            # X[s, o, i] = sum_s' T[a, s, s'] O[a, s', o] prev[i, s'], one matrix product per
+            # action (memory S Z n, never A Z S^2)
+            n_v = prev.shape[0]
+            alpha = np.empty((n_a, n_s))
+            for a in range(n_a):
+                W = (self.O[a][:, :, None] * prev.T[:, None, :]).reshape(n_s, -1)
+                X = (T[a] @ W).reshape(n_s, -1, n_v)
+                alpha[a] = C[a] + g * X.min(axis=2).sum(axis=1)
+        else:
+            alpha = C + g * T @ prev.min(axis=0)
+        gam = np.vstack([self.dec, alpha]) if (self.D is not None or n_a) else np.zeros((1, n_s))
+        self.lows.append(gam)
+        self.acts.append(alpha)
+        if h >= 2:
+            self.low_delta = _settled(gam, prev, self.conv_tol)  # the tail needs gap(gam, prev)
 
-    # Round-off slack of level h: rel_slack times a bound on the magnitude of any value with
-    # h steps left, the same for both methods (so QMDP <= FIB survives the shift).
-    c_max = float(np.abs(C).max(initial=0.0))
-    d_max = float(np.abs(dec).max(initial=0.0))
+    def upper_level(self, h: int) -> None:
+        """Blind-policy backup of the last upper level, kept at the reference beliefs."""
+        T, C, g, prevu = self.T, self.C, self.g, self.ups[-1]
+        n_a, n_s = C.shape
+        has_d = self.D is not None
+        if n_a:
+            # cand[a, i, s] = C[a, s] + g sum_s' T[a, s, s'] prevu[i, s'], one product per action
+            cand = np.vstack([C[a][None, :] + g * np.asarray(T[a] @ prevu.T).T for a in range(n_a)])
+        else:
+            cand = np.zeros((0, n_s))
+        if has_d:
+            cand = np.vstack([cand, prevu])
+        if cand.shape[0]:
+            # the best candidate at each reference belief (at a corner s: the least cand[:, s])
+            best = [np.argmin(self.R @ cand.T, axis=1)]
+            if self.corners:
+                best.insert(0, np.argmin(cand, axis=0))
+            chosen = cand[np.unique(np.concatenate(best))]
+        else:
+            chosen = cand
+        ub = np.vstack([self.dec, chosen]) if has_d else chosen
+        if ub.shape[0] == 0:
+            ub = np.zeros((1, n_s))
+        self.ups.append(ub)
+        if h >= 2:
+            self.up_delta = _settled(prevu, ub, self.conv_tol)  # every old vector >= some new one - d
 
-    def slack(h: int) -> float:  # the same as AlphaBounds.slack
-        steps = float(h) if g == 1.0 else (1.0 - g**h) / (1.0 - g)
-        return rel_slack * max(1.0, c_max * steps + d_max)
+    def bounds(self, rel_slack: float) -> AlphaBounds:
+        """The levels shifted by their round-off slack, as :class:`AlphaBounds`."""
+        # Round-off slack of level h: rel_slack times a bound on the magnitude of any value with
+        # h steps left, the same for both methods (so QMDP <= FIB survives the shift).
+        g = self.g
+        c_max = float(np.abs(self.C).max(initial=0.0))
+        d_max = float(np.abs(self.dec).max(initial=0.0))
 
-    def shifted(levels: list[np.ndarray], sign: float) -> tuple[np.ndarray, ...]:
-        return tuple(_readonly(v + sign * slack(h)) for h, v in enumerate(levels))
+        def slack(h: int) -> float:  # the same as AlphaBounds.slack
+            steps = float(h) if g == 1.0 else (1.0 - g**h) / (1.0 - g)
+            return rel_slack * max(1.0, c_max * steps + d_max)
 
-    low_t = shifted(lows, -1.0)
-    act_t = tuple(None if a is None else _readonly(a - slack(h)) for h, a in enumerate(acts))
-    return AlphaBounds(
-        lower_vectors=low_t,
-        action_vectors=act_t,
-        upper_vectors=shifted(ups, 1.0),
-        discount=g,
-        method=method,
-        lower_delta=low_delta,
-        upper_delta=up_delta,
-        upper_tail_ratio=1.0 if has_d else g,
-        slack_terms=(float(rel_slack), c_max, d_max),
-    )
+        def shifted(levels: list[np.ndarray], sign: float) -> tuple[np.ndarray, ...]:
+            return tuple(_readonly(v + sign * slack(h)) for h, v in enumerate(levels))
+
+        return AlphaBounds(
+            lower_vectors=shifted(self.lows, -1.0),
+            action_vectors=tuple(None if a is None else _readonly(a - slack(h))
+                                 for h, a in enumerate(self.acts)),
+            upper_vectors=shifted(self.ups, 1.0),
+            discount=g,
+            method=self.method,
+            lower_delta=self.low_delta,
+            upper_delta=self.up_delta,
+            upper_tail_ratio=1.0 if self.D is not None else g,
+            slack_terms=(float(rel_slack), c_max, d_max),
+        )
 
 
 def bounds_for(problem: Any, horizon: int, *, method: str = "fib", **kwargs: Any) -> AlphaBounds:

@@ -236,25 +236,10 @@ def cost_curve(rows: Iterable[Mapping[str, Any]], x: str, *, rules: Rules | None
     cost = np.array([float(r["expected_cost"]) if r.get("expected_cost") is not None else math.nan
                      for r in rows])
     finite = np.isfinite(cost)
-    # situations that differ in x only, joined
-    groups: dict[str, list[int]] = {}
-    for i, r in enumerate(rows):
-        key = repr(sorted((k, repr(v)) for k, v in r["params"].items() if k != x))
-        groups.setdefault(key, []).append(i)
-    if len(groups) <= 60:
-        for idx in groups.values():
-            idx = [i for i in sorted(idx, key=lambda i: xs[i]) if finite[i]]
-            if len(idx) > 1:
-                top.plot(xs[idx], cost[idx], color="0.6", lw=0.8, zorder=1)
+    _join_along(top, rows, x, xs, cost, finite)
     size = float(np.clip(8000.0 / max(len(rows), 1), 5.0, 40.0))
-    first = [str(r.get("first_action")) for r in rows]
-    actions = sorted(set(first))
-    if len(actions) > 25:  # too many viewpoints to name each: their kinds
-        from .patterns import action_kind
-
-        first = [action_kind(a) for a in first]
-        actions = sorted(set(first))
-    ticks = list(actions)
+    first = _first_actions(rows)
+    ticks = sorted(set(first))
     if rules is not None:
         ticks.append("rule")
     where = {a: i for i, a in enumerate(ticks)}
@@ -266,24 +251,7 @@ def cost_curve(rows: Iterable[Mapping[str, Any]], x: str, *, rules: Rules | None
                     linewidths=0.3, zorder=3)
         low.scatter(xs[sel], [where[a] for a, s in zip(first, sel) if s], s=size, color=colors[p],
                     edgecolors="0.2", linewidths=0.3, zorder=3)
-    note = ""
-    if rules is not None:
-        gx = np.linspace(xs.min(), xs.max(), mesh)
-        fixed = _medians(rows, rules, (x,))
-        X = np.column_stack([gx if k == x else np.full(mesh, fixed[k]) for k in rules.parameters])
-        got = rules.predict_many(X)
-        step = (gx[1] - gx[0]) if mesh > 1 else 1.0
-        start = 0
-        for i in range(1, mesh + 1):
-            if i == mesh or got[i] != got[start]:
-                low.barh(where["rule"], gx[i - 1] - gx[start] + step, left=gx[start] - step / 2, height=0.6,
-                         color=colors[got[start]], edgecolor="none")
-                if start > 0:
-                    low.axvline(gx[start] - step / 2, color="k", lw=0.8, ls="--")
-                    top.axvline(gx[start] - step / 2, color="k", lw=0.8, ls="--")
-                start = i
-        if fixed:
-            note = "rule with " + ", ".join(f"{k}={v:.4g}" for k, v in fixed.items()) + " (medians)"
+    note = "" if rules is None else _rule_band(top, low, rows, rules, x, xs, mesh, colors, where["rule"])
     if not finite.all():
         note = (note + "; " if note else "") + f"{int((~finite).sum())} situations of infinite cost not drawn"
     low.set_yticks(range(len(ticks)))
@@ -300,3 +268,48 @@ def cost_curve(rows: Iterable[Mapping[str, Any]], x: str, *, rules: Rules | None
     _legend(fig, order, labels, colors, bottom)
     _save(fig, path)
     return fig
+
+
+def _join_along(top: Any, rows: Sequence[Mapping[str, Any]], x: str, xs: np.ndarray, cost: np.ndarray,
+                finite: np.ndarray) -> None:
+    """Join by a line the situations that differ in ``x`` only (up to 60 such lines)."""
+    groups: dict[str, list[int]] = {}
+    for i, r in enumerate(rows):
+        key = repr(sorted((k, repr(v)) for k, v in r["params"].items() if k != x))
+        groups.setdefault(key, []).append(i)
+    if len(groups) <= 60:
+        for idx in groups.values():
+            idx = [i for i in sorted(idx, key=lambda i: xs[i]) if finite[i]]
+            if len(idx) > 1:
+                top.plot(xs[idx], cost[idx], color="0.6", lw=0.8, zorder=1)
+
+
+def _first_actions(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Each situation's first action, or its kind when there are too many viewpoints to name each."""
+    first = [str(r.get("first_action")) for r in rows]
+    if len(set(first)) > 25:
+        from .patterns import action_kind
+
+        first = [action_kind(a) for a in first]
+    return first
+
+
+def _rule_band(top: Any, low: Any, rows: Sequence[Mapping[str, Any]], rules: Rules, x: str, xs: np.ndarray,
+               mesh: int, colors: Mapping[str, Any], row: int) -> str:
+    """Draw the rule's pattern along ``x`` (the other parameters at their medians) as a band at
+    ``row`` of the lower panel, its changes as dashed lines in both; return the note on the medians."""
+    gx = np.linspace(xs.min(), xs.max(), mesh)
+    fixed = _medians(rows, rules, (x,))
+    X = np.column_stack([gx if k == x else np.full(mesh, fixed[k]) for k in rules.parameters])
+    got = rules.predict_many(X)
+    step = (gx[1] - gx[0]) if mesh > 1 else 1.0
+    start = 0
+    for i in range(1, mesh + 1):
+        if i == mesh or got[i] != got[start]:
+            low.barh(row, gx[i - 1] - gx[start] + step, left=gx[start] - step / 2, height=0.6,
+                     color=colors[got[start]], edgecolor="none")
+            if start > 0:
+                low.axvline(gx[start] - step / 2, color="k", lw=0.8, ls="--")
+                top.axvline(gx[start] - step / 2, color="k", lw=0.8, ls="--")
+            start = i
+    return "rule with " + ", ".join(f"{k}={v:.4g}" for k, v in fixed.items()) + " (medians)" if fixed else ""

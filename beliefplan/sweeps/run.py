@@ -326,6 +326,45 @@ def sweep(domain: str, params: Sequence[str] | Mapping[str, Any] = (), *, out: s
     (['listen', 'listen', 'listen'], 3)
     """
     start = time.monotonic()
+    spec = _checked_spec(domain, params, scenario, horizon, samples, seed, workers, scheduler)
+    situations = spec.situations()
+    out = _prepare_out(out, spec)
+    rows_path = os.path.join(out, ROWS_FILE)
+    found: dict[str, dict[str, Any]] = {}
+    for row in load_jsonl(rows_path, repair=True):
+        found.setdefault(row["id"], normalize_row(row))
+    ids = [situation_id(domain, s, scenario=spec.scenario, horizon=spec.horizon) for s in situations]
+    todo = [(sid, s) for sid, s in zip(ids, situations) if sid not in found]
+    resumed = len(situations) - len(todo)
+    local = _cores() if workers is None else workers  # a LocalCluster's processes (unused with a scheduler)
+    n_workers: int | str = scheduler if scheduler is not None else local
+    _announce(domain, len(situations), resumed, rows_path, len(todo), n_workers)
+    meter = _Progress(len(situations), resumed)
+    new = _plan_rows(task, spec, todo, rows_path, meter, local, scheduler)
+    meter.finish()
+    rows = {**found, **new}
+    ordered = [rows[sid] for sid in ids]
+    current = set(ids)
+    write_parquet(os.path.join(out, PARQUET_FILE),
+                  ordered + [r for sid, r in rows.items() if sid not in current])
+    return SweepResult(out=out, rows=ordered, planned=len(new), resumed=resumed,
+                       errors=sum(1 for r in ordered if r["status"] == "error"),
+                       seconds=time.monotonic() - start, workers=n_workers)
+
+
+def _announce(domain: str, n: int, resumed: int, rows_path: str, todo: int, n_workers: int | str) -> None:
+    """The sweep's first progress line: how many situations, how many stored, and where the rest run."""
+    where = ("in this process" if n_workers == 0 else f"on {n_workers}" if isinstance(n_workers, str)
+             else f"on {n_workers} local worker{'s' if n_workers != 1 else ''}")
+    progress.report(f"sweep: {n} situations of {domain}"
+                    + (f", {resumed} already in {rows_path}" if resumed else "")
+                    + (f"; planning {todo} {where}" if todo else ""))
+
+
+def _checked_spec(domain: str, params: Sequence[str] | Mapping[str, Any],
+                  scenario: str | os.PathLike[str] | None, horizon: int | None, samples: int | None,
+                  seed: int | None, workers: int | None, scheduler: str | None) -> SweepSpec:
+    """The sweep's spec, after every check that comes before any work (see :func:`sweep`)."""
     if scenario is not None:
         scenario = os.path.abspath(os.fspath(scenario))
         if not os.path.isfile(scenario):
@@ -337,27 +376,22 @@ def sweep(domain: str, params: Sequence[str] | Mapping[str, Any] = (), *, out: s
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
         raise InvalidProblem(f"--workers must be a whole number >= 0, got {workers!r}")
     _check_domain(spec)
-    situations = spec.situations()
-    out = os.path.abspath(os.fspath(out))
-    _check_out(out, spec)
-    os.makedirs(out, exist_ok=True)
-    _write_spec(out, spec)
+    return spec
 
-    rows_path = os.path.join(out, ROWS_FILE)
-    found: dict[str, dict[str, Any]] = {}
-    for row in load_jsonl(rows_path, repair=True):
-        found.setdefault(row["id"], normalize_row(row))
-    ids = [situation_id(domain, s, scenario=spec.scenario, horizon=spec.horizon) for s in situations]
-    todo = [(sid, s) for sid, s in zip(ids, situations) if sid not in found]
-    resumed = len(situations) - len(todo)
-    local = _cores() if workers is None else workers  # a LocalCluster's processes (unused with a scheduler)
-    n_workers: int | str = scheduler if scheduler is not None else local
-    where = ("in this process" if n_workers == 0 else f"on {scheduler}" if scheduler is not None
-             else f"on {n_workers} local worker{'s' if n_workers != 1 else ''}")
-    progress.report(f"sweep: {len(situations)} situations of {domain}"
-                    + (f", {resumed} already in {rows_path}" if resumed else "")
-                    + (f"; planning {len(todo)} {where}" if todo else ""))
-    meter = _Progress(len(situations), resumed)
+
+def _prepare_out(out: str | os.PathLike[str], spec: SweepSpec) -> str:
+    """The sweep's folder as an absolute path: checked, created, its ``sweep.json`` written."""
+    path = os.path.abspath(os.fspath(out))
+    _check_out(path, spec)
+    os.makedirs(path, exist_ok=True)
+    _write_spec(path, spec)
+    return path
+
+
+def _plan_rows(task: Task, spec: SweepSpec, todo: list[tuple[str, dict[str, Any]]], rows_path: str,
+               meter: _Progress, workers: int, scheduler: str | None) -> dict[str, dict[str, Any]]:
+    """Plan the situations ``todo`` (in this process for ``workers == 0`` without a scheduler),
+    appending each row to ``rows_path`` as it comes; the new rows by id, as read back."""
     new: dict[str, dict[str, Any]] = {}
     with open(rows_path, "a", encoding="utf-8") as f:
 
@@ -367,20 +401,12 @@ def sweep(domain: str, params: Sequence[str] | Mapping[str, Any] = (), *, out: s
             new[row["id"]] = row
             meter.row(row)
 
-        if todo and n_workers == 0:
+        if todo and workers == 0 and scheduler is None:
             for _, s in todo:
-                store(task(domain, s, scenario=spec.scenario, horizon=spec.horizon))
+                store(task(spec.domain, s, scenario=spec.scenario, horizon=spec.horizon))
         elif todo:
-            _run_distributed(task, spec, todo, store, workers=local, scheduler=scheduler)
-    meter.finish()
-    rows = {**found, **new}
-    ordered = [rows[sid] for sid in ids]
-    current = set(ids)
-    write_parquet(os.path.join(out, PARQUET_FILE),
-                  ordered + [r for sid, r in rows.items() if sid not in current])
-    return SweepResult(out=out, rows=ordered, planned=len(new), resumed=resumed,
-                       errors=sum(1 for r in ordered if r["status"] == "error"),
-                       seconds=time.monotonic() - start, workers=n_workers)
+            _run_distributed(task, spec, todo, store, workers=workers, scheduler=scheduler)
+    return new
 
 
 def dask_setup(worker: Any) -> None:
