@@ -11,9 +11,12 @@ Runnable alone: ``python benchmarks/bench_bounds.py [quick]``.
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -24,7 +27,7 @@ HORIZONS = (1, 2, 4, 6, 8)
 DATA = Path(__file__).resolve().parents[1] / "domains" / "data"
 
 
-def _problems() -> list[tuple[str, beliefplan.DiscretePOMDP]]:
+def _problems() -> list[tuple[str, Any]]:  # (name, DiscretePOMDP)
     from domains.pomdp_file import read_pomdp
 
     out = [("tiger", beliefplan.make("tiger")), ("tiger-reset", beliefplan.make("tiger-reset"))]
@@ -33,7 +36,7 @@ def _problems() -> list[tuple[str, beliefplan.DiscretePOMDP]]:
     return out
 
 
-def _timed(fn, repeat: int = 3):  # type: ignore[no-untyped-def]
+def _timed(fn: Callable[[], Any], repeat: int = 3) -> tuple[float, Any]:
     best, res = float("inf"), None
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -48,7 +51,7 @@ def gaps(horizons: tuple[int, ...] = HORIZONS) -> None:
     for name, p in _problems():
         b = p.initial_belief.probs
         for h in horizons:
-            t_f, fib = _timed(lambda p=p, h=h: bounds_for(p, h))
+            t_f, fib = _timed(functools.partial(bounds_for, p, h))
             qmdp = bounds_for(p, h, method="qmdp")
             v = beliefplan.plan(p, horizon=h, hill_climb=False).expected_cost
             lo_q, lo, up = qmdp.lower(b, h), fib.lower(b, h), fib.upper(b, h)
@@ -61,7 +64,7 @@ def long_horizons() -> None:
     print("\nlong horizons (build time; levels stored until the iteration converges)")
     for name, p in _problems():
         for h in (100, 2000):
-            t, bb = _timed(lambda p=p, h=h: bounds_for(p, h))
+            t, bb = _timed(functools.partial(bounds_for, p, h))
             b = p.initial_belief.probs
             print(f"{name:<22} h={h:<5} {1e3 * t:8.2f} ms  levels lower/upper "
                   f"{len(bb.lower_vectors) - 1}/{len(bb.upper_vectors) - 1}  "
@@ -83,8 +86,8 @@ def random_dense(sizes: tuple[int, ...] = (20, 50, 100), horizon: int = 10) -> N
             b = np.full(n, 1.0 / n)
             row = []
             for method in ("qmdp", "fib"):
-                t, bb = _timed(lambda m=method, x=arrays: informed_bounds(*x, 0.95, horizon, method=m))
-                t_q, _ = _timed(lambda bb=bb, b=b: bb.lower(b, horizon), repeat=200)
+                t, bb = _timed(functools.partial(informed_bounds, *arrays, 0.95, horizon, method=method))
+                t_q, _ = _timed(functools.partial(bb.lower, b, horizon), repeat=200)
                 lo, up = bb.lower(b, horizon), bb.upper(b, horizon)
                 row.append(f"{method} {1e3 * t:6.2f} ms [{lo:8.3f}, {up:8.3f}]")
             print(f"S={n:<4} K={k}  " + "   ".join(row) + f"   lower() query {1e6 * t_q:.1f} us, "

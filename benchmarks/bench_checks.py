@@ -16,6 +16,7 @@ import argparse
 import functools
 import os
 import sys
+from typing import Any
 
 if __package__ in (None, ""):  # run as a script: the checkout root is where benchmarks lives
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -24,7 +25,7 @@ import beliefplan
 from benchmarks.timing import measure, paired_ratio
 
 #: (domain, parameters, horizon)
-CASES = (
+CASES: tuple[tuple[str, dict[str, Any], int], ...] = (
     ("corridor", {}, 3),
     ("corridor", {"robot_width": 0.95}, 4),
     ("light-dark", {}, 3),

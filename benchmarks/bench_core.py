@@ -16,7 +16,9 @@ runner suite ``core``.
 
 from __future__ import annotations
 
+import functools
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -75,12 +77,12 @@ def run(ctx: Context) -> dict[str, Any]:
     nomemo_stopped = None
     last: list[float] = []
     for h in range(1, prof.core_horizons + 1):
-        fns = {"memo": lambda h=h: _solve(problem, h, True)}
+        fns: dict[str, Callable[[], Any]] = {"memo": functools.partial(_solve, problem, h, True)}
         # ~4x more nodes per horizon; the measured growth is clamped against timer noise
         growth = min(max(last[-1] / last[-2], 3.0), 6.0) if len(last) >= 2 and last[-2] > 0 else 4.0
         predicted = last[-1] * growth if last else 0.0
         if nomemo_stopped is None and predicted <= prof.core_nomemo_budget:
-            fns["no-memo"] = lambda h=h: _solve(problem, h, False)
+            fns["no-memo"] = functools.partial(_solve, problem, h, False)
         elif nomemo_stopped is None:
             nomemo_stopped = (h, predicted)
         t = measure(fns, repeats=prof.repeats, slow_seconds=prof.slow_seconds)
@@ -102,7 +104,8 @@ def run(ctx: Context) -> dict[str, Any]:
         data.append({"horizon": h, "value": rm.expected_reward,
                      "memo": {"nodes": rm.stats.nodes_expanded, "memo_hits": rm.stats.memo_hits,
                               **m.as_dict()},
-                     "no_memo": None if n is None else {"nodes": rn.stats.nodes_expanded, **n.as_dict()},
+                     "no_memo": None if n is None else {"nodes": n.result.stats.nodes_expanded,
+                                                        **n.as_dict()},
                      "speedup": ratio[0], "speedup_min": ratio[1], "speedup_max": ratio[2]})
         ctx.log(f"[core] h={h}: memo {m.median:.4f} s, no-memo "
                 f"{'-' if n is None else f'{n.median:.4f} s'}")

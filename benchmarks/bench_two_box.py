@@ -17,11 +17,12 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from typing import Any
 
 import beliefplan
 from domains.two_box import make_two_box
 
-FULL = {}
+FULL: dict[str, Any] = {}
 EXHAUSTIVE = {"hill_climb": False, "memoize": False, "branch_and_bound": False}
 #: Every viewpoint at every stage but with memo and branch-and-bound: exact (the bounds are
 #: admissible) and cheap, so it measures what hill-climbing loses where exhaustive DP is too slow.
@@ -52,7 +53,8 @@ def main() -> None:
     for sp in (float(x) for x in a.spacings.split(",")):
         problem = make_two_box(search_spacing=sp)
         tf, te = [], []
-        pf = pe = None
+        pf: Any = None
+        pe: Any = None
         for _ in range(a.repeats):
             t, pf = run(problem, a.horizon, FULL)
             tf.append(t)

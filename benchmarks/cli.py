@@ -10,6 +10,7 @@ import argparse
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NoReturn
 
 from benchmarks.profiles import PROFILES, Profile
 from benchmarks.suites import SUITES
@@ -28,7 +29,7 @@ class Arguments:
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line on stderr, exit code 2
+    def error(self, message: str) -> NoReturn:  # one line on stderr, exit code 2
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

@@ -126,7 +126,8 @@ def run(ctx: Context) -> dict[str, Any]:
             n = min(n, prof.rendering_episodes)
         h = min(HORIZONS.get(dom, 2), prof.max_horizon if prof.name == "tiny" else 10**6)
         seed = ctx.seed
-        rows, dd = [], {}
+        rows: list[Any] = []
+        dd: dict[str, Any] = {}
         sign = -1.0 if problem.rewards else 1.0
         full = beliefplan.plan(problem, horizon=h)
         res = beliefplan.simulate(problem, full, episodes=n, seed=seed)

@@ -36,6 +36,7 @@ Run alone: ``python -m benchmarks --suite full --only dp --out DIR`` or
 
 from __future__ import annotations
 
+import functools
 import gc
 import math
 import signal
@@ -334,10 +335,10 @@ def run(ctx: Context) -> dict[str, Any]:
     st = SETTINGS.get(ctx.profile.name, SETTINGS["quick"])
     problems: list[tuple[str, str, Callable[[], tuple[Any, plain_dp.PlainPOMDP]]]] = []
     for f in st.files:
-        problems.append((f, f"benchmarks/data/cassandra/{f}", lambda f=f: file_problem(f)))
+        problems.append((f, f"benchmarks/data/cassandra/{f}", functools.partial(file_problem, f)))
     for n_s, n_a, n_z, seed in st.random:
         problems.append((f"random S={n_s} A={n_a} Z={n_z}", f"seed {seed}",
-                         lambda a=(n_s, n_a, n_z, seed): random_problem(*a)))
+                         functools.partial(random_problem, n_s, n_a, n_z, seed)))
     data, failed = [], []
     for label, source, build in problems:
         try:

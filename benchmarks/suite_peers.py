@@ -296,9 +296,11 @@ def convergence(ctx: Context, problem: Any, ref: list[float]) -> tuple[list[int]
     values, rows = [], []
     for h in horizons:
         r = beliefplan.plan(problem, horizon=h)
-        values.append(r.expected_reward)
-        rows.append([h, r.expected_reward, ref[h], LITERATURE_INFINITE - r.expected_reward, r.stats.seconds])
-    table = {
+        reward = r.expected_reward
+        assert reward is not None  # tiger-reset is a problem of rewards
+        values.append(reward)
+        rows.append([h, reward, ref[h], LITERATURE_INFINITE - reward, r.stats.seconds])
+    table: dict[str, Any] = {
         "title": "beliefplan's finite-horizon values approach the infinite-horizon optimum "
                  f"({LITERATURE_INFINITE})",
         "columns": ["h", "beliefplan", "independent DP", "gap to 19.371", "seconds"],

@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import beliefplan
@@ -24,12 +25,14 @@ TITLE = "Scaling with the horizon and the number of viewpoints"
 
 def _series(ctx: Context, problem: beliefplan.Problem, horizons: Any, kw: dict[str, Any],
             label: str) -> dict[str, Any]:
-    xs, ts, ns = [], [], []
+    xs: list[float] = []
+    ts: list[float] = []
+    ns: list[float] = []
     for h in horizons:
         # the next call grows at least 4x: stop once the last one used up the budget
         if ts and ts[-1] > ctx.profile.exhaustive_budget * (1 if kw else 4):
             break
-        tm = measure({"p": lambda h=h: beliefplan.plan(problem, horizon=h, **kw)},
+        tm = measure({"p": functools.partial(beliefplan.plan, problem, horizon=h, **kw)},
                      repeats=ctx.profile.repeats, slow_seconds=ctx.profile.slow_seconds,
                      memory=False)["p"]
         xs.append(h)
@@ -75,7 +78,7 @@ def run(ctx: Context) -> dict[str, Any]:
             sp = base / 2**k
             p = beliefplan.make(dom, spacing=sp)
             nv = len(list(p.actions(p.initial_belief, p.initial_pose)))
-            tm = measure({"p": lambda p=p, h=h: beliefplan.plan(p, horizon=h)}, repeats=prof.repeats,
+            tm = measure({"p": functools.partial(beliefplan.plan, p, horizon=h)}, repeats=prof.repeats,
                          slow_seconds=prof.slow_seconds, memory=False)["p"]
             xs.append(nv)
             ts.append(tm.median)

@@ -20,6 +20,8 @@ are taken against a real exhaustive run.  A domain that is not registered
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from typing import Any
 
 import beliefplan
@@ -30,7 +32,7 @@ from benchmarks.timing import measure, paired_ratio
 NAME = "variants"
 TITLE = "Planner variants on every registered domain"
 
-EXHAUSTIVE = dict(memoize=False, hill_climb=False, branch_and_bound=False, prune_below=0.0)
+EXHAUSTIVE: dict[str, Any] = dict(memoize=False, hill_climb=False, branch_and_bound=False, prune_below=0.0)
 VARIANTS: dict[str, dict[str, Any]] = {
     "exhaustive": EXHAUSTIVE,
     "+memo": dict(EXHAUSTIVE, memoize=True),
@@ -76,13 +78,13 @@ def run(ctx: Context) -> dict[str, Any]:
             notes.append(f"`{dom}` is not registered in this installation: skipped.")
             continue
         h = choose_horizon(problem, prof.exhaustive_budget, prof.max_horizon, ctx.log)
-        fns = {k: (lambda kw=kw, p=problem, h=h: beliefplan.plan(p, horizon=h, **kw))
-               for k, kw in VARIANTS.items()}
+        fns: dict[str, Callable[[], Any]] = {
+            k: functools.partial(beliefplan.plan, problem, horizon=h, **kw) for k, kw in VARIANTS.items()}
         t = measure(fns, repeats=prof.repeats, slow_seconds=prof.slow_seconds)
         ex = t["exhaustive"]
         exr = ex.result
         rows = []
-        dom_data = {"horizon": h, "variants": {}}
+        dom_data: dict[str, Any] = {"horizon": h, "variants": {}}
         for k, tm in t.items():
             r = tm.result
             ratio = paired_ratio(tm, ex)

@@ -72,9 +72,8 @@ def run_main(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess
         try:
             os.dup2(out.fileno(), 1)
             os.dup2(err.fileno(), 2)
-            sys.stdout, sys.stderr = (
-                io.TextIOWrapper(os.fdopen(os.dup(fd), "wb", buffering=0), encoding="utf-8", write_through=True)
-                for fd in (1, 2))
+            sys.stdout, sys.stderr = (io.TextIOWrapper(os.fdopen(os.dup(fd), "wb", buffering=0),
+                                                       encoding="utf-8", write_through=True) for fd in (1, 2))
             if cwd is not None:
                 os.chdir(cwd)
             code = main(list(args))

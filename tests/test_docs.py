@@ -132,7 +132,7 @@ def test_every_core_name_the_docs_use_is_in_the_api_page():
     missing = sorted(n for n in used if n in owner and n not in MODULE_SCOPED
                      and not hasattr(beliefplan, n) and f"`{n}`" not in api)
     where = [owner[n] for n in missing]
-    assert not missing, f"the docs use {missing}, neither in beliefplan nor in docs/api.md (they are in {where})"
+    assert not missing, f"the docs use {missing}, in neither beliefplan nor docs/api.md (they are in {where})"
 
 
 def test_all_is_sorted_complete_and_resolves():

@@ -35,7 +35,7 @@ from .bounds import CorridorBounds
 __all__ = ["Corridor", "WIDTH", "UNIT", "MAX_BINS", "MAX_VIEWPOINTS", "MAX_LOOK_OUTCOMES", "MIN_LENGTH",
            "MAX_LENGTH", "MAX_COST", "MIN_DELTA"]
 
-# PASS and DETOUR, imported above, are the core's final motions (beliefplan.termination.PASS, beliefplan.termination.DETOUR)
+# PASS and DETOUR, imported above, are the core's final motions (beliefplan.termination)
 
 #: The measured variable of a look's outcomes: the gap's width (its posterior mean after the look).
 WIDTH = "w"

@@ -221,6 +221,7 @@ def test_overlapping_outcome_conditions_fail_the_outcomes_check():
                     Outcome(0.5, belief, pose, "high", Condition.interval("d", 0.5))]
 
     bad = _one_look(Blurred(), DiscreteBelief([1.0]))
-    with pytest.raises(ConformanceError, match=r"conditions of outcomes 'low' .* and 'high' .* overlap") as info:
+    overlap = r"conditions of outcomes 'low' .* and 'high' .* overlap"
+    with pytest.raises(ConformanceError, match=overlap) as info:
         check_domain(bad, episodes=0)
     assert [r.name for r in info.value.report.failures] == ["outcomes"]

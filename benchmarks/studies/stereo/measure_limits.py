@@ -1,4 +1,6 @@
-"""The measurement behind the limits of :mod:`.limits`: ``python -m benchmarks.studies.stereo.measure_limits``.
+"""The measurement behind the limits of :mod:`sensors.stereo.limits`.
+
+``python -m benchmarks.studies.stereo.measure_limits``.
 
 Runs ``beliefplan stereo-match`` on generated pairs, each in its own process
 with the limits lifted, and prints one JSON line per case with its wall time

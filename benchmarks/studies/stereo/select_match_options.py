@@ -36,13 +36,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))))
+sys.path.insert(0, str(Path(__file__).resolve().parents[3]))  # the checkout: sensors and benchmarks
 
 from sensors.stereo import MatchOptions, match  # noqa: E402
 from sensors.stereo.synthetic import synthetic_pair  # noqa: E402

@@ -86,7 +86,7 @@ def sgbm_disparity(
     """Dense disparity of OpenCV's StereoSGBM (NaN where invalid) and its wall time in seconds."""
     lo, hi = disparity_range
     num = int(math.ceil((hi - lo + 1) / 16.0) * 16)
-    sgbm = cv2.StereoSGBM_create(
+    sgbm = cv2.StereoSGBM_create(  # type: ignore[attr-defined]  # in OpenCV, missing from its stubs
         minDisparity=int(lo),
         numDisparities=num,
         blockSize=block_size,

@@ -233,7 +233,7 @@ def bins_study(bins: Iterable[int] = DEFAULT_BINS, *, sensors: Sequence[str] = t
     for sensor in sensors:
         _sensor(sensor)
         plans = {n: _plan(sensor, n, scenario, overrides) for n in ns}
-        finest_problem = plans[max(ns)][0] if ns else None
+        finest_problem: Any = plans[max(ns)][0] if ns else None  # (no rows without bins)
         for n in ns:
             plan = plans[n][1]
             compressed = plan.compress()

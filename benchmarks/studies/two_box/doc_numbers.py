@@ -241,6 +241,11 @@ def _pattern(name: str) -> re.Pattern[str]:
     return re.compile(rf"(<!-- generated: {n} \([^)]*\) -->\n)(.*?)(<!-- end generated: {n} -->)", re.S)
 
 
+def _replace_body(m: re.Match[str], body: str) -> str:
+    """A block's markers around its new ``body``."""
+    return m.group(1) + body + m.group(3)
+
+
 def _body(text: str) -> str:
     return f"\n{text.strip()}\n\n"
 
@@ -302,8 +307,7 @@ def rewrite(docs: str | os.PathLike[str] = DOCS,
         for s in stale:
             if s.doc == doc:
                 body = _body(s.expected)
-                text = _pattern(s.name).sub(lambda m, body=body: m.group(1) + body + m.group(3),
-                                            text, count=1)
+                text = _pattern(s.name).sub(functools.partial(_replace_body, body=body), text, count=1)
 
         def write(tmp: str, text: str = text) -> None:
             Path(tmp).write_text(text, encoding="utf-8")

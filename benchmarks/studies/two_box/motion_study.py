@@ -95,7 +95,7 @@ def motion_study(levels: Sequence[float] = DEFAULT_LEVELS, *, episodes: int = 30
     list of MotionRow
     """
     rows = []
-    bins = {} if outcome_bins is None else {"outcome_bins": outcome_bins}
+    bins: dict[str, Any] = {} if outcome_bins is None else {"outcome_bins": outcome_bins}
     base = TwoBoxProblem.from_scenario(load_scenario(**bins)) if nominal else None
     for k in levels:
         if progress is not None:

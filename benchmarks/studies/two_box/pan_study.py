@@ -57,7 +57,8 @@ def turned_probability(plan: Any) -> float:
     def walk(n: Any, p: float) -> float:
         if not isinstance(n, DecisionNode):
             return 0.0
-        if len(n.action.target) > 2:
+        target = n.action.target
+        if isinstance(target, tuple) and len(target) > 2:  # (x, z, pan): a turned look
             return p
         return sum(walk(b.node, p * b.probability) for b in n.branches)
 

@@ -242,7 +242,9 @@ def one_look_cost(plan: beliefplan.Plan, problem: ThresholdProblem) -> float:
     for lo, hi in zip(pieces, pieces[1:]):
         mid = (lo + hi) / 2 if math.isfinite(lo) and math.isfinite(hi) else (
             hi - 1 if math.isfinite(hi) else lo + 1 if math.isfinite(lo) else mu)
-        f = (lambda m, mid=mid: stats.norm.pdf(m, mu, spread) * cost_after(m, mid))
+        def f(m: float, mid: float = mid) -> float:
+            return float(stats.norm.pdf(m, mu, spread)) * cost_after(m, mid)
+
         total += integrate.quad(f, lo, hi, epsabs=1e-12, epsrel=1e-11, limit=200)[0]
     return problem.look_costs[k] + total
 

@@ -1,4 +1,5 @@
-"""The gap normal of the first look (domains/two_box/gap.py), against sampled worlds and the Rice distribution."""
+"""The gap normal of the first look (domains/two_box/gap.py), against sampled worlds and the Rice
+distribution."""
 
 from __future__ import annotations
 

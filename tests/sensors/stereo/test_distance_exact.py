@@ -1,4 +1,5 @@
-"""The distance tail without linearization (sensors.stereo.distance.distance_sf), against independent answers."""
+"""The distance tail without linearization (sensors.stereo.distance.distance_sf), against independent
+answers."""
 
 from __future__ import annotations
 
