@@ -189,9 +189,11 @@ def _check_cost(problem: Problem, what: str, pose: Pose, cost: float) -> float:
     return cost
 
 
-def _check_start_belief(problem: Problem, belief: Any) -> None:
-    """The belief to plan from is of the problem's own belief type and shape."""
+def _start_belief(problem: Problem, belief: Any) -> Belief:
+    """The belief to plan from (``None``: the problem's), checked to be of its belief type and shape."""
     own = problem.initial_belief
+    if belief is None:
+        return own
     if not isinstance(belief, Belief):
         raise InvalidBelief(f"belief must be a Belief, got {type(belief).__name__}")
     if type(belief) is not type(own):
@@ -201,6 +203,7 @@ def _check_start_belief(problem: Problem, belief: Any) -> None:
         if mine is not None and getattr(mine, "shape", None) != getattr(theirs, "shape", None):
             raise InvalidBelief(f"{problem.name}: belief.{attr} has shape {getattr(theirs, 'shape', None)}, "
                                 f"expected {mine.shape}")
+    return belief
 
 
 class _QValue(NamedTuple):
@@ -543,11 +546,8 @@ def plan(
     horizon : int or None
         Most non-terminal steps (observations, moves) before the branch ends;
         at the horizon the best final decision is taken (cost 0 if none exist).
-        ``None``: the discounted infinite horizon, for a finite POMDP with a
-        discount below 1, solved by the anytime point-based solver of
-        :mod:`beliefplan.pomdp.pointbased` until ``time_budget`` (default 60 s)
-        or ``target_gap``; it returns an :class:`~beliefplan.plans.alpha.AlphaPlan`
-        (the other options do not apply).
+        ``None``: a finite POMDP's discounted infinite horizon, by the point-based solver of
+        :mod:`beliefplan.pomdp.pointbased` (an :class:`~beliefplan.plans.alpha.AlphaPlan`).
     prune_below : float, optional
         Outcomes less likely than this are not expanded; ``plan.bound`` covers the loss.
     memoize : bool, optional
@@ -565,23 +565,18 @@ def plan(
         Plan from here instead of the problem's initial belief and pose.
     engine : {"auto", "generic"}, optional
         ``"auto"``: finite POMDPs through the vectorized :mod:`beliefplan.pomdp.search`.
-    target_gap : float, optional
-        With ``horizon=None``: stop once the upper minus the lower bound at the
-        start belief is at most this (default 1e-3).
     check_model : bool, optional
         Refuse outcome probabilities and costs that cannot be right (``InvalidProblem``).
+    target_gap : float, optional
+        With ``horizon=None``: stop at this gap of the bounds at the start (default 1e-3).
 
-    :class:`PlannerOptions` says more about each option.
+    :class:`PlannerOptions` says more about each option; the result is exact without
+    hill-climbing, pruning and budgets (the module docstring says what climbing may miss).
 
     Returns
     -------
     Plan
         With ``expected_cost``, ``first_action``, the contingent tree, ``bound`` and ``stats``.
-
-    Notes
-    -----
-    The result is exact without hill-climbing, pruning and budgets; the
-    module docstring says what hill-climbing may miss.
 
     Examples
     --------
@@ -590,14 +585,8 @@ def plan(
     >>> p.first_action.name
     'listen'
     """
-    if horizon is None:  # the discounted infinite horizon: an alpha-vector policy
-        from .pomdp.pointbased import plan_infinite
-
-        return plan_infinite(problem, time_budget=time_budget, target_gap=target_gap,
-                             belief=belief)
-    if target_gap is not None:
-        raise InvalidProblem(f"target_gap applies to horizon=None (infinite horizon) only, "
-                             f"got horizon={horizon!r}")
+    if horizon is None or target_gap is not None:
+        return _infinite(problem, horizon, time_budget, target_gap, belief)
     if hill_climb is None:
         hill_climb = bool(getattr(problem, "default_hill_climb", False))
     opts = PlannerOptions(
@@ -605,15 +594,24 @@ def plan(
         restarts=restarts, branch_and_bound=branch_and_bound, time_budget=time_budget,
         node_budget=node_budget, engine=engine, check_model=bool(check_model),
     )
-    if belief is not None:
-        _check_start_belief(problem, belief)
-    b0 = problem.initial_belief if belief is None else belief
+    b0 = _start_belief(problem, belief)
     x0 = problem.initial_pose if pose is None else pose
     stats = PlanStats()
     root = _search(problem, opts, b0, x0, stats)
     return Plan(root=root, expected_cost=float(root.expected_cost), bound=float(root.bound), stats=stats,
                 options=replace(opts), rewards=problem.rewards, problem_name=problem.name,
                 discount=problem.discount, notes=tuple(str(n) for n in problem.notes()))
+
+
+def _infinite(problem: Problem, horizon: int | None, time_budget: float | None, target_gap: float | None,
+              belief: Belief | None) -> Plan:
+    """The discounted infinite horizon: an alpha-vector policy (``target_gap`` needs ``horizon=None``)."""
+    if horizon is not None:
+        raise InvalidProblem(f"target_gap applies to horizon=None (infinite horizon) only, "
+                             f"got horizon={horizon!r}")
+    from .pomdp.pointbased import plan_infinite
+
+    return plan_infinite(problem, time_budget=time_budget, target_gap=target_gap, belief=belief)
 
 
 def _search(problem: Problem, opts: PlannerOptions, b0: Belief, x0: Pose, stats: PlanStats) -> PlanNode:

@@ -21,15 +21,14 @@ MAX_LINES = 80
 #: (``path: function``).  None is that long today.
 PARSERS: frozenset[str] = frozenset()
 
-#: Today's long functions in domains/ and sensors/, which engineer contract is shortening
-#: (issue 20 part 4): the lead removes this list once that work has landed.
+#: Today's long functions in domains/ and sensors/ (issue 20 part 4), still to be split; the
+#: list may only shrink.
 KNOWN_DOMAIN_AND_SENSOR_OFFENDERS = frozenset({
     "sensors/stereo/hypotheses.py: _cluster_table",
     "sensors/stereo/viewpoint_map.py: uncertainty_map",
     "domains/two_box/sensor.py: predict",
     "domains/two_box/figures.py: fig10",
     "domains/two_box/calibrate.py: calibrate",
-    "domains/light_dark/problem.py: __init__",
 })
 
 
@@ -69,3 +68,9 @@ def test_the_scan_counts_from_the_def_line_to_the_last(tmp_path, body, counted):
     for other in PACKAGES[1:]:
         (tmp_path / other).mkdir()
     assert ("beliefplan/m.py: f" in long_functions(tmp_path)) is counted
+
+
+def test_the_known_offenders_are_still_long():
+    """An offender that was shortened leaves the list (so the list only shrinks)."""
+    long = long_functions()
+    assert not [name for name in KNOWN_DOMAIN_AND_SENSOR_OFFENDERS if name not in long]

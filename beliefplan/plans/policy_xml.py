@@ -99,20 +99,7 @@ def read_policy_vectors(
         not parse or is not finite, an action or observed value out of range.
     """
     p = os.fspath(path)
-    try:
-        if os.path.isdir(p):
-            raise ParseError("is a folder, not a policy file", path=p)
-        size = os.path.getsize(p)
-        if size > MAX_POLICY_BYTES:
-            raise ParseError(f"the policy file is {size} bytes; at most {MAX_POLICY_BYTES} are read", path=p)
-        root = ET.parse(p).getroot()
-    except ET.ParseError as exc:
-        line = exc.position[0] if getattr(exc, "position", None) else None
-        raise ParseError(
-            f"not well-formed policy XML ({exc.msg if hasattr(exc, 'msg') else exc})", path=p, line=line
-        ) from None
-    except OSError as exc:
-        raise ParseError(f"cannot read the policy: {exc.strerror or exc}", path=p) from None
+    root = _policy_root(p)
     if root.tag != "Policy":
         raise ParseError(f"the root element is <{root.tag}>, expected <Policy>", path=p)
     av = root.find("AlphaVector")
@@ -145,22 +132,7 @@ def read_policy_vectors(
             top = "" if n_actions is None else f" (the model has {n_actions} actions and decisions)"
             raise ParseError(f"{where}: action={a} out of range{top}", path=p)
         n = length if group_sizes is None else group_sizes[x]
-        try:
-            if el.tag == "Vector":
-                vec = np.array((el.text or "").split(), dtype=float)
-                if vec.shape[0] != n:
-                    raise ParseError(f"{where}: {vec.shape[0]} numbers, expected {n}", path=p)
-            else:
-                vec = np.zeros(n)
-                for e in el.findall("Entry"):
-                    k, v = (e.text or "").split()
-                    if not 0 <= int(k) < n:
-                        raise ParseError(f"{where}: <Entry> index {k} outside 0..{n - 1}", path=p)
-                    vec[int(k)] = float(v)
-        except ParseError:
-            raise
-        except ValueError:  # a number that does not parse
-            raise ParseError(f"{where}: a value is not a number", path=p) from None
+        vec = _vector(el, n, where, p)
         if not np.all(np.isfinite(vec)):
             raise ParseError(f"{where}: values must be finite", path=p)
         cols[x].append(vec)
@@ -171,6 +143,46 @@ def read_policy_vectors(
     vectors = [np.column_stack(c) if c else np.zeros((sizes[x], 0)) for x, c in enumerate(cols)]
     actions = [np.array(a, dtype=np.int64) for a in acts]
     return vectors, actions
+
+
+def _policy_root(p: str) -> Any:
+    """The root element of the policy file ``p``, or a :class:`ParseError` naming the file."""
+    try:
+        if os.path.isdir(p):
+            raise ParseError("is a folder, not a policy file", path=p)
+        size = os.path.getsize(p)
+        if size > MAX_POLICY_BYTES:
+            raise ParseError(f"the policy file is {size} bytes; at most {MAX_POLICY_BYTES} are read", path=p)
+        root = ET.parse(p).getroot()
+    except ET.ParseError as exc:
+        line = exc.position[0] if getattr(exc, "position", None) else None
+        raise ParseError(
+            f"not well-formed policy XML ({exc.msg if hasattr(exc, 'msg') else exc})", path=p, line=line
+        ) from None
+    except OSError as exc:
+        raise ParseError(f"cannot read the policy: {exc.strerror or exc}", path=p) from None
+    return root
+
+
+def _vector(el: Any, n: int, where: str, p: str) -> np.ndarray:
+    """The ``n`` values of a ``<Vector>`` or ``<SparseVector>`` element."""
+    try:
+        if el.tag == "Vector":
+            vec = np.array((el.text or "").split(), dtype=float)
+            if vec.shape[0] != n:
+                raise ParseError(f"{where}: {vec.shape[0]} numbers, expected {n}", path=p)
+            return vec
+        vec = np.zeros(n)
+        for e in el.findall("Entry"):
+            k, v = (e.text or "").split()
+            if not 0 <= int(k) < n:
+                raise ParseError(f"{where}: <Entry> index {k} outside 0..{n - 1}", path=p)
+            vec[int(k)] = float(v)
+        return vec
+    except ParseError:
+        raise
+    except ValueError:  # a number that does not parse
+        raise ParseError(f"{where}: a value is not a number", path=p) from None
 
 
 def policy_model_name(path: str | os.PathLike[str]) -> Any:

@@ -226,102 +226,106 @@ def simulate_policy(
     if not isinstance(episodes, (int, np.integer)) or episodes < 1:
         raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
     t0 = time.perf_counter()
-    fm = policy.model
-    arr = fm.arrays if world is None else world
+    arr = policy.model.arrays if world is None else world
     g = float(arr.discount)
-    rng = np.random.default_rng(seed)
-    R = -np.asarray(arr.C, dtype=float)
-    rmax = float(np.abs(R).max(initial=0.0))
+    rmax = float(np.abs(np.asarray(arr.C, dtype=float)).max(initial=0.0))
     if steps is None:
         steps = 1 if rmax == 0 else max(1, int(math.ceil(math.log(tol * (1 - g) / rmax) / math.log(g))))
-    tail = g**steps * rmax / (1 - g)
-    Ts = [_RowSampler(t) for t in arr.T]
-    Os = [_RowSampler(o) for o in arr.O]
-    start = np.asarray(arr.start, dtype=float)
-    D = None if arr.D is None or not np.size(arr.D) else -np.asarray(arr.D, dtype=float)
-    E = int(episodes)
-    s = _RowSampler(sp.csr_matrix(start[None, :])).draw(np.zeros(E, dtype=np.int64), rng)
-    # every episode's belief: its group and its row in that group's belief matrix
-    parts = {x: b for x, _, b in fm.split(start)}
-    x_of = fm.group_of[s].copy()
-    if len(parts) == 1:
-        x_of[:] = next(iter(parts))
-    beliefs = {x: np.tile(b, (E, 1)) for x, b in parts.items()}  # rows indexed by episode
-    beliefs = {x: beliefs[x] for x in np.unique(x_of)}
-    rows = {x: np.flatnonzero(x_of == x) for x in beliefs}
-    B = {x: beliefs[x][rows[x]] for x in beliefs}
-    total = np.zeros(E)
-    disc = 1.0
-    alive = np.ones(E, dtype=bool)
-    # states that no action leaves or rewards: an episode there has earned all it will
-    stay = np.ones(arr.n_states, dtype=bool)
-    for a in range(arr.n_actions):
-        diag = arr.T[a].diagonal()
-        stay &= (np.abs(diag - 1.0) <= 1e-12) & (R[a] == 0.0)
-    col_cache: dict[int, np.ndarray] = {}
-
-    def cols(blk: Any) -> np.ndarray:
-        c = col_cache.get(id(blk))
-        if c is None:
-            c = np.full(fm.n_observations, -1)
-            c[blk.obs] = np.arange(len(blk.obs))
-            col_cache[id(blk)] = c
-        return c
-
+    run = _Episodes(policy, arr, int(episodes), np.random.default_rng(seed))
     for _ in range(steps):
-        if not alive.any():
+        if not run.alive.any():
             break
-        alive &= ~stay[s]
-        newB: dict[int, list[np.ndarray]] = {}
-        newR: dict[int, list[np.ndarray]] = {}
-        for x in list(B):
-            ep, bx = rows[x], B[x]
-            live = alive[ep]
-            ep, bx = ep[live], bx[live]
-            if not len(ep):
-                continue
-            act = policy.actions[x][np.argmax(bx @ policy.vectors[x], axis=1)]
-            for a in np.unique(act):
-                sel = act == a
-                e_a, b_a = ep[sel], bx[sel]
-                if a >= fm.n_actions:
-                    assert D is not None
-                    total[e_a] += disc * D[a - fm.n_actions, s[e_a]]
-                    alive[e_a] = False
-                    continue
-                total[e_a] += disc * R[a, s[e_a]]
-                s2 = Ts[a].draw(s[e_a], rng)
-                o = Os[a].draw(s2, rng)
-                s[e_a] = s2
-                x2_of = fm.group_of[s2]
-                for blk in fm.blocks(x, int(a)):
-                    m2 = x2_of == blk.x2 if fm.n_groups > 1 else np.ones(len(e_a), dtype=bool)
-                    if not m2.any():
-                        continue
-                    c = cols(blk)[o[m2]]
-                    if np.any(c < 0):
-                        raise OutsidePlan(
-                            f"observation {int(o[m2][np.argmax(c < 0)])} after action {int(a)} "
-                            "has probability 0 in the policy's model"
-                        )
-                    w = (blk.Tt @ b_a[m2].T).T * blk.O[:, c].T
-                    w /= w.sum(axis=1, keepdims=True)
-                    newB.setdefault(blk.x2, []).append(w)
-                    newR.setdefault(blk.x2, []).append(e_a[m2])
-        B = {x: np.vstack(v) for x, v in newB.items()}
-        rows = {x: np.concatenate(newR[x]) for x in newB}
-        disc *= g
-    out = total
+        run.step()
+    out = run.total
     n = len(out)
     mean = float(out.mean())
     se = float(out.std(ddof=1) / math.sqrt(n)) if n > 1 else math.inf
-    return PolicySimulation(
-        mean,
-        se,
-        (mean - 1.96 * se, mean + 1.96 * se),
-        n,
-        int(steps),
-        float(tail),
-        time.perf_counter() - t0,
-        out,
-    )
+    return PolicySimulation(mean, se, (mean - 1.96 * se, mean + 1.96 * se), n, int(steps),
+                            float(g**steps * rmax / (1 - g)), time.perf_counter() - t0, out)
+
+
+class _Episodes:
+    """Episodes of :func:`simulate_policy` run side by side: each one's state, belief (a row of
+    its group's belief matrix), reward so far and whether it goes on."""
+
+    def __init__(self, policy: AlphaPolicy, arr: Any, E: int, rng: np.random.Generator) -> None:
+        fm = policy.model
+        self.policy, self.fm, self.rng, self.g = policy, fm, rng, float(arr.discount)
+        self.R = -np.asarray(arr.C, dtype=float)
+        self.Ts = [_RowSampler(t) for t in arr.T]
+        self.Os = [_RowSampler(o) for o in arr.O]
+        start = np.asarray(arr.start, dtype=float)
+        self.D = None if arr.D is None or not np.size(arr.D) else -np.asarray(arr.D, dtype=float)
+        self.s = _RowSampler(sp.csr_matrix(start[None, :])).draw(np.zeros(E, dtype=np.int64), rng)
+        parts = {x: b for x, _, b in fm.split(start)}
+        x_of = fm.group_of[self.s].copy()
+        if len(parts) == 1:
+            x_of[:] = next(iter(parts))
+        self.rows = {x: np.flatnonzero(x_of == x) for x in np.unique(x_of)}
+        self.B = {x: np.tile(parts[x], (len(r), 1)) for x, r in self.rows.items()}
+        self.total = np.zeros(E)
+        self.disc = 1.0
+        self.alive = np.ones(E, dtype=bool)
+        # states that no action leaves or rewards, and no decision rewards: an episode there has
+        # earned all it will
+        self.stay = np.ones(arr.n_states, dtype=bool)
+        for a in range(arr.n_actions):
+            self.stay &= (np.abs(arr.T[a].diagonal() - 1.0) <= 1e-12) & (self.R[a] == 0.0)
+        if self.D is not None:
+            self.stay &= np.all(self.D == 0.0, axis=0)
+        self._cols: dict[int, np.ndarray] = {}
+
+    def cols(self, blk: Any) -> np.ndarray:
+        """The column of each observation in ``blk``'s observation block (-1: not there)."""
+        c = self._cols.get(id(blk))
+        if c is None:
+            c = np.full(self.fm.n_observations, -1)
+            c[blk.obs] = np.arange(len(blk.obs))
+            self._cols[id(blk)] = c
+        return c
+
+    def step(self) -> None:
+        """Every live episode's greedy action, its reward, the world's move and the belief update."""
+        self.alive &= ~self.stay[self.s]
+        newB: dict[int, list[np.ndarray]] = {}
+        newR: dict[int, list[np.ndarray]] = {}
+        for x in list(self.B):
+            ep, bx = self.rows[x], self.B[x]
+            live = self.alive[ep]
+            ep, bx = ep[live], bx[live]
+            if not len(ep):
+                continue
+            act = self.policy.actions[x][np.argmax(bx @ self.policy.vectors[x], axis=1)]
+            for a in np.unique(act):
+                sel = act == a
+                self.act(x, int(a), ep[sel], bx[sel], newB, newR)
+        self.B = {x: np.vstack(v) for x, v in newB.items()}
+        self.rows = {x: np.concatenate(newR[x]) for x in newB}
+        self.disc *= self.g
+
+    def act(self, x: int, a: int, e_a: np.ndarray, b_a: np.ndarray,
+            newB: dict[int, list[np.ndarray]], newR: dict[int, list[np.ndarray]]) -> None:
+        """Episodes ``e_a`` (beliefs ``b_a`` in group ``x``) take action ``a``."""
+        fm, s = self.fm, self.s
+        if a >= fm.n_actions:  # a decision: the episode ends
+            assert self.D is not None
+            self.total[e_a] += self.disc * self.D[a - fm.n_actions, s[e_a]]
+            self.alive[e_a] = False
+            return
+        self.total[e_a] += self.disc * self.R[a, s[e_a]]
+        s2 = self.Ts[a].draw(s[e_a], self.rng)
+        o = self.Os[a].draw(s2, self.rng)
+        s[e_a] = s2
+        x2_of = fm.group_of[s2]
+        for blk in fm.blocks(x, a):
+            m2 = x2_of == blk.x2 if fm.n_groups > 1 else np.ones(len(e_a), dtype=bool)
+            if not m2.any():
+                continue
+            c = self.cols(blk)[o[m2]]
+            if np.any(c < 0):
+                raise OutsidePlan(f"observation {int(o[m2][np.argmax(c < 0)])} after action {a} "
+                                  "has probability 0 in the policy's model")
+            w = (blk.Tt @ b_a[m2].T).T * blk.O[:, c].T
+            w /= w.sum(axis=1, keepdims=True)
+            newB.setdefault(blk.x2, []).append(w)
+            newR.setdefault(blk.x2, []).append(e_a[m2])

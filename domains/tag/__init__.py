@@ -108,81 +108,17 @@ def make_tag(*, variant: str = "paper", discount: float = 0.95, move_away: float
         raise InvalidProblem(f"tag: variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
     g = check_params("tag", dict(discount=discount), **LIMITS["discount"])["discount"]
     away = check_params("tag", dict(move_away=move_away), **LIMITS["move_away"])["move_away"]
-    index = {c: i for i, c in enumerate(CELLS)}
     n_c = len(CELLS)
-    tagged = n_c  # the opponent's 30th value
-    S = n_c * (n_c + 1)
-
-    def state(r: int, t: int) -> int:
-        return r * (n_c + 1) + t
-
-    def step(c: int, dv: int, dh: int) -> int:
-        v, h = CELLS[c]
-        return index.get((v + dv, h + dh), c)
-
-    # the opponent's move from t when the robot is at r: {cell: probability}
-    flee: list[list[dict[int, float]]] = []
-    for r in range(n_c):
-        rows = []
-        for t in range(n_c):
-            (vr, hr), (vt, ht) = CELLS[r], CELLS[t]
-            out: dict[int, float] = {}
-
-            def go(dv: int, dh: int, p: float, t: int = t, out: dict[int, float] = out) -> None:
-                c = step(t, dv, dh)
-                out[c] = out.get(c, 0.0) + p
-
-            half = away / 2.0
-            for d in ((1,) if ht > hr else (-1,) if ht < hr else (1, -1)):
-                go(0, d, half / (1 if ht != hr else 2))
-            for d in ((1,) if vt > vr else (-1,) if vt < vr else (1, -1)):
-                go(d, 0, half / (1 if vt != vr else 2))
-            out[t] = out.get(t, 0.0) + (1.0 - away)
-            rows.append(out)
-        flee.append(rows)
-
+    flee = _flee(away)
     T, O, reward = [], [], []  # noqa: E741
-    same_obs = n_c
     for name in ("North", "South", "East", "West", "Tag"):
-        rows, cols, vals = [], [], []
-        orow, ocol = [], []
-        rew = np.zeros(S)
-        for r in range(n_c):
-            r2 = step(r, *_MOVES[name]) if name != "Tag" else r
-            for t in range(n_c + 1):
-                s = state(r, t)
-                if t == tagged:  # absorbing: the robot no longer moves
-                    rows.append(s)
-                    cols.append(s)
-                    vals.append(1.0)
-                    rew[s] = 0.0 if (variant == "paper" or name == "Tag") else -1.0
-                    continue
-                if name == "Tag" and r == t:
-                    rows.append(s)
-                    cols.append(state(r, tagged))
-                    vals.append(1.0)
-                    rew[s] = 10.0
-                    continue
-                rew[s] = -10.0 if name == "Tag" else -1.0
-                if name == "Tag" and variant == "tagavoid":  # the file's opponent waits out a failed tag
-                    rows.append(s)
-                    cols.append(state(r2, t))
-                    vals.append(1.0)
-                    continue
-                for t2, p in flee[r][t].items():
-                    rows.append(s)
-                    cols.append(state(r2, t2))
-                    vals.append(p)
-        for s2 in range(S):  # what is seen on arrival in s2
-            r2, t2 = divmod(s2, n_c + 1)
-            orow.append(s2)
-            ocol.append(same_obs if (name != "Tag" and t2 == r2) else r2)
-        T.append(sp.csr_matrix((vals, (rows, cols)), shape=(S, S)))
-        O.append(sp.csr_matrix((np.ones(S), (orow, ocol)), shape=(S, n_c + 1)))
-        reward.append(rew)
-    start = np.zeros(S)
+        t_a, o_a, r_a = _action_tables(name, variant, flee)
+        T.append(t_a)
+        O.append(o_a)
+        reward.append(r_a)
+    start = np.zeros(n_c * (n_c + 1))
     for r in range(n_c):
-        start[[state(r, t) for t in range(n_c)]] = 1.0 / (n_c * n_c)
+        start[[_state(r, t) for t in range(n_c)]] = 1.0 / (n_c * n_c)
     cell_names = [f"v{v}h{h}" for v, h in CELLS]
     names = [f"r{cell_names[r]}-" + (f"t{cell_names[t]}" if t < n_c else "tagged")
              for r in range(n_c) for t in range(n_c + 1)]
@@ -193,3 +129,86 @@ def make_tag(*, variant: str = "paper", discount: float = 0.95, move_away: float
     m.variant = variant
     m.default_horizon = 3
     return m
+
+
+_INDEX = {c: i for i, c in enumerate(CELLS)}
+
+
+def _state(r: int, t: int) -> int:
+    """The state of the robot in cell ``r`` and the opponent in ``t`` (``len(CELLS)``: tagged)."""
+    return r * (len(CELLS) + 1) + t
+
+
+def _step(c: int, dv: int, dh: int) -> int:
+    """The cell a move of ``(dv, dh)`` from cell ``c`` reaches (``c`` itself into a wall)."""
+    v, h = CELLS[c]
+    return _INDEX.get((v + dv, h + dh), c)
+
+
+def _flee(away: float) -> list[list[dict[int, float]]]:
+    """``flee[r][t]``: the opponent's move from ``t`` when the robot is at ``r``, ``{cell: probability}``
+    (away from the robot along each axis with ``away / 2``, both ways where they are level)."""
+    n_c = len(CELLS)
+    flee: list[list[dict[int, float]]] = []
+    for r in range(n_c):
+        rows = []
+        for t in range(n_c):
+            (vr, hr), (vt, ht) = CELLS[r], CELLS[t]
+            out: dict[int, float] = {}
+
+            def go(dv: int, dh: int, p: float, t: int = t, out: dict[int, float] = out) -> None:
+                c = _step(t, dv, dh)
+                out[c] = out.get(c, 0.0) + p
+
+            half = away / 2.0
+            for d in ((1,) if ht > hr else (-1,) if ht < hr else (1, -1)):
+                go(0, d, half / (1 if ht != hr else 2))
+            for d in ((1,) if vt > vr else (-1,) if vt < vr else (1, -1)):
+                go(d, 0, half / (1 if vt != vr else 2))
+            out[t] = out.get(t, 0.0) + (1.0 - away)
+            rows.append(out)
+        flee.append(rows)
+    return flee
+
+
+def _action_tables(name: str, variant: str,
+                   flee: list[list[dict[int, float]]]) -> tuple[Any, Any, np.ndarray]:
+    """The transitions (CSR), observations (CSR) and rewards of one action."""
+    n_c = len(CELLS)
+    tagged, same_obs, S = n_c, n_c, n_c * (n_c + 1)
+    rows, cols, vals = [], [], []
+    rew = np.zeros(S)
+    for r in range(n_c):
+        r2 = _step(r, *_MOVES[name]) if name != "Tag" else r
+        for t in range(n_c + 1):
+            s = _state(r, t)
+            if t == tagged:  # absorbing: the robot no longer moves
+                rows.append(s)
+                cols.append(s)
+                vals.append(1.0)
+                rew[s] = 0.0 if (variant == "paper" or name == "Tag") else -1.0
+                continue
+            if name == "Tag" and r == t:
+                rows.append(s)
+                cols.append(_state(r, tagged))
+                vals.append(1.0)
+                rew[s] = 10.0
+                continue
+            rew[s] = -10.0 if name == "Tag" else -1.0
+            if name == "Tag" and variant == "tagavoid":  # the file's opponent waits out a failed tag
+                rows.append(s)
+                cols.append(_state(r2, t))
+                vals.append(1.0)
+                continue
+            for t2, p in flee[r][t].items():
+                rows.append(s)
+                cols.append(_state(r2, t2))
+                vals.append(p)
+    orow, ocol = [], []
+    for s2 in range(S):  # what is seen on arrival in s2
+        r2, t2 = divmod(s2, n_c + 1)
+        orow.append(s2)
+        ocol.append(same_obs if (name != "Tag" and t2 == r2) else r2)
+    T = sp.csr_matrix((vals, (rows, cols)), shape=(S, S))
+    O = sp.csr_matrix((np.ones(S), (orow, ocol)), shape=(S, n_c + 1))  # noqa: E741
+    return T, O, rew
