@@ -24,11 +24,7 @@ PARSERS: frozenset[str] = frozenset()
 #: Today's long functions in domains/ and sensors/ (issue 20 part 4), still to be split; the
 #: list may only shrink.
 KNOWN_DOMAIN_AND_SENSOR_OFFENDERS = frozenset({
-    "sensors/stereo/hypotheses.py: _cluster_table",
-    "sensors/stereo/viewpoint_map.py: uncertainty_map",
     "domains/two_box/sensor.py: predict",
-    "domains/two_box/figures.py: fig10",
-    "domains/two_box/calibrate.py: calibrate",
 })
 
 

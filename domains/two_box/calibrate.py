@@ -167,20 +167,26 @@ def calibrate(
             progress(done, n)
 
     try:
-        if nproc == 1 or n < 2 or sys.platform == "win32":
-            for done, i in enumerate(todo, 1):
-                collect(_calibrate_point(i), done)
-        else:
-            import multiprocessing as mp
-
-            with mp.get_context("fork").Pool(nproc) as pool:
-                for done, res in enumerate(pool.imap_unordered(_calibrate_point, todo), 1):
-                    collect(res, done)
+        _run_points(todo, nproc, collect)
     finally:
         _WORKER.clear()
     return Calibration(viewpoints.points[todo].copy(), labels, (counts_l, counts_r),
                        worlds_per_combination, seed, scenario_fingerprint(s),
                        status, float(s.search_spacing), viewpoints.pan_of[todo].copy())
+
+
+def _run_points(todo: list[int], nproc: int, collect: Callable[[Any, int], None]) -> None:
+    """:func:`_calibrate_point` at each of ``todo``, in this process or in ``nproc`` forked workers,
+    each result handed to ``collect(result, done)``."""
+    if nproc == 1 or len(todo) < 2 or sys.platform == "win32":
+        for done, i in enumerate(todo, 1):
+            collect(_calibrate_point(i), done)
+        return
+    import multiprocessing as mp
+
+    with mp.get_context("fork").Pool(nproc) as pool:
+        for done, res in enumerate(pool.imap_unordered(_calibrate_point, todo), 1):
+            collect(res, done)
 
 
 def _cache_dir() -> Path:

@@ -300,48 +300,57 @@ def fig10(problem: Any, path: str, *, plan: Any = None, viewpoint: Any = None, *
         order = np.argsort(depth)  # front first
         resolved = True
         for col, ti in enumerate(order):
-            ax = axes[row, col]
-            fi = 1 - ti
-            t, f = comps[ti], comps[fi]
-            for c, lab in ((t, labels[ti]), (f, labels[fi])):
-                _ellipse(ax, c.mean, c.cov, np.sqrt(gate), ec="k", lw=1.0)
-                ax.plot(*c.mean, "k+", ms=9)
-                ax.annotate(lab + (" (true)" if c is t else " (false, F)"), c.mean,
-                            textcoords="offset points", xytext=(8, 6), fontsize=9)
-            texts = []
-            for lens, center, color in (("left", lenses[0], "tab:blue"), ("right", lenses[1], "tab:orange")):
-                letter = next(letters)
-                pts, covs, valid, d2 = _worst_case(t.mean, f.mean, f.cov, pose, rig, dp, lens)
-                far = t.mean + 1.6 * (t.mean - center) / np.linalg.norm(t.mean - center)
-                ax.plot([center[0], far[0]], [center[1], far[1]], color=color, lw=0.8, alpha=0.8)
-                ax.plot(*pts[valid].T, ".", color=color, ms=2.5,
-                        label=f"case {letter}: F' via the {lens} lens")
-                if np.isfinite(d2).any():
-                    k = int(np.argmin(d2))
-                    _ellipse(ax, pts[k], covs[k], np.sqrt(gate), ec=color, lw=1.5)
-                    ax.plot(*pts[k], "o", color=color, ms=5)
-                    ok = d2[k] > gate
-                    resolved &= bool(ok)
-                    texts.append(f"{letter}: min d_m = {d2[k]:.1f} {'>' if ok else '<='} {gate:.2f}")
-                else:
-                    texts.append(f"{letter}: no F' inside the image")
-            ax.text(0.02, 0.02, "\n".join(texts), transform=ax.transAxes, fontsize=8.5, va="bottom",
-                    bbox=dict(fc="white", ec="0.6", alpha=0.9))
-            pts_all = np.array([t.mean, f.mean])
-            lo, hi = pts_all.min(0), pts_all.max(0)
-            ax.set_xlim(lo[0] - 0.3, hi[0] + 0.3)
-            ax.set_ylim(lo[1] - 0.3, hi[1] + 0.45)
-            ax.set_aspect("equal")
-            ax.set_title(f"{name} feature: the {'front' if col == 0 else 'rear'} position "
-                         f"({labels[ti]}) is true", fontsize=10)
-            ax.set_xlabel("x (m)")
-            ax.set_ylabel("z (m)")
-            ax.legend(loc="upper right", fontsize=7.5)
+            resolved &= _fig10_panel(axes[row, col], comps, labels, int(ti), col, name, letters,
+                                     pose, rig, lenses, dp, gate)
         verdicts.append(f"{name}: {'resolved' if resolved else 'may not resolve'}")
     fig.suptitle(f"Fig. 10: the four cases of the Mahalanobis test seen from ({vp[0]:.2f}, {vp[1]:.2f}); "
                  f"ellipses at the {100 * s.confidence:g} % gate\n" + "; ".join(verdicts), fontsize=11)
     fig.tight_layout()
     _save(fig, path)
+
+
+def _fig10_panel(ax: Any, comps: Any, labels: Any, ti: int, col: int, name: str, letters: Any,
+                 pose: np.ndarray, rig: Any, lenses: Any, dp: np.ndarray, gate: float) -> bool:
+    """One panel of Fig. 10: hypothesis ``ti`` of a feature taken as true, the other false; both
+    lenses' worst cases.  True when every case's minimum exceeds the gate."""
+    resolved = True
+    fi = 1 - ti
+    t, f = comps[ti], comps[fi]
+    for c, lab in ((t, labels[ti]), (f, labels[fi])):
+        _ellipse(ax, c.mean, c.cov, np.sqrt(gate), ec="k", lw=1.0)
+        ax.plot(*c.mean, "k+", ms=9)
+        ax.annotate(lab + (" (true)" if c is t else " (false, F)"), c.mean,
+                    textcoords="offset points", xytext=(8, 6), fontsize=9)
+    texts = []
+    for lens, center, color in (("left", lenses[0], "tab:blue"), ("right", lenses[1], "tab:orange")):
+        letter = next(letters)
+        pts, covs, valid, d2 = _worst_case(t.mean, f.mean, f.cov, pose, rig, dp, lens)
+        far = t.mean + 1.6 * (t.mean - center) / np.linalg.norm(t.mean - center)
+        ax.plot([center[0], far[0]], [center[1], far[1]], color=color, lw=0.8, alpha=0.8)
+        ax.plot(*pts[valid].T, ".", color=color, ms=2.5,
+                label=f"case {letter}: F' via the {lens} lens")
+        if np.isfinite(d2).any():
+            k = int(np.argmin(d2))
+            _ellipse(ax, pts[k], covs[k], np.sqrt(gate), ec=color, lw=1.5)
+            ax.plot(*pts[k], "o", color=color, ms=5)
+            ok = d2[k] > gate
+            resolved &= bool(ok)
+            texts.append(f"{letter}: min d_m = {d2[k]:.1f} {'>' if ok else '<='} {gate:.2f}")
+        else:
+            texts.append(f"{letter}: no F' inside the image")
+    ax.text(0.02, 0.02, "\n".join(texts), transform=ax.transAxes, fontsize=8.5, va="bottom",
+            bbox=dict(fc="white", ec="0.6", alpha=0.9))
+    pts_all = np.array([t.mean, f.mean])
+    lo, hi = pts_all.min(0), pts_all.max(0)
+    ax.set_xlim(lo[0] - 0.3, hi[0] + 0.3)
+    ax.set_ylim(lo[1] - 0.3, hi[1] + 0.45)
+    ax.set_aspect("equal")
+    ax.set_title(f"{name} feature: the {'front' if col == 0 else 'rear'} position "
+                 f"({labels[ti]}) is true", fontsize=10)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    ax.legend(loc="upper right", fontsize=7.5)
+    return resolved
 
 
 # ------------------------------------------------------------------ Fig. 11

@@ -167,11 +167,62 @@ def _cluster_table(
     n_clusters = first.size
     cluster = np.cumsum(start) - 1  # of each non-empty bin
     feature, lo, hi = row[first], col[first], col[last]
-    # votes: every bin of the cluster, the gaps included, in order of the bins
+    votes, label = _votes_and_labels(flat, cells, gap, join, cluster, n_clusters, nf * nd)
+    # peak: the last of the fullest non-empty bins (a gap bin is below every one of them)
+    value = flat[cells]
+    peak = _last_fullest(value, col, cluster, first, last, nd)
+    # the cluster each own candidate falls in, or the nearest within tolerance
+    ckey = np.flatnonzero(cand) if cand_cells is None else cand_cells
+    ccol, assigned = _candidate_clusters(label, ckey, nd, opt.candidate_tolerance)
+    exists = votes > 0
+    has_cand, accepted, chosen = _accepted_and_chosen(assigned, ccol, votes, feature, peak, nf, nd, opt)
+    keys: slice | np.ndarray = slice(None) if exists.all() else np.nonzero(exists)[0]
+    return {
+        "feature": feature[keys],
+        "lo": lo[keys],
+        "hi": hi[keys],
+        "votes": votes[keys],
+        "peak": peak[keys],
+        "has_candidate": has_cand[keys],
+        "accepted": accepted[keys],
+        "chosen": chosen[keys],
+    }
+
+
+def _accepted_and_chosen(assigned: np.ndarray, ccol: np.ndarray, votes: np.ndarray, feature: np.ndarray,
+                         peak: np.ndarray, nf: int, nd: int,
+                         opt: MatchOptions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per cluster: whether it holds an own candidate, whether it is accepted (a candidate, enough
+    votes, absolutely and against the feature's biggest cluster), and the candidate nearest its
+    peak (the lower on a tie; -1 if none)."""
+    n_clusters = votes.size
+    exists = votes > 0
+    has = np.flatnonzero(assigned >= 0)
+    ck, cb = assigned[has], ccol[has]
+    has_cand = np.bincount(ck, minlength=n_clusters) > 0
+    biggest = np.zeros(nf)
+    np.maximum.at(biggest, feature[exists], votes[exists])
+    biggest = biggest[feature]
+    accepted = (
+        exists
+        & has_cand
+        & (votes >= opt.min_cluster_votes)
+        & (votes >= opt.min_cluster_fraction * biggest)
+    )
+    # the candidate nearest the peak, the lower on a tie: the least of dist * nd + bin
+    nearest = np.full(n_clusters, nd * nd + nd, dtype=np.intp)
+    np.minimum.at(nearest, ck, np.abs(cb - peak[ck]) * nd + cb)
+    chosen = np.where(has_cand, nearest - nearest // nd * nd, -1)  # nearest % nd
+    return has_cand, accepted, chosen
+
+
+def _votes_and_labels(flat: np.ndarray, cells: np.ndarray, gap: np.ndarray, join: np.ndarray,
+                      cluster: np.ndarray, n_clusters: int, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each cluster's votes (every bin of it, the closed gaps included, summed in the order of the
+    bins) and the cluster of every bin (-1 outside every cluster), for :func:`_cluster_table`."""
     fill = np.zeros(cells.size, dtype=np.intp)
     np.multiply(gap, join, out=fill[:-1])  # the gap where the bins join, else 0
-    # the cluster of every bin (the closed gaps included), -1 outside every cluster
-    label = np.full(nf * nd, -1, dtype=np.int32 if n_clusters < 2**31 else np.intp)
+    label = np.full(size, -1, dtype=np.int32 if n_clusters < 2**31 else np.intp)
     if fill.any():
         # each non-empty bin followed by the gap bins after it: src is the
         # non-empty bin each of these comes from (np.repeat(arange, fill + 1))
@@ -186,52 +237,26 @@ def _cluster_table(
     else:
         votes = np.bincount(cluster, weights=flat[cells], minlength=n_clusters)
         label[cells] = cluster
-    # peak: the last of the fullest non-empty bins (a gap bin is below every one of them)
-    value = flat[cells]
-    peak = _last_fullest(value, col, cluster, first, last, nd)
-    # the cluster each own candidate falls in, or the nearest within tolerance
-    # (the left one on a tie): the labels of its bin, then of the bins t = 1,
-    # 2, ... to its left and right in its own histogram
-    ckey = np.flatnonzero(cand) if cand_cells is None else cand_cells
+    return votes, label
+
+
+def _candidate_clusters(label: np.ndarray, ckey: np.ndarray, nd: int,
+                        tolerance: int) -> tuple[np.ndarray, np.ndarray]:
+    """The bin of each own candidate in its histogram, and the cluster it falls in or the nearest
+    within ``tolerance`` bins (-1: none): the label of its bin, then of the bins t = 1, 2, ... to
+    its left and right in its own histogram (the left one on a tie)."""
     cf = ckey // nd
     ccol = ckey - cf * nd
     assigned = label[ckey].astype(np.intp)
-    for t in range(1, opt.candidate_tolerance + 1):
+    for t in range(1, tolerance + 1):
         miss = np.flatnonzero(assigned < 0)
         if miss.size == 0:
             break
         k, c = ckey[miss], ccol[miss]
         on_left = np.where(c >= t, label[np.maximum(k - t, 0)], -1)
-        on_right = np.where(c + t < nd, label[np.minimum(k + t, nf * nd - 1)], -1)
+        on_right = np.where(c + t < nd, label[np.minimum(k + t, label.size - 1)], -1)
         assigned[miss] = np.where(on_left >= 0, on_left, on_right)
-    has = np.flatnonzero(assigned >= 0)
-    ck, cb = assigned[has], ccol[has]
-    has_cand = np.bincount(ck, minlength=n_clusters) > 0
-    exists = votes > 0
-    biggest = np.zeros(nf)
-    np.maximum.at(biggest, feature[exists], votes[exists])
-    biggest = biggest[feature]
-    accepted = (
-        exists
-        & has_cand
-        & (votes >= opt.min_cluster_votes)
-        & (votes >= opt.min_cluster_fraction * biggest)
-    )
-    # the candidate nearest the peak, the lower on a tie: the least of dist * nd + bin
-    nearest = np.full(n_clusters, nd * nd + nd, dtype=np.intp)
-    np.minimum.at(nearest, ck, np.abs(cb - peak[ck]) * nd + cb)
-    chosen = np.where(has_cand, nearest - nearest // nd * nd, -1)  # nearest % nd
-    keys: slice | np.ndarray = slice(None) if exists.all() else np.nonzero(exists)[0]
-    return {
-        "feature": feature[keys],
-        "lo": lo[keys],
-        "hi": hi[keys],
-        "votes": votes[keys],
-        "peak": peak[keys],
-        "has_candidate": has_cand[keys],
-        "accepted": accepted[keys],
-        "chosen": chosen[keys],
-    }
+    return ccol, assigned
 
 
 def feature_clusters(

@@ -133,6 +133,22 @@ def uncertainty_map(
     pos = np.stack([gx, gz], -1)
     heading = heading_towards(pos, (p1 + p2) / 2)
     poses = np.concatenate([pos, heading[..., None]], -1)
+    s1, s2, vis = _grid_covariances(p1, p2, poses, rig, prior, require_visible)
+    delta = np.broadcast_to(p1 - p2, gx.shape + (2,))
+    dmax, dmin = distance_extremes(delta, s1, s2, k_sigma, n_angles)
+    g = (p1 - p2) / np.linalg.norm(p1 - p2)
+    var = np.einsum("i,...ij,j->...", g, s1 + s2, g)
+    width = np.where(vis, dmax - dmin, np.nan)
+    width95 = np.where(vis, 2 * stats.norm.ppf(0.975) * np.sqrt(var), np.nan)
+    return UncertaintyMap(xs=xs, zs=zs, width=width, width95=width95, visible=vis, k_sigma=float(k_sigma),
+                          features=(tuple(p1.tolist()), tuple(p2.tolist())))
+
+
+def _grid_covariances(p1: np.ndarray, p2: np.ndarray, poses: np.ndarray, rig: StereoRig,
+                      prior: tuple[GaussianBelief, GaussianBelief] | None,
+                      require_visible: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each feature's covariance from every pose (section V.A, fused with ``prior`` by eq. 2; the
+    identity where not visible) and where both are visible."""
     s1 = point_covariances(p1, poses, rig)
     s2 = point_covariances(p2, poses, rig)
     if require_visible:
@@ -145,18 +161,4 @@ def uncertainty_map(
     if prior is not None:
         s1 = fused_covariance(s1, prior[0].cov)
         s2 = fused_covariance(s2, prior[1].cov)
-    delta = np.broadcast_to(p1 - p2, gx.shape + (2,))
-    dmax, dmin = distance_extremes(delta, s1, s2, k_sigma, n_angles)
-    g = (p1 - p2) / np.linalg.norm(p1 - p2)
-    var = np.einsum("i,...ij,j->...", g, s1 + s2, g)
-    width = np.where(vis, dmax - dmin, np.nan)
-    width95 = np.where(vis, 2 * stats.norm.ppf(0.975) * np.sqrt(var), np.nan)
-    return UncertaintyMap(
-        xs=xs,
-        zs=zs,
-        width=width,
-        width95=width95,
-        visible=vis,
-        k_sigma=float(k_sigma),
-        features=(tuple(p1.tolist()), tuple(p2.tolist())),
-    )
+    return s1, s2, vis
