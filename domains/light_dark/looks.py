@@ -119,5 +119,33 @@ class PositionSensor(LinearGaussianSensor):
             look = self.look(action.target)
             found = look.predict_moments(np.zeros(2), cov, key_decimals=belief.key_decimals)
             assert isinstance(found, AxesBins)
+            if self.n_outcomes > 1 and not _distinct(found):
+                found = self._single(action.target).predict_moments(np.zeros(2), cov,
+                                                                    key_decimals=belief.key_decimals)
+                assert isinstance(found, AxesBins)
             bins = self._cache[key] = found
         return bins
+
+    def _single(self, target: Any) -> LinearGaussianMeasurement:
+        """The look from ``target`` with one bin: for a look whose bins the coordinates cannot tell apart."""
+        r = np.eye(2) * self.noise_sd(float(target[0])) ** 2
+        return LinearGaussianMeasurement(r, bins=1, axes=(X, Y), origin=target, unit=UNIT)
+
+
+def _distinct(bins: AxesBins) -> bool:
+    """Whether every bin of a look is an interval of estimates that floating point can represent.
+
+    A look that barely moves the estimate (its spread below a few units in
+    the last place of the viewpoint's coordinates, e.g. a prior of 1 mm seen
+    from where the noise is 1e18 m) has edges that round to one number, and
+    ``[2.0, 2.0)`` is no interval.  Such a look is predicted with one bin (its
+    outcome the posterior at the prior mean, exact to the same precision).
+    """
+    if not bins.aligned:
+        return True
+    for edges in bins.edges:
+        if not np.all(np.isfinite(edges)):
+            return False
+        if len(edges) > 1 and np.any(np.diff(edges) <= 64.0 * np.spacing(np.max(np.abs(edges)))):
+            return False
+    return True

@@ -334,3 +334,20 @@ _LIGHT_DARK_RANGES = {
 @given(wild_parameters(_LIGHT_DARK_RANGES))
 def test_any_parameters_are_refused_by_name_or_plan_to_a_finite_cost(params: dict) -> None:
     assert_refused_by_name_or_planned("light-dark", LightDark, params)
+
+
+def test_a_look_whose_bins_round_to_one_number_has_one_outcome() -> None:
+    """The fuzzer's case (issue 23): a 1 mm prior seen where the noise is 1e18 m moves the estimate by
+    1e-24 m, so the bins' edges round to the viewpoint's coordinate (``[1.0, 1.0)`` was an
+    InvalidProblem from inside the search).  The look then has one outcome, the Kalman posterior."""
+    p = LightDark(light_x=1e6, noise_gain=1e6, initial_std=1e-3, look_cost=0.0, decide_below=0.0)
+    plan = beliefplan.plan(p, horizon=1)
+    assert math.isfinite(plan.expected_cost)
+    a = next(a for a in p.actions(p.initial_belief, p.start) if a.target == (1.0, 1.0))
+    outs = p.outcomes(p.initial_belief, p.start, a)
+    assert len(outs) == 1 and outs[0].probability == 1.0
+    sigma = p.noise_sd(1.0)
+    expected = 1.0 / (1.0 / p.initial_std**2 + 1.0 / sigma**2)
+    np.testing.assert_allclose(np.diag(outs[0].belief.cov), expected, rtol=1e-12)
+    res = beliefplan.simulate(p, plan, episodes=20, seed=3)
+    assert math.isfinite(res.mean_cost)
