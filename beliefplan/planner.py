@@ -516,6 +516,22 @@ class _Search:
                 cur, cur_val = step, step_val
 
 
+def _check_joint_size(problem: Problem, belief: Belief | None) -> None:
+    """Refuse a factored problem with more live factors than its declared ``joint_limit``, before any work."""
+    if not callable(getattr(problem, "factors", None)):
+        return
+    from .decompose.factors import factors_of
+
+    f = factors_of(problem)
+    if f is None or f.joint_limit is None:
+        return
+    live = len(tuple(f.live(problem.initial_belief if belief is None else belief)))
+    if live > f.joint_limit:
+        raise InvalidProblem(f"{problem.name}: {live} live factors are more than the joint-belief search handles "
+                             f"({f.joint_limit}): plan with decompose=True (--decompose), or give a time or node "
+                             "budget to try anyway")
+
+
 def _lower(v: float, than: float) -> bool:
     """Whether ``v`` is below ``than`` by more than round-off (:data:`CLIMB_TIE`)."""
     return v < than - CLIMB_TIE * max(1.0, abs(than)) if math.isfinite(than) else v < than
@@ -537,6 +553,7 @@ def plan(
     engine: str = "auto",
     check_model: bool = True,
     target_gap: float | None = None,
+    decompose: bool = False,
 ) -> Plan:
     """Find the contingent plan that minimizes the expected total cost (eq. 3).
 
@@ -569,6 +586,8 @@ def plan(
         Refuse outcome probabilities and costs that cannot be right (``InvalidProblem``).
     target_gap : float, optional
         With ``horizon=None``: stop at this gap of the bounds at the start (default 1e-3).
+    decompose : bool, optional
+        Plan one factor at a time: :func:`beliefplan.decompose.plan_decomposed` (``docs/decomposition.md``).
 
     :class:`PlannerOptions` says more about each option; the result is exact without
     hill-climbing, pruning and budgets (the module docstring says what climbing may miss).
@@ -585,22 +604,37 @@ def plan(
     >>> p.first_action.name
     'listen'
     """
-    if horizon is None or target_gap is not None:
-        return _infinite(problem, horizon, time_budget, target_gap, belief)
-    if hill_climb is None:
-        hill_climb = bool(getattr(problem, "default_hill_climb", False))
+    if decompose or horizon is None or target_gap is not None:
+        return _elsewhere(problem, decompose, horizon, belief, pose, check_model, time_budget, target_gap,
+                          (prune_below, memoize, hill_climb, restarts, branch_and_bound, node_budget, engine))
+    climb = problem.default_hill_climb if hill_climb is None else hill_climb
     opts = PlannerOptions(
-        horizon=horizon, prune_below=prune_below, memoize=memoize, hill_climb=bool(hill_climb),
+        horizon=horizon, prune_below=prune_below, memoize=memoize, hill_climb=bool(climb),
         restarts=restarts, branch_and_bound=branch_and_bound, time_budget=time_budget,
-        node_budget=node_budget, engine=engine, check_model=bool(check_model),
-    )
-    b0 = _start_belief(problem, belief)
-    x0 = problem.initial_pose if pose is None else pose
-    stats = PlanStats()
-    root = _search(problem, opts, b0, x0, stats)
+        node_budget=node_budget, engine=engine, check_model=bool(check_model))
+    b0, stats = _start_belief(problem, belief), PlanStats()
+    root = _search(problem, opts, b0, problem.initial_pose if pose is None else pose, stats)
     return Plan(root=root, expected_cost=float(root.expected_cost), bound=float(root.bound), stats=stats,
                 options=replace(opts), rewards=problem.rewards, problem_name=problem.name,
                 discount=problem.discount, notes=tuple(str(n) for n in problem.notes()))
+
+
+def _elsewhere(problem: Problem, decompose: bool, horizon: int | None, belief: Belief | None, pose: Pose,
+               check_model: bool, time_budget: float | None, target_gap: float | None,
+               search: tuple[Any, ...]) -> Plan:
+    """The planners besides the finite-horizon search: by decomposition, or for the infinite horizon.
+
+    ``decompose=True`` refuses the joint search's options (``time_budget``, ``target_gap`` and
+    ``search``, which must be at their defaults).
+    """
+    if not decompose:
+        return _infinite(problem, horizon, time_budget, target_gap, belief)
+    if (time_budget, target_gap, *search) != (None, None, 0.0, True, None, 2, True, None, "auto"):
+        raise InvalidProblem("decompose=True takes horizon, belief, pose and check_model only; the search "
+                             "options (prune_below, memoize, hill_climb, ...) do not apply to it")
+    from .decompose.planner import plan_decomposed
+
+    return plan_decomposed(problem, horizon=horizon, belief=belief, pose=pose, check_model=check_model)
 
 
 def _infinite(problem: Problem, horizon: int | None, time_budget: float | None, target_gap: float | None,
@@ -620,6 +654,8 @@ def _search(problem: Problem, opts: PlannerOptions, b0: Belief, x0: Pose, stats:
     The recursion limit is raised for the horizon's depth while the search runs,
     and ``stats.seconds`` is the time it took.
     """
+    if opts.time_budget is None and opts.node_budget is None:
+        _check_joint_size(problem, b0)
     limit = sys.getrecursionlimit()
     sys.setrecursionlimit(max(limit, 6 * opts.horizon + 2000))
     t0 = time.perf_counter()
