@@ -7,6 +7,7 @@
                     [--no-bnb] [--time-budget S] [--node-budget N] [--param key=value ...]
                     [--scenario FILE.toml] [--json] [--plot FILE] [--expand] [--graph FILE]
     beliefplan simulate DOMAIN|FILE.pomdp --episodes N --seed S [planner options] [--json]
+                    [--decompose | --baseline optimistic|hindsight|pessimistic|monolithic]
     beliefplan evaluate DOMAIN|FILE.pomdp PLAN.json [--param key=value ...] [--scenario FILE.toml]
                     [--json]
 
@@ -25,6 +26,12 @@ that adds its parser (named as the entry point) and sets ``func`` to a handler
 returning the exit code.  A plug-in is imported only when its sub-command is
 the one given (so ``beliefplan domains`` or ``plan tiger`` never pay for OpenCV
 or the two-box model); ``beliefplan --help`` lists the plug-ins by name.
+
+``--decompose`` plans a problem whose belief is a product of independent
+factors one factor at a time (:func:`beliefplan.decompose.plan_decomposed`);
+the plan is made as it is reached, so ``plan`` shows it to ``--depth``
+decisions (default 2) and writes JSON to that depth.  ``simulate --baseline``
+runs one of the policies of :mod:`beliefplan.decompose.baselines` instead.
 
 ``FILE.pomdp`` (and APPL's ``FILE.pomdpx``) is recognized by its suffix in any
 case (``.POMDP``, as in Cassandra's own collection, ``.Pomdp``, ...).
@@ -76,6 +83,10 @@ _BUILTIN_COMMANDS = ("domains", "plan", "simulate", "evaluate")
 INFINITE = "inf"
 #: APPL's policy files (``--policy``, and ``evaluate DOMAIN FILE.policy``).
 POLICY_SUFFIX = ".policy"
+
+#: ``simulate --baseline``: :data:`beliefplan.decompose.baselines.BASELINES` (listed here so that building
+#: the parser imports nothing; a test checks the two agree).
+_BASELINES = ("optimistic", "hindsight", "pessimistic", "monolithic")
 
 #: ``--graph`` formats by suffix: Graphviz DOT text, or a picture drawn by :meth:`PolicyGraph.plot`.
 GRAPH_DOT_SUFFIXES = (".dot", ".gv")
@@ -207,6 +218,17 @@ def _problem(args: argparse.Namespace) -> Problem:
 
 def _plan(args: argparse.Namespace, problem: Problem) -> Any:
     horizon = args.horizon if args.horizon is not None else getattr(problem, "default_horizon", 3)
+    if getattr(args, "decompose", False):
+        given = [flag for flag, on in (("--prune", args.prune), ("--no-memo", args.no_memo),
+                                       ("--hill-climb/--no-hill-climb", args.hill_climb is not None),
+                                       ("--no-bnb", args.no_bnb), ("--time-budget", args.time_budget),
+                                       ("--node-budget", args.node_budget)) if on]
+        if horizon == INFINITE or args.target_gap is not None:
+            given.append("--horizon inf/--target-gap")
+        if given:
+            raise UsageError(f"--decompose does not take {', '.join(given)} "
+                             "(the search options of the joint planner)")
+        return run_plan(problem, horizon=horizon, decompose=True)
     if horizon == INFINITE:
         return run_plan(problem, horizon=None, time_budget=args.time_budget, target_gap=args.target_gap)
     if args.target_gap is not None:
@@ -249,6 +271,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     result = _plan(args, problem)
     if args.horizon == INFINITE:
         return _show_policy(args, problem, result)
+    if args.decompose:  # made as it is reached: shown to a depth, never unfolded whole
+        return _show_lazy(args, problem, result)
+    args.depth = 6 if args.depth is None else args.depth
     shown = result if args.expand else result.compress()  # what is printed, written and drawn
     graph = result.policy_graph() if args.graph else None
     if args.plot:
@@ -327,22 +352,58 @@ def _plot_bounds(result: Any, path: str) -> None:
     plt.close(fig)
 
 
+def _show_lazy(args: argparse.Namespace, problem: Problem, result: Any) -> int:
+    """``plan --decompose``: the plan to ``--depth`` decisions (default 2), as text, JSON, picture, graph."""
+    depth = 2 if args.depth is None else args.depth
+    graph = result.policy_graph() if args.graph else None  # (this makes every node)
+    if args.plot:
+        write_atomically(args.plot, lambda tmp: problem.plot_plan(result, tmp))
+    if graph is not None:
+        _write_graph(args.graph, graph)
+    if args.json:
+        print(dumps(result.to_dict(max_depth=depth)))
+        return 0
+    print(result.render(max_depth=depth, expand=args.expand))
+    s = result.stats
+    print(f"decomposed: {s.decisions} decisions made ({s.first_decision_seconds:.3f} s for the first, "
+          f"{s.replan_seconds_max:.3f} s the longest after it), {s.stages} subproblems, "
+          f"{s.nodes_expanded} search nodes, "
+          + ("exact (a series)" if s.series else f"bound {result.bound:.4g}"))
+    if args.plot:
+        print(f"picture written to {args.plot}")
+    if args.graph:
+        print(f"policy graph written to {args.graph}")
+    return 0
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     problem = _problem(args)
-    result = _plan(args, problem)
-    if args.horizon == INFINITE:  # an alpha-vector policy, simulated on the problem's arrays
-        from .plans.alpha import evaluate_alpha
+    if args.baseline is not None:
+        if args.decompose or args.horizon == INFINITE:
+            raise UsageError("--baseline excludes --decompose and --horizon inf")
+        from .decompose import baselines
 
-        ev = evaluate_alpha(problem, result, episodes=args.episodes, seed=args.seed)
-        if args.json:
-            print(dumps(ev.to_dict()))
+        if args.baseline == "hindsight":
+            values = baselines.hindsight(problem, episodes=args.episodes, seed=args.seed)
+            return _print_simulation(args, values, None, show=False)
+        budgets = {"time_budget": args.time_budget, "node_budget": args.node_budget}
+        result = baselines.baseline(problem, args.baseline,
+                                    **(budgets if args.baseline == "monolithic" else {}))
+    else:
+        result = _plan(args, problem)
+        if args.horizon == INFINITE:  # an alpha-vector policy, simulated on the problem's arrays
+            from .plans.alpha import evaluate_alpha
+
+            ev = evaluate_alpha(problem, result, episodes=args.episodes, seed=args.seed)
+            if args.json:
+                print(dumps(ev.to_dict()))
+                return 0
+            lo, hi = ev.ci95
+            print(f"policy's bounds at the start: [{ev.lower:.6g}, {ev.upper:.6g}] (discounted reward)")
+            print(f"mean discounted reward {ev.mean_reward:.6g} +- {ev.stderr:.3g} "
+                  f"(95% CI [{lo:.6g}, {hi:.6g}]), "
+                  f"{ev.episodes} episodes of {ev.steps} steps")
             return 0
-        lo, hi = ev.ci95
-        print(f"policy's bounds at the start: [{ev.lower:.6g}, {ev.upper:.6g}] (discounted reward)")
-        print(f"mean discounted reward {ev.mean_reward:.6g} +- {ev.stderr:.3g} "
-              f"(95% CI [{lo:.6g}, {hi:.6g}]), "
-              f"{ev.episodes} episodes of {ev.steps} steps")
-        return 0
 
     def progress(done: int, total: int) -> None:
         print(f"\r{done}/{total} episodes", end="", file=sys.stderr, flush=True)
@@ -351,15 +412,26 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     sim = simulate(
         problem, result, episodes=args.episodes, seed=args.seed, progress=progress if show else None
     )
+    return _print_simulation(args, sim, result, show=show)
+
+
+def _print_simulation(args: argparse.Namespace, sim: Any, result: Any, *, show: bool) -> int:
     if show:
         print(file=sys.stderr)
     if args.json:
         out = sim.to_dict()
-        out["expected_reward"] = result.expected_reward
-        out["bound"] = result.bound
+        out["expected_reward"] = None if result is None else result.expected_reward
+        out["bound"] = None if result is None else result.bound
+        if args.baseline is not None:
+            out["baseline"] = args.baseline
         print(dumps(out))
     else:
         lo, hi = sim.ci95
+        if result is None:  # the hindsight baseline: a value, not a plan
+            print(f"hindsight lower bound {sim.planned_cost:.6g} (every plan costs at least this)")
+            print(f"hindsight cost        {sim.mean_cost:.6g} +- {sim.stderr:.3g} "
+                  f"(95% CI [{lo:.6g}, {hi:.6g}]), {sim.episodes} worlds, each passage as it is there")
+            return 0
         print(f"planned expected cost {sim.planned_cost:.6g} (bound {result.bound:.3g})")
         print(f"mean realized cost    {sim.mean_cost:.6g} +- {sim.stderr:.3g} (95% CI [{lo:.6g}, {hi:.6g}]), "
               f"{sim.episodes} episodes, z = {sim.z_score:.2f}")
@@ -468,6 +540,8 @@ def _planner_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-budget", type=_seconds, metavar="S",
                    help="stop the search after S seconds (building the problem is not included)")
     p.add_argument("--node-budget", type=_positive_int, metavar="N", help="stop after N decision nodes")
+    p.add_argument("--decompose", action="store_true",
+                   help="plan one factor at a time (problems that declare factors; docs/decomposition.md)")
     _problem_options(p)
 
 
@@ -549,7 +623,8 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
     p = sub.add_parser("plan", help="plan and print the contingent plan")
     _planner_options(p)
     p.add_argument("--plot", metavar="FILE", help="draw the plan to FILE (png, pdf, svg, ...)")
-    p.add_argument("--depth", type=_positive_int, default=6, help="text rendering depth (default 6)")
+    p.add_argument("--depth", type=_positive_int, default=None,
+                   help="text rendering depth (default 6; 2 with --decompose, whose JSON it also limits)")
     p.add_argument("--expand", action="store_true",
                    help="show every outcome as searched (default: equivalent siblings merged)")
     p.add_argument("--graph", metavar="FILE",
@@ -565,6 +640,8 @@ def _build_parser(load: Collection[str], *, strict: bool) -> argparse.ArgumentPa
     s.add_argument("--seed", type=_nonneg_int, required=True)
     s.add_argument("--progress", action="store_true", help="show progress on stderr")
     s.add_argument("--leaves", type=_positive_int, default=12, help="leaves to list (default 12)")
+    s.add_argument("--baseline", choices=_BASELINES, default=None,
+                   help="run a baseline policy instead of the plan (problems that declare factors)")
     s.set_defaults(func=_cmd_simulate)
 
     e = sub.add_parser("evaluate", help="the exact expected cost of following a saved plan on a problem")

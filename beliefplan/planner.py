@@ -527,9 +527,9 @@ def _check_joint_size(problem: Problem, belief: Belief | None) -> None:
         return
     live = len(tuple(f.live(problem.initial_belief if belief is None else belief)))
     if live > f.joint_limit:
-        raise InvalidProblem(f"{problem.name}: {live} live factors are more than the joint-belief search handles "
-                             f"({f.joint_limit}): plan with decompose=True (--decompose), or give a time or node "
-                             "budget to try anyway")
+        raise InvalidProblem(f"{problem.name}: {live} live factors are more than the joint-belief search "
+                             f"handles ({f.joint_limit}): plan with decompose=True (--decompose), or give a "
+                             "time or node budget to try anyway")
 
 
 def _lower(v: float, than: float) -> bool:

@@ -30,6 +30,6 @@ from .factors import Crossing, Factors, check_series, factors_of
 from .lazy import REPLAN, LazyBranch, LazyPlan
 from .planner import DecomposeOptions, DecomposeStats, plan_decomposed
 
-__all__ = ["BASELINES", "Crossing", "DecomposeOptions", "DecomposeStats", "Factors", "HindsightBound", "LazyBranch",
-           "LazyPlan", "REPLAN", "baseline", "baselines", "check_series", "factors_of", "hindsight_bound", "hindsight_costs",
-           "plan_decomposed"]
+__all__ = ["BASELINES", "Crossing", "DecomposeOptions", "DecomposeStats", "Factors", "HindsightBound",
+           "LazyBranch", "LazyPlan", "REPLAN", "baseline", "baselines", "check_series", "factors_of",
+           "hindsight_bound", "hindsight_costs", "plan_decomposed"]

@@ -56,7 +56,8 @@ def _factors(problem: Problem) -> Factors:
 def _end(problem: Problem, f: Factors, belief: Belief, pose: Pose) -> LeafNode:
     """The best decision that touches no factor at ``pose`` (the way round every passage)."""
     final = problem.final_decision(belief, pose)
-    options = [final] if final is not None else [d for d in problem.decisions(belief, pose) if not f.touches(d)]
+    options = [final] if final is not None else [
+        d for d in problem.decisions(belief, pose) if not f.touches(d)]
     if not options:
         raise InvalidProblem(f"{problem!r}: at pose {pose!r} no decision touches no factor")
     costs = [problem.decision_cost(belief, pose, d) for d in options]
@@ -121,8 +122,8 @@ class _Optimistic:
                 continue
             branches.append(LazyBranch(float(o.probability), o.label, o.condition,
                                        _Make(self, o.pose, o.belief), math.nan, o.pose))
-        return DecisionNode(belief, pose, 0, math.nan, a, float(p.action_cost(belief, pose, a)), tuple(branches),
-                            math.inf)
+        cost = float(p.action_cost(belief, pose, a))
+        return DecisionNode(belief, pose, 0, math.nan, a, cost, tuple(branches), math.inf)
 
 
 class _Make:
@@ -238,6 +239,6 @@ def baseline(problem: Problem, name: str, **options: Any) -> Plan:
     if name == "monolithic":
         return monolithic(problem, **options)
     if name == "hindsight":
-        raise InvalidProblem("the hindsight baseline is a value, not a plan: use beliefplan.decompose.baselines."
-                             "hindsight(problem, episodes=..., seed=...)")
+        raise InvalidProblem("the hindsight baseline is a value, not a plan: use "
+                             "beliefplan.decompose.baselines.hindsight(problem, episodes=..., seed=...)")
     raise InvalidProblem(f"unknown baseline {name!r}; expected one of {', '.join(map(repr, BASELINES))}")

@@ -95,7 +95,7 @@ class Roads:
         return hit
 
     def first_passage(self, open_: frozenset[int], start: int, unknown: frozenset[int]) -> int | None:
-        """The factor of the first passage in ``unknown`` on the shortest path from ``start`` (``None``: none)."""
+        """The factor of the first passage in ``unknown`` on the shortest path from ``start``, or ``None``."""
         dist, nxt = self.to_goal(open_)
         if not np.isfinite(dist[start]):
             return None
@@ -146,7 +146,9 @@ _ROADS: dict[int, tuple[Factors, Roads]] = {}
 
 
 def hindsight_bound(f: Factors, belief: Belief, pose: Pose, *, budget: int = 4096) -> HindsightBound:
-    """A lower bound on every plan's expected cost from ``(pose, belief)``: the hindsight value (module docstring).
+    """A lower bound on every plan's expected cost from ``(pose, belief)``: the hindsight value.
+
+    See the module docstring.
 
     Parameters
     ----------

@@ -166,7 +166,8 @@ class Stage:
     computed once per action, by the search, and every entry pose reuses it.
     """
 
-    def __init__(self, composer: Composer, i: int, part_key: Hashable, belief: Belief, nxt: Stage | End) -> None:
+    def __init__(self, composer: Composer, i: int, part_key: Hashable, belief: Belief,
+                 nxt: Stage | End) -> None:
         self.c, self.i, self.nxt = composer, i, nxt
         self.key: Hashable = (i, part_key, nxt.key)
         self.belief = belief
@@ -203,7 +204,7 @@ class Stage:
         return best
 
     def after(self, a: Action, pose: Pose) -> _After:
-        """What follows ``a`` (taken from ``pose`` the first time it is asked: its outcomes do not depend on it)."""
+        """What follows ``a``, taken from ``pose`` the first time (its outcomes do not depend on the pose)."""
         hit = self._after.get(a)
         if hit is None:
             sub, b, h = self.sub, self.belief, self.c.factors.steps

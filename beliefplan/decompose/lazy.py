@@ -41,6 +41,9 @@ class LazyBranch(Branch):
         Where the sub-plan starts.
     """
 
+    value: float
+    pose: Any
+
     def __init__(self, probability: float, label: str, condition: Condition | None,
                  make: Callable[[], PlanNode], value: float, pose: Any = None) -> None:
         object.__setattr__(self, "probability", probability)
@@ -51,7 +54,7 @@ class LazyBranch(Branch):
         object.__setattr__(self, "value", value)
         object.__setattr__(self, "pose", pose)
 
-    @property  # type: ignore[override]
+    @property
     def node(self) -> PlanNode:
         """The sub-plan (made now if it was not yet)."""
         n = self.__dict__["_node"]
@@ -99,9 +102,10 @@ class LazyPlan(Plan):
             kids = []
             for b in n.branches:
                 if depth >= max_depth:
-                    lazy = isinstance(b, LazyBranch) and not b.made
-                    value = b.value if lazy else b.node.expected_cost  # type: ignore[union-attr]
-                    pose = b.pose if lazy else b.node.pose  # type: ignore[union-attr]
+                    if isinstance(b, LazyBranch) and not b.made:
+                        value, pose = b.value, b.pose
+                    else:
+                        value, pose = b.node.expected_cost, b.node.pose
                     child: PlanNode = LeafNode(None, pose, 0, value, None, REPLAN)
                 else:
                     child = cut(b.node, depth + 1)
@@ -119,7 +123,7 @@ class LazyPlan(Plan):
         """The plan to ``max_depth`` decisions (compressed unless ``expand``); only those nodes are made."""
         return self.truncated(max_depth + 1).render(max_depth=max_depth, expand=expand)
 
-    def to_dict(self, max_depth: int | None = None) -> dict[str, Any]:  # type: ignore[override]
+    def to_dict(self, max_depth: int | None = None) -> dict[str, Any]:
         """As :meth:`Plan.to_dict`; with ``max_depth``, of :meth:`truncated` (with ``"truncated": depth``)."""
         if max_depth is None:
             return super().to_dict()

@@ -140,7 +140,10 @@ class _Planner:
         return g
 
     def _route(self, pose: Pose, opened: frozenset[int]) -> list[int] | None:
-        """The live passages, in order, of the shortest route from ``pose`` with ``opened`` passable (``None``: no route)."""
+        """The live passages, in order, of the shortest route from ``pose`` with ``opened`` passable.
+
+        ``None`` when there is no route.
+        """
         roads = roads_of(self.f)
         dist, nxt = roads.to_goal(opened)
         k = roads.index[pose]
@@ -236,7 +239,8 @@ class _Planner:
         costs = [p.action_cost(belief, pose, a) for a in p.actions(belief, pose) if f.touches(a) == mine]
         if not costs:
             return 0.0
-        ends = [s for s, _, _ in ((roads_of(f).nodes[a], b, c) for a, b, c in roads_of(f).passages.get(i, ()))]
+        roads = roads_of(f)
+        ends = [roads.nodes[a] for a, _, _ in roads.passages.get(i, ())]
         base = min((f.travel(pose, s) for s in ends), default=0.0)
         return max(0.0, min(costs) - base)
 
@@ -291,7 +295,7 @@ class _Planner:
         return max(0.0, value - low)
 
     def node(self, pose: Pose, belief: Belief, incumbent: _Cont | None, *, root: bool = False) -> PlanNode:
-        """The plan node at ``(pose, belief)``: planned again, or the incumbent continuation if that is cheaper."""
+        """The plan node at ``(pose, belief)``: planned again, or the incumbent continuation if cheaper."""
         t0 = time.perf_counter()
         fresh, _ = self.decide(pose, belief)
         cont = fresh
@@ -347,7 +351,7 @@ class _Planner:
 
 
 class _Maker:
-    """Makes a lazy branch's sub-plan: planning again at the branch's state (a named callable, not a closure)."""
+    """Makes a lazy branch's sub-plan by planning again at its state (a named callable, not a closure)."""
 
     __slots__ = ("planner", "pose", "belief", "cont")
 
@@ -412,8 +416,8 @@ def plan_decomposed(
     """
     f = factors_of(problem)
     if f is None:
-        raise InvalidProblem(f"{problem!r} declares no factors (problem.factors() is missing or returned None): "
-                             "decompose=True needs a belief that is a product of independent factors")
+        raise InvalidProblem(f"{problem!r} declares no factors (problem.factors() is missing or returned "
+                             "None): decompose=True needs a belief that is a product of independent factors")
     opts = DecomposeOptions(routes=routes, max_sequence=max_sequence, bound_budget=bound_budget,
                             check_model=bool(check_model))
     b0 = problem.initial_belief if belief is None else belief
@@ -422,9 +426,9 @@ def plan_decomposed(
     if horizon is not None:
         check_number("horizon", horizon, ge=0, integer=True)
         if horizon < live * f.steps:
-            raise InvalidProblem(f"{problem.name}: decompose=True plans each of the {live} live factors with up to "
-                                 f"{f.steps} steps; horizon {horizon} is smaller than {live * f.steps} (give None "
-                                 "or at least that)")
+            raise InvalidProblem(f"{problem.name}: decompose=True plans each of the {live} live factors with "
+                                 f"up to {f.steps} steps; horizon {horizon} is smaller than {live * f.steps} "
+                                 "(give None or at least that)")
     planner = _Planner(problem, f, opts)
     root = planner.node(x0, b0, None, root=True)
     return LazyPlan(root=root, expected_cost=float(root.expected_cost), bound=float(root.bound),

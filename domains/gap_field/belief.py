@@ -160,7 +160,7 @@ class FieldBelief(Belief):
         return FieldBelief(parts)
 
     def sample(self, rng: np.random.Generator) -> tuple[Any, ...]:
-        """Per gap ``(hypothesis, width)``, ``None`` for a done one (the problem samples done gaps from their priors)."""
+        """Per gap ``(hypothesis, width)``; ``None`` for a done one (the problem samples its prior)."""
         return tuple(g.sample(rng) for g in self.gaps)
 
     def __repr__(self) -> str:

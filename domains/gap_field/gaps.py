@@ -174,7 +174,7 @@ def _aimed(view: np.ndarray, point: Any) -> np.ndarray:
 
 
 def _width_var(left: Any, right: Any, views: np.ndarray, rig: StereoRig) -> np.ndarray:
-    """Eq. 4 linearized: the width variance measured from each of ``views`` (k, 2), corners aimed at in turn."""
+    """Eq. 4 linearized: the width variance seen from each of ``views`` (k, 2), aiming at each corner."""
     lf, rt = np.asarray(left, dtype=float), np.asarray(right, dtype=float)
     g = (rt - lf) / np.linalg.norm(rt - lf)
     cl = point_covariances(lf, _aimed(views, lf), rig)
@@ -184,7 +184,7 @@ def _width_var(left: Any, right: Any, views: np.ndarray, rig: StereoRig) -> np.n
 
 def _false_corner(true: np.ndarray, other: np.ndarray, view: np.ndarray, rig: StereoRig,
                   shift: float) -> tuple[np.ndarray, np.ndarray]:
-    """The false match of ``true`` seen from ``view`` (Figs. 7-9), the one that widens the gap; and its cov."""
+    """The false match of ``true`` seen from ``view`` (Figs. 7-9) that widens the gap, and its covariance."""
     pose = _aimed(view[None], true)
     xl, xr = rig.with_pose(tuple(pose[0])).project(true)
     disparity = xl - xr
@@ -196,8 +196,10 @@ def _false_corner(true: np.ndarray, other: np.ndarray, view: np.ndarray, rig: St
 
 def _walls(frame: _Frame, width: float, g: GapSketch, length: float) -> tuple[Box, Box]:
     z0, z1 = g.wall_z
+    length = g.wall_length if g.wall_length is not None else length
     half = width / 2
-    return (Box(-half - length, -half, z0, z1, texture="flat"), Box(half, half + length, z0, z1, texture="flat"))
+    return (Box(-half - length, -half, z0, z1, texture="flat"),
+            Box(half, half + length, z0, z1, texture="flat"))
 
 
 def _prior(p: GapFieldParams, q: float, frame: _Frame, g: GapSketch, first: np.ndarray,
@@ -216,7 +218,8 @@ def _prior(p: GapFieldParams, q: float, frame: _Frame, g: GapSketch, first: np.n
         sd = p.prior_std
     if p.belief == "gaussian":
         if g.width is not None:
-            return (Hypothesis(None, 1.0, g.width, sd * sd, tuple(L1), tuple(R1)),), p_narrow(g.width, sd * sd, W)
+            hyp = Hypothesis(None, 1.0, g.width, sd * sd, tuple(L1), tuple(R1))
+            return (hyp,), p_narrow(g.width, sd * sd, W)
         mean = W - sd * _ndtri(q)
         return (Hypothesis(None, 1.0, mean, sd * sd, tuple(L1), tuple(R1)),), q
     L2, _ = _false_corner(L1, R1, view, rig, p.false_disparity)
@@ -243,7 +246,8 @@ def _prior(p: GapFieldParams, q: float, frame: _Frame, g: GapSketch, first: np.n
 
 
 def _viewpoints(p: GapFieldParams, sketch: Sketch, g: GapSketch, frame: _Frame,
-                hyps: tuple[Hypothesis, ...], rig: StereoRig, first: np.ndarray) -> tuple[list[int], dict[int, str]]:
+                hyps: tuple[Hypothesis, ...], rig: StereoRig,
+                first: np.ndarray) -> tuple[list[int], dict[int, str]]:
     """The allowed viewpoints of a gap, nearest first, and why the other candidates are excluded.
 
     ``first`` is where the first view was taken (the gap's frame): the

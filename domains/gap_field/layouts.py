@@ -79,6 +79,8 @@ class GapSketch:
     width : float, optional
         The corners' distance where the layout fixes it (``two-box``); else
         drawn from the blocking probability.
+    wall_length : float, optional
+        The walls' length where the layout fixes it (``two-box``: the boxes'); else ``wall_length``.
     """
 
     mouths: tuple[int, int]
@@ -90,6 +92,7 @@ class GapSketch:
     candidates: tuple[int, ...] | None = None
     wall_z: tuple[float, float] = (-WALL_THICKNESS / 2, WALL_THICKNESS / 2)
     width: float | None = None
+    wall_length: float | None = None
 
 
 @dataclass
@@ -154,8 +157,9 @@ def series(p: GapFieldParams, rng: np.random.Generator) -> Sketch:
         py = side * (ROOM_HALF_WIDTH - 1.0)
         room = [entry]
         for _ in range(views[i]):
-            room.append(s.add((float(rng.uniform(x0 + 1.0, wall - 1.5)),
-                               float(rng.uniform(-ROOM_HALF_WIDTH + 0.5, ROOM_HALF_WIDTH - 0.5))), "viewpoint"))
+            xy = (float(rng.uniform(x0 + 1.0, wall - 1.5)),
+                  float(rng.uniform(-ROOM_HALF_WIDTH + 0.5, ROOM_HALF_WIDTH - 0.5)))
+            room.append(s.add(xy, "viewpoint"))
         p_in = s.add((wall - 1.0, py), "passage")
         near = s.add((wall - md, gy), "mouth")
         room += [p_in, near]
@@ -199,7 +203,7 @@ def parallel(p: GapFieldParams, rng: np.random.Generator) -> Sketch:
     for _ in range(n_views):
         front.append(s.add((float(rng.uniform(2.0, half - CORRIDOR_HALF_LENGTH - 1.0)),
                             float(rng.uniform(-top + 2.0, top - 2.0))), "viewpoint"))
-    for j, y in enumerate(ys.tolist()):
+    for y in ys.tolist():
         entry = s.add((half - CORRIDOR_HALF_LENGTH, y), "entry")
         near = s.add((half - md, y), "mouth")
         far = s.add((half + md, y), "mouth")
@@ -314,7 +318,8 @@ def two_box(p: GapFieldParams, rng: np.random.Generator) -> Sketch:
     s.link(far, s.goal)
     depth = max(lb[3], rb[3]) - lb[2]
     s.gaps.append(GapSketch((near, far), (gap_x, lb[2]), (0.0, 1.0), True, depth, 0.0,
-                            candidates=tuple(front[:-2]), wall_z=(0.0, depth), width=rb[0] - lb[1]))
+                            candidates=tuple(front[:-2]), wall_z=(0.0, depth), width=rb[0] - lb[1],
+                            wall_length=min(lb[1] - lb[0], rb[1] - rb[0])))
     s.first_views[0] = s.start
     return s
 

@@ -180,7 +180,8 @@ class GapFieldParams:
                 raise InvalidProblem(f"{OWNER}: {name} must be one of {', '.join(map(repr, choices))}, "
                                      f"got {reprlib.repr(value)}")
         for f in fields(self):
-            if f.name in ("layout", "belief") or (f.name in ("gaps", "viewpoints") and getattr(self, f.name) is None):
+            optional = f.name in ("gaps", "viewpoints") and getattr(self, f.name) is None
+            if f.name in ("layout", "belief") or optional:
                 continue
             value = check_number(f.name, getattr(self, f.name), owner=OWNER, **LIMITS[f.name])
             object.__setattr__(self, f.name, value)
@@ -195,8 +196,8 @@ class GapFieldParams:
                 raise InvalidProblem(f"{OWNER}: the {self.layout} layout needs gaps >= 1, got {k}")
             need = self.least_nodes
             if self.nodes < need:
-                raise InvalidProblem(f"{OWNER}: the {self.layout} layout with gaps={k} needs nodes >= {need}, "
-                                     f"got {self.nodes}")
+                raise InvalidProblem(f"{OWNER}: the {self.layout} layout with gaps={k} needs nodes >= "
+                                     f"{need}, got {self.nodes}")
         if self.layout == "delaunay" and self.nodes < 4:
             raise InvalidProblem(f"{OWNER}: the delaunay layout needs nodes >= 4, got {self.nodes}")
 

@@ -126,6 +126,8 @@ class GapFieldProblem(Problem):
     gaps : tuple of Gap
     dist : ndarray (n, n)
         Shortest distances on the certain roadmap (m; ``inf`` where there is no certain path).
+    predecessors : ndarray (n, n)
+        ``predecessors[a, b]``: the node before ``b`` on a shortest certain path from ``a`` (for pictures).
     rule : ThresholdRule
         Fig. 2's rule on :math:`P(w \\ge W)`.
     """
@@ -145,14 +147,16 @@ class GapFieldProblem(Problem):
         pos = np.asarray(sketch.positions, dtype=float)
         self.positions = pos
         n = len(pos)
+        sketch.edges = sorted({(min(e), max(e)) for e in sketch.edges if e[0] != e[1]})
         u = np.array([e[0] for e in sketch.edges], dtype=int)
         v = np.array([e[1] for e in sketch.edges], dtype=int)
         w = np.linalg.norm(pos[u] - pos[v], axis=1) if len(u) else np.zeros(0)
         m = coo_matrix((np.maximum(w, 1e-12), (u, v)), shape=(n, n)).tocsr()
-        self.dist = dijkstra(m, directed=False)
+        self.dist, self.predecessors = dijkstra(m, directed=False, return_predecessors=True)
         if not np.isfinite(self.dist[sketch.start, sketch.goal]):
             raise InvalidProblem(f"{OWNER}: the goal cannot be reached from the start on the certain roadmap")
-        self._looks = [[Action(f"look@{vp}:{g.name}", target=int(vp)) for vp in g.viewpoints] for g in self.gaps]
+        self._looks = [[Action(f"look@{vp}:{g.name}", target=int(vp)) for vp in g.viewpoints]
+                       for g in self.gaps]
         self._crosses: list[list[tuple[Action, int, int]]] = []
         self._passes: list[list[Decision]] = []
         for g in self.gaps:
@@ -161,7 +165,8 @@ class GapFieldProblem(Problem):
             tag = [""] if g.sketch.one_way else [">b", ">a"]
             self._crosses.append([(Action(f"cross@{g.name}{t}", target=int(s)), int(s), int(e))
                                   for t, (s, e) in zip(tag, ways)])
-            self._passes.append([Decision(f"pass@{g.name}{t}", target=int(s)) for t, (s, e) in zip(tag, ways)])
+            self._passes.append([Decision(f"pass@{g.name}{t}", target=int(s))
+                                 for t, (s, _) in zip(tag, ways)])
         self._by_name: dict[str, tuple[str, int, int]] = {}
         for i in range(len(self.gaps)):
             for j, (act, _, _) in enumerate(self._crosses[i]):
@@ -176,8 +181,8 @@ class GapFieldProblem(Problem):
         self._z_delta = float(ndtri(params.delta))  # < 0: P(w >= W) = delta at mean W + sd * z_delta
         self._lb_cache: dict[tuple[int, ...], tuple[np.ndarray, list[tuple[int, ...]]]] = {}
         self._look_cache: dict[Any, list[tuple[float, GapBelief, Condition, str]]] = {}
-        prior = FieldBelief([self.settle(GapBelief([(h.label, h.weight, h.mean, h.var) for h in g.hypotheses]))
-                             for g in self.gaps])
+        prior = FieldBelief([self.settle(GapBelief([(h.label, h.weight, h.mean, h.var)
+                                                    for h in g.hypotheses])) for g in self.gaps])
         super().__init__(initial_belief=prior, initial_pose=int(sketch.start), sensor=_Sensor(self),
                          costs=_Costs(self), name="gap-field")
         #: Enough steps that the horizon never binds: every live gap's looks and one crossing.
@@ -213,7 +218,7 @@ class GapFieldProblem(Problem):
 
     # ---------------------------------------------------------------- hooks
     def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
-        """Looks at the undecided gaps (Fig. 2 b) from their viewpoints, crossings of the passable ones (a)."""
+        """Looks at the undecided gaps (Fig. 2 b) from their viewpoints; crossings of passable ones (a)."""
         b: FieldBelief = belief  # type: ignore[assignment]
         out: list[Action] = []
         for i in b.live:
@@ -221,7 +226,7 @@ class GapFieldProblem(Problem):
         return out
 
     def gap_actions(self, b: FieldBelief, i: int) -> list[Action]:
-        """The actions on gap ``i``: its crossings when Fig. 2 allows the pass, else its looks while any are left."""
+        """The actions on gap ``i``: its crossings where Fig. 2 allows the pass, else its looks (if left)."""
         if self.passable_now(b, i):
             return [a for a, _, _ in self._crosses[i]]
         if self._lookable(b, i):
@@ -254,7 +259,7 @@ class GapFieldProblem(Problem):
         return self.W, start, end, g.pass_length * self.tpm, g.blocked_length * self.tpm
 
     def cost_of(self, b: FieldBelief, x: Pose, a: Action) -> float:
-        """:math:`C_m + C_v`: the drive to the viewpoint and the look, or the drive to the mouth and the crossing.
+        """:math:`C_m + C_v`: drive to the viewpoint and look, or drive to the mouth and cross.
 
         A crossing's cost is its expectation: through (``pass_length``) with
         :math:`P(w \\ge W)`, to the gap and back (``blocked_length``) otherwise.
@@ -272,7 +277,7 @@ class GapFieldProblem(Problem):
         return min(max(b.gaps[i].p_wide(self.W), 0.0), 1.0)
 
     def cost_of_decision(self, b: FieldBelief, x: Pose, d: Decision) -> float:
-        """Detour: the certain roadmap to the goal.  Pass: the crossing, then the certain roadmap from where it ends.
+        """Detour: the certain roadmap to the goal.  Pass: the crossing, then the certain roadmap.
 
         Computed in the order the planner sums a crossing's outcomes, so that
         a pass and a crossing followed by the detour cost the same to the bit.
@@ -303,7 +308,7 @@ class GapFieldProblem(Problem):
     # ---------------------------------------------------------------- outcomes
     def predict(self, b: FieldBelief, a: Action, extra: dict[Any, tuple[float, ...]] | None = None
                 ) -> list[Outcome]:
-        """The outcomes of a look (the bins of each hypothesis's fused width) or of a crossing (open, blocked)."""
+        """The outcomes of a look (per hypothesis, the fused width's bins) or a crossing (open, blocked)."""
         kind, i, j = self._parse(a)
         part = b.gaps[i]
         if part.done:
@@ -334,7 +339,7 @@ class GapFieldProblem(Problem):
 
     def _look_cells(self, part: GapBelief, i: int, v: int, extra: dict[Any, tuple[float, ...]] | None
                     ) -> list[tuple[float, GapBelief, Condition, str]]:
-        """A look's outcomes as ``(probability, posterior, condition, label)``, those leaving the same belief merged."""
+        """A look's outcomes ``(probability, posterior, condition, label)``, one per distinct posterior."""
         noise = self.gaps[i].noise_at(v)
         names = self.gaps[i].hypotheses
         groups: dict[Any, list[tuple[float, GapBelief, Condition, str]]] = {}
@@ -359,7 +364,7 @@ class GapFieldProblem(Problem):
 
     def _cells(self, mean: float, var: float, R: float, looks: int, label: str | None,
                extra: Sequence[float] | None) -> list[tuple[float, GapBelief, Condition, str]]:
-        """One hypothesis's look: cells of its fused width, exact in :math:`P(w \\ge W)`, and their posteriors."""
+        """One hypothesis's look: cells of the fused width, exact in :math:`P(w \\ge W)`, and posteriors."""
         post_var = 1.0 / (1.0 / var + 1.0 / R)
         moved = var - post_var
         prefix = f"{label} " if label else ""
@@ -370,17 +375,21 @@ class GapFieldProblem(Problem):
         spread, s0, s1 = math.sqrt(moved), math.sqrt(var), math.sqrt(post_var)
         edges = mean + spread * self._std_edges
         decide = [c for c in (self.W + s1 * self._z_delta, self.W - s1 * self._z_delta)
-                  if _NEGLIGIBLE <= 0.5 * math.erfc((mean - c) / (spread * math.sqrt(2.0))) <= 1 - _NEGLIGIBLE]
+                  if _NEGLIGIBLE <= 0.5 * math.erfc((mean - c) / (spread * math.sqrt(2.0)))
+                  <= 1 - _NEGLIGIBLE]
         points = merge_cuts(edges, decide)
         if extra:
             points = merge_cuts(points, extra)
         probs, reps = fused_mean_cells(mean, s0, s1, points, threshold=self.W)
         ends = (-math.inf, *points.tolist(), math.inf)
+        tags = [f"{prefix}d~{m:.4f}" for m in reps.tolist()]
+        if len(set(tags)) < len(tags):  # far from W the cells' representatives agree to 4 digits
+            tags = [f"{t} [{k + 1}/{len(tags)}]" for k, t in enumerate(tags)]
         out = []
         for k, (pr, m) in enumerate(zip(probs.tolist(), reps.tolist())):
             part = self.settle(GapBelief([(label, 1.0, m, post_var)], looks))
             cond = Condition.interval(WIDTH, ends[k], ends[k + 1], hypothesis=label, unit="m")
-            out.append((pr, part, cond, f"{prefix}d~{m:.4f}"))
+            out.append((pr, part, cond, tags[k]))
         return out
 
     def outcomes_cut(self, belief: Belief, pose: Pose, action: Action,
@@ -493,7 +502,9 @@ class GapFieldProblem(Problem):
 
     # ---------------------------------------------------------------- factors
     def factors(self) -> Factors:
-        """The declaration that the belief is the product of the gaps' factors (:class:`beliefplan.decompose.Factors`).
+        """The declaration that the belief is the product of the gaps' factors.
+
+        A :class:`beliefplan.decompose.Factors`.
 
         A look or a crossing of gap ``i`` touches factor ``i`` only; the
         detour none; a pass is a crossing and the detour.  The roadmap holds
@@ -605,7 +616,8 @@ class GapFieldProblem(Problem):
             if lab == label:
                 post = 1.0 / (1.0 / var + 1.0 / R)
                 return Reading(name=label, value=post * (mean / var + z / R))
-        raise InvalidProblem(f"{OWNER}: the belief about gap {self.gaps[i].name} holds no hypothesis {label!r}")
+        raise InvalidProblem(f"{OWNER}: the belief about gap {self.gaps[i].name} holds no hypothesis "
+                             f"{label!r}")
 
     def reading(self, belief: Belief | None, pose: Pose, action: Action, measurement: Any) -> Reading:
         """A look's measured width (a number, or ``(hypothesis, width)``) as its fused reading; else as given.
@@ -624,7 +636,8 @@ class GapFieldProblem(Problem):
                 k = next((n for n, h in enumerate(g.hypotheses) if h.label == label), None)
                 if k is None:
                     raise InvalidProblem(f"{OWNER}: gap {g.name} has no hypothesis {label!r}")
-                return self.fused_reading(belief, i, label, float(g.noise_at(int(action.target))[k]), float(m))
+                noise = float(g.noise_at(int(action.target))[k])
+                return self.fused_reading(belief, i, label, noise, float(m))
         return as_reading(measurement)
 
     def realized_decision_cost(self, world: Any, pose: Pose, decision: Decision) -> float:
