@@ -29,6 +29,7 @@ SUITES: dict[str, str] = {
     "dp": "benchmarks.suite_dp",
     "pomdp-standard": "benchmarks.suite_pomdp_standard",
     "sparse": "benchmarks.bench_sparse",
+    "decomposition": "benchmarks.suite_decomposition",
 }
 
 

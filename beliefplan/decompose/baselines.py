@@ -82,10 +82,10 @@ class _Optimistic:
             return None
         while k != roads.goal:
             j = int(nxt[k])
-            for fac in live:
-                for a, b, c in roads.passages.get(fac, ()):
-                    if a == k and b == j and abs(dist[k] - (c + dist[j])) <= 1e-9 * max(1.0, dist[k]):
-                        return fac, roads.nodes[a]
+            hit = roads.passage_at.get((k, j))
+            on_path = hit is not None and abs(dist[k] - (hit[1] + dist[j])) <= 1e-9 * max(1.0, dist[k])
+            if on_path and hit[0] in live:  # type: ignore[index]
+                return hit[0], roads.nodes[k]  # type: ignore[index]
             k = j
         return None
 

@@ -52,6 +52,8 @@ class Roads:
         self.goal = self.index[f.goal]
         eu, ev, ew = [], [], []
         self.passages: dict[int, list[tuple[int, int, float]]] = {}
+        #: ``(from, to)`` node indices of a passage edge -> ``(factor, cost)``.
+        self.passage_at: dict[tuple[int, int], tuple[int, float]] = {}
         for u, v, d in f.roadmap.edges(data=True):
             a, b, c = self.index[u], self.index[v], float(d["cost"])
             fac = d.get("factor")
@@ -61,7 +63,16 @@ class Roads:
                 ew.append(c)
             else:
                 self.passages.setdefault(int(fac), []).append((a, b, c))
-        self._certain = (eu, ev, ew)
+                self.passage_at[(a, b)] = (int(fac), c)
+        # reversed edges (Dijkstra runs from the goal), zero costs kept as tiny ones
+        self._rows = np.asarray(ev, dtype=np.int32)
+        self._cols = np.asarray(eu, dtype=np.int32)
+        self._costs = np.maximum(np.asarray(ew, dtype=float), 1e-300)
+        self._fac: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {
+            fac: (np.array([b for _, b, _ in es], dtype=np.int32),
+                  np.array([a for a, _, _ in es], dtype=np.int32),
+                  np.maximum(np.array([c for _, _, c in es], dtype=float), 1e-300))
+            for fac, es in self.passages.items()}
         self._cache: dict[frozenset[int], tuple[np.ndarray, np.ndarray]] = {}
         self.calls = 0
 
@@ -74,18 +85,15 @@ class Roads:
         key = frozenset(open_)
         hit = self._cache.get(key)
         if hit is None:
-            from scipy.sparse import coo_matrix
+            from scipy.sparse import csr_matrix
             from scipy.sparse.csgraph import dijkstra
 
-            eu, ev, ew = (list(x) for x in self._certain)
-            for fac in key:
-                for a, b, c in self.passages.get(fac, ()):
-                    eu.append(a)
-                    ev.append(b)
-                    ew.append(c)
+            parts = [self._fac[fac] for fac in key if fac in self._fac]
+            rows = np.concatenate([self._rows, *(p[0] for p in parts)])
+            cols = np.concatenate([self._cols, *(p[1] for p in parts)])
+            costs = np.concatenate([self._costs, *(p[2] for p in parts)])
             n = len(self.nodes)
-            # distances *to* the goal: Dijkstra from it over the reversed edges (zero costs kept as tiny)
-            m = coo_matrix((np.maximum(np.asarray(ew, dtype=float), 1e-300), (ev, eu)), shape=(n, n)).tocsr()
+            m = csr_matrix((costs, (rows, cols)), shape=(n, n))
             dist, pred = dijkstra(m, directed=True, indices=self.goal, return_predecessors=True)
             self.calls += 1
             hit = (dist, pred)
@@ -94,21 +102,28 @@ class Roads:
             self._cache[key] = hit
         return hit
 
-    def first_passage(self, open_: frozenset[int], start: int, unknown: frozenset[int]) -> int | None:
-        """The factor of the first passage in ``unknown`` on the shortest path from ``start``, or ``None``."""
+    def route_passages(self, open_: frozenset[int], start: int) -> list[int]:
+        """The factors of the open passages on the shortest route from ``start``, in order (or none)."""
         dist, nxt = self.to_goal(open_)
+        out: list[int] = []
         if not np.isfinite(dist[start]):
-            return None
-        k = start
-        steps = 0
+            return out
+        k, steps = start, 0
         while k != self.goal and steps <= len(self.nodes):
             j = int(nxt[k])
-            for fac in unknown:
-                for a, b, c in self.passages.get(fac, ()):
-                    if a == k and b == j and abs(dist[k] - (c + dist[j])) <= 1e-9 * max(1.0, dist[k]):
-                        return fac
+            hit = self.passage_at.get((k, j))
+            on_path = hit is not None and abs(dist[k] - (hit[1] + dist[j])) <= 1e-9 * max(1.0, dist[k])
+            if on_path and hit[0] in open_ and hit[0] not in out:  # type: ignore[index]
+                out.append(hit[0])  # type: ignore[index]
             k = j
             steps += 1
+        return out
+
+    def first_passage(self, open_: frozenset[int], start: int, unknown: frozenset[int]) -> int | None:
+        """The factor of the first passage in ``unknown`` on the shortest path from ``start``, or ``None``."""
+        for fac in self.route_passages(open_, start):
+            if fac in unknown:
+                return fac
         return None
 
 
@@ -145,7 +160,7 @@ def roads_of(f: Factors) -> Roads:
 _ROADS: dict[int, tuple[Factors, Roads]] = {}
 
 
-def hindsight_bound(f: Factors, belief: Belief, pose: Pose, *, budget: int = 4096) -> HindsightBound:
+def hindsight_bound(f: Factors, belief: Belief, pose: Pose, *, budget: int = 512) -> HindsightBound:
     """A lower bound on every plan's expected cost from ``(pose, belief)``: the hindsight value.
 
     See the module docstring.

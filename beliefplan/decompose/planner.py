@@ -55,7 +55,7 @@ class DecomposeOptions:
     routes: int = 4
     max_sequence: int = 16
     reorder: int = 3
-    bound_budget: int = 4096
+    bound_budget: int = 512
     check_model: bool = True
 
     def __post_init__(self) -> None:
@@ -145,20 +145,10 @@ class _Planner:
         ``None`` when there is no route.
         """
         roads = roads_of(self.f)
-        dist, nxt = roads.to_goal(opened)
         k = roads.index[pose]
-        if not math.isfinite(dist[k]):
+        if not math.isfinite(roads.to_goal(opened)[0][k]):
             return None
-        seq: list[int] = []
-        while k != roads.goal:
-            j = int(nxt[k])
-            for fac in opened:
-                for a, b, c in roads.passages.get(fac, ()):
-                    if a == k and b == j and abs(dist[k] - (c + dist[j])) <= 1e-9 * max(1.0, dist[k]):
-                        if fac not in seq:
-                            seq.append(fac)
-            k = j
-        return seq
+        return roads.route_passages(opened, k)
 
     def sequences(self, pose: Pose, belief: Belief) -> list[tuple[int, ...]]:
         """The candidate sequences of live factors at ``(pose, belief)``.
@@ -370,7 +360,7 @@ def plan_decomposed(
     pose: Pose = None,
     routes: int = 4,
     max_sequence: int = 16,
-    bound_budget: int = 4096,
+    bound_budget: int = 512,
     check_model: bool = True,
 ) -> LazyPlan:
     """Plan a factored problem by decomposition (``beliefplan.plan(problem, decompose=True)``).

@@ -45,8 +45,9 @@ from .params import OWNER, GapFieldParams
 
 __all__ = ["Sketch", "GapSketch", "build_sketch", "WALL_THICKNESS"]
 
-#: Thickness of the walls that make a gap (m): their inner corners are the features.
-WALL_THICKNESS = 0.1
+#: Thickness of the walls that make a gap (m): their inner corners are the features (the two-box
+#: domain's boxes are 0.4 m deep).
+WALL_THICKNESS = 0.4
 #: Series rooms: length along the way (m), half width, and where the entry stands.
 ROOM_LENGTH, ROOM_HALF_WIDTH, ENTRY_OFFSET = 10.0, 8.0, 2.0
 #: Parallel corridors: start-to-goal distance, corridor spacing, and the corridors' length.
@@ -231,8 +232,8 @@ def delaunay(p: GapFieldParams, rng: np.random.Generator) -> Sketch:
     try:
         tri = Delaunay(pts)
     except QhullError:  # (degenerate draws: all points on a line)
-        raise InvalidProblem(f"{OWNER}: the {n} random points of seed {p.seed} have no Delaunay "
-                             "triangulation (try another seed)") from None
+        raise InvalidProblem(f"{OWNER}: the nodes={n} random points of seed={p.seed} on "
+                             f"[1, extent={p.extent:g}]^2 have no Delaunay triangulation (try another seed)") from None
     edges = set()
     for simplex in tri.simplices:
         for a in range(3):

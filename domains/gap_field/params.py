@@ -58,7 +58,7 @@ LIMITS: dict[str, dict[str, Any]] = {
     "blocking_max": {"ge": 0.0, "le": 1.0},
     "mixture_weight": {"gt": 0.5, "lt": 1.0},
     "false_disparity": {"gt": 0.0, "le": 100.0},
-    "extent": {"ge": 1.0, "le": 1e5},
+    "extent": {"ge": 2.0, "le": 1e5},
     "wall_length": {"gt": 0.0, "le": 100.0},
     "rig_baseline": {"gt": 0.0, "le": 10.0},
     "rig_focal_px": {"ge": 1.0, "le": 1e5},

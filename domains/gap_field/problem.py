@@ -348,9 +348,11 @@ class GapFieldProblem(Problem):
                 continue
             h = next(n for n, hyp in enumerate(names) if hyp.label == label)
             cuts = None if extra is None else extra.get(Condition.interval(WIDTH, hypothesis=label).discrete)
-            for prob, post, cond, tag in self._cells(mean, var, float(noise[h]), part.looks + 1, label, cuts):
-                if prob * weight > 0.0:
-                    groups.setdefault((label, post.key), []).append((prob * weight, post, cond, tag))
+            cells = self._cells(mean, var, float(noise[h]), part.looks + 1, label, cuts)
+            for k, (prob, post, cond, tag) in enumerate(cells):
+                if prob * weight > 0.0:  # cut for a plan (extra): every cell its own outcome
+                    key = (label, post.key) if extra is None else (label, k)
+                    groups.setdefault(key, []).append((prob * weight, post, cond, tag))
         out = []
         for g in groups.values():
             if len(g) == 1:
