@@ -233,7 +233,8 @@ def delaunay(p: GapFieldParams, rng: np.random.Generator) -> Sketch:
         tri = Delaunay(pts)
     except QhullError:  # (degenerate draws: all points on a line)
         raise InvalidProblem(f"{OWNER}: the nodes={n} random points of seed={p.seed} on "
-                             f"[1, extent={p.extent:g}]^2 have no Delaunay triangulation (try another seed)") from None
+                             f"[1, extent={p.extent:g}]^2 have no Delaunay triangulation "
+                             "(try another seed)") from None
     edges = set()
     for simplex in tri.simplices:
         for a in range(3):
