@@ -206,6 +206,8 @@ def _quality(ctx: Context, s: Settings) -> tuple[dict[str, Any], list[dict[str, 
                         f"OMT {np.mean(res['optimistic']):.2f}, "
                         f"pessimistic {np.mean(res['pessimistic']):.2f}, "
                         f"hindsight {np.mean(h):.2f}")
+            if mono_solved < s.instances:  # the monolithic rows only where it solved every instance
+                costs["monolithic"], rel["monolithic"] = [], []
             entry: dict[str, Any] = {"layout": layout, "nodes": nodes, "instances": s.instances,
                                      "worlds": s.worlds, "live_gaps": gaps_seen,
                                      "monolithic_solved": mono_solved}
@@ -225,8 +227,13 @@ def _quality(ctx: Context, s: Settings) -> tuple[dict[str, Any], list[dict[str, 
                 elif m == "monolithic":
                     time_note = (f"{statistics.median(mono_times):.2f} s per plan "
                                  f"({mono_solved} of {s.instances} solved)")
+                paired = ""
+                if m != "decomposed":
+                    dm, dlo, dhi = _ci([a - b for a, b in zip(costs[m], costs["decomposed"])])
+                    paired = f"{dm:+.3f} [{dlo:+.3f}, {dhi:+.3f}]"
+                    entry[m]["minus_decomposed"] = [dm, dlo, dhi]
                 rows.append([f"{layout}-{nodes}", m, mean, f"[{lo:.2f}, {hi:.2f}]", rmean,
-                             f"[{rlo:.4f}, {rhi:.4f}]", time_note,
+                             f"[{rlo:.4f}, {rhi:.4f}]", paired, time_note,
                              peak / 1024.0 if m == "decomposed" else None])
                 by_layout.setdefault(layout, {}).setdefault(m, []).append((nodes, rmean))
             d_ci, o_ci, p_ci = (entry.get(m, {}).get("relative_ci95") for m in
@@ -246,20 +253,23 @@ def _quality(ctx: Context, s: Settings) -> tuple[dict[str, Any], list[dict[str, 
                       "hlines": [{"y": 1.0, "label": "hindsight (lower bound)"}]})
     table = {"title": "Quality: expected cost on the same sampled worlds (95 % intervals)",
              "columns": ["field", "method", "expected cost", "95 % CI", "relative to hindsight",
-                         "95 % CI (relative)", "planning time", "peak MiB"],
+                         "95 % CI (relative)", "minus decomposed (paired, 95 % CI)", "planning time",
+                         "peak MiB"],
              "rows": rows,
              "note": "Relative to hindsight: the mean over worlds of the method's cost divided by the "
-                     "perfect-information cost of the same world. Monolithic only where the joint search "
-                     "accepts the field (at most 4 live gaps) and finishes within its budget."}
+                     "perfect-information cost of the same world. Minus decomposed: the mean over the "
+                     "same worlds of the method's cost less the decomposed plan's. Monolithic only where "
+                     "the joint search accepts every field of the set (at most 4 live gaps) and finishes "
+                     "within its budget."}
     return table, data, plots
 
 
 def _scale(ctx: Context, s: Settings) -> tuple[dict[str, Any] | None, dict[str, Any]]:
     rows = []
     data: dict[str, Any] = {"fields": []}
-    for k in range(s.scale_instances):
+    for k, gaps in [(k, g) for g in (25, None) for k in range(s.scale_instances)]:
         seed = 9000 + k
-        p = beliefplan.make("gap-field", layout="delaunay", nodes=100, gaps=25, seed=seed)
+        p = beliefplan.make("gap-field", layout="delaunay", nodes=100, gaps=gaps, seed=seed)
         holder: dict[str, Any] = {}
 
         def run(p: Any = p, seed: int = seed, holder: dict[str, Any] = holder) -> None:
@@ -273,21 +283,23 @@ def _scale(ctx: Context, s: Settings) -> tuple[dict[str, Any] | None, dict[str, 
         peak = _peak_kib(run) / 1024.0
         st = holder["plan"].stats
         later = st.decision_seconds[1:]
-        f = {"seed": seed, "live": len(p.initial_belief.live), "first_s": st.first_decision_seconds,
+        f = {"seed": seed, "gaps": len(p.gaps), "live": len(p.initial_belief.live),
+             "first_s": st.first_decision_seconds,
              "later_max_s": max(later) if later else 0.0,
              "later_median_s": statistics.median(later) if later else 0.0,
              "decisions": st.decisions, "peak_mib": peak, "max_rss_mib": max(rss, before),
              "mean_cost": float(np.mean(holder["costs"]))}
         data["fields"].append(f)
-        rows.append([seed, f["live"], f["first_s"], f["later_median_s"], f["later_max_s"], f["decisions"],
-                     f["peak_mib"], f["max_rss_mib"]])
+        rows.append([seed, f["gaps"], f["live"], f["first_s"], f["later_median_s"], f["later_max_s"],
+                     f["decisions"], f["peak_mib"], f["max_rss_mib"]])
         ctx.log(f"[{NAME}] scale seed {seed}: first {f['first_s']:.2f} s, "
                 f"later max {f['later_max_s']:.3f} s, "
                 f"peak {peak:.0f} MiB")
     table = None
     if rows:
-        table = {"title": "Scale: Delaunay fields of 100 nodes and 25 uncertain gaps (decomposed)",
-                 "columns": ["seed", "live gaps", "first decision s", "later decisions s (median)",
+        table = {"title": "Scale: Delaunay fields of 100 nodes, 25 uncertain gaps and the recipe's "
+                          "(decomposed)",
+                 "columns": ["seed", "gaps", "live gaps", "first decision s", "later decisions s (median)",
                              "later decisions s (max)", "decisions made", "peak MiB (tracemalloc)",
                              "process max RSS MiB"],
                  "rows": rows,
@@ -319,8 +331,9 @@ def _scale(ctx: Context, s: Settings) -> tuple[dict[str, Any] | None, dict[str, 
     return table, data
 
 
-def run(ctx: Context) -> dict[str, Any]:
-    s = SETTINGS.get(ctx.profile.name, SETTINGS["quick"])
+def run(ctx: Context, settings: Settings | None = None) -> dict[str, Any]:
+    """The suite under ``ctx.profile`` (or ``settings``, for the tests)."""
+    s = settings if settings is not None else SETTINGS.get(ctx.profile.name, SETTINGS["quick"])
     exact_table, exact_data = _exactness(ctx, s)
     quality_table, quality_data, plots = _quality(ctx, s)
     scale_table, scale_data = _scale(ctx, s)

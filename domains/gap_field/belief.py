@@ -155,9 +155,16 @@ class FieldBelief(Belief):
 
     def replace(self, i: int, part: GapBelief) -> FieldBelief:
         """The belief with gap ``i``'s factor replaced."""
+        if not isinstance(part, GapBelief):
+            raise InvalidBelief(f"a gap's factor must be a GapBelief, got {type(part).__name__}")
         parts = list(self.gaps)
         parts[i] = part
-        return FieldBelief(parts)
+        key = list(self._key)
+        key[i] = part.key
+        out = object.__new__(FieldBelief)
+        object.__setattr__(out, "gaps", tuple(parts))
+        object.__setattr__(out, "_key", tuple(key))
+        return out
 
     def sample(self, rng: np.random.Generator) -> tuple[Any, ...]:
         """Per gap ``(hypothesis, width)``; ``None`` for a done one (the problem samples its prior)."""
