@@ -31,5 +31,5 @@ from .lazy import REPLAN, LazyBranch, LazyPlan
 from .planner import DecomposeOptions, DecomposeStats, plan_decomposed
 
 __all__ = ["BASELINES", "Crossing", "DecomposeOptions", "DecomposeStats", "Factors", "HindsightBound",
-           "LazyBranch", "LazyPlan", "REPLAN", "baseline", "baselines", "check_series", "factors_of",
+           "LazyBranch", "LazyPlan", "REPLAN", "baseline", "check_series", "factors_of",
            "hindsight_bound", "hindsight_costs", "plan_decomposed"]
