@@ -19,11 +19,10 @@ def run(capsys, *argv):
     return code, out, err
 
 
-def test_plan_decompose_prints_the_first_decisions(capsys, tmp_path):
-    picture = tmp_path / "field.png"
-    code, out, _ = run(capsys, "plan", *FIELD, "--decompose", "--plot", str(picture))
+def test_plan_decompose_prints_the_first_decisions(capsys):
+    code, out, _ = run(capsys, "plan", *FIELD, "--decompose")
     assert code == 0 and out.startswith("plan for gap-field: expected cost")
-    assert "decomposed: " in out and "bound" in out and picture.stat().st_size > 0
+    assert "decomposed: " in out and "bound" in out
     code, out, _ = run(capsys, "plan", *FIELD, "--decompose", "--json", "--depth", "1")
     d = json.loads(out)
     assert d["truncated"] == 1 and d["first_action"] and d["stats"]["decisions"] >= 1

@@ -29,7 +29,8 @@ def _check(res):
     assert any(t.startswith("Where the monolithic planner stops") for t in titles)
     exact = res["data"]["exactness"]
     assert exact and all(d["inside"] for d in exact)
-    assert all(abs(d["difference"]) <= 1e-9 * max(1.0, d["monolithic"]) for d in exact if d["layout"] == "series")
+    series = [d for d in exact if d["layout"] == "series"]
+    assert all(abs(d["difference"]) <= 1e-9 * max(1.0, d["monolithic"]) for d in series)
     assert {p["id"] for p in res["plots"]} == {"relative-series", "relative-parallel", "relative-delaunay"}
     for q in res["data"]["quality"]:
         assert q["hindsight"]["mean"] <= q["decomposed"]["mean"] + 1e-9

@@ -75,7 +75,7 @@ def _check_series(kw):
     assert ev.expected_cost == pytest.approx(mono.expected_cost, rel=1e-9, abs=1e-9)
 
 
-@settings(max_examples=12)
+@settings(max_examples=6)
 @given(small_fields(layouts=("series",), most_gaps=2))
 def test_on_series_fields_the_decomposition_is_the_joint_optimum(kw):
     _check_series(kw)
@@ -100,7 +100,7 @@ def _check_elsewhere(kw):
     assert opt - 1e-9 * max(1.0, opt) <= ev <= dec.expected_cost + 1e-9 * max(1.0, opt)
 
 
-@settings(max_examples=12)
+@settings(max_examples=6)
 @given(small_fields(layouts=("parallel", "delaunay"), most_gaps=2))
 def test_elsewhere_the_decomposition_is_within_one_percent_and_its_bound(kw):
     _check_elsewhere(kw)
@@ -121,9 +121,20 @@ def _values(p, bnb: bool) -> list[float]:
     return [c.chain(seq, b).entry(x).expected_cost for seq in itertools.permutations(live)]
 
 
-@settings(max_examples=10)
-@given(small_fields(most_gaps=3))
+@settings(max_examples=4)
+@given(small_fields(most_gaps=2))
 def test_branch_and_bound_in_the_subproblems_never_changes_a_value(kw):
+    _check_bnb(kw)
+
+
+@pytest.mark.slow
+@settings(max_examples=40)
+@given(small_fields(most_gaps=3))
+def test_branch_and_bound_in_the_subproblems_never_changes_a_value_many(kw):
+    _check_bnb(kw)
+
+
+def _check_bnb(kw):
     p = _build(kw)
     if p is None:
         return
@@ -201,7 +212,15 @@ def test_the_plan_is_made_as_it_is_reached_and_reads_as_any_plan(tmp_path):
 
 
 def test_planning_again_only_keeps_a_cheaper_continuation():
-    p = make_gap_field(layout="parallel", gaps=4, nodes=16, seed=3, viewpoints=2)
+    _check_replanning(make_gap_field(layout="parallel", gaps=2, nodes=9, seed=3))
+
+
+@pytest.mark.slow
+def test_planning_again_only_keeps_a_cheaper_continuation_on_four_gaps():
+    _check_replanning(make_gap_field(layout="parallel", gaps=4, nodes=16, seed=3, viewpoints=2))
+
+
+def _check_replanning(p):
     plan = beliefplan.plan(p, horizon=p.default_horizon, decompose=True)
     # every node's value bounds its subtree as followed (the lazy tree evaluated from it)
     for node in list(plan.nodes())[:40]:

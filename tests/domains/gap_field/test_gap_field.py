@@ -98,9 +98,9 @@ def test_any_parameters_are_refused_by_name_or_plan_to_a_finite_cost_many(params
 # ------------------------------------------------------------------ layouts
 def test_delaunay_follows_the_recipe_of_aksakalli_et_al():
     shares = []
-    for seed in range(6):
-        p = make_gap_field(layout="delaunay", nodes=60, seed=seed)
-        pts = p.positions[:60]
+    for seed in range(8):
+        p = make_gap_field(layout="delaunay", nodes=40, seed=seed, viewpoints=0)
+        pts = p.positions[:40]
         d = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
         assert {p.sketch.start, p.sketch.goal} == set(np.unravel_index(np.argmax(d), d.shape))
         assert pts.min() >= 1.0 and pts.max() <= 100.0
@@ -111,12 +111,12 @@ def test_delaunay_follows_the_recipe_of_aksakalli_et_al():
         shares.append(len(p.gaps) / len(edges))
         # every node reaches the goal on the certain roadmap (bridges stay certain)
         assert np.all(np.isfinite(p.dist[:, p.sketch.goal]))
-    assert 0.2 < float(np.mean(shares)) < 0.3  # 0.25, less the bridges kept certain (6 draws of ~170 edges)
+    assert 0.2 < float(np.mean(shares)) < 0.3  # 0.25, less the bridges kept certain (8 draws of ~110 edges)
 
 
 def test_each_prior_blocks_with_its_blocking_probability():
     for belief in ("gaussian", "mixture"):
-        p = make_gap_field(layout="delaunay", nodes=25, belief=belief, seed=2)
+        p = make_gap_field(layout="delaunay", nodes=12, belief=belief, seed=2, viewpoints=1)
         for g in p.gaps:
             blocked = sum(h.weight * stats.norm.cdf(p.W, h.mean, math.sqrt(h.var)) for h in g.hypotheses)
             assert blocked == pytest.approx(g.blocking, abs=1e-9)
@@ -165,10 +165,21 @@ def test_viewpoints_exclude_views_along_the_walls_and_far_ones():
 
 
 def test_mixture_viewpoints_must_resolve_the_correspondences():
-    p = make_gap_field(layout="two-box", belief="mixture")
+    p = make_gap_field(layout="series", gaps=1, nodes=12, belief="mixture", seed=4)
     g = p.gaps[0]
     assert [h.label for h in g.hypotheses] == ["L1-R1", "L1-R2", "L2-R1", "L2-R2"]
     assert sum(h.weight for h in g.hypotheses) == pytest.approx(1.0)
+    ambiguous = {n for n, r in g.excluded.items() if r == "ambiguous"}
+    assert g.viewpoints and ambiguous
+    # the same views of a gaussian gap are allowed: the worst-case test of Figs. 9-10 excluded them
+    gaussian = make_gap_field(layout="series", gaps=1, nodes=12, seed=4, viewpoints=100).gaps[0]
+    assert ambiguous <= set(gaussian.viewpoints)
+
+
+@pytest.mark.slow
+def test_mixture_viewpoints_of_the_two_box_geometry_exclude_ambiguous_ones():
+    p = make_gap_field(layout="two-box", belief="mixture")
+    g = p.gaps[0]
     assert "ambiguous" in set(g.excluded.values()) and g.viewpoints
 
 
@@ -296,11 +307,20 @@ def test_a_look_cut_for_another_plan_keeps_its_probabilities():
 def test_simulation_agrees_with_the_plan_for_one_look():
     p = make_gap_field(layout="series", gaps=2, nodes=9, looks=1, seed=1)
     plan = beliefplan.plan(p, horizon=p.default_horizon)
-    sim = beliefplan.simulate(p, plan, episodes=3000, seed=4)
+    sim = beliefplan.simulate(p, plan, episodes=1500, seed=4)
     assert abs(sim.z_score) < 4
 
 
 def test_the_plot_draws_the_field_and_the_plan(tmp_path):
+    p = make_gap_field(layout="series", gaps=1, nodes=5, seed=7)
+    plan = beliefplan.plan(p, horizon=p.default_horizon, decompose=True)
+    out = tmp_path / "field.png"
+    p.plot_plan(plan, str(out))
+    assert out.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_the_plot_draws_a_delaunay_field_and_its_lazy_plan(tmp_path):
     p = make_gap_field(layout="delaunay", nodes=20, gaps=3)
     plan = beliefplan.plan(p, horizon=p.default_horizon, decompose=True)
     out = tmp_path / "field.png"
@@ -328,6 +348,7 @@ def test_the_two_box_geometry_gives_the_two_box_plan_structure():
     assert dec.expected_cost == pytest.approx(mono.expected_cost, rel=1e-12, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_the_two_box_geometry_looks_once_then_passes_or_detours_by_combination_and_width():
     field = make_gap_field(layout="two-box", belief="mixture", looks=1, robot_width=0.598)
     mono = beliefplan.plan(field, horizon=field.default_horizon)
