@@ -113,7 +113,7 @@ def _draw_run(problem: Any, ax: Any, plan: Any) -> None:
             if d is not None:
                 kind, i, j = ("detour", -1, -1) if d.name == "detour" else problem._parse(d)
                 if kind == "pass":
-                    _, start, end, _, _ = problem._cross_parts(problem.initial_belief, i, j)
+                    start, end, _, _ = problem.crossing(i, j)
                     seg = np.vstack([_path(problem, x, start), pos[[end]],
                                      _path(problem, end, problem.sketch.goal)])
                 else:
@@ -132,7 +132,7 @@ def _draw_run(problem: Any, ax: Any, plan: Any) -> None:
                     zorder=5)
             ax.scatter(*pos[a.target], marker="o", s=30, facecolor="white", edgecolor="tab:blue", zorder=8)
         else:
-            _, start, end, _, _ = problem._cross_parts(problem.initial_belief, i, j)
+            start, end, _, _ = problem.crossing(i, j)
             seg = np.vstack([_path(problem, x, start), pos[[end]]])
             ax.plot(*seg.T, color="tab:blue", lw=2.0, zorder=5, label=None if drove else "driven")
             drove = True

@@ -253,10 +253,11 @@ class GapFieldProblem(Problem):
         """Time from pose ``x`` to pose ``y`` on the certain roadmap."""
         return float(self.dist[x, y]) * self.tpm  # type: ignore[index]
 
-    def _cross_parts(self, b: FieldBelief, i: int, j: int) -> tuple[float, int, int, float, float]:
+    def crossing(self, i: int, j: int) -> tuple[int, int, float, float]:
+        """Gap ``i``'s crossing ``j``: its start and far mouth, and the times through and back (s)."""
         _, start, end = self._crosses[i][j]
         g = self.gaps[i].sketch
-        return self.W, start, end, g.pass_length * self.tpm, g.blocked_length * self.tpm
+        return start, end, g.pass_length * self.tpm, g.blocked_length * self.tpm
 
     def cost_of(self, b: FieldBelief, x: Pose, a: Action) -> float:
         """:math:`C_m + C_v`: drive to the viewpoint and look, or drive to the mouth and cross.
@@ -268,7 +269,7 @@ class GapFieldProblem(Problem):
         if kind == "look":
             return self.travel(x, a.target) + self.params.observation_time
         if kind == "cross":
-            _, start, _, through, back = self._cross_parts(b, i, j)
+            start, _, through, back = self.crossing(i, j)
             p = self._p_open(b, i)
             return self.travel(x, start) + (p * through + (1.0 - p) * back)
         raise InvalidProblem(f"{OWNER}: {a.name!r} is not an action of this field")
@@ -289,7 +290,7 @@ class GapFieldProblem(Problem):
         if kind != "pass":
             raise InvalidProblem(f"{OWNER}: {d.name!r} is not a decision of this field")
         cross = self._crosses[i][j][0]
-        _, start, end, _, _ = self._cross_parts(b, i, j)
+        start, end, _, _ = self.crossing(i, j)
         p = self._p_open(b, i)
         c = self.cost_of(b, x, cross)
         total = 0.0
@@ -314,7 +315,7 @@ class GapFieldProblem(Problem):
         if part.done:
             raise InvalidProblem(f"{OWNER}: {a.name!r} acts on gap {self.gaps[i].name}, which is done")
         if kind == "cross":
-            _, start, end, _, _ = self._cross_parts(b, i, j)
+            start, end, _, _ = self.crossing(i, j)
             p = self._p_open(b, i)
             out = []
             if p > 0.0:
@@ -496,7 +497,7 @@ class GapFieldProblem(Problem):
         if kind == "look":
             lb = c + self.hindsight(b, action.target)
         else:
-            _, start, end, _, _ = self._cross_parts(b, i, j)
+            start, end, _, _ = self.crossing(i, j)
             p = self._p_open(b, i)
             lb = c + p * self.hindsight(b.replace(i, GapBelief.finished("passed")), end) \
                 + (1.0 - p) * self.hindsight(b.replace(i, GapBelief.finished("blocked")), start)
@@ -600,7 +601,7 @@ class GapFieldProblem(Problem):
         kind, i, j = self._parse(action)
         k, width = world[i]
         if kind == "cross":
-            _, start, end, through, back = self._cross_parts(b, i, j)
+            start, end, through, back = self.crossing(i, j)
             ok = width >= self.W
             cost = self.travel(pose, start) + (through if ok else back)
             label = "open" if ok else "blocked"
@@ -648,7 +649,7 @@ class GapFieldProblem(Problem):
         if decision.name == DETOUR.name:
             return self.travel(pose, goal)
         kind, i, j = self._parse(decision)
-        _, start, end, through, back = self._cross_parts(self.initial_belief, i, j)
+        start, end, through, back = self.crossing(i, j)
         if world[i][1] >= self.W:
             return self.travel(pose, start) + through + self.travel(end, goal)
         return self.travel(pose, start) + back + self.travel(start, goal)
