@@ -23,7 +23,7 @@ measurements.
 
 from __future__ import annotations
 
-from . import baselines
+from . import baselines as baselines  # the module: beliefplan.decompose.baselines.optimistic ...
 from .baselines import BASELINES, baseline
 from .bounds import HindsightBound, hindsight_bound, hindsight_costs
 from .factors import Crossing, Factors, check_series, factors_of

@@ -95,8 +95,7 @@ class _Subproblem(Problem):
                          name=f"{p.name}/{composer.factors.names[i]}")
         self.c, self.i, self.nxt, self.real = composer, i, nxt, p
         self._bounds: dict[Pose, float] = {}
-        f = composer.factors
-        self._passages = [(u, v) for u, v, d in f.roadmap.edges(data=True) if d.get("factor") == i]
+        self._passages = composer.passages(i)
 
     def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
         f = self.c.factors
@@ -236,7 +235,19 @@ class Composer:
         self.sub_stats = PlanStats()
         self.end = End(self)
         self._stages: dict[Hashable, Stage] = {}
+        self._passages: dict[int, list[tuple[Pose, Pose]]] = {}
         self.stages_built = 0
+
+    def passages(self, i: int) -> list[tuple[Pose, Pose]]:
+        """Factor ``i``'s passages on the roadmap, ``(entry, far end)``."""
+        hit = self._passages.get(i)
+        if hit is None:
+            from .bounds import roads_of
+
+            roads = roads_of(self.factors)
+            hit = [(roads.nodes[a], roads.nodes[b]) for a, b, _ in roads.passages.get(i, ())]
+            self._passages[i] = hit
+        return hit
 
     def canonical(self, part: Belief, i: int) -> Belief:
         """Factor ``i``'s ``part`` over the problem's initial belief: the belief a stage searches over."""

@@ -250,25 +250,32 @@ class _Planner:
         """
         best: _Cont | None = None
         best_seq: tuple[int, ...] = ()
-        for seq in self.sequences(pose, belief):
-            cont = self.value(seq, pose, belief)
+        depth = 0 if self.series else self.opts.reorder
+        for start in self.sequences(pose, belief):
+            cont, seq = self._climb(start, pose, belief, depth)
             if best is None or cont.value < best.value:
                 best, best_seq = cont, seq
         assert best is not None
-        depth = 0 if self.series else self.opts.reorder
+        self.stats.stages = self.composer.stages_built
+        return best, best_seq
+
+    def _climb(self, seq: tuple[int, ...], pose: Pose, belief: Belief,
+               depth: int) -> tuple[_Cont, tuple[int, ...]]:
+        """Local search from ``seq``: a factor of the first ``depth + 1`` places moved to the front, two
+        neighbours among the first ``depth`` swapped, while that lowers the value."""
+        best = self.value(seq, pose, belief)
         improved = True
         while improved and depth:
             improved = False
-            n = len(best_seq)
-            moves = [(best_seq[m],) + best_seq[:m] + best_seq[m + 1:] for m in range(1, min(depth + 1, n))]
-            moves += [best_seq[:j] + (best_seq[j + 1], best_seq[j]) + best_seq[j + 2:]
-                      for j in range(1, min(depth, n - 1))]
-            for seq in moves:
-                cont = self.value(seq, pose, belief)
+            n = len(seq)
+            moves = [(seq[m],) + seq[:m] + seq[m + 1:] for m in range(1, min(depth + 1, n))]
+            moves += [seq[:j] + (seq[j + 1], seq[j]) + seq[j + 2:] for j in range(1, min(depth, n - 1))]
+            for cand in moves:
+                cont = self.value(cand, pose, belief)
                 if cont.value < best.value - SWITCH_TOL * max(1.0, abs(best.value)):
-                    best, best_seq, improved = cont, seq, True
-        self.stats.stages = self.composer.stages_built
-        return best, best_seq
+                    best, seq, improved = cont, cand, True
+                    break
+        return best, seq
 
     # ------------------------------------------------------------ nodes
     def bound_at(self, pose: Pose, belief: Belief, value: float, *, root: bool = False) -> float:
