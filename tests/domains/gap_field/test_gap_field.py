@@ -355,3 +355,19 @@ def test_the_two_box_geometry_looks_once_then_passes_or_detours_by_combination_a
     dec = beliefplan.plan(field, horizon=field.default_horizon, decompose=True)
     assert _shape(mono) == "look -> {L1-R1, d<t1: detour; else: pass}"
     assert dec.expected_cost == pytest.approx(mono.expected_cost, rel=1e-12, abs=1e-12)
+
+
+# ------------------------------------------------------------------ sweeps and rules
+def test_a_sweep_and_its_rules_work_on_the_gap_field(tmp_path):
+    from beliefplan.sweeps.rules import fit_rules, read_sweep
+    from beliefplan.sweeps.run import sweep
+
+    res = sweep("gap-field", ["layout=series", "gaps=1", "nodes=5", "seed=7", "looks=1",
+                              "robot_width=0.45,0.6,0.75", "observation_time=0.5,3"],
+                out=tmp_path / "sweep", workers=0)
+    assert res.errors == 0 and res.total == 6
+    rows, meta = read_sweep(tmp_path / "sweep")
+    patterns = {r["pattern"] for r in rows}
+    assert len(patterns) >= 2 and all(r["status"] == "ok" for r in rows)
+    rules = fit_rules(rows, meta, max_depth=2)
+    assert rules.tree and set(rules.parameters) == {"robot_width", "observation_time"}
