@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import NamedTuple
 
 from ..errors import InvalidProblem
 from ..interfaces import Belief, Pose, Problem
@@ -124,21 +124,8 @@ class _Planner:
         self.series = f.series is not None and check_series(f) is None
         self.stats.series = self.series
         self.order = {i: k for k, (i, _) in enumerate(f.series or ())}
-        self._graphs: dict[tuple[int, ...], Any] = {}
 
     # ------------------------------------------------------------ sequences
-    def _optimistic(self, live: tuple[int, ...]) -> Any:
-        g = self._graphs.get(live)
-        if g is None:
-            keep = set(live)
-            full = self.f.roadmap
-            g = full.edge_subgraph([(u, v) for u, v, d in full.edges(data=True)
-                                    if d.get("factor") is None or d["factor"] in keep])
-            if len(self._graphs) > 256:
-                self._graphs.clear()
-            self._graphs[live] = g
-        return g
-
     def _route(self, pose: Pose, opened: frozenset[int]) -> list[int] | None:
         """The live passages, in order, of the shortest route from ``pose`` with ``opened`` passable.
 
@@ -159,7 +146,8 @@ class _Planner:
         with that passage closed (where to go if it is found blocked); then
         the shortest route avoiding every passage found so far, and so on, up
         to ``routes`` rounds.  The candidates are all their passages in that
-        order, and the same with each round's route first.
+        order, the same with each round's route first, and Weitzman's order
+        (:meth:`_pandora`); :meth:`decide` improves each by local search.
         """
         live = frozenset(self.f.live(belief))
         if not live:
@@ -226,7 +214,9 @@ class _Planner:
         """The least cost of an action touching factor ``i`` from ``pose``, less the travel to its mouth."""
         p, f = self.problem, self.f
         mine = frozenset((i,))
-        costs = [p.action_cost(belief, pose, a) for a in p.actions(belief, pose) if f.touches(a) == mine]
+        acts = f.actions(belief, pose, i) if f.actions is not None else [
+            a for a in p.actions(belief, pose) if f.touches(a) == mine]
+        costs = [p.action_cost(belief, pose, a) for a in acts]
         if not costs:
             return 0.0
         roads = roads_of(f)
