@@ -38,6 +38,7 @@ import numpy as np
 
 import beliefplan
 from beliefplan.decompose import baselines
+from beliefplan.plans.nodes import LeafNode
 from benchmarks.suites import Context
 
 NAME = "decomposition"
@@ -59,15 +60,18 @@ class Settings:
     scale_worlds: int
     mono_budget: float  # seconds the monolithic planner gets per field
     mono_gaps: tuple[int, ...]
+    mono_nodes: tuple[int, ...] = ()  # Delaunay recipe fields of the stop table
 
 
 SETTINGS = {
     "tiny": Settings(sizes=(20,), instances=1, worlds=4, exact_seeds=1, exact_gaps=(1, 2), scale_instances=0,
-                     scale_worlds=0, mono_budget=2.0, mono_gaps=(1, 2)),
+                     scale_worlds=0, mono_budget=2.0, mono_gaps=(1, 2), mono_nodes=(8,)),
     "quick": Settings(sizes=(20, 50), instances=2, worlds=20, exact_seeds=2, exact_gaps=(1, 2, 3),
-                      scale_instances=1, scale_worlds=5, mono_budget=5.0, mono_gaps=(1, 2, 3)),
+                      scale_instances=1, scale_worlds=5, mono_budget=5.0, mono_gaps=(1, 2, 3),
+                      mono_nodes=(10, 14)),
     "full": Settings(sizes=(20, 50, 100), instances=8, worlds=60, exact_seeds=6, exact_gaps=(1, 2, 3, 4),
-                     scale_instances=5, scale_worlds=20, mono_budget=120.0, mono_gaps=(1, 2, 3, 4, 5, 6)),
+                     scale_instances=5, scale_worlds=20, mono_budget=120.0, mono_gaps=(1, 2, 3, 4, 5, 6),
+                     mono_nodes=(10, 14, 20, 30)),
 }
 
 
@@ -85,6 +89,33 @@ def exact_params(layout: str, gaps: int, seed: int) -> dict[str, Any]:
     """The exactness set's field: small enough for the monolithic planner."""
     nodes = {"series": 3 * gaps + 1 + 2, "parallel": 2 * gaps + 3 + 3, "delaunay": 20}[layout]
     return {"layout": layout, "nodes": nodes, "gaps": gaps, "seed": seed, "viewpoints": 2}
+
+
+def exact_fields(layout: str, gaps: int, count: int, budget: float) -> list[tuple[Any, Any, float]]:
+    """``count`` fields of the exactness set with the monolithic plan and its time.
+
+    Seeds from 1000 on, every 17th; a Delaunay field whose optimal plan decides at once
+    (the detour or a pass: its gaps do not matter) is passed over, up to 200 seeds, so that
+    the comparison is on fields where looking pays.
+    """
+    out = []
+    for k in range(200 if layout == "delaunay" else count):
+        if len(out) >= count:
+            break
+        params = exact_params(layout, gaps, 1000 + 17 * k)
+        try:
+            p = beliefplan.make("gap-field", **params)
+        except beliefplan.InvalidProblem:
+            continue
+        t0 = time.perf_counter()
+        mono = beliefplan.plan(p, horizon=p.default_horizon, time_budget=budget)
+        tm = time.perf_counter() - t0
+        if mono.stats.budget_exhausted:
+            continue  # not solved: no optimum to compare with
+        if layout == "delaunay" and isinstance(mono.root, LeafNode):
+            continue
+        out.append((p, mono, tm))
+    return out
 
 
 def _ci(values: list[float]) -> tuple[float, float, float]:
@@ -108,17 +139,8 @@ def _exactness(ctx: Context, s: Settings) -> tuple[dict[str, Any], list[dict[str
     rows, data = [], []
     for layout in LAYOUTS:
         for gaps in s.exact_gaps:
-            for k in range(s.exact_seeds):
-                params = exact_params(layout, gaps, 1000 + 17 * k)
-                try:
-                    p = beliefplan.make("gap-field", **params)
-                except beliefplan.InvalidProblem:
-                    continue
-                t0 = time.perf_counter()
-                mono = beliefplan.plan(p, horizon=p.default_horizon, time_budget=s.mono_budget)
-                tm = time.perf_counter() - t0
-                if mono.stats.budget_exhausted:
-                    continue  # not solved: no optimum to compare with
+            for p, mono, tm in exact_fields(layout, gaps, s.exact_seeds, s.mono_budget):
+                params = {"seed": p.params.seed}
                 t0 = time.perf_counter()
                 dec = beliefplan.plan(p, horizon=p.default_horizon, decompose=True)
                 td = time.perf_counter() - t0
@@ -147,7 +169,8 @@ def _exactness(ctx: Context, s: Settings) -> tuple[dict[str, Any], list[dict[str
                          "decomposed s (median)"],
              "rows": rows,
              "note": "Series: the decomposition is exact (bound 0); elsewhere the bound is the decomposed "
-                     "value less the hindsight lower bound."}
+                     "value less the hindsight lower bound. Delaunay fields whose optimal plan decides at "
+                     "once (its gaps do not matter) are passed over."}
     return table, data
 
 
@@ -307,26 +330,31 @@ def _scale(ctx: Context, s: Settings) -> tuple[dict[str, Any] | None, dict[str, 
                          "reaches it."}
     # where the monolithic planner stops: fields of growing size, a time budget each
     stops = []
-    for layout in ("series", "parallel", "delaunay"):
-        for gaps in s.mono_gaps:
-            p = beliefplan.make("gap-field", **exact_params(layout, gaps, 77))
-            live = len(p.initial_belief.live)
-            t0 = time.perf_counter()
-            mono = beliefplan.plan(p, horizon=p.default_horizon, time_budget=s.mono_budget)
-            tm = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            dec = beliefplan.plan(p, horizon=p.default_horizon, decompose=True)
-            td = time.perf_counter() - t0
-            done = not mono.stats.budget_exhausted
-            stops.append([layout, gaps, live, tm, done, mono.stats.nodes_expanded, td, dec.expected_cost,
-                          mono.expected_cost if done else None])
-            ctx.log(f"[{NAME}] monolithic {layout} {gaps} gaps: {tm:.2f} s "
-                    f"({'solved' if done else 'budget'})")
+    fields = [exact_params(layout, gaps, 77) for layout in ("series", "parallel") for gaps in s.mono_gaps]
+    fields += [{"layout": "delaunay", "nodes": nodes, "seed": 77} for nodes in s.mono_nodes]
+    for params in fields:
+        p = beliefplan.make("gap-field", **params)
+        live = len(p.initial_belief.live)
+        t0 = time.perf_counter()
+        mono = beliefplan.plan(p, horizon=p.default_horizon, time_budget=s.mono_budget)
+        tm = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        dec = beliefplan.plan(p, horizon=p.default_horizon, decompose=True)
+        td = time.perf_counter() - t0
+        done = not mono.stats.budget_exhausted
+        stops.append([params["layout"], params["nodes"], len(p.gaps), live, tm, done,
+                      mono.stats.nodes_expanded, td, dec.expected_cost, mono.expected_cost])
+        ctx.log(f"[{NAME}] monolithic {params['layout']} {params['nodes']} nodes, {live} live gaps: "
+                f"{tm:.2f} s ({'solved' if done else 'budget'})")
     data["monolithic_stops"] = stops
     stop_table = {"title": f"Where the monolithic planner stops ({s.mono_budget:g} s budget per field)",
-                  "columns": ["layout", "gaps", "live", "monolithic s", "solved", "monolithic nodes",
-                              "decomposed s", "decomposed cost", "monolithic cost"],
-                  "rows": stops}
+                  "columns": ["layout", "nodes", "gaps", "live", "monolithic s", "solved",
+                              "monolithic nodes", "decomposed s", "decomposed cost",
+                              "monolithic cost (what it has at the budget)"],
+                  "rows": stops,
+                  "note": "Series and parallel fields of 1-6 gaps; Delaunay fields of the recipe with more "
+                          "and more nodes. The monolithic planner stops at 90 % of its budget and returns "
+                          "what it has (its bound then covers the rest)."}
     data["stop_table"] = stop_table
     return table, data
 
