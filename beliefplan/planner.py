@@ -518,11 +518,11 @@ class _Search:
 
 def _check_joint_size(problem: Problem, belief: Belief | None) -> None:
     """Refuse a factored problem with more live factors than its declared ``joint_limit``, before any work."""
-    if not callable(getattr(problem, "factors", None)):
+    if not problem.capabilities:
         return
-    from .decompose.factors import factors_of
+    from .decompose.factors import Factors
 
-    f = factors_of(problem)
+    f = problem.capability(Factors)
     if f is None or f.joint_limit is None:
         return
     live = len(tuple(f.live(problem.initial_belief if belief is None else belief)))

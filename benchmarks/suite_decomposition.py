@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 import beliefplan
-from beliefplan.decompose import baselines
+from beliefplan.decompose import Factors, baselines
 from beliefplan.plans.nodes import LeafNode
 from benchmarks.suites import Context
 
@@ -131,7 +131,8 @@ def _episodes(problem: Any, plan: Any, seed: int, worlds: int) -> list[float]:
 
 
 def _hindsight(problem: Any, seed: int, worlds: int) -> list[float]:
-    ws = [problem.sample_world(np.random.default_rng([seed, e])) for e in range(worlds)]
+    sim = problem.capability(beliefplan.Simulator)
+    ws = [sim.sample_world(np.random.default_rng([seed, e])) for e in range(worlds)]
     return baselines.hindsight(problem, episodes=worlds, worlds=ws).costs.tolist()
 
 
@@ -208,7 +209,7 @@ def _quality(ctx: Context, s: Settings) -> tuple[dict[str, Any], list[dict[str, 
                 omt_made = omt.made()
                 omt_times.append((time.perf_counter() - t0) / max(1, omt_made))
                 res["pessimistic"] = _episodes(p, baselines.pessimistic(p), seed, s.worlds)
-                if len(p.initial_belief.live) <= p.factors().joint_limit:
+                if len(p.initial_belief.live) <= p.capability(Factors).joint_limit:
                     t0 = time.perf_counter()
                     mono = beliefplan.plan(p, horizon=p.default_horizon, time_budget=s.mono_budget)
                     mono_times.append(time.perf_counter() - t0)

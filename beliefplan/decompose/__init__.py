@@ -2,8 +2,8 @@
 
 Miura & Shirai close with "to divide the problem into subproblems and to
 apply our method to each subproblem" (section VII).  A problem whose world is
-made of independent parts declares it (:class:`Factors`, through the
-optional capability ``problem.factors()``); ``beliefplan.plan(problem,
+made of independent parts declares it (a :class:`Factors` among its
+capabilities, asked for by ``problem.capability(Factors)``); ``beliefplan.plan(problem,
 decompose=True)`` then solves one subproblem per factor with the planner we
 have and composes them through a route-level search over the problem's
 roadmap, re-planning after each observation (:func:`plan_decomposed`).  The

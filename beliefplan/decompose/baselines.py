@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidProblem
-from ..interfaces import Action, Belief, Pose, Problem
+from ..interfaces import Action, Belief, Pose, Problem, Simulator
 from ..plans.nodes import DecisionNode, LeafNode, PlanNode, PlanStats
 from ..plans.plan import Plan
 from ..simulate import SimulationResult, as_generator
@@ -48,8 +48,8 @@ BASELINES = ("optimistic", "hindsight", "pessimistic", "monolithic")
 def _factors(problem: Problem) -> Factors:
     f = factors_of(problem)
     if f is None:
-        raise InvalidProblem(f"{problem!r} declares no factors (problem.factors()): the baselines need its "
-                             "roadmap and passages")
+        raise InvalidProblem(f"{problem!r} declares no factors (a Factors capability): the baselines need "
+                             "its roadmap and passages")
     return f
 
 
@@ -193,7 +193,7 @@ def hindsight(problem: Problem, *, episodes: int, seed: Any = None, worlds: Any 
     ----------
     problem : Problem
     episodes : int
-        Worlds drawn by ``problem.sample_world`` from ``seed`` (one after another).
+        Worlds drawn by the problem's :class:`~beliefplan.Simulator` from ``seed`` (one after another).
     seed : int, Generator or None
     worlds : sequence, optional
         The worlds themselves instead (``episodes`` must then be their number).
@@ -211,8 +211,11 @@ def hindsight(problem: Problem, *, episodes: int, seed: Any = None, worlds: Any 
         raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
     f = _factors(problem)
     if worlds is None:
+        sim = problem.capability(Simulator)
+        if sim is None:
+            raise InvalidProblem(f"{problem!r} declares no Simulator: give the worlds (worlds=...)")
         rng = as_generator(seed)
-        worlds = [problem.sample_world(rng) for _ in range(int(episodes))]
+        worlds = [sim.sample_world(rng) for _ in range(int(episodes))]
     elif len(worlds) != episodes:
         raise InvalidProblem(f"{len(worlds)} worlds for {episodes} episodes")
     costs = hindsight_costs(f, worlds, problem.initial_pose)

@@ -38,7 +38,7 @@ import math
 from collections.abc import Callable, Hashable, Sequence
 from typing import Any, NamedTuple
 
-from ..interfaces import Action, Belief, Decision, Outcome, Pose, Problem
+from ..interfaces import Action, Belief, CostModel, Decision, Pose, Problem, SearchHints
 from ..planner import PlannerOptions, _check_cost, _check_outcomes, _Search
 from ..plans.nodes import Branch, DecisionNode, LeafNode, PlanNode, PlanStats
 from .factors import Factors
@@ -86,16 +86,72 @@ def _no_end(problem: Problem, pose: Pose) -> Exception:
                           "needs one everywhere (the way to the goal that avoids every passage)")
 
 
+class _SubCosts(CostModel):
+    """The real problem's costs, and :data:`NEXT`'s: the continuation's value (no declared ranges)."""
+
+    def __init__(self, real: Problem, nxt: Stage | End) -> None:
+        self.real, self.nxt = real, nxt
+
+    def action_cost(self, belief: Belief, pose: Pose, action: Action) -> float:
+        return self.real.action_cost(belief, pose, action)
+
+    def decision_cost(self, belief: Belief, pose: Pose, decision: Decision) -> float:
+        if decision is NEXT:
+            return self.nxt.value(pose)
+        return self.real.decision_cost(belief, pose, decision)
+
+
+class _SubHints(SearchHints):
+    """Bounds inside a stage: the continuation is 1-Lipschitz in the travel cost (module docstring)."""
+
+    def __init__(self, sub: _Subproblem) -> None:
+        self.sub = sub
+        self._bounds: dict[Pose, float] = {}
+
+    def value_bounds(self, belief: Belief, pose: Pose, horizon: int) -> tuple[float, float]:
+        return (-math.inf, math.inf)
+
+    def _bound(self, pose: Pose) -> float:
+        hit = self._bounds.get(pose)
+        if hit is None:
+            f, nxt = self.sub.c.factors, self.sub.nxt
+            hit = nxt.value(pose)
+            for s, e in self.sub.passages:
+                hit = min(hit, f.travel(pose, s) + min(nxt.value(s), nxt.value(e)))
+            hit -= 1e-9 * max(1.0, abs(hit))
+            self._bounds[pose] = hit
+        return hit
+
+    def lower_bound(self, belief: Belief, pose: Pose, horizon: int) -> float:
+        sub = self.sub
+        if sub.i not in sub.c.factors.live(belief):
+            return sub.nxt.value(pose) - 1e-9 * max(1.0, abs(sub.nxt.value(pose)))
+        return self._bound(pose)
+
+    def action_lower_bound(self, belief: Belief, pose: Pose, action: Action, horizon: int) -> float:
+        sub = self.sub
+        cost = sub.real.action_cost(belief, pose, action)
+        cross = sub.c.factors.crossing(action)
+        if cross is not None:
+            rest = min(sub.nxt.value(q) for q in cross.landings)
+            return cost + rest - 1e-9 * max(1.0, abs(cost + rest))
+        return cost + self._bound(action.target)
+
+
 class _Subproblem(Problem):
-    """Factor ``i`` alone, handing over to ``nxt`` (a :class:`Stage` or :class:`End`) by :data:`NEXT`."""
+    """Factor ``i`` alone, handing over to ``nxt`` (a :class:`Stage` or :class:`End`) by :data:`NEXT`.
+
+    The real problem's sensor; its costs with :data:`NEXT`'s (:class:`_SubCosts`); the bounds of
+    :class:`_SubHints`.
+    """
 
     def __init__(self, composer: Composer, i: int, nxt: Stage | End, belief: Belief) -> None:
         p = composer.problem
-        super().__init__(initial_belief=belief, initial_pose=p.initial_pose, sensor=p.sensor, costs=p.costs,
-                         name=f"{p.name}/{composer.factors.names[i]}")
         self.c, self.i, self.nxt, self.real = composer, i, nxt, p
-        self._bounds: dict[Pose, float] = {}
-        self._passages = composer.passages(i)
+        self.passages = composer.passages(i)
+        super().__init__(initial_belief=belief, initial_pose=p.initial_pose, sensor=p.sensor,
+                         costs=_SubCosts(p, nxt), capabilities=(_SubHints(self),),
+                         name=f"{p.name}/{composer.factors.names[i]}")
 
     def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
         f = self.c.factors
@@ -109,44 +165,6 @@ class _Subproblem(Problem):
 
     def final_decision(self, belief: Belief, pose: Pose) -> Decision | None:
         return self.real.final_decision(belief, pose)
-
-    def outcomes(self, belief: Belief, pose: Pose, action: Action) -> Sequence[Outcome]:
-        return self.real.outcomes(belief, pose, action)
-
-    def action_cost(self, belief: Belief, pose: Pose, action: Action) -> float:
-        return self.real.action_cost(belief, pose, action)
-
-    def decision_cost(self, belief: Belief, pose: Pose, decision: Decision) -> float:
-        if decision is NEXT:
-            return self.nxt.value(pose)
-        return self.real.decision_cost(belief, pose, decision)
-
-    def value_bounds(self, belief: Belief, pose: Pose, horizon: int) -> tuple[float, float]:
-        return (-math.inf, math.inf)
-
-    def _bound(self, pose: Pose) -> float:
-        hit = self._bounds.get(pose)
-        if hit is None:
-            f, nxt = self.c.factors, self.nxt
-            hit = nxt.value(pose)
-            for s, e in self._passages:
-                hit = min(hit, f.travel(pose, s) + min(nxt.value(s), nxt.value(e)))
-            hit -= 1e-9 * max(1.0, abs(hit))
-            self._bounds[pose] = hit
-        return hit
-
-    def lower_bound(self, belief: Belief, pose: Pose, horizon: int) -> float:
-        if self.i not in self.c.factors.live(belief):
-            return self.nxt.value(pose) - 1e-9 * max(1.0, abs(self.nxt.value(pose)))
-        return self._bound(pose)
-
-    def action_lower_bound(self, belief: Belief, pose: Pose, action: Action, horizon: int) -> float:
-        cost = self.real.action_cost(belief, pose, action)
-        cross = self.c.factors.crossing(action)
-        if cross is not None:
-            rest = min(self.nxt.value(q) for q in cross.landings)
-            return cost + rest - 1e-9 * max(1.0, abs(cost + rest))
-        return cost + self._bound(action.target)
 
 
 class _After(NamedTuple):
@@ -171,8 +189,7 @@ class Stage:
         self.key: Hashable = (i, part_key, nxt.key)
         self.belief = belief
         self.sub = _Subproblem(composer, i, nxt, belief)
-        self.search = _Search(self.sub, composer.options)
-        self.search.stats = composer.sub_stats
+        self.search = _Search(self.sub, composer.options, composer.sub_stats)
         self._entries: dict[Pose, PlanNode] = {}
         self._after: dict[Action, _After] = {}
 

@@ -1,11 +1,14 @@
 """What a problem declares when its belief is a product of independent factors.
 
 A problem whose world is made of independent parts -- the gaps of a roadmap,
-each with its own width -- may say so through the optional capability
-``problem.factors()``, which returns a :class:`Factors` (or ``None``: the
-belief does not factor).  The declaration is a contract; the decomposed
-planner (:mod:`beliefplan.decompose`) relies on every item of it, and
-:func:`check_factors` tests the parts it can test.
+each with its own width -- may say so by declaring a :class:`Factors` among
+its capabilities (``Problem(capabilities=[..., Factors(...)])``, the
+contract's way of adding optional knowledge, ``docs/contract.md``); the
+decomposed planner and its baselines ask for it by
+``problem.capability(Factors)`` (:func:`factors_of`), and a problem without
+one does not factor.  The declaration is a contract; the decomposed planner
+(:mod:`beliefplan.decompose`) relies on every item of it, and
+:func:`check_series` tests the series structure it may also declare.
 
 The contract
 ------------
@@ -47,7 +50,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from ..errors import InvalidProblem
-from ..interfaces import Action, Belief, Pose
+from ..interfaces import Action, Belief, Pose, Problem
 
 if TYPE_CHECKING:  # pragma: no cover
     import networkx as nx
@@ -81,6 +84,9 @@ class Crossing:
 @dataclass(frozen=True, eq=False)
 class Factors:
     """A problem's declaration that its belief is a product of independent factors (module docstring).
+
+    An optional capability: a problem passes one in ``capabilities``, and
+    :func:`factors_of` finds it by ``problem.capability(Factors)``.
 
     Attributes
     ----------
@@ -154,24 +160,18 @@ class Factors:
         return len(self.names)
 
 
-def factors_of(problem: Any) -> Factors | None:
-    """The :class:`Factors` a problem declares through its optional ``factors()`` capability, or ``None``.
+def factors_of(problem: Problem) -> Factors | None:
+    """The :class:`Factors` a problem declares (``problem.capability(Factors)``), or ``None``.
 
     Raises
     ------
     InvalidProblem
-        If ``factors()`` returns something else, or the problem is discounted.
+        If the problem declares factors but is discounted (the costs of its factors are added).
     """
-    hook = getattr(problem, "factors", None)
-    if not callable(hook):
-        return None
-    f = hook()
+    f = problem.capability(Factors)
     if f is None:
         return None
-    if not isinstance(f, Factors):
-        raise InvalidProblem(f"{problem!r}: factors() must return a beliefplan.decompose.Factors or None, "
-                             f"got {type(f).__name__}")
-    if getattr(problem, "discount", 1.0) != 1.0:
+    if problem.discount != 1.0:
         raise InvalidProblem(f"{problem!r}: a factored problem must be undiscounted (discount 1), got "
                              f"{problem.discount!r}: the costs of its factors are added")
     return f

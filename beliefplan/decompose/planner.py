@@ -365,7 +365,7 @@ def plan_decomposed(
     Parameters
     ----------
     problem : Problem
-        Declaring its factors through ``problem.factors()`` (:class:`~beliefplan.decompose.Factors`).
+        Declaring its factors as a capability (:class:`~beliefplan.decompose.Factors`).
     horizon : int, optional
         The decomposition has no horizon of its own: every factor takes at
         most :attr:`Factors.steps` steps.  A horizon smaller than the live
@@ -403,8 +403,8 @@ def plan_decomposed(
     """
     f = factors_of(problem)
     if f is None:
-        raise InvalidProblem(f"{problem!r} declares no factors (problem.factors() is missing or returned "
-                             "None): decompose=True needs a belief that is a product of independent factors")
+        raise InvalidProblem(f"{problem!r} declares no factors (no Factors among its capabilities): "
+                             "decompose=True needs a belief that is a product of independent factors")
     opts = DecomposeOptions(routes=routes, max_sequence=max_sequence, bound_budget=bound_budget,
                             check_model=bool(check_model))
     b0 = problem.initial_belief if belief is None else belief

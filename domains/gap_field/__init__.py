@@ -12,8 +12,9 @@ passed.  It is the Canadian Traveller Problem with remote sensing (Bnaya,
 Felner and Shimony 2009) with the paper's sensor.
 
 >>> import beliefplan
+>>> from beliefplan.decompose import Factors
 >>> field = beliefplan.make("gap-field", layout="series", gaps=2, nodes=9)
->>> len(field.gaps), field.factors().count
+>>> len(field.gaps), field.capability(Factors).count
 (2, 2)
 
 The modules, one concept each, from the bottom up:
@@ -22,7 +23,12 @@ The modules, one concept each, from the bottom up:
 * :mod:`.layouts` -- the roadmaps: series, parallel, Delaunay (Aksakalli et al. 2016), two-box;
 * :mod:`.gaps` -- a gap's walls, corners, prior, viewpoints and looks (sections V.A-C);
 * :mod:`.belief` -- one factor per gap and their product;
-* :mod:`.problem` -- :class:`GapFieldProblem`: actions, outcomes, costs, bounds, simulation, factors;
+* :mod:`.sensor` -- what a look or a crossing predicts and reads (:class:`GapFieldSensor`);
+* :mod:`.costs` -- eq. 3's costs (:class:`GapFieldCosts`);
+* :mod:`.hints` -- the hindsight value as the search's bound (:class:`GapFieldHints`, a capability);
+* :mod:`.world` -- the true widths, for simulation (:class:`GapFieldWorld`, a capability);
+* :mod:`.factors` -- the declaration that the belief factors by gap (a capability);
+* :mod:`.problem` -- :class:`GapFieldProblem`: actions, decisions, the roadmap's geometry;
 * :mod:`.plots` -- the field, its gaps and a plan's route (``--plot``).
 """
 
@@ -32,11 +38,15 @@ import inspect
 from typing import Any
 
 from .belief import FieldBelief, GapBelief
+from .costs import GapFieldCosts
+from .hints import GapFieldHints
 from .params import LAYOUTS, LIMITS, GapFieldParams
 from .problem import DETOUR, GapFieldProblem
+from .sensor import GapFieldSensor
+from .world import GapFieldWorld
 
-__all__ = ["make_gap_field", "GapFieldProblem", "GapFieldParams", "GapBelief", "FieldBelief", "DETOUR",
-           "LAYOUTS", "LIMITS"]
+__all__ = ["make_gap_field", "GapFieldProblem", "GapFieldParams", "GapFieldSensor", "GapFieldCosts",
+           "GapFieldHints", "GapFieldWorld", "GapBelief", "FieldBelief", "DETOUR", "LAYOUTS", "LIMITS"]
 
 
 def make_gap_field(**params: Any) -> GapFieldProblem:

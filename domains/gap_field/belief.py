@@ -9,7 +9,7 @@ undecided with no look left) -- the factor is *done* and only the reason is
 kept, which does not enter its key: every done gap is the same to the
 future.  :class:`FieldBelief` is the tuple of the gaps' factors; the field's
 belief is their product (the gaps are independent), which is what
-:meth:`domains.gap_field.GapFieldProblem.factors` declares.
+:func:`domains.gap_field.factors.field_factors` declares.
 """
 
 from __future__ import annotations

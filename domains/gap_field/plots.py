@@ -111,7 +111,7 @@ def _draw_run(problem: Any, ax: Any, plan: Any) -> None:
         if isinstance(n, LeafNode):
             d = n.decision
             if d is not None:
-                kind, i, j = ("detour", -1, -1) if d.name == "detour" else problem._parse(d)
+                kind, i, j = ("detour", -1, -1) if d.name == "detour" else problem.parse(d)
                 if kind == "pass":
                     start, end, _, _ = problem.crossing(i, j)
                     seg = np.vstack([_path(problem, x, start), pos[[end]],
@@ -122,7 +122,7 @@ def _draw_run(problem: Any, ax: Any, plan: Any) -> None:
             break
         assert isinstance(n, DecisionNode)
         a = n.action
-        kind, i, j = problem._parse(a)
+        kind, i, j = problem.parse(a)
         if kind == "look":
             seg = _path(problem, x, int(a.target))
             ax.plot(*seg.T, color="tab:blue", lw=2.0, zorder=5, label=None if drove else "driven")

@@ -14,10 +14,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import beliefplan
-from beliefplan import InvalidProblem
+from beliefplan import InvalidProblem, SearchHints, Simulator
 from beliefplan.decompose import (
     BASELINES,
     REPLAN,
+    Factors,
     LazyBranch,
     LazyPlan,
     baselines,
@@ -114,7 +115,7 @@ def test_elsewhere_the_decomposition_is_within_one_percent_and_its_bound_many(kw
 
 
 def _values(p, bnb: bool) -> list[float]:
-    f = p.factors()
+    f = p.capability(Factors)
     c = Composer(p, f, PlannerOptions(horizon=f.steps, branch_and_bound=bnb))
     b, x = p.initial_belief, p.initial_pose
     live = f.live(b)
@@ -144,7 +145,7 @@ def _check_bnb(kw):
 # ------------------------------------------------------------------ the hindsight bound
 def _hindsight_by_enumeration(p, belief, pose):
     """E over every combination of the live gaps' passability of the shortest route (networkx, here)."""
-    f = p.factors()
+    f = p.capability(Factors)
     live = list(f.live(belief))
     total = 0.0
     for bits in itertools.product((0, 1), repeat=len(live)):
@@ -164,25 +165,27 @@ def _hindsight_by_enumeration(p, belief, pose):
 @pytest.mark.parametrize("layout", ["series", "parallel", "delaunay"])
 def test_the_hindsight_bound_is_the_enumerated_expectation(layout):
     p = make_gap_field(layout=layout, gaps=4, nodes=14 if layout != "delaunay" else 20, seed=3)
-    f = p.factors()
+    f = p.capability(Factors)
     exact = _hindsight_by_enumeration(p, p.initial_belief, p.initial_pose)
     hb = hindsight_bound(f, p.initial_belief, p.initial_pose)
     assert hb.exact and hb.value == pytest.approx(exact, rel=1e-12)
-    assert p.hindsight(p.initial_belief, p.initial_pose) == pytest.approx(exact, rel=1e-12)
+    hints = p.capability(SearchHints)
+    assert hints.hindsight(p.initial_belief, p.initial_pose) == pytest.approx(exact, rel=1e-12)
     short = hindsight_bound(f, p.initial_belief, p.initial_pose, budget=1)
     assert short.value <= exact + 1e-12
 
 
 def test_hindsight_costs_are_each_worlds_shortest_route():
     p = make_gap_field(layout="delaunay", nodes=20, gaps=4, seed=1)
-    f = p.factors()
+    f = p.capability(Factors)
     rng = np.random.default_rng(0)
-    worlds = [p.sample_world(rng) for _ in range(5)]
+    sim = p.capability(Simulator)
+    worlds = [sim.sample_world(rng) for _ in range(5)]
     got = hindsight_costs(f, worlds, p.initial_pose)
     for w, c in zip(worlds, got):
         g = nx.DiGraph()
         for u, v, d in f.roadmap.edges(data=True):
-            if d.get("factor") is None or p.is_open(w, d["factor"]):
+            if d.get("factor") is None or sim.is_open(w, d["factor"]):
                 g.add_edge(u, v, w=d["cost"])
         assert c == pytest.approx(nx.shortest_path_length(g, p.initial_pose, f.goal, weight="w"), rel=1e-12)
 
@@ -243,7 +246,7 @@ def test_decompose_refuses_what_it_cannot_do():
 
 def test_the_joint_search_refuses_too_many_live_factors_unless_given_a_budget():
     big = make_gap_field(layout="delaunay", nodes=40, seed=1)
-    assert len(big.initial_belief.live) > big.factors().joint_limit
+    assert len(big.initial_belief.live) > big.capability(Factors).joint_limit
     with pytest.raises(InvalidProblem, match="decompose=True"):
         beliefplan.plan(big, horizon=big.default_horizon)
     budgeted = beliefplan.plan(big, horizon=big.default_horizon, node_budget=50)
@@ -262,7 +265,7 @@ def test_the_baselines():
     assert pess.expected_cost == pytest.approx(p.travel(p.initial_pose, p.sketch.goal))
     omt = baselines.optimistic(p)
     first = omt.first_action
-    f = p.factors()
+    f = p.capability(Factors)
     i = next(iter(f.touches(first)))
     # OMT goes for the first gap of the shortest route, and looks from its mouth unless it may pass
     assert first.target == p.gaps[i].mouths[0]

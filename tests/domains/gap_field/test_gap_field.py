@@ -12,7 +12,7 @@ from scipy import integrate, stats
 
 import beliefplan
 from beliefplan import InvalidProblem
-from beliefplan.decompose import check_series
+from beliefplan.decompose import Factors, check_series
 from domains.gap_field import GapBelief, make_gap_field
 from domains.gap_field.gaps import build_gaps
 from domains.gap_field.layouts import GapSketch, Sketch
@@ -74,7 +74,7 @@ def _refused_by_name_or_planned(params):
         except InvalidProblem as e:
             assert str(e).startswith("gap-field: ") and any(n in str(e) for n in params), str(e)
             return
-        if len(field.initial_belief.live) > field.factors().joint_limit:
+        if len(field.initial_belief.live) > field.capability(Factors).joint_limit:
             plan = beliefplan.plan(field, horizon=field.default_horizon, decompose=True)
         else:
             assert_refused_by_name_or_planned("gap-field", lambda **kw: field, params)
@@ -126,7 +126,7 @@ def test_each_prior_blocks_with_its_blocking_probability():
 
 def test_series_fields_declare_and_verify_their_cut_nodes():
     p = make_gap_field(layout="series", gaps=3, nodes=16)
-    f = p.factors()
+    f = p.capability(Factors)
     assert check_series(f) is None
     # a viewpoint moved into the next room breaks it, and the check says so
     bad = f.poses
@@ -137,7 +137,7 @@ def test_series_fields_declare_and_verify_their_cut_nodes():
     from dataclasses import replace
 
     assert "outside its region" in check_series(replace(f, poses=poses))
-    assert check_series(make_gap_field(layout="parallel").factors()) is not None  # no series declared
+    assert check_series(make_gap_field(layout="parallel").capability(Factors)) is not None  # no series
 
 
 # ------------------------------------------------------------------ gaps
@@ -282,7 +282,7 @@ def test_the_reading_of_a_measured_width_selects_its_branch():
     ex = plan.executor(p)
     node = plan.root
     for z in (0.3, 0.6, 0.9):
-        r = p.reading(node.belief, node.pose, node.action, z)
+        r = p.sensor.reading(node.belief, node.pose, node.action, z)
         hits = [b for b in node.branches if b.when.matches(r)]
         assert len(hits) == 1
     ex.observe(0.9)
@@ -294,7 +294,7 @@ def test_a_look_cut_for_another_plan_keeps_its_probabilities():
     look = next(a for a in p.actions(b, x) if a.name.startswith("look"))
     own = p.outcomes(b, x, look)
     key = beliefplan.Condition.interval("d").discrete
-    cut = p.outcomes_cut(b, x, look, {key: (0.55, 0.61)})
+    cut = p.sensor.outcomes_cut(b, x, look, {key: (0.55, 0.61)})
     assert sum(o.probability for o in cut) == pytest.approx(1.0, abs=1e-12)
     assert len(cut) > len(own)
     for point in (0.55, 0.61):  # no cell straddles a cut point
