@@ -2,7 +2,7 @@
 
 Every number is refused with a one-line :class:`~beliefplan.InvalidProblem`
 naming the parameter, its value and its range (:data:`LIMITS`, through
-:func:`beliefplan.check_number`), and so are unknown layouts or belief kinds
+:func:`beliefplan.validation.check_number`), and so are unknown layouts or belief kinds
 and sizes the builder or the planners could not handle in reasonable time
 and memory (:data:`MAX_NODES`, the edges a Delaunay graph has for
 ``gaps``).  Lengths are metres, times seconds.
@@ -15,7 +15,8 @@ import reprlib
 from dataclasses import dataclass, fields
 from typing import Any
 
-from beliefplan import InvalidProblem, check_number
+from beliefplan import InvalidProblem
+from beliefplan.validation import check_number
 
 __all__ = ["GapFieldParams", "LIMITS", "LAYOUTS", "BELIEFS", "MAX_NODES", "MAX_GAPS", "OWNER"]
 
@@ -38,7 +39,7 @@ MAX_GAPS = 600
 #: Largest seed (every seed up to it is exact as a float).
 _MAX_SEED = 10**9
 
-#: The range of every numeric parameter, as keywords of :func:`beliefplan.check_number`.
+#: The range of every numeric parameter, as keywords of :func:`beliefplan.validation.check_number`.
 LIMITS: dict[str, dict[str, Any]] = {
     "nodes": {"ge": 2, "le": MAX_NODES, "integer": True},
     "gaps": {"ge": 0, "le": MAX_GAPS, "integer": True},

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from beliefplan.plans.nodes import DecisionNode, LeafNode
+from beliefplan.plans import DecisionNode, LeafNode
 
 __all__ = ["plot_field", "likeliest_run"]
 

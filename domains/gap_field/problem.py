@@ -21,7 +21,7 @@ Decisions
     two-box domain's "pass", blocked case and all).
 Beliefs and outcomes
     One :class:`~domains.gap_field.belief.GapBelief` per gap; a look's
-    outcomes are the bins of its fused width (:func:`beliefplan.fused_mean_cells`
+    outcomes are the bins of its fused width (:func:`beliefplan.beliefs.fused_mean_cells`
     with the threshold :math:`W`, so :math:`P(w \\ge W)` is exact in every
     bin) further cut where Fig. 2 decides differently; after a crossing, or
     once Fig. 2 rules a gap out, the gap is done.

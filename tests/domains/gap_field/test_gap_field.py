@@ -13,7 +13,7 @@ from scipy import integrate, stats
 import beliefplan
 from beliefplan import InvalidProblem
 from beliefplan.decompose import Factors, check_series
-from domains.gap_field import GapBelief, make_gap_field
+from domains.gap_field import DETOUR, GapBelief, make_gap_field
 from domains.gap_field.gaps import build_gaps
 from domains.gap_field.layouts import GapSketch, Sketch
 from domains.gap_field.params import GapFieldParams
@@ -246,7 +246,7 @@ def test_a_crossing_and_a_pass_cost_the_same_to_the_bit():
     pass_ = next(d for d in p.decisions(b, x) if d.name == "pass@g0")
     total = 0.0
     for o in p.outcomes(b, x, cross):
-        total += o.probability * p.decision_cost(o.belief, o.pose, beliefplan.DETOUR)
+        total += o.probability * p.decision_cost(o.belief, o.pose, DETOUR)
     assert p.action_cost(b, x, cross) + total == p.decision_cost(b, x, pass_)
 
 
