@@ -19,6 +19,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import integrate, stats
+from strategies import pomdp_specs, viewpoint_specs
 
 import beliefplan
 from beliefplan import (
@@ -38,7 +39,6 @@ from beliefplan.jsonsafe import dumps
 from beliefplan.plans import DecisionNode, LeafNode
 from beliefplan.plans.io import plan_from_dict
 from beliefplan.registry import domain_names
-from tests.strategies import pomdp_specs, viewpoint_specs
 
 # ---------------------------------------------------------------- helpers
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import os
 
 import pytest
+from cli_contract import assert_contract, cli, run_main, strict_json
 
 from domains.two_box.figures import FIGURES, figure_names, plan_look, write_figures
-from tests.cli_contract import assert_contract, cli, run_main, strict_json
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
