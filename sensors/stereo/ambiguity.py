@@ -120,6 +120,7 @@ def false_positions(
     q = np.asarray(poses, dtype=float)
     dp = np.asarray(disparities, dtype=float)
     p = np.asarray(true_point, dtype=float)
+    assert rig.cx is not None  # set by StereoRig.__post_init__
     f, b, cx = rig.focal_px, rig.baseline, float(rig.cx)
     xp, zp = world_to_local(p, q)
     xl, xr = rig.local_columns(xp, zp)

@@ -53,9 +53,13 @@ from .errors import ImageError
 class _MatchSettings(Protocol):
     """What the limits read of :class:`~.match_options.MatchOptions` (which imports this module)."""
 
-    disparity_range: tuple[int, int]
-    window: tuple[int, int]
-    max_gap: int
+    # read-only members, as the frozen dataclass has them
+    @property
+    def disparity_range(self) -> tuple[int, int]: ...
+    @property
+    def window(self) -> tuple[int, int]: ...
+    @property
+    def max_gap(self) -> int: ...
 
 __all__ = [
     "MAX_PIXELS",

@@ -195,6 +195,7 @@ def _render_camera(
     rig: StereoRig, lens: np.ndarray, boxes: Sequence[Box], background: float, supersample: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     w, h = rig.image_width, rig.image_height
+    assert rig.cx is not None  # set by StereoRig.__post_init__
     ss = supersample
     cols = np.arange(w)[:, None] + (np.arange(ss)[None, :] + 0.5) / ss - 0.5  # (W, ss)
     u = (cols.ravel() - rig.cx) / rig.focal_px

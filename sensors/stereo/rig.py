@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -164,7 +164,8 @@ class StereoRig:
     # -- frames
     def with_pose(self, pose: Sequence[float]) -> StereoRig:
         """The same rig at another pose ``(x, z, heading)``."""
-        return replace(self, pose=tuple(pose))
+        # three numbers: checked by __post_init__
+        return replace(self, pose=cast("tuple[float, float, float]", tuple(pose)))
 
     def looking_at(self, position: Sequence[float], target: Sequence[float]) -> StereoRig:
         """The rig at ``position`` with its optical axis through ``target``."""
