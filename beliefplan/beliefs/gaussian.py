@@ -146,7 +146,7 @@ class GaussianBelief(Belief):
         return self
 
     @property
-    def key(self) -> Hashable:
+    def key(self) -> tuple[tuple[float, ...], tuple[float, ...]]:  # the rounded mean and covariance
         return self._key
 
     @property
