@@ -434,7 +434,7 @@ class _Parser(TokenCursor):
         self.pos += 1
         o = self.ref("observations")
         v, _ = self.number("a value for R")
-        self.R.append(RewardEntry((*fixed, _fixed(s2, S), _fixed(o, Z)), np.float64(v)))
+        self.R.append(RewardEntry((*fixed, _fixed(s2, S), _fixed(o, Z)), np.asarray(v, dtype=np.float64)))
 
     # ------------------------------------------------------------ top level
     def parse(self, name: str) -> PomdpSpec:

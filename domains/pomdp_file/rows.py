@@ -113,7 +113,7 @@ class RowStore:
         return self.seq
 
     # ------------------------------------------------------------ entries
-    def set_rows(self, actions: list[int], rows: list[int] | None, kind: str, *, value: float = 0.0,
+    def set_rows(self, actions: np.ndarray, rows: np.ndarray | None, kind: str, *, value: float = 0.0,
                  values: np.ndarray | None = None, lines: int | np.ndarray = 0) -> None:
         """A row-level entry over ``actions`` x ``rows`` (``None``: every row)."""
         entry = RowEntry(self._next(), kind, float(value), values, lines)
@@ -154,7 +154,7 @@ class RowStore:
         self._flat[k] = -1 if entry.kind == "mat" else int(entry.row_nnz(np.zeros(1, dtype=np.int64),
                                                                           self.shape[2])[0])
 
-    def set_cells(self, actions: list[int], rows: list[int], col: int, p: float, line: int) -> None:
+    def set_cells(self, actions: np.ndarray, rows: np.ndarray, col: int, p: float, line: int) -> None:
         """A cell entry: column ``col`` of every row ``actions`` x ``rows`` is ``p``."""
         n = len(actions) * len(rows)
         self._spend(self.live + self.n_cells + n)
