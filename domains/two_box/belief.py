@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Hashable, Sequence
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 
@@ -274,8 +274,11 @@ def belief_from_mixtures(left: GaussianMixtureBelief, right: GaussianMixtureBeli
             mean, var = gap_normal(cl.mean, cl.cov, cr.mean, cr.cov, exact=exact_gap)
             hyps.append(Hypothesis(
                 label=f"{ll}-{lr}", weight=float(wl * wr), left=ll, right=lr,
-                left_mean=tuple(map(float, cl.mean)), left_cov=cov_tuple(cl.cov),
-                right_mean=tuple(map(float, cr.mean)), right_cov=cov_tuple(cr.cov),
+                # the corners' means are (x, z)
+                left_mean=cast("tuple[float, float]", tuple(map(float, cl.mean))),
+                left_cov=cov_tuple(cl.cov),
+                right_mean=cast("tuple[float, float]", tuple(map(float, cr.mean))),
+                right_cov=cov_tuple(cr.cov),
                 gap_mean=mean, gap_var=var,
             ))
     return TwoBoxBelief(hyps)

@@ -21,7 +21,7 @@ bounds of :mod:`domains.two_box.problem` admissible.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -85,7 +85,7 @@ class TwoBoxCosts(CostModel):
         Turning the rig to a pan (``pan_count`` > 1) takes no extra time: it
         turns while the robot drives.
         """
-        return math.dist(pose, position(action.target)) * self.s.time_per_meter \
+        return math.dist(cast("tuple[float, float]", pose), position(action.target)) * self.s.time_per_meter \
             + self.s.observation_time
 
     def decision_cost(self, belief: Belief, pose: Pose, decision: Decision) -> float:
@@ -132,7 +132,8 @@ class TwoBoxCosts(CostModel):
         k = self.s.motion_noise
         if k == 0:
             return r.pass_cost(pose) if gap >= self.s.robot_width else r.blocked_cost(pose)
-        err = np.asarray(world["pose_error"]) + k * math.sqrt(math.dist(pose, self.gap_point)) \
+        xz = cast("tuple[float, float]", pose)  # the robot's (x, z)
+        err = np.asarray(world["pose_error"]) + k * math.sqrt(math.dist(xz, self.gap_point)) \
             * np.asarray(world["final_leg"])
         lateral = float(err @ delta) / gap
         fits = gap - self.s.robot_width >= 2.0 * abs(lateral)

@@ -27,7 +27,7 @@ from beliefplan.beliefs import chi2_gate  # noqa: E402
 from beliefplan.plugins import report, save_figure  # noqa: E402
 
 from .belief import cov_matrix  # noqa: E402
-from .plots import draw_world, plan_paths, plot_plan  # noqa: E402
+from .plots import draw_world, plan_paths, plot_plan, xy  # noqa: E402
 
 __all__ = ["FIGURES", "figure_names", "write_figures", "plan_look", "fig4", "fig6", "fig7",
            "fig8", "fig10", "fig11", "fig12"]
@@ -127,11 +127,12 @@ def fig6(problem: Any, path: str, **_: Any) -> None:
     from .vision import render_view, scene_boxes, start_rig
 
     s, view = problem.scenario, problem.view
-    rig, _ = start_rig(s, band=False)
+    rig = start_rig(s, band=False)[0]
     full = render_view(s, rig, scene_boxes(s), s.render_seed, band=False)
     band_h = view.pair.left.shape[0]
     row0 = full.left.shape[0] // 2 - band_h // 2
-    half = tuple(int(n) // 2 for n in MatchOptions().window)
+    window = MatchOptions().window
+    half = (int(window[0]) // 2, int(window[1]) // 2)
     fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), gridspec_kw=dict(height_ratios=[3, 1.2]))
     for j, (side, img_full, img_band) in enumerate((("left", full.left, view.pair.left),
                                                     ("right", full.right, view.pair.right))):
@@ -360,10 +361,10 @@ def fig11(problem: Any, path: str, **_: Any) -> None:
     vp = problem.viewpoints
     fig, ax = plt.subplots(figsize=(7.5, 8.5))
     draw_world(ax, problem)
-    ax.scatter(*vp.grid_points.T, marker=".", c="tab:blue", s=8, alpha=0.5, label="search grid")
+    ax.scatter(*xy(vp.grid_points), marker=".", c="tab:blue", s=8, alpha=0.5, label="search grid")
     amb = vp.at_every_pan(vp.ambiguous)
     if amb.any():
-        ax.scatter(*vp.grid_points[amb].T, marker="s", c="tab:red", s=30, alpha=0.25,
+        ax.scatter(*xy(vp.grid_points[amb]), marker="s", c="tab:red", s=30, alpha=0.25,
                    label="observations here may not disambiguate")
     start = (s.start_x, s.start_z)
     r = problem.roadmap

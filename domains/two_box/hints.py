@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import networkx as nx
 import numpy as np
@@ -73,7 +73,7 @@ class TwoBoxHints(SearchHints):
         if not acts:
             return ()
         vp = p.viewpoints
-        idx = np.array([vp.index[a.target] for a in acts])
+        idx = np.array([vp.index[cast("tuple[float, ...]", a.target)] for a in acts])
         near = acts[int(np.argmin(np.linalg.norm(vp.points[idx] - np.asarray(pose), axis=1)))]
         hyps = belief.hypotheses  # type: ignore[attr-defined]
         k = max(range(len(hyps)), key=lambda k: hyps[k].weight)

@@ -66,6 +66,11 @@ def plan_paths(plan: Any) -> list[dict[str, Any]]:
 _LISTED_PATHS = 12
 
 
+def xy(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The columns of ``points`` (N, 2): ``ax.scatter(*xy(points))`` (two arguments, for the type checker)."""
+    return points[:, 0], points[:, 1]
+
+
 def draw_world(ax: Any, problem: Any) -> None:
     """The scenario on ``ax``: boxes, passage, start, destination (shared by the plan and the figures)."""
     s = problem.scenario
@@ -91,10 +96,10 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
     # with pans, a point is excluded when every heading is (its marks: the first test that fails)
     excluded = vp.at_every_pan(~vp.allowed)
     amb = excluded & vp.at_every_pan(vp.ambiguous)
-    ax.scatter(*g[amb].T, marker="x", c="tab:red", s=28, label="excluded: may not resolve")
-    ax.scatter(*g[excluded & ~amb].T, marker="x", c="tab:purple", s=28,
+    ax.scatter(*xy(g[amb]), marker="x", c="tab:red", s=28, label="excluded: may not resolve")
+    ax.scatter(*xy(g[excluded & ~amb]), marker="x", c="tab:purple", s=28,
                label="excluded: occlusion / out of view or disparity range")
-    ax.scatter(*g[~excluded].T, marker=".", c="tab:blue", s=10, label="observation grid")
+    ax.scatter(*xy(g[~excluded]), marker=".", c="tab:blue", s=10, label="observation grid")
     for mix in (problem.view.left_mixture, problem.view.right_mixture):
         for lab, c in zip(mix.labels, mix.components):
             ax.plot(*c.mean, "o", mfc="none", mec="k", ms=6, zorder=6)
@@ -212,9 +217,9 @@ def plot_calibration(problem: Any, path: str, *, plan: Any = None) -> None:
     s = problem.scenario
     err = wrong_report_probability(problem)
     vp = problem.viewpoints
-    ax.scatter(*vp.grid_points[vp.at_every_pan(~vp.allowed)].T, marker="x", c="0.6", s=22,
+    ax.scatter(*xy(vp.grid_points[vp.at_every_pan(~vp.allowed)]), marker="x", c="0.6", s=22,
                label="excluded")
-    sc = ax.scatter(*vp.points.T, c=100 * err, cmap="magma_r", vmin=0,
+    sc = ax.scatter(*xy(vp.points), c=100 * err, cmap="magma_r", vmin=0,
                     vmax=max(10.0, float(np.ceil(100 * err.max()))), s=150, marker="s",
                     edgecolors="k", linewidths=0.3, zorder=4)
     fig.colorbar(sc, ax=ax, label="P(wrong combination reported) (%)")

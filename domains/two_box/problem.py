@@ -30,7 +30,7 @@ Motion noise
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, cast
 
 from beliefplan import Action, Belief, InvalidProblem, Pose, Problem, ThresholdRule
 
@@ -143,8 +143,9 @@ class TwoBoxProblem(Problem):
     # ------------------------------------------------------------ hooks
     def actions(self, belief: Belief, pose: Pose) -> Sequence[Action]:
         """Allowed looks from points not behind the current pose and not at it (at any heading)."""
-        z0 = pose[1] - 1e-9
-        return [a for a in self.all_actions if a.target[1] >= z0 and position(a.target) != pose]
+        z0 = cast("tuple[float, float]", pose)[1] - 1e-9  # poses are (x, z), targets (x, z) or (x, z, pan)
+        return [a for a in self.all_actions
+                if cast("tuple[float, ...]", a.target)[1] >= z0 and position(a.target) != pose]
 
     def notes(self) -> Sequence[str]:
         """What the model leaves out: dropped hypotheses (Fig. 7); with motion noise, its approximations."""

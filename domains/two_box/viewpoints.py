@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -139,7 +139,8 @@ class Viewpoints:
 
         ``at_every_pan(~allowed)`` marks the points with no allowed heading.
         """
-        return np.asarray(mask, dtype=bool).reshape(len(self.grid_points), len(self.pans)).all(axis=1)
+        per_pan = np.asarray(mask, dtype=bool).reshape(len(self.grid_points), len(self.pans))
+        return cast(np.ndarray, per_pan.all(axis=1))  # an array: the reduction keeps axis 0
 
     def index_of(self, target: object) -> int:
         """Row of :attr:`points` of the allowed viewpoint ``target`` (an action's target).

@@ -19,6 +19,7 @@ from beliefplan import Action, Belief, Decision, Pose, Simulator, Step
 from beliefplan.simulate import as_generator
 from sensors.stereo import StereoPair
 
+from .belief import TwoBoxBelief
 from .simulation import look, look_from, render_look
 from .viewpoints import position
 
@@ -72,6 +73,7 @@ class TwoBoxWorld(Simulator):
         (:func:`~domains.two_box.simulation.look_from`); the returned world
         carries the new error.
         """
+        assert isinstance(belief, TwoBoxBelief)  # the looks are fused into the two-box belief
         p = self.problem
         sensor = p.sensor
         k = p.scenario.motion_noise
@@ -79,15 +81,15 @@ class TwoBoxWorld(Simulator):
             dist = math.dist(pose, position(action.target))  # type: ignore[arg-type]
             err = np.asarray(world["pose_error"]) + rng.normal(0.0, k * math.sqrt(dist), 2)
             world = {**world, "pose_error": err}
-            seen = look_from(p.scenario, sensor.rig(action), world, belief, rng,  # type: ignore
+            seen = look_from(p.scenario, sensor.rig(action), world, belief, rng,
                              err, sensor.pose_var(belief, pose, action))
         else:
-            seen = look(p.scenario, sensor.rig(action), world, belief, rng)  # type: ignore[arg-type]
-        reading, pr = sensor.look_reading(belief, action, seen, pose)  # type: ignore[arg-type]
+            seen = look(p.scenario, sensor.rig(action), world, belief, rng)
+        reading, pr = sensor.look_reading(belief, action, seen, pose)
         events = seen.events(world)
         if pr.label != seen.combination:
             events += ("fallback",)
-        cost = p.action_cost(belief, pose, action)  # type: ignore[arg-type]
+        cost = p.action_cost(belief, pose, action)
         return Step(pr.labels[pr.classify(seen.distance)], cost, world, events, reading)
 
     def realized_decision_cost(self, world: Any, pose: Pose, decision: Decision) -> float:
