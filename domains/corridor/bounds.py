@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from statistics import NormalDist
 from typing import Any, Protocol
 
@@ -118,7 +118,7 @@ class CorridorBounds(SearchHints):
     def __init__(self, corridor: CorridorParameters) -> None:
         self.corridor = corridor
         self.viewpoints = np.array(corridor.viewpoints, dtype=float)
-        self.index = {v: i for i, v in enumerate(corridor.viewpoints)}
+        self.index: dict[Hashable, int] = {v: i for i, v in enumerate(corridor.viewpoints)}
         self.noise_var = np.array([corridor.noise_sd(v) ** 2 for v in corridor.viewpoints])
         self.bin_probs, self.bin_means = discretize_normal(0.0, 1.0, corridor.bins)
         self.r_min = float(self.noise_var.min())  # the least noisy look: from the farthest viewpoint

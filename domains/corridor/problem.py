@@ -11,8 +11,8 @@ sensor).  The model is described in :mod:`domains.corridor`.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Hashable, Sequence
+from typing import Any, cast
 
 from beliefplan import (
     Action,
@@ -84,7 +84,7 @@ class _Costs(CostModel):
         self.decision_cost_range = (lo, hi)
 
     def action_cost(self, belief: Belief, pose: Any, action: Action) -> float:
-        return self.c.move_cost * abs(float(action.target) - float(pose)) + self.c.observe_cost
+        return self.c.move_cost * abs(float(cast(float, action.target)) - float(pose)) + self.c.observe_cost
 
     def decision_cost(self, belief: Belief, pose: Any, decision: Decision) -> float:
         c = self.c
@@ -223,9 +223,10 @@ class Corridor(Problem):
         """Standard deviation of a width measurement taken at ``x``."""
         return self.sigma0 + self.sigma_per_m * (self.gap_position - x)
 
-    def _look(self, x: float) -> LinearGaussianMeasurement:
+    def _look(self, x: Hashable) -> LinearGaussianMeasurement:
         """The width measurement from ``x``: conditional-mean bins of the posterior mean of ``w`` (m)."""
-        return LinearGaussianMeasurement(self.noise_sd(x) ** 2, bins=self.bins, name=WIDTH, unit=UNIT)
+        var = self.noise_sd(cast(float, x)) ** 2  # the looks' targets are the viewpoints' x
+        return LinearGaussianMeasurement(var, bins=self.bins, name=WIDTH, unit=UNIT)
 
     def p_wide(self, belief: Belief, pose: Any = None) -> float:
         """:math:`P(w \\ge W)` under a Gaussian belief (the same from every pose)."""
@@ -243,7 +244,7 @@ class Corridor(Problem):
 
     # -------------------------------------------------------------- hooks
     def actions(self, belief: Belief, pose: Any) -> Sequence[Action]:
-        return tuple(a for a in self.looks if a.target >= float(pose) - 1e-9)
+        return tuple(a for a in self.looks if cast(float, a.target) >= float(pose) - 1e-9)
 
 
 class _World(Simulator):

@@ -17,9 +17,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Ellipse  # noqa: E402
 
+from beliefplan import Belief, GaussianBelief  # noqa: E402
 from beliefplan.plans import DecisionNode  # noqa: E402
 
 __all__ = ["plot_plan"]
+
+
+def _cov(belief: Belief | None) -> np.ndarray:
+    assert isinstance(belief, GaussianBelief)  # the plan's beliefs are Gaussian
+    return belief.cov
 
 
 def _ellipse(ax: Any, center: np.ndarray, cov: np.ndarray, color: str) -> None:
@@ -62,13 +68,13 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
     while isinstance(node, DecisionNode):
         br = max(node.branches, key=lambda b: b.probability)
         nxt = np.asarray(node.action.target, float)
-        ax.annotate("", nxt, est, arrowprops=dict(arrowstyle="->", color="r", lw=1.5))
+        ax.annotate("", (nxt[0], nxt[1]), est, arrowprops=dict(arrowstyle="->", color="r", lw=1.5))
         for b in node.branches:
-            _ellipse(ax, problem.estimate(b.node.belief, b.node.pose), b.node.belief.cov, "0.6")
+            _ellipse(ax, problem.estimate(b.node.belief, b.node.pose), _cov(b.node.belief), "0.6")
         node = br.node
         est = problem.estimate(node.belief, node.pose)
-        _ellipse(ax, est, node.belief.cov, "r")
-    ax.annotate("", np.asarray(goal), est, arrowprops=dict(arrowstyle="->", color="g", lw=1.5))
+        _ellipse(ax, est, _cov(node.belief), "r")
+    ax.annotate("", (goal[0], goal[1]), est, arrowprops=dict(arrowstyle="->", color="g", lw=1.5))
     ax.set_xlim(lo_x, hi_x)
     ax.set_ylim(lo_y, hi_y)
     ax.set_aspect("equal")

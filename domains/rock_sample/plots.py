@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from beliefplan import DiscreteBelief
 from beliefplan.plans import DecisionNode
 
 __all__ = ["plot_plan", "draw_grid"]
@@ -57,6 +58,7 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
         node, p, depth = stack.pop()
         if not isinstance(node, DecisionNode) or depth >= MAX_STEPS or node.belief is None:
             continue
+        assert isinstance(node.belief, DiscreteBelief)  # a POMDP's belief
         here = problem.robot_cell(np.asarray(node.belief.probs))
         if here is None:
             continue

@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from beliefplan import DiscreteBelief
 from beliefplan.plans import DecisionNode
 
 __all__ = ["plot_plan", "draw_map"]
@@ -58,6 +59,7 @@ def plot_plan(problem: Any, plan: Any, path: str) -> None:
             if b.label == "same":  # the robot's cell is not what it saw: said in the title
                 after_same = node.action.name
                 continue
+            assert isinstance(node.belief, DiscreteBelief)  # a POMDP's belief
             robot = problem.cells_of(np.asarray(node.belief.probs))[0]
             c = int(np.argmax(robot))
             v, h = CELLS[c]
