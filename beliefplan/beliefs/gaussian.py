@@ -6,7 +6,6 @@ observation density) is the Kalman measurement update, computed by filterpy.
 
 from __future__ import annotations
 
-from collections.abc import Hashable
 from typing import Any, NamedTuple
 
 import numpy as np
