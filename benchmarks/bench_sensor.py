@@ -24,7 +24,7 @@ import functools
 import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 if __name__ == "__main__":  # a script of the checkout: `benchmarks` is not installed, its parent is the root
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -55,7 +55,10 @@ def width_sensor_outcomes(belief: Any, action: Any, r: float, bin_probs: Any, bi
     from beliefplan import Condition, GaussianBelief, Outcome
 
     mu, var = float(belief.mean[0]), float(belief.cov[0, 0])
-    mu_, var_, r_ = np.float64(mu), np.float64(var), np.float64(r)
+    # numpy scalars, indexed below as 0-d arrays ([..., None]), which numpy's stubs do not describe
+    mu_: Any = np.float64(mu)
+    var_: Any = np.float64(var)
+    r_: Any = np.float64(r)
     zs = mu_[..., None] + np.sqrt(var_ + r_)[..., None] * bin_means
     gain = var_ * (1.0 / (var_ + r_))
     z0 = zs[..., 0]
@@ -66,7 +69,8 @@ def width_sensor_outcomes(belief: Any, action: Any, r: float, bin_probs: Any, bi
     a = var * (1.0 / (var + r))
     ends = (-math.inf, *(mu + math.sqrt(a * (var + r) * a) * inner_edges).tolist(), math.inf)
     conds = [Condition.interval("w", ends[k], ends[k + 1], unit="m") for k in range(len(ends) - 1)]
-    return [Outcome(p, GaussianBelief._trusted(m, cov, belief.key_decimals), action.target, f"bin{k} w~{m:.4f}", c)
+    return [Outcome(p, GaussianBelief._trusted(m, cov, belief.key_decimals), action.target,
+                    f"bin{k} w~{m:.4f}", c)
             for k, (p, m, c) in enumerate(zip(bin_probs.tolist(), means.tolist(), conds))]
 
 
@@ -94,14 +98,18 @@ def run(profile: str = "quick", log: Any = print) -> dict[str, Any]:
         log(f"{rule:18s}  matrix path {t['matrix'].median * 1e6 / n:7.1f} us/look   fast path "
             f"{t['fast'].median * 1e6 / n:7.1f} us/look   x{ratio:.2f} ({lo:.2f}-{hi:.2f})   "
             f"equal to the bit: {equal}")
+    from domains.corridor.problem import Corridor
+
     corridor = beliefplan.make("corridor")
+    sensor = corridor.sensor
+    assert isinstance(corridor, Corridor) and isinstance(sensor, beliefplan.LinearGaussianSensor)
     act = corridor.actions(corridor.initial_belief, 0.0)[10]
-    r = corridor.noise_sd(act.target) ** 2
+    r = corridor.noise_sd(cast(float, act.target)) ** 2
     bin_probs, bin_means = beliefplan.beliefs.discretize_normal(0.0, 1.0, corridor.bins)
     inner = beliefplan.beliefs.normal_bin_edges(corridor.bins)[1:-1]
 
     def core_looks() -> list[Any]:
-        corridor.sensor.look(act.target)._cache.clear()  # every belief a miss
+        sensor.look(act.target)._cache.clear()  # every belief a miss
         return [corridor.outcomes(b, 0.0, act) for b in beliefs]
 
     def own_looks() -> list[Any]:

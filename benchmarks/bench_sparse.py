@@ -24,6 +24,7 @@ runner suite ``sparse`` (``python -m benchmarks --suite full --only sparse``).
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import sys
@@ -139,10 +140,10 @@ def search_row(spec: str, horizon: int, try_dense: bool, repeats: int) -> dict[s
     def again(k: str) -> Any:
         return beliefplan.plan(models[k], horizon=horizon)
 
-    t_first = measure({k: (lambda k=k: first(k)) for k in paths}, repeats=repeats, memory=False)
+    t_first = measure({k: functools.partial(first, k) for k in paths}, repeats=repeats, memory=False)
     for k in paths:  # build the arrays once, then time plans with them cached
         first(k)
-    t_again = measure({k: (lambda k=k: again(k)) for k in paths}, repeats=repeats, memory=False)
+    t_again = measure({k: functools.partial(again, k) for k in paths}, repeats=repeats, memory=False)
     values = {k: t_first[k].result.expected_cost for k in paths}
     agree = max(values.values()) - min(values.values()) <= 1e-9 * max(1.0, *(abs(v) for v in values.values()))
     if not agree:

@@ -49,7 +49,8 @@ def myopic_costs(problem: beliefplan.Problem, horizon: int, episodes: int, seed:
     assert sim is not None, f"{problem.name} declares no simulator"
     for e in range(episodes):
         world = sim.sample_world(rng)
-        b, x = problem.initial_belief, problem.initial_pose
+        b: beliefplan.Belief | None = problem.initial_belief
+        x = problem.initial_pose
         total, disc = 0.0, 1.0
         for t in range(horizon + 1):
             key = (x, b, t == horizon)

@@ -41,7 +41,7 @@ MODELS_DIR = SHARED / "pomdp-models"
 SARSOP_SRC = SHARED / "peers" / "sarsop"
 
 #: (model file, budgets in the full suite); the quick suite runs Tiger and RockSample(4,4) briefly.
-FULL = [
+FULL: list[tuple[str, tuple[float, ...]]] = [
     ("Tiger.pomdp", (10, 60, 300)),
     ("RockSample_4_4.pomdp", (10, 60, 300)),
     ("RockSample_5_5.pomdp", (10, 60, 300)),
@@ -50,8 +50,8 @@ FULL = [
     ("RockSample_7_8.pomdpx", (10, 60, 300)),
     ("RockSample_11_11.pomdpx", (10, 60, 300)),
 ]
-QUICK = [("Tiger.pomdp", (0.1, 1)), ("RockSample_4_4.pomdp", (1, 2))]
-TINY = [("Tiger.pomdp", (0.1,))]
+QUICK: list[tuple[str, tuple[float, ...]]] = [("Tiger.pomdp", (0.1, 1)), ("RockSample_4_4.pomdp", (1, 2))]
+TINY: list[tuple[str, tuple[float, ...]]] = [("Tiger.pomdp", (0.1,))]
 
 
 def cache_dir() -> Path:
