@@ -117,7 +117,8 @@ class POMDPSpec:
         """The same problem with ``C[row, col]`` (or ``D[row, col]``) raised by ``delta``."""
         arr = [list(r) for r in getattr(self, which)]
         arr[row][col] += delta
-        return dataclasses.replace(self, **{which: tuple(tuple(r) for r in arr)})
+        changed: dict[str, Any] = {which: tuple(tuple(r) for r in arr)}
+        return dataclasses.replace(self, **changed)
 
 
 @st.composite

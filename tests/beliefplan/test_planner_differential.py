@@ -57,7 +57,7 @@ def problems(draw: Any, *, kinds: tuple[str, ...] = ("pomdp", "viewpoint")) -> t
     return spec.build(), draw(st.integers(0, 3 if branching <= 8 else 2))
 
 
-EXACT = dict(hill_climb=False, prune_below=0.0)
+EXACT: dict[str, Any] = dict(hill_climb=False, prune_below=0.0)
 
 
 @given(problems())

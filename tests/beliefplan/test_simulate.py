@@ -14,6 +14,7 @@ import beliefplan
 from beliefplan import InvalidProblem
 
 # Simulation is costly: a fifth of the profile's examples (at least 8).
+assert settings.default is not None  # the profile conftest.py loads
 FEW = settings(max_examples=max(8, settings.default.max_examples // 5))
 EPISODES = 1000
 

@@ -86,6 +86,9 @@ def test_kalman_equals_grid_bayes_1d(m0: float, v0: float, y0: float, r: float) 
     assert fused == kalman and same == pytest.approx(evidence, rel=1e-12)
 
 
+assert settings.default is not None  # the profile conftest.py loads
+
+
 @settings(max_examples=max(10, settings.default.max_examples // 3))
 @given(
     st.tuples(coords, coords),

@@ -476,7 +476,7 @@ def test_missing_file_names_the_path(tmp_path):
         beliefplan.make("pomdp-file", path=str(missing))
     assert info.value.path == str(missing) and str(missing) in str(info.value)
     with pytest.raises(BeliefPlanError):
-        make_pomdp_file(path=42)  # type: ignore[arg-type]
+        make_pomdp_file(path=42)
 
 
 def test_read_from_a_written_file(tmp_path):

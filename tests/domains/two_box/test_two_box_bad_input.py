@@ -14,6 +14,7 @@ import json
 import math
 import re
 import time
+from typing import Any
 
 import numpy as np
 import pytest
@@ -413,7 +414,7 @@ def _run_fuzz(data: bytes, tmp_path, monkeypatch, run=cli) -> None:
         assert json.loads(proc.stdout)["problem"] == "two-box"
 
 
-_FUZZ = dict(deadline=None, derandomize=True, database=None,
+_FUZZ: dict[str, Any] = dict(deadline=None, derandomize=True, database=None,
              suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
