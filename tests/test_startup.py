@@ -194,7 +194,7 @@ def test_chi2_gate_equals_scipy_stats() -> None:
             assert chi2_gate(confidence, dof) == pytest.approx(want, rel=1e-15, abs=0.0)
     for bad in (0, -1, float("nan")):
         with pytest.raises(ValueError, match="dof"):
-            chi2_gate(0.95, bad)  # type: ignore[arg-type]
+            chi2_gate(0.95, bad)
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 7, 16, 33])

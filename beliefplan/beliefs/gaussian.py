@@ -41,7 +41,7 @@ def mahalanobis2(mean_a: Any, cov_a: Any, mean_b: Any, cov_b: Any) -> float:
     return float(d @ np.linalg.solve(s, d))
 
 
-def chi2_gate(confidence: float, dof: int) -> float:
+def chi2_gate(confidence: float, dof: float) -> float:
     """Threshold on :func:`mahalanobis2` at ``confidence``: the chi-square quantile with ``dof`` degrees.
 
     Computed as ``2 * scipy.special.gammaincinv(dof / 2, confidence)``, which is

@@ -80,7 +80,7 @@ def test_two_box_plan_with_six_bins_prints_seven_branches_with_their_conditions(
     assert sum(float(m["p"]) for m in root_branches(text)) == pytest.approx(1.0, abs=1e-3)
 
 
-def _l1_r1_band(conds: list[str]) -> list[tuple[float, float]]:
+def _l1_r1_band(conds: list[str]) -> list[tuple[float, ...]]:
     """The L1-R1 conditions as (low, high) on the gap, checked to meet end to end."""
     cells = []
     for c in conds:

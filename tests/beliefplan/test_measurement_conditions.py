@@ -1,5 +1,8 @@
 """LinearGaussianMeasurement's conditions, readings and cut predictions (``predict(belief, cuts=...)``)."""
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="arg-type,call-overload,operator,union-attr"
 from __future__ import annotations
 
 import math
@@ -162,4 +165,4 @@ def test_bad_cuts_and_names_are_refused_by_value() -> None:
     with pytest.raises(InvalidProblem, match="name"):
         LinearGaussianMeasurement(0.04, bins=2, name="")
     with pytest.raises(InvalidProblem, match="unit"):
-        LinearGaussianMeasurement(0.04, bins=2, unit=None)  # type: ignore[arg-type]
+        LinearGaussianMeasurement(0.04, bins=2, unit=None)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pytest
@@ -83,9 +83,10 @@ def test_simulation_does_not_touch_the_global_generator() -> None:
     problem = beliefplan.make("tiger")
     plan = beliefplan.plan(problem, horizon=2)
     np.random.seed(123)  # noqa: NPY002 - the legacy global state is the point
-    before = np.random.get_state()[1].copy()  # noqa: NPY002
+    state = cast("tuple[Any, ...]", np.random.get_state())  # noqa: NPY002 - the legacy tuple
+    before = state[1].copy()
     beliefplan.simulate(problem, plan, episodes=50, seed=1)
-    np.testing.assert_array_equal(np.random.get_state()[1], before)  # noqa: NPY002
+    np.testing.assert_array_equal(cast("tuple[Any, ...]", np.random.get_state())[1], before)  # noqa: NPY002
 
 
 def test_result_fields_are_consistent() -> None:

@@ -1,5 +1,8 @@
 """Corridor and light-dark outcomes as conditions: intervals, readings, executors, cuts."""
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="arg-type,union-attr"
 from __future__ import annotations
 
 import math

@@ -1,5 +1,8 @@
 """Belief types: Bayes fusion (eq. 1-2), Kalman vs grid Bayes, gating (eq. 5), validation."""
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="attr-defined"
 from __future__ import annotations
 
 import math

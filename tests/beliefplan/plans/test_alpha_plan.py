@@ -18,7 +18,9 @@ from beliefplan.plans.policy_xml import read_policy_vectors, write_policy
 @pytest.fixture(scope="module")
 def tiger_plan() -> tuple[object, AlphaPlan]:
     p = beliefplan.make("tiger-reset")
-    return p, beliefplan.plan(p, horizon=None, time_budget=10, target_gap=1e-2)
+    plan = beliefplan.plan(p, horizon=None, time_budget=10, target_gap=1e-2)
+    assert isinstance(plan, AlphaPlan)  # an infinite horizon's plan
+    return p, plan
 
 
 def test_plan_reports_both_bounds(tiger_plan):

@@ -7,6 +7,9 @@ the executor of the compressed plan, and a one-look threshold problem whose
 expected cost under a fixed plan is an integral done by quadrature.
 """
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="arg-type,call-overload"
 from __future__ import annotations
 
 import json

@@ -7,6 +7,9 @@ per-action FIB vectors below the exact Q-values, and the converged-tail reuse
 still admissible when the convergence tolerance is made coarse on purpose.
 """
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="attr-defined"
 from __future__ import annotations
 
 import math

@@ -79,7 +79,7 @@ def test_tiger_short_horizons_by_hand() -> None:
     assert beliefplan.plan(beliefplan.make("tiger"), horizon=0).expected_cost == pytest.approx(45)
     p1 = beliefplan.plan(beliefplan.make("tiger"), horizon=1)
     assert p1.expected_cost == pytest.approx(7.5)
-    assert p1.first_action.name == "listen"
+    assert p1.first_action is not None and p1.first_action.name == "listen"
 
 
 def test_dp_reproduces_the_literature_value() -> None:

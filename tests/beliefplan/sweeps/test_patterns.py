@@ -1,5 +1,8 @@
 """Canonical patterns of plans (beliefplan.sweeps.patterns): numbers out, branch order irrelevant."""
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="arg-type,attr-defined,union-attr"
 from __future__ import annotations
 
 import dataclasses

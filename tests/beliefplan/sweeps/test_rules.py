@@ -1,5 +1,8 @@
 """Planning rules fitted to sweeps (beliefplan.sweeps.rules), their pictures and the ``rules`` command."""
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="arg-type,operator"
 from __future__ import annotations
 
 import dataclasses

@@ -1,6 +1,9 @@
 """Light-dark (Platt et al. 2010): conformance, moving to sense, simulation, bad parameters,
 admissible bounds and the default plan against the exhaustive search."""
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="arg-type,attr-defined,index,misc,union-attr"
 from __future__ import annotations
 
 import math

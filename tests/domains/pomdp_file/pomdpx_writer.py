@@ -8,6 +8,9 @@ the flat arrays by a plain loop over every joint value -- sharing nothing
 with the reader but the format.
 """
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="arg-type"
 from __future__ import annotations
 
 import itertools

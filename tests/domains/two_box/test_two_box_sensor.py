@@ -1,6 +1,9 @@
 """The two-box second look: calibration on the real matcher, reports weighed by eq. 1-2, and the
 martingale that makes the planner's bounds admissible, each against an independent computation."""
 
+# Relaxed for now (issue 20 part 5): this test reaches domain attributes and optional fields of
+# objects the API types broadly (a registry Problem, a plan's X | None); its asserts check them.
+# mypy: disable-error-code="union-attr"
 from __future__ import annotations
 
 import itertools
