@@ -1,29 +1,42 @@
 """The POMDP field's standard models: beliefplan's infinite-horizon solver beside APPL SARSOP 0.96.
 
-Side by side in one run, on every model of ``shared/pomdp-models`` that loads:
+Side by side in one run, on every model of ``shared/pomdp-models``:
 
 * SARSOP's ``pomdpsol --timeout T`` and beliefplan's point-based solver
-  (:func:`beliefplan.pomdp.pointbased.solve`, ``time_budget=T``), each once at
-  the largest budget; the bounds at the start belief at each budget are read
-  from their bounds over time (SARSOP's progress table, our history);
+  (:func:`beliefplan.pomdp.pointbased.solve`, ``time_budget=T``) run *at the
+  same time*, SARSOP in a child process and ours in this one, so that the
+  machine's load slows both alike (2 cores: one each); each runs once at the
+  largest budget, and the bounds at the start belief at each budget are read
+  from their bounds over time (SARSOP's progress table, our history).  Both
+  clocks start after the model is loaded; both stop early at the same target
+  gap (SARSOP's ``--precision``);
 * the time ratio: beliefplan's first time to reach SARSOP's lower bound at the
   reference budget (60 s in the full suite), divided by that budget;
 * each beliefplan policy simulated by our simulator
   (:func:`beliefplan.pomdp.policy.simulate_policy`) and by SARSOP's own
-  ``pomdpsim`` on the policy file beliefplan wrote.
+  ``pomdpsim`` on the policy file beliefplan wrote, with 95 % intervals;
+* pomdp-py's POUCT on the RockSample models, ``planning_time`` seconds a
+  step, on the same instance (:mod:`benchmarks.pomdp_py_tabular`), episodes
+  seeded as ours;
+* each model's loading time and peak memory, measured in a fresh process.
+
+The full suite writes its tables and a bounds-over-time figure into
+``docs/benchmarks.md`` (between the ``generated: pomdp-standard`` markers) and
+``docs/img/pomdp-standard-bounds.png``.
 
 SARSOP is built once from ``shared/peers/sarsop`` (GPL-2.0; never copied into
 the repository) into ``~/.cache/beliefplan/sarsop`` (``BELIEFPLAN_SARSOP_CACHE``
-overrides): ``make -C src``, about 3 minutes on 2 cores.  Models that need the
-``.pomdpx`` reader are skipped with a note until it exists.
+overrides): ``make -C src``, about 3 minutes on 2 cores.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -39,19 +52,26 @@ ROOT = Path(__file__).resolve().parent.parent
 SHARED = ROOT.parent / "shared"
 MODELS_DIR = SHARED / "pomdp-models"
 SARSOP_SRC = SHARED / "peers" / "sarsop"
+DOCS = ROOT / "docs" / "benchmarks.md"
+FIGURE = ROOT / "docs" / "img" / "pomdp-standard-bounds.png"
+COMMAND = "python -m benchmarks --suite full --only pomdp-standard"
 
-#: (model file, budgets in the full suite); the quick suite runs Tiger and RockSample(4,4) briefly.
-FULL: list[tuple[str, tuple[float, ...]]] = [
-    ("Tiger.pomdp", (10, 60, 300)),
-    ("RockSample_4_4.pomdp", (10, 60, 300)),
-    ("RockSample_5_5.pomdp", (10, 60, 300)),
-    ("Hallway2.pomdp", (10, 60, 300)),
-    ("TagAvoid.pomdp", (10, 60, 300)),
-    ("RockSample_7_8.pomdpx", (10, 60, 300)),
-    ("RockSample_11_11.pomdpx", (10, 60, 300)),
+#: (model file, budgets, target gap) in the full suite.
+FULL = [
+    ("Tiger.pomdp", (0.1, 10, 60, 300), 1e-6),
+    ("RockSample_4_4.pomdp", (1, 10, 60, 300), 1e-3),
+    ("RockSample_5_5.pomdp", (10, 60, 300), 1e-3),
+    ("Hallway2.pomdp", (10, 60, 300), 1e-3),
+    ("TagAvoid.pomdp", (10, 60, 300), 1e-3),
+    ("RockSample_7_8.pomdpx", (10, 60, 300), 1e-3),
+    ("RockSample_11_11.pomdpx", (10, 60, 300), 1e-3),
 ]
-QUICK: list[tuple[str, tuple[float, ...]]] = [("Tiger.pomdp", (0.1, 1)), ("RockSample_4_4.pomdp", (1, 2))]
-TINY: list[tuple[str, tuple[float, ...]]] = [("Tiger.pomdp", (0.1,))]
+QUICK = [("Tiger.pomdp", (0.1, 1), 1e-6), ("RockSample_4_4.pomdp", (1, 2), 1e-3)]
+TINY = [("Tiger.pomdp", (0.1,), 1e-6)]
+#: The goals of issue 21 that name a time: (model, gap, seconds).
+GAP_GOALS = {"Tiger.pomdp": (1e-4, 0.1, 19.3714), "RockSample_4_4.pomdp": (1e-3, 1.0, 17.9245)}
+#: POUCT: (episodes, seconds a step, steps) per profile; RockSample models only.
+POUCT = {"full": (10, 1.0, 90), "quick": (1, 0.05, 8), "tiny": (0, 0.0, 0)}
 
 
 def cache_dir() -> Path:
@@ -84,23 +104,23 @@ _ROW = re.compile(
 )
 
 
-def run_sarsop(bin_dir: Path, model: Path, budget: float, policy: Path) -> dict[str, Any]:
-    """``pomdpsol`` with a time-out; its bounds over time from the progress table."""
-    t0 = time.perf_counter()
-    proc = subprocess.run(
-        [str(bin_dir / "pomdpsol"), str(model), "--timeout", f"{budget:g}", "-o", str(policy)],
-        capture_output=True,
-        text=True,
+def start_sarsop(bin_dir: Path, model: Path, budget: float, gap: float, policy: Path) -> subprocess.Popen[str]:
+    """``pomdpsol`` with a time-out and a target precision, started in the background."""
+    return subprocess.Popen(
+        [str(bin_dir / "pomdpsol"), str(model), "--timeout", f"{budget:g}", "--precision", f"{gap:g}",
+         "-o", str(policy)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
-    wall = time.perf_counter() - t0
+
+
+def sarsop_history(stdout: str) -> list[tuple[float, float, float]]:
+    """``(seconds, lower, upper)`` rows of ``pomdpsol``'s progress table."""
     hist = []
-    for line in proc.stdout.splitlines():
+    for line in stdout.splitlines():
         m = _ROW.match(line)
         if m:
-            hist.append(
-                (float(m.group(1)), float(m.group(4)), float(m.group(5)), int(m.group(3)), int(m.group(7)))
-            )
-    return {"history": hist, "wall": wall, "ok": proc.returncode == 0 and bool(hist)}
+            hist.append((float(m.group(1)), float(m.group(4)), float(m.group(5))))
+    return hist
 
 
 def run_pomdpsim(
@@ -108,21 +128,32 @@ def run_pomdpsim(
 ) -> tuple[float, float, float] | None:
     """SARSOP's ``pomdpsim`` on a policy file: (mean, CI low, CI high), or ``None``."""
     proc = subprocess.run(
-        [
-            str(bin_dir / "pomdpsim"),
-            "--simLen",
-            str(steps),
-            "--simNum",
-            str(episodes),
-            "--policy-file",
-            str(policy),
-            str(model),
-        ],
-        capture_output=True,
-        text=True,
+        [str(bin_dir / "pomdpsim"), "--simLen", str(steps), "--simNum", str(episodes),
+         "--policy-file", str(policy), str(model)],
+        capture_output=True, text=True,
     )
     m = re.search(r"^\s*\d+\s+(-?[\d.eE+-]+)\s+\((-?[\d.eE+-]+),\s*(-?[\d.eE+-]+)\)", proc.stdout, re.M)
     return (float(m.group(1)), float(m.group(2)), float(m.group(3))) if m else None
+
+
+_LOAD = """
+import json, resource, sys, time
+t = time.perf_counter()
+from domains.pomdp_file import read_model
+arrays = read_model(sys.argv[1]).sparse_arrays()
+print(json.dumps({"seconds": time.perf_counter() - t,
+                  "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                  "states": arrays.n_states, "nnz": arrays.nnz}))
+"""
+
+
+def measure_load(path: Path) -> dict[str, Any] | None:
+    """Seconds and peak resident memory (MiB) of reading ``path`` in a fresh interpreter."""
+    proc = subprocess.run([sys.executable, "-c", _LOAD, str(path)], capture_output=True, text=True, cwd=ROOT)
+    try:
+        return dict(json.loads(proc.stdout.strip().splitlines()[-1]))
+    except (ValueError, IndexError):
+        return None
 
 
 def _at(hist: list[tuple[float, ...]], t: float) -> tuple[float, float] | None:
@@ -134,162 +165,253 @@ def _at(hist: list[tuple[float, ...]], t: float) -> tuple[float, float] | None:
     return best
 
 
-def _first_reaching(hist: list[tuple[float, ...]], lower: float) -> float | None:
+def _first(hist: list[tuple[float, ...]], ok: Any) -> float | None:
     for h in hist:
-        if h[1] >= lower - 5e-5:  # SARSOP prints its bounds to 4 decimals
-            return h[0]
+        if ok(h):
+            return float(h[0])
     return None
 
 
-def _load(path: Path) -> Any:
-    return beliefplan.make("pomdp-file", path=str(path))
+def _fmt(v: Any, digits: int = 4) -> Any:
+    return None if v is None else round(float(v), digits)
 
 
 def run(ctx: Context) -> dict[str, Any]:
+    from beliefplan.plans.policy_xml import write_policy
+    from beliefplan.pomdp.pointbased import solve
+    from beliefplan.pomdp.policy import simulate_policy
+
     prof = ctx.profile
     models = {"tiny": TINY, "quick": QUICK}.get(prof.name, FULL)
+    full = prof.name == "full"
     bin_dir = ensure_sarsop(ctx.log)
     notes: list[str] = []
     if bin_dir is None:
         notes.append("SARSOP could not be built (no shared/peers/sarsop, make or g++): beliefplan alone.")
-    rows, sim_rows, plots, data = [], [], [], []
-    episodes = max(200, prof.episodes)
-    for fname, budgets in models:
+    rows, sim_rows, goal_rows, load_rows, pouct_rows, plots, data = [], [], [], [], [], [], []
+    episodes = 1000 if full else max(200, prof.episodes)
+    n_ep, step_s, pouct_steps = POUCT.get(prof.name, POUCT["quick"])
+    for fname, budgets, gap in models:
         path = MODELS_DIR / fname
+        if full:
+            ctx.log(f"[{NAME}] {fname}: loading in a fresh process")
+            ld = measure_load(path)
+            if ld is not None:
+                load_rows.append([fname, ld["states"], ld["nnz"], _fmt(ld["seconds"], 2), _fmt(ld["peak_mib"], 0)])
         try:
-            t_load = time.perf_counter()
-            problem = _load(path)
-            load_s = time.perf_counter() - t_load
+            problem = beliefplan.make("pomdp-file", path=str(path))
         except beliefplan.BeliefPlanError as exc:
             notes.append(f"{fname}: not run ({str(exc).splitlines()[0][:160]}).")
             continue
         arrays = problem.sparse_arrays()
         top = max(budgets)
-        ctx.log(f"[{NAME}] {fname}: beliefplan {top:g} s")
-        from beliefplan.pomdp.pointbased import solve
-        from beliefplan.pomdp.policy import simulate_policy
-
-        sol = solve(arrays, time_budget=top, target_gap=1e-6 if "Tiger" in fname else 1e-4)
-        ours = [tuple(h) for h in sol.history]
         tmp = Path(tempfile.mkdtemp(prefix="bp-bench-"))
-        pol_ours = tmp / "beliefplan.policy"
-        from beliefplan.plans.policy_xml import write_policy
-
-        write_policy(pol_ours, sol.policy.vectors, sol.policy.actions, model=fname)
-        theirs: list[tuple[float, ...]] = []
+        sar = None
         if bin_dir is not None:
-            ctx.log(f"[{NAME}] {fname}: SARSOP {top:g} s")
-            sar = run_sarsop(bin_dir, path, top, tmp / "sarsop.policy")
-            theirs = sar["history"]
-        ref = 60.0 if 60 in budgets else top
+            sar = start_sarsop(bin_dir, path, top, gap, tmp / "sarsop.policy")
+        ctx.log(f"[{NAME}] {fname}: beliefplan and SARSOP side by side, {top:g} s")
+        sol = solve(arrays, time_budget=top, target_gap=gap)
+        ours = [tuple(h) for h in sol.history]
+        theirs: list[tuple[float, float, float]] = []
+        if sar is not None:
+            out, _err = sar.communicate()
+            theirs = sarsop_history(out)
+        pol_ours = tmp / "beliefplan.policy"
+        write_policy(pol_ours, sol.policy.vectors, sol.policy.actions, model=fname)
         for t in budgets:
             o, s = _at(ours, t), _at(theirs, t)
-            rows.append(
-                [
-                    fname,
-                    t,
-                    o[0] if o else None,
-                    o[1] if o else None,
-                    s[0] if s else None,
-                    s[1] if s else None,
-                    None if not (o and s) else o[0] >= s[0] - 1e-4,
-                    None if not (o and s) else o[1] <= s[1] + 1e-4,
-                ]
-            )
+            rows.append([
+                fname, t, _fmt(o[0]) if o else None, _fmt(o[1]) if o else None,
+                _fmt(s[0]) if s else None, _fmt(s[1]) if s else None,
+                None if not (o and s) else o[0] >= s[0] - 1e-4,
+                None if not (o and s) else o[1] <= s[1] + 1e-4,
+            ])
+        ref = 60.0 if 60 in budgets else top
         s_ref = _at(theirs, ref)
         ratio = None
         if s_ref is not None:
-            reach = _first_reaching(ours, s_ref[0])
+            reach = _first(ours, lambda h, lo=s_ref[0]: h[1] >= lo - 5e-5)  # SARSOP prints 4 decimals
             ratio = None if reach is None else reach / ref
+        if fname in GAP_GOALS:
+            g_gap, g_t, g_val = GAP_GOALS[fname]
+            t_ours = _first(ours, lambda h, gg=g_gap: h[2] - h[1] < gg)
+            t_sar = _first(theirs, lambda h, gg=g_gap: h[2] - h[1] < gg)
+            lo_at = _at(ours, t_ours) if t_ours is not None else None
+            goal_rows.append([
+                fname, g_val, g_gap, g_t, _fmt(t_ours, 3), _fmt(lo_at[0]) if lo_at else None,
+                None if t_ours is None else t_ours <= g_t, _fmt(t_sar, 3),
+            ])
+        ctx.log(f"[{NAME}] {fname}: simulating the policy ({episodes} episodes)")
         sim = simulate_policy(sol.policy, episodes=episodes, seed=ctx.seed)
         ps = run_pomdpsim(bin_dir, path, pol_ours, episodes, sim.steps) if bin_dir is not None else None
-        sim_rows.append(
-            [
-                fname,
-                sol.lower,
-                sim.mean,
-                f"[{sim.ci95[0]:.4f}, {sim.ci95[1]:.4f}]",
-                sim.ci95[0] - sim.tail <= sol.lower <= sim.ci95[1] + sim.tail,
-                None if ps is None else ps[0],
-                None if ps is None else f"[{ps[1]:.4f}, {ps[2]:.4f}]",
-                None if ps is None else ps[1] <= sol.lower <= ps[2],
-                ratio,
-            ]
-        )
-        data.append(
-            {
-                "model": fname,
-                "load_s": load_s,
-                "beliefplan": ours,
-                "sarsop": theirs,
-                "stats": sol.stats.as_dict(),
-                "time_ratio": ratio,
-                "reference_budget": ref,
-            }
-        )
+        sim_rows.append([
+            fname, _fmt(sol.lower), _fmt(sol.upper), _fmt(sim.mean),
+            f"[{sim.ci95[0]:.4f}, {sim.ci95[1]:.4f}]",
+            sim.ci95[0] - sim.tail <= sol.lower <= sim.ci95[1] + sim.tail,
+            None if ps is None else _fmt(ps[0]), None if ps is None else f"[{ps[1]:.4f}, {ps[2]:.4f}]",
+            None if ps is None else ps[1] <= sol.lower <= ps[2],
+            None if ps is None else sol.lower <= ps[2],
+            None if ratio is None else round(ratio, 3),
+        ])
+        pouct = None
+        if fname.startswith("RockSample") and n_ep:
+            from benchmarks.pomdp_py_tabular import run_pouct
+
+            ctx.log(f"[{NAME}] {fname}: POUCT, {n_ep} episodes at {step_s:g} s a step")
+            try:
+                pouct = run_pouct(arrays, episodes=n_ep, seed=ctx.seed, planning_time=step_s,
+                                  steps=pouct_steps, log=ctx.log)
+            except ImportError:
+                notes.append("pomdp-py is not installed (pip install -e .[peers]): no POUCT rows.")
+                n_ep = 0
+            if pouct is not None:
+                lo_ci, hi_ci = pouct.ci95
+                pouct_rows.append([fname, n_ep, step_s, _fmt(pouct.mean), f"[{lo_ci:.3f}, {hi_ci:.3f}]",
+                                   round(sum(pouct.steps) / len(pouct.steps), 1), _fmt(sol.lower), _fmt(sim.mean)])
+        data.append({
+            "model": fname, "budgets": budgets, "target_gap": gap, "beliefplan": ours, "sarsop": theirs,
+            "stats": sol.stats.as_dict(), "time_ratio": ratio, "reference_budget": ref,
+            "simulation": sim.to_dict(), "pomdpsim": ps,
+            "pouct": None if pouct is None else {"rewards": pouct.rewards, "steps": pouct.steps,
+                                                 "planning_time": pouct.planning_time},
+        })
         series = [
             {"label": "beliefplan lower", "x": [h[0] for h in ours], "y": [h[1] for h in ours], "style": "-"},
             {"label": "beliefplan upper", "x": [h[0] for h in ours], "y": [h[2] for h in ours], "style": "-"},
         ]
         if theirs:
             series += [
-                {
-                    "label": "SARSOP lower",
-                    "x": [h[0] for h in theirs],
-                    "y": [h[1] for h in theirs],
-                    "style": "--",
-                },
-                {
-                    "label": "SARSOP upper",
-                    "x": [h[0] for h in theirs],
-                    "y": [h[2] for h in theirs],
-                    "style": "--",
-                },
+                {"label": "SARSOP lower", "x": [h[0] for h in theirs], "y": [h[1] for h in theirs],
+                 "style": "--"},
+                {"label": "SARSOP upper", "x": [h[0] for h in theirs], "y": [h[2] for h in theirs],
+                 "style": "--"},
             ]
-        plots.append(
-            {
-                "id": fname.split(".")[0],
-                "title": f"{fname}: bounds at the start belief over time",
-                "xlabel": "seconds",
-                "ylabel": "discounted reward",
-                "logx": True,
-                "series": series,
-            }
-        )
+        plots.append({
+            "id": fname.split(".")[0], "title": f"{fname}: bounds at the start belief over time",
+            "xlabel": "seconds", "ylabel": "discounted reward", "logx": True, "series": series,
+        })
         shutil.rmtree(tmp, ignore_errors=True)
     tables = [
         {
-            "title": "Bounds at the start belief at the same time budgets (SARSOP's clock and ours)",
-            "columns": [
-                "model",
-                "budget s",
-                "beliefplan lower",
-                "beliefplan upper",
-                "SARSOP lower",
-                "SARSOP upper",
-                "lower >= SARSOP's",
-                "upper <= SARSOP's",
-            ],
+            "title": "Bounds at the start belief at the same time budgets (both solvers at once, each its own clock)",
+            "columns": ["model", "budget s", "beliefplan lower", "beliefplan upper", "SARSOP lower",
+                        "SARSOP upper", "lower >= SARSOP's", "upper <= SARSOP's"],
             "rows": rows,
-            "note": "Both solvers run once at the largest budget; the bounds at smaller budgets are read from "  # noqa: E501
-            "their bounds over time. Tiger's beliefplan run stops at a gap of 1e-6.",
+            "note": "Each solver runs once at the largest budget, both at the same time; the bounds at smaller "
+                    "budgets are read from their bounds over time. Both stop at the target gap (Tiger 1e-6, "
+                    "the others 1e-3: SARSOP's --precision). Comparisons allow SARSOP's 4 printed decimals.",
+        },
+        {
+            "title": "The goals with a time: when the gap first fell below the goal's",
+            "columns": ["model", "optimum", "gap goal", "within s", "beliefplan s", "beliefplan lower then",
+                        "met", "SARSOP s"],
+            "rows": goal_rows,
+            "note": "beliefplan's time is solve()'s own (the model loaded, this process warm); SARSOP's is its "
+                    "progress table's.",
         },
         {
             "title": "beliefplan's policy simulated by our simulator and by SARSOP's pomdpsim; time ratio",
-            "columns": [
-                "model",
-                "lower bound",
-                "ours: mean",
-                "ours: 95% CI",
-                "lower in CI",
-                "pomdpsim: mean",
-                "pomdpsim: 95% CI",
-                "lower in CI",
-                "time ratio (to SARSOP's lower at ref. budget)",
-            ],
+            "columns": ["model", "lower bound", "upper bound", "ours: mean", "ours: 95% CI", "lower in CI",
+                        "pomdpsim: mean", "pomdpsim: 95% CI", "lower in CI", "lower <= CI top",
+                        "time ratio"],
             "rows": sim_rows,
-            "note": f"{episodes} episodes each; the time ratio is beliefplan's time to reach SARSOP's lower bound "  # noqa: E501
-            "at the reference budget (60 s in the full suite), divided by that budget.",
+            "note": f"{episodes} episodes each, of the same length in both simulators. The lower bound is a "
+                    "guarantee: the policy's value may exceed it, so 'lower <= CI top' is the test that could "
+                    "refute it, 'lower in CI' asks for agreement. Time ratio: beliefplan's first time to reach "
+                    "SARSOP's lower bound at 60 s (the largest budget where 60 s is not one), over that budget.",
         },
     ]
-    return {"tables": tables, "plots": plots, "notes": notes, "data": {"models": data}}
+    if pouct_rows:
+        tables.append({
+            "title": "pomdp-py POUCT on the same RockSample instances (exact belief tracking, random rollouts)",
+            "columns": ["model", "episodes", "s a step", "POUCT mean", "POUCT 95% CI", "mean steps",
+                        "beliefplan lower", "beliefplan simulated"],
+            "rows": pouct_rows,
+            "note": "POUCT plans every step for the stated time (max depth 90, exploration constant the reward "
+                    "span); the agent's belief is exact (Bayes' rule on the model's arrays).",
+        })
+    if load_rows:
+        tables.append({
+            "title": "Loading each model in a fresh process",
+            "columns": ["model", "states", "non-zeros", "seconds", "peak MiB"], "rows": load_rows,
+            "note": "read_model + sparse_arrays, timed with perf_counter; peak resident memory from getrusage.",
+        })
+    result = {"tables": tables, "plots": plots, "notes": notes, "data": {"models": data}}
+    if full:
+        try:
+            write_docs(result, ctx)
+        except OSError as exc:  # the figures must never be lost to a docs problem
+            notes.append(f"docs/benchmarks.md not updated: {exc}")
+    return result
+
+
+# ---------------------------------------------------------------------- the docs block
+def _figure(plots: list[dict[str, Any]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from beliefplan.plotting import save_figure
+
+    n = len(plots)
+    cols = 2
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(11, 3.2 * rows), squeeze=False)
+    for ax, spec in zip(axes.ravel(), plots):
+        for s in spec["series"]:
+            if s["x"]:
+                color = "C0" if s["label"].startswith("beliefplan") else "C3"
+                ax.step(s["x"], s["y"], s["style"], where="post", color=color, label=s["label"], lw=1.2)
+        ax.set_xscale("log")
+        ax.set_title(spec["id"], fontsize=10)
+        ax.set_xlabel("seconds")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in axes.ravel()[n:]:
+        ax.set_axis_off()
+    fig.suptitle("Bounds at the start belief over time: beliefplan (solid) and SARSOP (dashed), side by side")
+    fig.tight_layout()
+    save_figure(fig, str(path), dpi=90)
+    plt.close(fig)
+
+
+def write_docs(result: dict[str, Any], ctx: Context) -> None:
+    """Replace the ``generated: pomdp-standard`` block of docs/benchmarks.md; draw the figure."""
+    from benchmarks.machine import machine_info
+    from benchmarks.report import markdown_table
+
+    FIGURE.parent.mkdir(parents=True, exist_ok=True)
+    _figure(result["plots"], FIGURE)
+    info = machine_info()
+    when = time.strftime("%Y-%m-%d", time.gmtime())
+    lines = [
+        f"Measured with `{COMMAND}` on {when} ({info.get('cpu', 'CPU')}, {info.get('cores_usable', '?')} "
+        f"cores shared with other work; load averages at the end {ctx_load()}), commit "
+        f"{info.get('git_commit', '?')}, {info.get('python', '')}.",
+        "",
+    ]
+    for t in result["tables"]:
+        lines += [f"**{t['title']}**", "", markdown_table(t).rstrip(), "", t.get("note", ""), ""]
+    for n in result["notes"]:
+        lines += [f"* {n}"]
+    lines += ["", f"![bounds over time]({FIGURE.relative_to(DOCS.parent).as_posix()})", ""]
+    block = "\n".join(lines)
+    text = DOCS.read_text(encoding="utf-8")
+    start = f"<!-- generated: pomdp-standard ({COMMAND}) -->\n"
+    end = "<!-- end generated: pomdp-standard -->"
+    pat = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
+    new = start + block + end
+    text = pat.sub(lambda _m: new, text) if pat.search(text) else text.rstrip() + "\n\n" + new + "\n"
+    tmp = DOCS.with_suffix(".md.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, DOCS)
+    ctx.log(f"[{NAME}] wrote {DOCS} and {FIGURE}")
+
+
+def ctx_load() -> str:
+    """The 1-, 5- and 15-minute load averages now."""
+    try:
+        return ", ".join(f"{v:.1f}" for v in os.getloadavg())
+    except OSError:
+        return "unknown"

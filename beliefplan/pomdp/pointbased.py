@@ -74,6 +74,50 @@ from .upper import FIBResult, Sawtooth, fast_informed_bound
 __all__ = ["SolverOptions", "SolverStats", "Solution", "solve"]
 
 
+#: The choices of :attr:`SolverOptions.kernels`.
+KERNELS = ("auto", "numba", "numpy")
+#: Groups of at most this many states have their corners backed up too (:meth:`_Solver.sweep_upper`).
+CORNER_MAX_STATES = 32
+#: Rounds of :meth:`_Solver.sweep_upper` (revaluing small groups' children that are not nodes between them).
+SWEEP_ROUNDS = 30
+#: ``kernels="auto"`` compiles (numba) for groups of more states than this ...
+AUTO_MIN_STATES = 32
+#: ... when the time budget is at least this many seconds (or there is none), switching after
+#: :data:`AUTO_SWITCH_AFTER` seconds: numba's import and the loading of the compiled code cost about a
+#: second on a quiet machine (three under load), more than a short run gains.
+AUTO_MIN_BUDGET = 10.0
+AUTO_SWITCH_AFTER = 2.0
+
+
+def _kernels(opts: SolverOptions, fm: Factored) -> tuple[Any, str, bool]:
+    """The inner loops to start with (:mod:`.kernels` compiled, :mod:`.kernels_np` numpy), and whether to
+    switch to the compiled ones once the run has lasted :data:`AUTO_SWITCH_AFTER` seconds."""
+    want = opts.kernels
+    later = False
+    if want == "auto":
+        big = max(fm.size(x) for x in range(fm.n_groups)) > AUTO_MIN_STATES
+        long = opts.time_budget is None or opts.time_budget >= AUTO_MIN_BUDGET
+        later = big and long
+        want = "numpy"
+    if want == "numba":
+        kernels = _compiled()
+        if kernels is None:
+            raise InvalidProblem("kernels='numba' needs numba installed")
+        return kernels, "numba", False
+    from . import kernels_np
+
+    return kernels_np, "numpy", later
+
+
+def _compiled() -> Any:
+    """:mod:`.kernels`, or ``None`` where numba cannot be imported."""
+    try:
+        from . import kernels
+    except ImportError:  # pragma: no cover - numba is a declared dependency
+        return None
+    return kernels
+
+
 @dataclass(frozen=True)
 class SolverOptions:
     """Options of :func:`solve` (see there)."""
@@ -85,6 +129,8 @@ class SolverOptions:
     max_depth: int = 400
     init_fraction: float = 0.25
     report_every: float = 5.0
+    sweeps: bool = True
+    kernels: str = "auto"
 
     def __post_init__(self) -> None:
         tb = self.time_budget
@@ -101,6 +147,8 @@ class SolverOptions:
         mt = self.max_trials
         if mt is not None and not (isinstance(mt, int) and not isinstance(mt, bool) and mt >= 0):
             raise InvalidProblem(f"max_trials must be an integer >= 0, got {mt!r}")
+        if self.kernels not in KERNELS:
+            raise InvalidProblem(f"kernels must be one of {', '.join(KERNELS)}, got {self.kernels!r}")
         if not 0.0 < self.epsilon_fraction <= 1.0:
             raise InvalidProblem(f"epsilon_fraction must be in (0, 1], got {self.epsilon_fraction!r}")
 
@@ -127,6 +175,9 @@ class SolverStats:
     fib_iterations : int
     fib_converged : bool
     seconds : float
+    kernels : str
+        ``"numba"`` or ``"numpy"``: which inner loops ran at the end (:attr:`SolverOptions.kernels`;
+        ``"auto"`` starts with numpy and may switch).
         Wall-clock time of the whole solve.
     """
 
@@ -140,6 +191,7 @@ class SolverStats:
     fib_iterations: int = 0
     fib_converged: bool = False
     seconds: float = 0.0
+    kernels: str = ""
 
     def as_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -173,46 +225,64 @@ class Solution:
 
 
 class _Lower:
-    """One group's alpha vectors, stored as columns (grown by doubling)."""
+    """One group's alpha vectors, stored as rows (grown by doubling)."""
 
-    def __init__(self, n: int, cap: int = 32) -> None:
-        self.V = np.zeros((n, cap))
+    def __init__(self, n: int, cap: int = 32, K: Any = None) -> None:  # noqa: N803
+        if K is None:
+            from . import kernels_np as K  # noqa: N812
+        self.K = K
+        self.V = np.zeros((cap, n))
         self.act = np.zeros(cap, dtype=np.int64)
+        self.ids = np.zeros(cap, dtype=np.int64)  # each vector's identity (a controller node)
         self.m = 0
+        self.evicted: list[int] = []  # the ids the last add removed
+        self.blocker = -1  # the id of the vector that kept the last add out
 
     @property
     def matrix(self) -> np.ndarray:
-        return self.V[:, : self.m]
+        """The vectors as columns, shape ``(n, m)``."""
+        return self.V[: self.m].T
 
-    def add(self, alpha: np.ndarray, action: int, tol: float) -> int:
-        """Add ``alpha`` unless a kept vector dominates it; drop the kept ones it dominates.
+    def add(self, alpha: np.ndarray, action: int, tol: float, vid: int = -1) -> int:
+        """Add ``alpha`` (id ``vid``) unless a kept vector dominates it; drop the kept ones it dominates.
 
-        Returns how many vectors were pruned (``-1``: ``alpha`` itself was not added).
+        Returns how many vectors were pruned (``-1``: ``alpha`` itself was not
+        added, and :attr:`blocker` is the id of a vector that dominates it);
+        :attr:`evicted` lists the ids removed.
         """
-        M = self.matrix
-        if self.m and np.any(np.all(M >= alpha[:, None] - tol, axis=0)):
+        K = self.K  # noqa: N806
+        self.evicted = []
+        if self.m and K.dominated_by(alpha, self.V, self.m, tol):
+            hit = np.flatnonzero(np.all(self.V[: self.m] >= alpha - tol, axis=1))
+            self.blocker = int(self.ids[hit[0]])
             return -1
-        dominated = np.all(alpha[:, None] >= M, axis=0) if self.m else np.zeros(0, dtype=bool)
-        removed = int(dominated.sum())
+        removed = 0
+        if self.m:
+            dominated = K.dominates(alpha, self.V, self.m)
+            removed = int(dominated.sum())
         if removed:
             keep = np.flatnonzero(~dominated)
             k = len(keep)
-            self.V[:, :k] = M[:, keep]
+            self.V[:k] = self.V[keep]
+            self.evicted = self.ids[: self.m][dominated].tolist()
             self.act[:k] = self.act[keep]
+            self.ids[:k] = self.ids[keep]
             self.m = k
-        if self.m >= self.V.shape[1]:
-            cap = 2 * self.V.shape[1]
-            V = np.zeros((self.V.shape[0], cap))
-            V[:, : self.m] = self.V[:, : self.m]
+        if self.m >= self.V.shape[0]:
+            cap = 2 * self.V.shape[0]
+            V = np.zeros((cap, self.V.shape[1]))
+            V[: self.m] = self.V[: self.m]
             self.V = V
             self.act = np.resize(self.act, cap)
-        self.V[:, self.m] = alpha
+            self.ids = np.resize(self.ids, cap)
+        self.V[self.m] = alpha
         self.act[self.m] = action
+        self.ids[self.m] = vid
         self.m += 1
         return removed
 
     def value(self, b: np.ndarray) -> float:
-        return float((b @ self.matrix).max())
+        return float((self.V[: self.m] @ b).max())
 
 
 @dataclass
@@ -220,7 +290,7 @@ class _Part:
     """One batch of successors (:class:`~beliefplan.pomdp.factored.Batch`) at a belief, with their bounds."""
 
     batch: Any
-    W: np.ndarray  # (n2, columns) unnormalized successor beliefs
+    W: np.ndarray  # (columns, n2) unnormalized successor beliefs, one per row
     p: np.ndarray  # (columns,) their probabilities
     lo: np.ndarray  # (columns,) P(o) * lower bound at the successor
     up: np.ndarray  # (columns,) P(o) * upper bound at the successor
@@ -233,6 +303,7 @@ class _Eval:
 
     qL: np.ndarray  # (A,)
     qU: np.ndarray  # (A,)
+    qR: np.ndarray  # (A,) the immediate rewards
     dec: np.ndarray  # (K,) the decisions' exact values
     parts: list[_Part]
 
@@ -251,75 +322,226 @@ class _Solver:
         self.t0 = t0
         self.stats = SolverStats()
         self.fm = fm = Factored(arrays, observed)
+        self.K, self.kernels, self.switch_later = _kernels(opts, fm)
         self.g = g = fm.discount
         n_a = fm.n_actions
         budget = opts.time_budget
         deadline = None if budget is None else t0 + opts.init_fraction * budget
         self.fib: FIBResult = fast_informed_bound(fm, deadline=deadline)
         Q = self.fib.Q
-        self.upper = [Sawtooth(Q[:, grp].max(axis=0), Q[:, grp]) for grp in fm.groups]
+        self.upper = [Sawtooth(Q[:, grp].max(axis=0), Q[:, grp], self.K) for grp in fm.groups]
         R = -np.asarray(arrays.C, dtype=float)
         scale = max(1.0, float(np.abs(R).max(initial=0.0)) / (1.0 - g))
         self.tol = 1e-10 * scale
-        self.lower = [_Lower(fm.size(x)) for x in range(fm.n_groups)]
-        # blind policies: alpha <- R_a + g T_a alpha from min R_a / (1 - g): increasing lower bounds
-        Ts = [t.tocsr() for t in arrays.T]
+        self.vmax = float(np.abs(R).max(initial=0.0)) / (1.0 - g)  # |V*| is at most this
+        if fm.n_decisions:
+            self.vmax = max(self.vmax, float(np.abs(np.concatenate(fm.decisions, axis=1)).max(initial=0.0)))
+        self.lower = [_Lower(fm.size(x), K=self.K) for x in range(fm.n_groups)]
+        # the controller (see :meth:`evaluate_controller`): each vector's action and, per batch, the
+        # vector it continues with after each column of that action; removed vectors are aliased to one
+        # that dominates them
+        self.refs: dict[int, tuple[int, int, list[tuple[int, np.ndarray, np.ndarray]]]] = {}
+        self.alias: dict[int, int] = {}
+        self.n_ids = 0
+        self._colmats: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.controller_seconds = 0.0
+        self.controller_ok = True
+        # blind policies: alpha <- R_a + g T_a alpha from min R_a / (1 - g): increasing lower bounds, every
+        # action at once through one block-diagonal product
+        import scipy.sparse as sp
+
+        n_s = arrays.n_states
+        Tblk = sp.block_diag([t.tocsr() for t in arrays.T], format="csr")  # noqa: N806
+        blind_all = np.repeat(R.min(axis=1, initial=0.0) / (1.0 - g), n_s)
+        Rflat = R.ravel()  # noqa: N806
+        for _ in range(10_000):
+            nxt = Rflat + g * (Tblk @ blind_all)
+            np.maximum(nxt, blind_all, out=nxt)  # monotone; guards round-off only
+            done = float(np.abs(nxt - blind_all).max()) <= 1e-9 * scale
+            blind_all = nxt
+            if done or (deadline is not None and time.perf_counter() >= deadline + 0.1 * (budget or 0)):
+                break
         for a in range(n_a):
-            alpha = np.full(arrays.n_states, float(R[a].min(initial=0.0)) / (1.0 - g))
-            for _ in range(10_000):
-                nxt = R[a] + g * (Ts[a] @ alpha)
-                nxt = np.maximum(nxt, alpha)  # monotone; guards round-off only
-                done = float(np.abs(nxt - alpha).max()) <= 1e-12 * scale
-                alpha = nxt
-                if done or (deadline is not None and time.perf_counter() >= deadline + 0.1 * (budget or 0)):
-                    break
+            alpha = blind_all[a * n_s : (a + 1) * n_s]
+            blind = {x: self.n_ids + x for x in range(fm.n_groups)}  # "always a" continues with itself
             for x, grp in enumerate(fm.groups):
-                self._add_lower(x, alpha[grp], a)
+                refs = []
+                for bi, bt in enumerate(fm.batches(x)):
+                    cols = np.flatnonzero(bt.action == a)
+                    if len(cols):
+                        refs.append((bi, cols, np.full(len(cols), blind[bt.x2], dtype=np.int64)))
+                self._add_lower(x, alpha[grp], a, refs)
         for x in range(fm.n_groups):
             for k in range(fm.n_decisions):
-                self._add_lower(x, fm.decisions[x][k], n_a + k)
+                self._add_lower(x, fm.decisions[x][k], n_a + k, None)
         self.root = fm.split(arrays.start)
-        self.seen: set[tuple[int, bytes]] = set()
+        self.seen: set[tuple[int, float]] = set()
+        hash_rng = np.random.default_rng(20081)  # fixed: keys are internal, never compared across runs
+        self._hash = [hash_rng.random(fm.size(x)) + 0.5 for x in range(fm.n_groups)]
+        # the graph of backed-up beliefs, for the upper bound's value iteration (:meth:`sweep_upper`)
+        self.node_of: dict[tuple[int, float], int] = {}
+        self.node_xb: list[tuple[int, np.ndarray]] = []
+        # per node: rewards, best decision, and per column: action, P(o), child node, fallback; small children
+        self.node_rec: list[tuple[Any, ...]] = []
+        self.node_vU: list[float] = []
+        self.corner_nodes: list[tuple[int, int, int]] = []  # (node, group, state)
+        # small groups: back up at every corner too, so that the sweeps lower the sawtooth's corners
+        for x in range(fm.n_groups):
+            n = fm.size(x)
+            if n <= CORNER_MAX_STATES:
+                for s in range(n):
+                    e = np.zeros(n)
+                    e[s] = 1.0
+                    self.backup(x, e)
+                    self.corner_nodes.append((self.node_of[self._key(x, e)], x, s))
         self.stats.init_seconds = time.perf_counter() - t0
         self.stats.fib_iterations = self.fib.iterations
         self.stats.fib_converged = self.fib.converged
+        self.stats.kernels = self.kernels
 
     # ----------------------------------------------------------------- bounds
-    def _add_lower(self, x: int, alpha: np.ndarray, action: int) -> None:
-        r = self.lower[x].add(alpha, action, self.tol)
-        self.stats.pruned += 1 if r < 0 else r
+    def use_compiled(self) -> None:
+        """From now on, the compiled kernels (same arrays, same results: ``test_kernels.py``)."""
+        self.switch_later = False
+        K = _compiled()  # noqa: N806
+        if K is None:  # pragma: no cover
+            return
+        self.K, self.kernels = K, "numba"
+        for L in self.lower:
+            L.K = K
+        for U in self.upper:
+            U.K = K
+
+    def _add_lower(self, x: int, alpha: np.ndarray, action: int, refs: Any) -> None:
+        """Add a vector (a controller node: ``refs`` its continuations, ``None`` for a decision)."""
+        vid = self.n_ids
+        self.n_ids += 1
+        low = self.lower[x]
+        r = low.add(alpha, action, self.tol, vid)
+        if r < 0:
+            self.alias[vid] = low.blocker
+            self.stats.pruned += 1
+            return
+        self.stats.pruned += r
+        for old in low.evicted:
+            self.alias[old] = vid
+            self.refs.pop(old, None)
+        if refs is not None:
+            self.refs[vid] = (x, action, refs)
+
+    def _resolve(self, vid: int) -> int:
+        """The live vector that ``vid`` stands for (itself, or the one that removed it)."""
+        path = []
+        while vid in self.alias:
+            path.append(vid)
+            vid = self.alias[vid]
+        for p in path[:-1]:  # path compression
+            self.alias[p] = vid
+        return vid
+
+    def _colmat(self, x: int, bi: int, col: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:math:`\\gamma\\, T_a(s, s') O_a(s', o)` of one batch column, as COO ``(s, s', value)``."""
+        key = (x, bi, col)
+        hit = self._colmats.get(key)
+        if hit is None:
+            bt = self.fm.batches(x)[bi]
+            T = bt.blocks[int(bt.block[col])].T.tocoo()
+            hit = (T.row.astype(np.int64), T.col.astype(np.int64), self.g * T.data * bt.O[T.col, col])
+            self._colmats[key] = hit
+        return hit
+
+    def evaluate_controller(self, max_unknowns: int = 20_000) -> bool:
+        """Raise every vector to the exact value of the controller it heads (policy evaluation).
+
+        A vector with its action and its continuation vectors is a node of a
+        finite-state controller (Hansen 1998); its value solves
+        :math:`\\alpha_k = R_{a_k} + \\gamma \\sum_{x', o} T_{a_k} \\mathrm{diag}(O_{a_k, o})\\,
+        \\alpha_{c(k, x', o)}`.  Every vector is at most that value (it was made
+        by a backup of continuations that have only risen since, or they were
+        replaced by vectors that dominate them), so the solution raises the
+        lower bound and keeps it the value of an executable policy.  Solved
+        directly (sparse LU) when the vectors have at most ``max_unknowns``
+        entries together; returns whether it ran.
+        """
+        t = time.perf_counter()
+        fm = self.fm
+        live: dict[int, tuple[int, int, int]] = {}  # id -> (group, row, offset)
+        off = 0
+        for vid, (x, _a, _refs) in self.refs.items():
+            L = self.lower[x]
+            hit = np.flatnonzero(L.ids[: L.m] == vid)
+            if not len(hit):
+                continue
+            live[vid] = (x, int(hit[0]), off)
+            off += fm.size(x)
+            if off > max_unknowns:
+                return False
+        if not live:
+            return False
+        rhs = np.zeros(off)
+        rows: list[np.ndarray] = []
+        cols: list[np.ndarray] = []
+        vals: list[np.ndarray] = []
+        for vid, (x, _r, o) in live.items():
+            _x, a, refs = self.refs[vid]
+            n = fm.size(x)
+            rhs[o : o + n] += fm.R[x][a]
+            for bi, cs, kids in refs:
+                x2 = fm.batches(x)[bi].x2
+                for col, kid in zip(cs.tolist(), kids.tolist()):
+                    kid = self._resolve(kid)
+                    s1, s2, v = self._colmat(x, bi, col)
+                    if kid in live:
+                        rows.append(s1 + o)
+                        cols.append(s2 + live[kid][2])
+                        vals.append(v)
+                    else:  # a decision (or a vector without continuations): a constant
+                        L2 = self.lower[x2]
+                        row = np.flatnonzero(L2.ids[: L2.m] == kid)
+                        rhs[o : o + n] += np.bincount(s1, weights=v * L2.V[row[0], s2], minlength=n)
+        import scipy.sparse as sp
+
+        A = sp.csc_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(off, off)
+        ) if vals else sp.csc_matrix((off, off))
+        if off <= 1500:
+            sol = np.linalg.solve(np.eye(off) - A.toarray(), rhs)
+        else:
+            from scipy.sparse.linalg import spsolve
+
+            sol = spsolve(sp.identity(off, format="csc") - A, rhs)
+        if np.all(np.isfinite(sol)):
+            for x, r, o in live.values():
+                L = self.lower[x]
+                np.maximum(L.V[r], sol[o : o + fm.size(x)], out=L.V[r])
+        self.controller_seconds += time.perf_counter() - t
+        return True
 
     def evaluate(self, x: int, b: np.ndarray) -> _Eval:
-        fm, g = self.fm, self.g
-        qL = fm.R[x] @ b
-        qU = qL.copy()
-        n_a = fm.n_actions
+        fm, g, K = self.fm, self.g, self.K
+        qR = fm.R[x] @ b
+        qL = qR.copy()
+        qU = qR.copy()
         parts = []
         for bt in fm.batches(x):
-            n2 = fm.size(bt.x2)
-            BP = (bt.Tt @ b).reshape(len(bt.blocks), n2)
-            W = BP.T[:, bt.block] * bt.O
-            p = W.sum(axis=0)
-            low = self.lower[bt.x2]
-            sup = np.flatnonzero(BP.max(axis=0) > 0.0)
-            if 2 * len(sup) < n2:
-                vals = W[sup].T @ low.V[sup, : low.m]
-            else:
-                vals = W.T @ low.matrix
-            j = vals.argmax(axis=1)
-            lo = vals[np.arange(len(j)), j]
-            up = np.maximum(self.upper[bt.x2].values(W), lo)  # both bounds hold; keep them ordered
-            qL += g * np.bincount(bt.action, weights=lo, minlength=n_a)
-            qU += g * np.bincount(bt.action, weights=up, minlength=n_a)
-            parts.append(_Part(bt, W, p, lo, up, j))
+            low, up = self.lower[bt.x2], self.upper[bt.x2]
+            Tt = bt.Tt
+            W, p, lo, upv, j = K.eval_batch(
+                b, Tt.indptr, Tt.indices, Tt.data, fm.size(bt.x2), bt.O, bt.block, bt.action,
+                low.V, low.m, up.c, up._ptr, up._idx, up._inv, up._d, up._order, up.m, up.F, g, qL, qU,
+            )
+            parts.append(_Part(bt, W, p, lo, upv, j))
         dec = fm.decisions[x] @ b
-        return _Eval(qL, qU, dec, parts)
+        return _Eval(qL, qU, qR, dec, parts)
 
     def lower_value(self, x: int, b: np.ndarray) -> float:
-        return self.lower[x].value(b)
+        low = self.lower[x]
+        return float(self.K.lower_value(b, low.V, low.m)[0])
 
     def upper_value(self, x: int, b: np.ndarray) -> float:
-        return max(self.upper[x].value(b), self.lower_value(x, b))
+        up = self.upper[x]
+        u = self.K.saw_value(b, up.c, up._ptr, up._idx, up._inv, up._d, up._order, up.m, up.F)
+        return max(float(u), self.lower_value(x, b))
 
     def root_bounds(self) -> tuple[float, float]:
         lo = sum(p * self.lower_value(x, b) for x, p, b in self.root)
@@ -334,18 +556,137 @@ class _Solver:
         a = int(np.argmax(ev.qL))
         if ev.qL[a] > self.lower_value(x, b) + self.tol and not (ev.dec.size and ev.dec.max() >= ev.qL[a]):
             alpha = fm.R[x][a].copy()
-            for part in ev.parts:
+            refs = []
+            for bi, part in enumerate(ev.parts):
                 bt = part.batch
-                V = self.lower[bt.x2].V
-                for i in np.flatnonzero(bt.block_action == a):
-                    cols = np.flatnonzero(bt.block == i)
-                    g_next = (bt.O[:, cols] * V[:, part.j[cols]]).sum(axis=1)
-                    alpha += self.g * (bt.blocks[i].T @ g_next)
-            self._add_lower(x, alpha, a)
+                cs = np.flatnonzero(bt.action == a)
+                if len(cs):
+                    refs.append((bi, cs, self.lower[bt.x2].ids[part.j[cs]]))
+                Tt = bt.Tt
+                self.K.alpha_batch(
+                    alpha, a, self.g, Tt.indptr, Tt.indices, Tt.data, fm.size(bt.x2), bt.O,
+                    bt.block, bt.action, part.j, self.lower[bt.x2].V,
+                )
+            self._add_lower(x, alpha, a, refs)
         u = ev.upper
-        if u < self.upper[x].value(b) - self.tol:
+        if u < self.upper_value(x, b) - self.tol:
             self.upper[x].add(b, u)
+        self._record(x, b, ev, u)
         return ev
+
+    def _key(self, x: int, b: np.ndarray) -> tuple[int, float]:
+        """A belief's key: its group and the product of its entries, rounded, with a fixed random vector."""
+        return (x, float(np.round(b, 10) @ self._hash[x]))
+
+    def _record(self, x: int, b: np.ndarray, ev: _Eval, u: float) -> None:
+        """Keep the backed-up belief as a node of the graph :meth:`sweep_upper` iterates on."""
+        key = self._key(x, b)
+        i = self.node_of.get(key)
+        if i is None:
+            i = self.node_of[key] = len(self.node_xb)
+            self.node_xb.append((x, b))
+            self.node_vU.append(u)
+        else:
+            self.node_vU[i] = min(self.node_vU[i], u)
+        acts, ps, kids, fbs = [], [], [], []
+        small: list[tuple[int, np.ndarray, np.ndarray]] = []  # (x2, positions, W rows) of unlinked children
+        at = 0
+        for part in ev.parts:
+            live = np.flatnonzero(part.p > ZERO)
+            if not len(live):
+                continue
+            x2 = part.batch.x2
+            pl = part.p[live]
+            Wn = part.W[live] / pl[:, None]  # the children exactly as a trial computes them
+            get = self.node_of.get
+            found = [get((x2, h), -1) for h in (np.round(Wn, 10) @ self._hash[x2]).tolist()]
+            fb = part.up[live].copy()
+            for r, k in enumerate(found):
+                if k < 0:
+                    continue
+                # the node's belief may differ from the child's in the last digits (or, were two keys to
+                # collide, by much): V* moves by at most |b - b'|_1 * vmax, which the link adds
+                gap = float(np.abs(self.node_xb[k][1] - Wn[r]).sum())
+                if gap > 1e-8:
+                    found[r] = -1
+                else:
+                    fb[r] = pl[r] * gap * self.vmax
+            kid = np.array(found, dtype=np.int64)
+            if self.fm.size(x2) <= CORNER_MAX_STATES and (kid < 0).any():
+                un = np.flatnonzero(kid < 0)
+                small.append((x2, at + un, part.W[live[un]]))
+            at += len(live)
+            kids.append(kid)
+            acts.append(part.batch.action[live])
+            ps.append(pl)
+            fbs.append(fb)
+        cat = np.concatenate
+        empty_i, empty_f = np.zeros(0, dtype=np.int64), np.zeros(0)
+        rec = (
+            ev.qR,
+            float(ev.dec.max(initial=-np.inf)),
+            cat(acts) if acts else empty_i,
+            cat(ps) if ps else empty_f,
+            cat(kids) if kids else empty_i,
+            cat(fbs) if fbs else empty_f,
+            small,
+        )
+        if i < len(self.node_rec):
+            self.node_rec[i] = rec
+        else:
+            self.node_rec.append(rec)
+
+    def sweep_upper(self) -> None:
+        """Value iteration of the upper bound on the graph of backed-up beliefs (``upper_sweep``).
+
+        Each node's value falls to the best Q-value its children's values give,
+        until nothing falls by more than the tolerance; a node whose value is
+        now below the sawtooth's at its belief becomes a point.
+        """
+        for i, x, _s in self.corner_nodes:  # their children may have become nodes since
+            self.backup(x, self.node_xb[i][1])
+        n = len(self.node_rec)
+        if n == 0:
+            return
+        recs = self.node_rec
+        lens = np.array([len(r[2]) for r in recs], dtype=np.int64)
+        ptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(lens, out=ptr[1:])
+        act = np.concatenate([r[2] for r in recs])
+        p = np.concatenate([r[3] for r in recs])
+        child = np.concatenate([r[4] for r in recs])
+        fb = np.concatenate([r[5] for r in recs])
+        R = np.stack([r[0] for r in recs])
+        dec = np.array([r[1] for r in recs])
+        vU = np.array(self.node_vU)
+        # children of small groups that are not nodes: revalued from the sawtooth after each round
+        by: dict[int, tuple[list[np.ndarray], list[np.ndarray]]] = {}
+        for i, r in enumerate(recs):
+            for x2, pos, W in r[6]:
+                e = by.setdefault(x2, ([], []))
+                e[0].append(pos + ptr[i])
+                e[1].append(W)
+        small = {x2: (np.concatenate(e[0]), np.vstack(e[1])) for x2, e in by.items()}
+        from . import kernels_np
+
+        for _ in range(SWEEP_ROUNDS if small else 1):
+            for x2, (pos, W) in small.items():
+                up = self.upper[x2]
+                val = kernels_np._saw_many(W, up.c, up._ptr, up._idx, up._inv, up._d, up.m, up.F)
+                np.minimum(fb[pos], val, out=val)
+                fb[pos] = val
+            old = vU.copy()
+            self.K.upper_sweep(vU, ptr, act, p, child, fb, R, dec, self.g, self.tol, 10_000)
+            for i, x, s in self.corner_nodes:
+                self.upper[x].lower_corner(s, float(vU[i]))
+            fell = np.flatnonzero(vU < old - self.tol)
+            for i in fell.tolist():
+                x, b = self.node_xb[i]
+                if vU[i] < self.upper_value(x, b) - self.tol:
+                    self.upper[x].add(b, float(vU[i]))
+            if not len(fell):
+                break
+        self.node_vU = vU.tolist()
 
     # ----------------------------------------------------------------- trials
     def trial(self, eps: float) -> None:
@@ -363,7 +704,7 @@ class _Solver:
         path: list[tuple[int, np.ndarray]] = []
         t = 0
         while True:
-            key = (x, np.round(b, 12).tobytes())
+            key = self._key(x, b)
             if key not in self.seen:
                 self.seen.add(key)
             ev = self.evaluate(x, b)
@@ -390,7 +731,7 @@ class _Solver:
             # the child's targets: the values it needs so that this belief meets its own
             target = (max(target, lo) - (ev.qL[a] - g * part.lo[k])) / (g * pk)
             target_u = (max(target_u, lo + thresh) - (ev.qU[a] - g * part.up[k])) / (g * pk)
-            x, b = part.batch.x2, part.W[:, k] / pk
+            x, b = part.batch.x2, part.W[k] / pk
             t += 1
         for xx, bb in reversed(path):
             self.backup(xx, bb)
@@ -409,8 +750,14 @@ class _Solver:
             now = time.perf_counter()
             if deadline is not None and now >= deadline:
                 break
+            if self.switch_later and now - self.t0 >= AUTO_SWITCH_AFTER:
+                self.use_compiled()
             eps = max(o.target_gap, o.epsilon_fraction * (up - lo))
             self.trial(eps)
+            if self.o.sweeps:
+                self.sweep_upper()
+                if self.controller_ok and self.controller_seconds <= 0.3 * (time.perf_counter() - self.t0):
+                    self.controller_ok = self.evaluate_controller()
             lo2, up2 = self.root_bounds()
             lo, up = max(lo, lo2), min(up, up2)
             history.append((time.perf_counter() - self.t0, lo, up))
@@ -424,6 +771,7 @@ class _Solver:
         st.vectors = sum(L.m for L in self.lower)
         st.points = sum(len(U) for U in self.upper)
         st.beliefs = len(self.seen)
+        st.kernels = self.kernels
         st.seconds = time.perf_counter() - self.t0
         policy = AlphaPolicy(
             [L.matrix.copy() for L in self.lower], [L.act[: L.m].copy() for L in self.lower], self.fm

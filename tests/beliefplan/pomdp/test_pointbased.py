@@ -266,3 +266,78 @@ def test_options_are_checked_before_any_work():
     ):
         with pytest.raises(InvalidProblem):
             solve(arrays, **bad)
+
+
+def test_an_episode_in_an_absorbing_state_still_takes_its_decision():
+    # found by Hypothesis: no action moves or rewards, but the decision pays 1 in state 0
+    eye = np.eye(3)
+    obs = [[1.0, 0.0]] * 3
+    arrays = SparseArrays.from_dense([eye, eye], [obs, obs], np.zeros((2, 3)), [1.0, 0.0, 0.0], 0.7,
+                                     D=[[-1.0, 0.0, 0.0]])
+    sol = solve(arrays, time_budget=1.0, target_gap=1e-6, max_trials=5)
+    sim = simulate_policy(sol.policy, episodes=50, seed=1)
+    assert sol.lower == pytest.approx(1.0) and sim.mean == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("kernels", ["numpy", pytest.param("numba", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("sweeps", [True, False], ids=["sweeps", "no-sweeps"])
+@settings(max_examples=4, deadline=None)
+@given(spec=pomdp_specs(states=(2, 2), actions=(1, 2), observations=(1, 2), discount=0.5))
+def test_both_kernels_with_and_without_sweeps_bracket_the_optimum(kernels, sweeps, spec):
+    lo, hi = exact_bracket_2states(spec.T, spec.O, spec.C, spec.D, spec.start, spec.discount, steps=40)
+    sol = solve(_arrays(spec), time_budget=5.0, target_gap=1e-6, max_trials=6, kernels=kernels, sweeps=sweeps)
+    assert sol.stats.kernels == kernels
+    assert sol.lower <= hi and sol.upper >= lo
+
+
+def _controller_values(S, iters: int = 400) -> dict[int, np.ndarray]:
+    """Every vector's controller value by plain iteration of its recursion, written out with dense arrays."""
+    fm = S.fm
+    T, O = fm.arrays.dense()  # noqa: N806, E741
+    vals = {}
+    live = {}
+    for x, L in enumerate(S.lower):
+        for r in range(L.m):
+            live[int(L.ids[r])] = (x, r)
+            vals[int(L.ids[r])] = L.V[r].copy()
+    fixed = {vid for vid in live if vid not in S.refs}
+    for _ in range(iters):
+        new = {}
+        for vid, (x, _r) in live.items():
+            if vid in fixed:
+                new[vid] = vals[vid]
+                continue
+            _, a, refs = S.refs[vid]
+            grp = fm.groups[x]
+            v = fm.R[x][a].copy()
+            for bi, cols, kids in refs:
+                bt = fm.batches(x)[bi]
+                g2 = fm.groups[bt.x2]
+                for col, kid in zip(cols, kids):
+                    o = int(bt.obs[col])
+                    child = vals[S._resolve(int(kid))]
+                    v = v + fm.discount * T[a][np.ix_(grp, g2)] @ (O[a][g2, o] * child)
+            new[vid] = v
+        vals = new
+    return vals
+
+
+@settings(max_examples=5, deadline=None)
+@given(pomdp_specs(states=(2, 3), actions=(1, 2), observations=(1, 2), discount=0.6))
+def test_controller_evaluation_raises_each_vector_to_its_controllers_value(spec):
+    import time
+
+    from beliefplan.pomdp.pointbased import SolverOptions, _Solver
+
+    S = _Solver(_arrays(spec), SolverOptions(time_budget=5, max_trials=3, sweeps=False), time.perf_counter())
+    S.run()
+    before = {int(L.ids[r]): L.V[r].copy() for L in S.lower for r in range(L.m)}
+    want = _controller_values(S)
+    if not S.evaluate_controller():  # nothing to evaluate: no kept vector has continuations
+        assert not any(int(L.ids[r]) in S.refs for L in S.lower for r in range(L.m))
+        return
+    for L in S.lower:
+        for r in range(L.m):
+            vid = int(L.ids[r])
+            assert np.all(L.V[r] >= before[vid] - 1e-12)  # never lowers a vector
+            assert np.allclose(L.V[r], np.maximum(before[vid], want[vid]), atol=1e-7)
