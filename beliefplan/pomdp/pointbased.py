@@ -450,7 +450,7 @@ class _Solver:
             self._colmats[key] = hit
         return hit
 
-    def evaluate_controller(self, max_unknowns: int = 20_000) -> bool:
+    def evaluate_controller(self, max_unknowns: int = 3000) -> bool:
         """Raise every vector to the exact value of the controller it heads (policy evaluation).
 
         A vector with its action and its continuation vectors is a node of a
