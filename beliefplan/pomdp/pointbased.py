@@ -131,6 +131,7 @@ class SolverOptions:
     report_every: float = 5.0
     sweeps: bool = True
     kernels: str = "auto"
+    prune: bool = True
 
     def __post_init__(self) -> None:
         tb = self.time_budget
@@ -346,6 +347,7 @@ class _Solver:
         self._colmats: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.controller_seconds = 0.0
         self.controller_ok = True
+        self._prune_at = 64  # prune the lower bound at sampled beliefs when it has this many vectors
         # blind policies: alpha <- R_a + g T_a alpha from min R_a / (1 - g): increasing lower bounds, every
         # action at once through one block-diagonal product
         import scipy.sparse as sp
@@ -449,6 +451,58 @@ class _Solver:
             hit = (T.row.astype(np.int64), T.col.astype(np.int64), self.g * T.data * bt.O[T.col, col])
             self._colmats[key] = hit
         return hit
+
+    def prune_lower(self) -> int:
+        """Drop the vectors that are best at no backed-up belief and that no kept vector continues with.
+
+        SARSOP prunes vectors that win at none of the sampled beliefs
+        (Kurniawati et al. 2008, sec. 4.3).  Here the kept set is closed under
+        the vectors' continuations as well, so that every kept vector is still
+        at most the backup of kept vectors, :math:`V_L \\le H V_L` holds
+        everywhere, and the greedy policy of the vectors still earns
+        :math:`V_L` (Smith and Simmons 2005, Theorem 1).  :math:`V_L` is
+        unchanged at every backed-up belief.  Returns how many were dropped.
+        """
+        fm = self.fm
+        by: dict[int, list[np.ndarray]] = {}
+        for x, b in self.node_xb:
+            by.setdefault(x, []).append(b)
+        for x, _p, b in self.root:
+            by.setdefault(x, []).append(b)
+        keep: set[int] = set()
+        for x, bs in by.items():
+            L = self.lower[x]
+            if L.m:
+                win = np.argmax(np.vstack(bs) @ L.V[: L.m].T, axis=1)
+                keep.update(int(v) for v in L.ids[np.unique(win)])
+        todo = list(keep)
+        while todo:  # close under continuations
+            ref = self.refs.get(todo.pop())
+            if ref is None:
+                continue
+            for _bi, _cols, kids in ref[2]:
+                for k in set(kids.tolist()):
+                    k = self._resolve(k)
+                    if k not in keep:
+                        keep.add(k)
+                        todo.append(k)
+        dropped = 0
+        for x in range(fm.n_groups):
+            L = self.lower[x]
+            ids = L.ids[: L.m]
+            mask = np.fromiter((int(v) in keep for v in ids), dtype=bool, count=L.m)
+            gone = int(L.m - mask.sum())
+            if gone:
+                for vid in ids[~mask].tolist():
+                    self.refs.pop(vid, None)
+                k = int(mask.sum())
+                L.V[:k] = L.V[: L.m][mask]
+                L.act[:k] = L.act[: L.m][mask]
+                L.ids[:k] = ids[mask]
+                L.m = k
+                dropped += gone
+        self.stats.pruned += dropped
+        return dropped
 
     def evaluate_controller(self, max_unknowns: int = 3000) -> bool:
         """Raise every vector to the exact value of the controller it heads (policy evaluation).
@@ -758,6 +812,10 @@ class _Solver:
                 self.sweep_upper()
                 if self.controller_ok and self.controller_seconds <= 0.3 * (time.perf_counter() - self.t0):
                     self.controller_ok = self.evaluate_controller()
+            n_vec = sum(L.m for L in self.lower)
+            if self.o.prune and n_vec >= self._prune_at:
+                self.prune_lower()
+                self._prune_at = max(64, int(1.5 * sum(L.m for L in self.lower)))
             lo2, up2 = self.root_bounds()
             lo, up = max(lo, lo2), min(up, up2)
             history.append((time.perf_counter() - self.t0, lo, up))

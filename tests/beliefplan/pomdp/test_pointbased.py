@@ -341,3 +341,28 @@ def test_controller_evaluation_raises_each_vector_to_its_controllers_value(spec)
             vid = int(L.ids[r])
             assert np.all(L.V[r] >= before[vid] - 1e-12)  # never lowers a vector
             assert np.allclose(L.V[r], np.maximum(before[vid], want[vid]), atol=1e-7)
+
+
+@settings(max_examples=10, deadline=None)
+@given(pomdp_specs(states=(2, 3), actions=(2, 3), observations=(2, 3), discount=0.6), st.integers(0, 2**31))
+def test_pruning_at_sampled_beliefs_keeps_the_bound_there_and_the_policy_sound(spec, seed):
+    import time
+
+    from beliefplan.pomdp.pointbased import SolverOptions, _Solver
+
+    S = _Solver(_arrays(spec), SolverOptions(time_budget=5, max_trials=6, prune=False), time.perf_counter())
+    sol = S.run()
+    before = [S.lower_value(x, b) for x, b in S.node_xb]
+    S.prune_lower()
+    after = [S.lower_value(x, b) for x, b in S.node_xb]
+    assert np.allclose(before, after, atol=1e-12)
+    live = {int(L.ids[r]) for L in S.lower for r in range(L.m)}
+    for vid in live:  # closed under continuations
+        for _bi, _cols, kids in S.refs.get(vid, (0, 0, []))[2]:
+            assert all(S._resolve(int(k)) in live for k in kids)
+    from beliefplan.pomdp.policy import AlphaPolicy
+
+    pol = AlphaPolicy([L.matrix.copy() for L in S.lower], [L.act[: L.m].copy() for L in S.lower], S.fm)
+    assert math.isclose(pol.value(spec.start), sol.lower, rel_tol=1e-9, abs_tol=1e-9)
+    sim = simulate_policy(pol, episodes=600, seed=seed)
+    assert sim.mean + 4.5 * sim.stderr + sim.tail >= sol.lower - 1e-9
