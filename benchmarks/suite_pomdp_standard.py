@@ -173,13 +173,126 @@ def _first(hist: list[tuple[float, ...]], ok: Any) -> float | None:
 
 
 def _fmt(v: Any, digits: int = 4) -> Any:
-    return None if v is None else round(float(v), digits)
+    """``v`` with ``digits`` decimals, as text (the tables' own formatting keeps 4 significant digits)."""
+    return None if v is None else f"{float(v):.{digits}f}"
 
 
-def run(ctx: Context) -> dict[str, Any]:
+def _one_model(ctx: Context, fname: str, budgets: tuple[float, ...], gap: float, bin_dir: Path | None,
+               full: bool, episodes: int, pouct_cfg: tuple[int, float, int], notes: list[str],
+               rows: list[Any], sim_rows: list[Any], goal_rows: list[Any], load_rows: list[Any],
+               pouct_rows: list[Any], plots: list[Any], data: list[Any]) -> None:
+    """Run one model side by side and append its rows (see :func:`run`)."""
     from beliefplan.plans.policy_xml import write_policy
     from beliefplan.pomdp.pointbased import solve
     from beliefplan.pomdp.policy import simulate_policy
+
+    n_ep, step_s, pouct_steps = pouct_cfg
+    path = MODELS_DIR / fname
+    if full:
+        ctx.log(f"[{NAME}] {fname}: loading in a fresh process")
+        ld = measure_load(path)
+        if ld is not None:
+            load_rows.append([fname, ld["states"], ld["nnz"], _fmt(ld["seconds"], 2), _fmt(ld["peak_mib"], 0)])
+    try:
+        problem = beliefplan.make("pomdp-file", path=str(path))
+    except beliefplan.BeliefPlanError as exc:
+        notes.append(f"{fname}: not run ({str(exc).splitlines()[0][:160]}).")
+        return
+    arrays = problem.sparse_arrays()
+    top = max(budgets)
+    tmp = Path(tempfile.mkdtemp(prefix="bp-bench-"))
+    sar = None
+    if bin_dir is not None:
+        sar = start_sarsop(bin_dir, path, top, gap, tmp / "sarsop.policy")
+    ctx.log(f"[{NAME}] {fname}: beliefplan and SARSOP side by side, {top:g} s")
+    try:
+        sol = solve(arrays, time_budget=top, target_gap=gap)
+    except BaseException:
+        if sar is not None:
+            sar.kill()
+        raise
+    ours = [tuple(h) for h in sol.history]
+    theirs: list[tuple[float, float, float]] = []
+    if sar is not None:
+        out, _err = sar.communicate()
+        theirs = sarsop_history(out)
+    pol_ours = tmp / "beliefplan.policy"
+    write_policy(pol_ours, sol.policy.vectors, sol.policy.actions, model=fname)
+    for t in budgets:
+        o, s = _at(ours, t), _at(theirs, t)
+        rows.append([
+            fname, t, _fmt(o[0]) if o else None, _fmt(o[1]) if o else None,
+            _fmt(s[0]) if s else None, _fmt(s[1]) if s else None,
+            None if not (o and s) else o[0] >= s[0] - 1e-4,
+            None if not (o and s) else o[1] <= s[1] + 1e-4,
+        ])
+    ref = 60.0 if 60 in budgets else top
+    s_ref = _at(theirs, ref)
+    ratio = None
+    if s_ref is not None:
+        reach = _first(ours, lambda h, lo=s_ref[0]: h[1] >= lo - 5e-5)  # SARSOP prints 4 decimals
+        ratio = None if reach is None else reach / ref
+    if fname in GAP_GOALS:
+        g_gap, g_t, g_val = GAP_GOALS[fname]
+        t_ours = _first(ours, lambda h, gg=g_gap: h[2] - h[1] < gg)
+        t_sar = _first(theirs, lambda h, gg=g_gap: h[2] - h[1] < gg)
+        lo_at = _at(ours, t_ours) if t_ours is not None else None
+        goal_rows.append([
+            fname, g_val, g_gap, g_t, _fmt(t_ours, 3), _fmt(lo_at[0]) if lo_at else None,
+            None if t_ours is None else t_ours <= g_t, _fmt(t_sar, 3),
+        ])
+    ctx.log(f"[{NAME}] {fname}: simulating the policy ({episodes} episodes)")
+    sim = simulate_policy(sol.policy, episodes=episodes, seed=ctx.seed)
+    ps = run_pomdpsim(bin_dir, path, pol_ours, episodes, sim.steps) if bin_dir is not None else None
+    sim_rows.append([
+        fname, _fmt(sol.lower), _fmt(sol.upper), _fmt(sim.mean),
+        f"[{sim.ci95[0]:.4f}, {sim.ci95[1]:.4f}]",
+        sim.ci95[0] - sim.tail <= sol.lower <= sim.ci95[1] + sim.tail,
+        None if ps is None else _fmt(ps[0]), None if ps is None else f"[{ps[1]:.4f}, {ps[2]:.4f}]",
+        None if ps is None else ps[1] <= sol.lower <= ps[2],
+        None if ps is None else sol.lower <= ps[2],
+        None if ratio is None else round(ratio, 3),
+    ])
+    pouct = None
+    if fname.startswith("RockSample") and n_ep:
+        from benchmarks.pomdp_py_tabular import run_pouct
+
+        ctx.log(f"[{NAME}] {fname}: POUCT, {n_ep} episodes at {step_s:g} s a step")
+        try:
+            pouct = run_pouct(arrays, episodes=n_ep, seed=ctx.seed, planning_time=step_s,
+                              steps=pouct_steps, log=ctx.log)
+        except ImportError:
+            notes.append("pomdp-py is not installed (pip install -e .[peers]): no POUCT rows.")
+        if pouct is not None:
+            lo_ci, hi_ci = pouct.ci95
+            pouct_rows.append([fname, n_ep, step_s, _fmt(pouct.mean), f"[{lo_ci:.3f}, {hi_ci:.3f}]",
+                               round(sum(pouct.steps) / len(pouct.steps), 1), _fmt(sol.lower), _fmt(sim.mean)])
+    data.append({
+        "model": fname, "budgets": budgets, "target_gap": gap, "beliefplan": ours, "sarsop": theirs,
+        "stats": sol.stats.as_dict(), "time_ratio": ratio, "reference_budget": ref,
+        "simulation": sim.to_dict(), "pomdpsim": ps,
+        "pouct": None if pouct is None else {"rewards": pouct.rewards, "steps": pouct.steps,
+                                             "planning_time": pouct.planning_time},
+    })
+    series = [
+        {"label": "beliefplan lower", "x": [h[0] for h in ours], "y": [h[1] for h in ours], "style": "-"},
+        {"label": "beliefplan upper", "x": [h[0] for h in ours], "y": [h[2] for h in ours], "style": "-"},
+    ]
+    if theirs:
+        series += [
+            {"label": "SARSOP lower", "x": [h[0] for h in theirs], "y": [h[1] for h in theirs],
+             "style": "--"},
+            {"label": "SARSOP upper", "x": [h[0] for h in theirs], "y": [h[2] for h in theirs],
+             "style": "--"},
+        ]
+    plots.append({
+        "id": fname.split(".")[0], "title": f"{fname}: bounds at the start belief over time",
+        "xlabel": "seconds", "ylabel": "discounted reward", "logx": True, "series": series,
+    })
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
+def run(ctx: Context) -> dict[str, Any]:
 
     prof = ctx.profile
     models = {"tiny": TINY, "quick": QUICK}.get(prof.name, FULL)
@@ -192,105 +305,12 @@ def run(ctx: Context) -> dict[str, Any]:
     episodes = 1000 if full else max(200, prof.episodes)
     n_ep, step_s, pouct_steps = POUCT.get(prof.name, POUCT["quick"])
     for fname, budgets, gap in models:
-        path = MODELS_DIR / fname
-        if full:
-            ctx.log(f"[{NAME}] {fname}: loading in a fresh process")
-            ld = measure_load(path)
-            if ld is not None:
-                load_rows.append([fname, ld["states"], ld["nnz"], _fmt(ld["seconds"], 2), _fmt(ld["peak_mib"], 0)])
         try:
-            problem = beliefplan.make("pomdp-file", path=str(path))
-        except beliefplan.BeliefPlanError as exc:
-            notes.append(f"{fname}: not run ({str(exc).splitlines()[0][:160]}).")
-            continue
-        arrays = problem.sparse_arrays()
-        top = max(budgets)
-        tmp = Path(tempfile.mkdtemp(prefix="bp-bench-"))
-        sar = None
-        if bin_dir is not None:
-            sar = start_sarsop(bin_dir, path, top, gap, tmp / "sarsop.policy")
-        ctx.log(f"[{NAME}] {fname}: beliefplan and SARSOP side by side, {top:g} s")
-        sol = solve(arrays, time_budget=top, target_gap=gap)
-        ours = [tuple(h) for h in sol.history]
-        theirs: list[tuple[float, float, float]] = []
-        if sar is not None:
-            out, _err = sar.communicate()
-            theirs = sarsop_history(out)
-        pol_ours = tmp / "beliefplan.policy"
-        write_policy(pol_ours, sol.policy.vectors, sol.policy.actions, model=fname)
-        for t in budgets:
-            o, s = _at(ours, t), _at(theirs, t)
-            rows.append([
-                fname, t, _fmt(o[0]) if o else None, _fmt(o[1]) if o else None,
-                _fmt(s[0]) if s else None, _fmt(s[1]) if s else None,
-                None if not (o and s) else o[0] >= s[0] - 1e-4,
-                None if not (o and s) else o[1] <= s[1] + 1e-4,
-            ])
-        ref = 60.0 if 60 in budgets else top
-        s_ref = _at(theirs, ref)
-        ratio = None
-        if s_ref is not None:
-            reach = _first(ours, lambda h, lo=s_ref[0]: h[1] >= lo - 5e-5)  # SARSOP prints 4 decimals
-            ratio = None if reach is None else reach / ref
-        if fname in GAP_GOALS:
-            g_gap, g_t, g_val = GAP_GOALS[fname]
-            t_ours = _first(ours, lambda h, gg=g_gap: h[2] - h[1] < gg)
-            t_sar = _first(theirs, lambda h, gg=g_gap: h[2] - h[1] < gg)
-            lo_at = _at(ours, t_ours) if t_ours is not None else None
-            goal_rows.append([
-                fname, g_val, g_gap, g_t, _fmt(t_ours, 3), _fmt(lo_at[0]) if lo_at else None,
-                None if t_ours is None else t_ours <= g_t, _fmt(t_sar, 3),
-            ])
-        ctx.log(f"[{NAME}] {fname}: simulating the policy ({episodes} episodes)")
-        sim = simulate_policy(sol.policy, episodes=episodes, seed=ctx.seed)
-        ps = run_pomdpsim(bin_dir, path, pol_ours, episodes, sim.steps) if bin_dir is not None else None
-        sim_rows.append([
-            fname, _fmt(sol.lower), _fmt(sol.upper), _fmt(sim.mean),
-            f"[{sim.ci95[0]:.4f}, {sim.ci95[1]:.4f}]",
-            sim.ci95[0] - sim.tail <= sol.lower <= sim.ci95[1] + sim.tail,
-            None if ps is None else _fmt(ps[0]), None if ps is None else f"[{ps[1]:.4f}, {ps[2]:.4f}]",
-            None if ps is None else ps[1] <= sol.lower <= ps[2],
-            None if ps is None else sol.lower <= ps[2],
-            None if ratio is None else round(ratio, 3),
-        ])
-        pouct = None
-        if fname.startswith("RockSample") and n_ep:
-            from benchmarks.pomdp_py_tabular import run_pouct
-
-            ctx.log(f"[{NAME}] {fname}: POUCT, {n_ep} episodes at {step_s:g} s a step")
-            try:
-                pouct = run_pouct(arrays, episodes=n_ep, seed=ctx.seed, planning_time=step_s,
-                                  steps=pouct_steps, log=ctx.log)
-            except ImportError:
-                notes.append("pomdp-py is not installed (pip install -e .[peers]): no POUCT rows.")
-                n_ep = 0
-            if pouct is not None:
-                lo_ci, hi_ci = pouct.ci95
-                pouct_rows.append([fname, n_ep, step_s, _fmt(pouct.mean), f"[{lo_ci:.3f}, {hi_ci:.3f}]",
-                                   round(sum(pouct.steps) / len(pouct.steps), 1), _fmt(sol.lower), _fmt(sim.mean)])
-        data.append({
-            "model": fname, "budgets": budgets, "target_gap": gap, "beliefplan": ours, "sarsop": theirs,
-            "stats": sol.stats.as_dict(), "time_ratio": ratio, "reference_budget": ref,
-            "simulation": sim.to_dict(), "pomdpsim": ps,
-            "pouct": None if pouct is None else {"rewards": pouct.rewards, "steps": pouct.steps,
-                                                 "planning_time": pouct.planning_time},
-        })
-        series = [
-            {"label": "beliefplan lower", "x": [h[0] for h in ours], "y": [h[1] for h in ours], "style": "-"},
-            {"label": "beliefplan upper", "x": [h[0] for h in ours], "y": [h[2] for h in ours], "style": "-"},
-        ]
-        if theirs:
-            series += [
-                {"label": "SARSOP lower", "x": [h[0] for h in theirs], "y": [h[1] for h in theirs],
-                 "style": "--"},
-                {"label": "SARSOP upper", "x": [h[0] for h in theirs], "y": [h[2] for h in theirs],
-                 "style": "--"},
-            ]
-        plots.append({
-            "id": fname.split(".")[0], "title": f"{fname}: bounds at the start belief over time",
-            "xlabel": "seconds", "ylabel": "discounted reward", "logx": True, "series": series,
-        })
-        shutil.rmtree(tmp, ignore_errors=True)
+            _one_model(ctx, fname, budgets, gap, bin_dir, full, episodes, (n_ep, step_s, pouct_steps), notes,
+                       rows, sim_rows, goal_rows, load_rows, pouct_rows, plots, data)
+        except Exception as exc:  # one model's failure must not lose the others' figures
+            notes.append(f"{fname}: failed ({type(exc).__name__}: {str(exc).splitlines()[0][:200]}).")
+            ctx.log(f"[{NAME}] {fname}: failed: {exc!r}")
     tables = [
         {
             "title": "Bounds at the start belief at the same time budgets (both solvers at once, each its own clock)",
@@ -336,6 +356,7 @@ def run(ctx: Context) -> dict[str, Any]:
             "columns": ["model", "states", "non-zeros", "seconds", "peak MiB"], "rows": load_rows,
             "note": "read_model + sparse_arrays, timed with perf_counter; peak resident memory from getrusage.",
         })
+    notes = list(dict.fromkeys(notes))
     result = {"tables": tables, "plots": plots, "notes": notes, "data": {"models": data}}
     if full:
         try:
