@@ -58,7 +58,7 @@ COMMAND = "python -m benchmarks --suite full --only pomdp-standard"
 
 #: (model file, budgets, target gap) in the full suite.
 FULL = [
-    ("Tiger.pomdp", (0.1, 10, 60, 300), 1e-6),
+    ("Tiger.pomdp", (0.1, 10, 60, 300), 1e-5),
     ("RockSample_4_4.pomdp", (1, 10, 60, 300), 1e-3),
     ("RockSample_5_5.pomdp", (10, 60, 300), 1e-3),
     ("Hallway2.pomdp", (10, 60, 300), 1e-3),
@@ -66,8 +66,8 @@ FULL = [
     ("RockSample_7_8.pomdpx", (10, 60, 300), 1e-3),
     ("RockSample_11_11.pomdpx", (10, 60, 300), 1e-3),
 ]
-QUICK = [("Tiger.pomdp", (0.1, 1), 1e-6), ("RockSample_4_4.pomdp", (1, 2), 1e-3)]
-TINY = [("Tiger.pomdp", (0.1,), 1e-6)]
+QUICK = [("Tiger.pomdp", (0.1, 1), 1e-5), ("RockSample_4_4.pomdp", (1, 2), 1e-3)]
+TINY = [("Tiger.pomdp", (0.1,), 1e-5)]
 #: The goals of issue 21 that name a time: (model, gap, seconds).
 GAP_GOALS = {"Tiger.pomdp": (1e-4, 0.1, 19.3714), "RockSample_4_4.pomdp": (1e-3, 1.0, 17.9245)}
 #: POUCT: (episodes, seconds a step, steps) per profile; RockSample models only.
@@ -318,7 +318,7 @@ def run(ctx: Context) -> dict[str, Any]:
                         "SARSOP upper", "lower >= SARSOP's", "upper <= SARSOP's"],
             "rows": rows,
             "note": "Each solver runs once at the largest budget, both at the same time; the bounds at smaller "
-                    "budgets are read from their bounds over time. Both stop at the target gap (Tiger 1e-6, "
+                    "budgets are read from their bounds over time. Both stop at the target gap (Tiger 1e-5, "
                     "the others 1e-3: SARSOP's --precision). Comparisons allow SARSOP's 4 printed decimals.",
         },
         {

@@ -20,14 +20,24 @@ Lower bound
         \\alpha_{x', o} = \\arg\\max_{\\alpha \\in \\Gamma_{x'}} \\alpha \\cdot (b T_a)\\circ O_{a,o},
 
     keeping the best :math:`\\alpha_a` at :math:`b`.  Every vector is thereby
-    the value of following its action and then the vectors it was made from,
-    so :math:`V_L` is what the greedy policy of :math:`\\Gamma`
-    (:class:`~beliefplan.pomdp.policy.AlphaPolicy`) achieves at least.  A new
-    vector pointwise dominated by a kept one is dropped, and kept vectors it
-    dominates are removed, which never lowers :math:`V_L` anywhere.
+    at most the value of following its action and then the vectors it was made
+    from (its continuations, which it keeps: the vectors form a finite-state
+    controller, Hansen 1998), so :math:`V_L` is what the greedy policy of
+    :math:`\\Gamma` (:class:`~beliefplan.pomdp.policy.AlphaPolicy`) achieves at
+    least.  A new vector pointwise dominated by a kept one is dropped, and kept
+    vectors it dominates are removed (their references now lead to the new
+    one), which never lowers :math:`V_L` anywhere.  While the vectors are small
+    together, the controller's exact value raises them all
+    (:meth:`_Solver.evaluate_controller`); vectors that win at no backed-up
+    belief and that no kept vector continues with are pruned
+    (:meth:`_Solver.prune_lower`, SARSOP's pruning kept sound).
 Upper bound
     The fast informed bound and a sawtooth point set over it
-    (:mod:`beliefplan.pomdp.upper`), tightened by a backup at each visited belief.
+    (:mod:`beliefplan.pomdp.upper`), tightened by a backup at each visited
+    belief, and after each trial by value iteration on the graph of backed-up
+    beliefs (:meth:`_Solver.sweep_upper`: a child that is a node is valued by
+    the node, the others by the sawtooth), which maps upper bounds to upper
+    bounds.
 Exploration
     Trials from the start belief (Smith and Simmons 2004, 2005): at a belief of
     depth :math:`t`, stop when the gap is at most :math:`\\epsilon\\gamma^{-t}` or
@@ -38,6 +48,10 @@ Exploration
     :math:`P(o \\mid b, a)\\,(U - L)(b_{ao}) - \\epsilon\\gamma^{-t-1}`, and back
     both bounds up on the way back.  :math:`\\epsilon` is a fraction of the
     root's current gap, so trials deepen as the gap closes.
+
+The inner loops run compiled (:mod:`beliefplan.pomdp.kernels`, numba) or in
+numpy (:mod:`beliefplan.pomdp.kernels_np`), with the same results
+(:attr:`SolverOptions.kernels`).
 
 With an observed state part (``observed`` in
 :class:`~beliefplan.pomdp.arrays.SparseArrays`, Ong et al. 2009), beliefs and
@@ -53,6 +67,7 @@ approximating optimally reachable belief spaces", RSS 2008.
 J. Pineau, G. Gordon and S. Thrun, "Point-based value iteration", IJCAI 2003.
 M. Hauskrecht, "Value-function approximations for partially observable Markov decision
 processes", JAIR 13, 2000.
+E. A. Hansen, "Solving POMDPs by searching in policy space", UAI 1998.
 """
 
 from __future__ import annotations
@@ -120,7 +135,15 @@ def _compiled() -> Any:
 
 @dataclass(frozen=True)
 class SolverOptions:
-    """Options of :func:`solve` (see there)."""
+    """Options of :func:`solve` (see there).
+
+    Besides the budget, the gap and the trials' shape: ``sweeps`` (value
+    iteration of the upper bound on the graph of backed-up beliefs, and the
+    controller's exact value below), ``prune`` (pruning at backed-up beliefs)
+    and ``kernels`` (``"auto"``, ``"numba"`` or ``"numpy"``: which inner loops
+    run; "auto" starts with numpy and compiles after :data:`AUTO_SWITCH_AFTER`
+    seconds of a long run).  None of them changes what the bounds mean.
+    """
 
     time_budget: float | None = 10.0
     target_gap: float = 1e-3
