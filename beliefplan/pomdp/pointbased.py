@@ -128,7 +128,7 @@ def _compiled() -> Any:
     """:mod:`.kernels`, or ``None`` where numba cannot be imported."""
     try:
         from . import kernels
-    except ImportError:  # pragma: no cover - numba is a declared dependency
+    except ImportError:  # numba is a declared dependency, but may fail to import on a platform
         return None
     return kernels
 
@@ -429,7 +429,7 @@ class _Solver:
         """From now on, the compiled kernels (same arrays, same results: ``test_kernels.py``)."""
         self.switch_later = False
         K = _compiled()  # noqa: N806
-        if K is None:  # pragma: no cover
+        if K is None:
             return
         self.K, self.kernels = K, "numba"
         for L in self.lower:

@@ -366,3 +366,31 @@ def test_pruning_at_sampled_beliefs_keeps_the_bound_there_and_the_policy_sound(s
     assert math.isclose(pol.value(spec.start), sol.lower, rel_tol=1e-9, abs_tol=1e-9)
     sim = simulate_policy(pol, episodes=600, seed=seed)
     assert sim.mean + 4.5 * sim.stderr + sim.tail >= sol.lower - 1e-9
+
+
+def test_without_numba_the_numpy_twins_run(monkeypatch):
+    import sys
+    import time
+
+    import beliefplan.pomdp as pomdp_pkg
+    from beliefplan.pomdp import pointbased
+    from beliefplan.pomdp.pointbased import SolverOptions, _Solver
+
+    # numba cannot be imported: neither can the compiled kernels
+    monkeypatch.setitem(sys.modules, "numba", None)
+    monkeypatch.delitem(sys.modules, "beliefplan.pomdp.kernels", raising=False)
+    monkeypatch.delattr(pomdp_pkg, "kernels", raising=False)
+    assert pointbased._compiled() is None
+    hear = [[0.85, 0.15], [0.15, 0.85]]
+    half = [[0.5, 0.5], [0.5, 0.5]]
+    eye, reset = np.eye(2), np.full((2, 2), 0.5)
+    arrays = SparseArrays.from_dense([eye, reset, reset], [hear, half, half],
+                                     [[1.0, 1.0], [-10.0, 100.0], [100.0, -10.0]], [0.5, 0.5], 0.95)
+    sol = solve(arrays, time_budget=5.0, target_gap=1e-3, kernels="auto")
+    assert sol.stats.kernels == "numpy" and sol.upper - sol.lower <= 1e-3
+    # the switch 'auto' makes after a while keeps the numpy twins
+    S = _Solver(arrays, SolverOptions(time_budget=5, max_trials=1), time.perf_counter())  # noqa: N806
+    S.use_compiled()
+    assert S.kernels == "numpy"
+    with pytest.raises(InvalidProblem, match="numba"):
+        solve(arrays, time_budget=1.0, kernels="numba")
