@@ -39,6 +39,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -54,10 +55,14 @@ MODELS_DIR = SHARED / "pomdp-models"
 SARSOP_SRC = SHARED / "peers" / "sarsop"
 DOCS = ROOT / "docs" / "benchmarks.md"
 FIGURE = ROOT / "docs" / "img" / "pomdp-standard-bounds.png"
+GOALS_FIGURE = ROOT / "docs" / "img" / "pomdp-standard-goals.png"
 COMMAND = "python -m benchmarks --suite full --only pomdp-standard"
 
+#: One model of a run: (file, budgets in seconds, target gap).
+ModelRun = tuple[str, tuple[float, ...], float]
+
 #: (model file, budgets, target gap) in the full suite.
-FULL = [
+FULL: list[ModelRun] = [
     ("Tiger.pomdp", (0.1, 10, 60, 300), 1e-5),
     ("RockSample_4_4.pomdp", (1, 10, 60, 300), 1e-3),
     ("RockSample_5_5.pomdp", (10, 60, 300), 1e-3),
@@ -66,8 +71,18 @@ FULL = [
     ("RockSample_7_8.pomdpx", (10, 60, 300), 1e-3),
     ("RockSample_11_11.pomdpx", (10, 60, 300), 1e-3),
 ]
-QUICK = [("Tiger.pomdp", (0.1, 1), 1e-5), ("RockSample_4_4.pomdp", (1, 2), 1e-3)]
-TINY = [("Tiger.pomdp", (0.1,), 1e-5)]
+QUICK: list[ModelRun] = [("Tiger.pomdp", (0.1, 1), 1e-5), ("RockSample_4_4.pomdp", (1, 2), 1e-3)]
+TINY: list[ModelRun] = [("Tiger.pomdp", (0.1,), 1e-5)]
+#: The figures issue 21 names, in one side-by-side run of about 3 minutes (``--goals``): the times
+#: to a gap on Tiger and RockSample(4,4), the bounds at 30 s on RockSample(7,8), TagAvoid and Hallway2.
+GOALS: list[ModelRun] = [
+    ("Tiger.pomdp", (0.1, 1), 1e-5),
+    ("RockSample_4_4.pomdp", (1, 10), 1e-3),
+    ("RockSample_7_8.pomdpx", (10, 30), 1e-3),
+    ("TagAvoid.pomdp", (10, 30), 1e-3),
+    ("Hallway2.pomdp", (10, 30), 1e-3),
+]
+GOALS_COMMAND = "nice python -m benchmarks.suite_pomdp_standard --goals --write-docs"
 #: The goals of issue 21 that name a time: (model, gap, seconds).
 GAP_GOALS = {"Tiger.pomdp": (1e-4, 0.1, 19.3714), "RockSample_4_4.pomdp": (1e-3, 1.0, 17.9245)}
 #: POUCT: (episodes, seconds a step, steps) per profile; RockSample models only.
@@ -104,7 +119,8 @@ _ROW = re.compile(
 )
 
 
-def start_sarsop(bin_dir: Path, model: Path, budget: float, gap: float, policy: Path) -> subprocess.Popen[str]:
+def start_sarsop(bin_dir: Path, model: Path, budget: float, gap: float,
+                 policy: Path) -> subprocess.Popen[str]:
     """``pomdpsol`` with a time-out and a target precision, started in the background."""
     return subprocess.Popen(
         [str(bin_dir / "pomdpsol"), str(model), "--timeout", f"{budget:g}", "--precision", f"{gap:g}",
@@ -156,7 +172,7 @@ def measure_load(path: Path) -> dict[str, Any] | None:
         return None
 
 
-def _at(hist: list[tuple[float, ...]], t: float) -> tuple[float, float] | None:
+def _at(hist: Sequence[tuple[float, ...]], t: float) -> tuple[float, float] | None:
     """The last (lower, upper) recorded at or before ``t`` seconds."""
     best = None
     for h in hist:
@@ -165,7 +181,7 @@ def _at(hist: list[tuple[float, ...]], t: float) -> tuple[float, float] | None:
     return best
 
 
-def _first(hist: list[tuple[float, ...]], ok: Any) -> float | None:
+def _first(hist: Sequence[tuple[float, ...]], ok: Any) -> float | None:
     for h in hist:
         if ok(h):
             return float(h[0])
@@ -192,13 +208,14 @@ def _one_model(ctx: Context, fname: str, budgets: tuple[float, ...], gap: float,
         ctx.log(f"[{NAME}] {fname}: loading in a fresh process")
         ld = measure_load(path)
         if ld is not None:
-            load_rows.append([fname, ld["states"], ld["nnz"], _fmt(ld["seconds"], 2), _fmt(ld["peak_mib"], 0)])
+            load_rows.append([fname, ld["states"], ld["nnz"], _fmt(ld["seconds"], 2),
+                              _fmt(ld["peak_mib"], 0)])
     try:
         problem = beliefplan.make("pomdp-file", path=str(path))
     except beliefplan.BeliefPlanError as exc:
         notes.append(f"{fname}: not run ({str(exc).splitlines()[0][:160]}).")
         return
-    arrays = problem.sparse_arrays()
+    arrays = problem.sparse_arrays()  # type: ignore[attr-defined]
     top = max(budgets)
     tmp = Path(tempfile.mkdtemp(prefix="bp-bench-"))
     sar = None
@@ -266,7 +283,8 @@ def _one_model(ctx: Context, fname: str, budgets: tuple[float, ...], gap: float,
         if pouct is not None:
             lo_ci, hi_ci = pouct.ci95
             pouct_rows.append([fname, n_ep, step_s, _fmt(pouct.mean), f"[{lo_ci:.3f}, {hi_ci:.3f}]",
-                               round(sum(pouct.steps) / len(pouct.steps), 1), _fmt(sol.lower), _fmt(sim.mean)])
+                               round(sum(pouct.steps) / len(pouct.steps), 1), _fmt(sol.lower),
+                               _fmt(sim.mean)])
     data.append({
         "model": fname, "budgets": budgets, "target_gap": gap, "beliefplan": ours, "sarsop": theirs,
         "stats": sol.stats.as_dict(), "time_ratio": ratio, "reference_budget": ref,
@@ -292,16 +310,27 @@ def _one_model(ctx: Context, fname: str, budgets: tuple[float, ...], gap: float,
     shutil.rmtree(tmp, ignore_errors=True)
 
 
-def run(ctx: Context) -> dict[str, Any]:
-
+def run(ctx: Context, *, models: Sequence[ModelRun] | None = None,
+        docs: bool | None = None) -> dict[str, Any]:
+    """Run the suite on ``models`` (default: the profile's list); ``docs``: write the docs block
+    (default: in the full profile)."""
     prof = ctx.profile
-    models = {"tiny": TINY, "quick": QUICK}.get(prof.name, FULL)
     full = prof.name == "full"
+    if models is None:
+        models = TINY if prof.name == "tiny" else QUICK if prof.name == "quick" else FULL
+    if docs is None:
+        docs = full
     bin_dir = ensure_sarsop(ctx.log)
     notes: list[str] = []
     if bin_dir is None:
         notes.append("SARSOP could not be built (no shared/peers/sarsop, make or g++): beliefplan alone.")
-    rows, sim_rows, goal_rows, load_rows, pouct_rows, plots, data = [], [], [], [], [], [], []
+    rows: list[Any] = []
+    sim_rows: list[Any] = []
+    goal_rows: list[Any] = []
+    load_rows: list[Any] = []
+    pouct_rows: list[Any] = []
+    plots: list[Any] = []
+    data: list[Any] = []
     episodes = 1000 if full else max(200, prof.episodes)
     n_ep, step_s, pouct_steps = POUCT.get(prof.name, POUCT["quick"])
     for fname, budgets, gap in models:
@@ -313,21 +342,23 @@ def run(ctx: Context) -> dict[str, Any]:
             ctx.log(f"[{NAME}] {fname}: failed: {exc!r}")
     tables = [
         {
-            "title": "Bounds at the start belief at the same time budgets (both solvers at once, each its own clock)",
+            "title": "Bounds at the start belief at the same time budgets "
+                     "(both solvers at once, each its own clock)",
             "columns": ["model", "budget s", "beliefplan lower", "beliefplan upper", "SARSOP lower",
                         "SARSOP upper", "lower >= SARSOP's", "upper <= SARSOP's"],
             "rows": rows,
-            "note": "Each solver runs once at the largest budget, both at the same time; the bounds at smaller "
-                    "budgets are read from their bounds over time. Both stop at the target gap (Tiger 1e-5, "
-                    "the others 1e-3: SARSOP's --precision). Comparisons allow SARSOP's 4 printed decimals.",
+            "note": "Each solver runs once at the largest budget, both at the same time; the bounds at "
+                    "smaller budgets are read from their bounds over time. Both stop at the target gap "
+                    "(Tiger 1e-5, the others 1e-3: SARSOP's --precision). Comparisons allow SARSOP's 4 "
+                    "printed decimals.",
         },
         {
             "title": "The goals with a time: when the gap first fell below the goal's",
             "columns": ["model", "optimum", "gap goal", "within s", "beliefplan s", "beliefplan lower then",
                         "met", "SARSOP s"],
             "rows": goal_rows,
-            "note": "beliefplan's time is solve()'s own (the model loaded, this process warm); SARSOP's is its "
-                    "progress table's.",
+            "note": "beliefplan's time is solve()'s own (the model loaded, this process warm); SARSOP's is "
+                    "its progress table's.",
         },
         {
             "title": "beliefplan's policy simulated by our simulator and by SARSOP's pomdpsim; time ratio",
@@ -335,32 +366,38 @@ def run(ctx: Context) -> dict[str, Any]:
                         "pomdpsim: mean", "pomdpsim: 95% CI", "lower in CI", "lower <= CI top",
                         "time ratio"],
             "rows": sim_rows,
-            "note": f"{episodes} episodes each, of the same length in both simulators. The lower bound is a "
-                    "guarantee: the policy's value may exceed it, so 'lower <= CI top' is the test that could "
-                    "refute it, 'lower in CI' asks for agreement. Time ratio: beliefplan's first time to reach "
-                    "SARSOP's lower bound at 60 s (the largest budget where 60 s is not one), over that budget.",
+            "note": f"{episodes} episodes each, of the same length in both simulators. The lower bound is "
+                    "a guarantee: the policy's value may exceed it, so 'lower <= CI top' is the test that "
+                    "could refute it, 'lower in CI' asks for agreement. Time ratio: beliefplan's first time "
+                    "to reach SARSOP's lower bound at 60 s (the largest budget where 60 s is not one), over "
+                    "that budget.",
         },
     ]
     if pouct_rows:
         tables.append({
-            "title": "pomdp-py POUCT on the same RockSample instances (exact belief tracking, random rollouts)",
+            "title": "pomdp-py POUCT on the same RockSample instances "
+                     "(exact belief tracking, random rollouts)",
             "columns": ["model", "episodes", "s a step", "POUCT mean", "POUCT 95% CI", "mean steps",
                         "beliefplan lower", "beliefplan simulated"],
             "rows": pouct_rows,
-            "note": "POUCT plans every step for the stated time (max depth 90, exploration constant the reward "
-                    "span); the agent's belief is exact (Bayes' rule on the model's arrays).",
+            "note": "POUCT plans every step for the stated time (max depth 90, exploration constant the "
+                    "reward span); the agent's belief is exact (Bayes' rule on the model's arrays).",
         })
     if load_rows:
         tables.append({
             "title": "Loading each model in a fresh process",
             "columns": ["model", "states", "non-zeros", "seconds", "peak MiB"], "rows": load_rows,
-            "note": "read_model + sparse_arrays, timed with perf_counter; peak resident memory from getrusage.",
+            "note": "read_model + sparse_arrays, timed with perf_counter; peak resident memory from "
+                    "getrusage.",
         })
     notes = list(dict.fromkeys(notes))
     result = {"tables": tables, "plots": plots, "notes": notes, "data": {"models": data}}
-    if full:
+    if docs:
         try:
-            write_docs(result, ctx)
+            if full:
+                write_docs(result, ctx)
+            else:
+                write_docs(result, ctx, command=GOALS_COMMAND, figure=GOALS_FIGURE)
         except OSError as exc:  # the figures must never be lost to a docs problem
             notes.append(f"docs/benchmarks.md not updated: {exc}")
     return result
@@ -397,17 +434,19 @@ def _figure(plots: list[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
-def write_docs(result: dict[str, Any], ctx: Context) -> None:
-    """Replace the ``generated: pomdp-standard`` block of docs/benchmarks.md; draw the figure."""
+def write_docs(result: dict[str, Any], ctx: Context, *, command: str = COMMAND,
+               figure: Path = FIGURE) -> None:
+    """Replace the ``generated: pomdp-standard`` block of docs/benchmarks.md (the one of ``command``);
+    draw the figure."""
     from benchmarks.machine import machine_info
     from benchmarks.report import markdown_table
 
-    FIGURE.parent.mkdir(parents=True, exist_ok=True)
-    _figure(result["plots"], FIGURE)
+    figure.parent.mkdir(parents=True, exist_ok=True)
+    _figure(result["plots"], figure)
     info = machine_info()
     when = time.strftime("%Y-%m-%d", time.gmtime())
     lines = [
-        f"Measured with `{COMMAND}` on {when} ({info.get('cpu', 'CPU')}, {info.get('cores_usable', '?')} "
+        f"Measured with `{command}` on {when} ({info.get('cpu', 'CPU')}, {info.get('cores_usable', '?')} "
         f"cores shared with other work; load averages at the end {ctx_load()}), commit "
         f"{info.get('git_commit', '?')}, {info.get('python', '')}.",
         "",
@@ -416,10 +455,10 @@ def write_docs(result: dict[str, Any], ctx: Context) -> None:
         lines += [f"**{t['title']}**", "", markdown_table(t).rstrip(), "", t.get("note", ""), ""]
     for n in result["notes"]:
         lines += [f"* {n}"]
-    lines += ["", f"![bounds over time]({FIGURE.relative_to(DOCS.parent).as_posix()})", ""]
+    lines += ["", f"![bounds over time]({figure.relative_to(DOCS.parent).as_posix()})", ""]
     block = "\n".join(lines)
     text = DOCS.read_text(encoding="utf-8")
-    start = f"<!-- generated: pomdp-standard ({COMMAND}) -->\n"
+    start = f"<!-- generated: pomdp-standard ({command}) -->\n"
     end = "<!-- end generated: pomdp-standard -->"
     pat = re.compile(re.escape(start) + r".*?" + re.escape(end), re.S)
     new = start + block + end
@@ -427,7 +466,7 @@ def write_docs(result: dict[str, Any], ctx: Context) -> None:
     tmp = DOCS.with_suffix(".md.tmp")
     tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, DOCS)
-    ctx.log(f"[{NAME}] wrote {DOCS} and {FIGURE}")
+    ctx.log(f"[{NAME}] wrote {DOCS} and {figure}")
 
 
 def ctx_load() -> str:
@@ -436,3 +475,36 @@ def ctx_load() -> str:
         return ", ".join(f"{v:.1f}" for v in os.getloadavg())
     except OSError:
         return "unknown"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m benchmarks.suite_pomdp_standard --goals [--write-docs] [--out DIR]``: issue 21's
+    figures, side by side with SARSOP (:data:`GOALS`, quick settings otherwise)."""
+    import argparse
+
+    from benchmarks.profiles import PROFILES
+    from benchmarks.report import markdown_table
+
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.suite_pomdp_standard", description=__doc__)
+    ap.add_argument("--goals", action="store_true", required=True,
+                    help="the models and budgets issue 21 names (GOALS), quick settings otherwise")
+    ap.add_argument("--write-docs", action="store_true",
+                    help="write the figures into docs/benchmarks.md (the goals' generated block)")
+    ap.add_argument("--out", default="benchmark-results", help="directory for pomdp-standard-goals.json")
+    args = ap.parse_args(argv)
+    ctx = Context(profile=PROFILES["quick"], out=Path(args.out), log=lambda m: print(m, file=sys.stderr,
+                                                                                      flush=True))
+    res = run(ctx, models=GOALS, docs=args.write_docs)
+    for t in res["tables"]:
+        print(f"**{t['title']}**\n\n{markdown_table(t).rstrip()}\n")
+    for n in res["notes"]:
+        print(f"* {n}")
+    ctx.out.mkdir(parents=True, exist_ok=True)
+    tmp = ctx.out / "pomdp-standard-goals.json.tmp"
+    tmp.write_text(json.dumps(res, default=str), encoding="utf-8")
+    os.replace(tmp, ctx.out / "pomdp-standard-goals.json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -20,7 +20,7 @@ from beliefplan.pomdp.upper import Sawtooth
 
 
 def _kernels(which: str):
-    """The numpy kernels, or the compiled ones (those tests are slow: compiling takes seconds on a fresh clone)."""
+    """The numpy kernels, or the compiled ones (slow tests: compiling takes seconds on a fresh clone)."""
     if which == "numpy":
         return KN
     return pytest.importorskip("beliefplan.pomdp.kernels")
