@@ -65,9 +65,14 @@ def exact_bracket_2states(T, O, C, D, start, g, steps: int = 120) -> tuple[float
     r"""An interval holding the optimal discounted reward at ``start`` of a two-state POMDP.
 
     Exact value iteration over lines from :math:`V_0 = 0` (rewards ``-C``,
-    decisions ``-D``) for ``steps`` steps gives :math:`V_k` exactly; what the
-    steps after ``k`` can add lies in :math:`\gamma^k [R_{min}, R_{max}] / (1 - \gamma)`.
+    decisions ``-D``) for ``steps`` steps gives :math:`V_k`; what the steps
+    after ``k`` can add lies in :math:`\gamma^k [R_{min}, R_{max}] / (1 - \gamma)`.
+    Each step's lines are rounded to a grid of ``quantum`` (nearly equal lines
+    would otherwise pile up: a discount of 0.5 once kept thousands whose slopes
+    differed by 1e-11); that moves each :math:`V_k` by at most
+    ``quantum / 2 / (1 - gamma)``, and the interval is widened by twice that.
     """
+    quantum = 1e-9
     T, O, R = np.asarray(T, float), np.asarray(O, float), -np.asarray(C, float)  # noqa: E741
     dec = np.zeros((0, 2)) if D is None else -np.asarray(D, float)
     G = np.zeros((1, 2))
@@ -85,12 +90,13 @@ def exact_bracket_2states(T, O, C, D, start, g, steps: int = 120) -> tuple[float
                     else _envelope((total[:, None, :] + proj[None, :, :]).reshape(-1, 2))
                 )
             new.append(R[a] + g * total)
-        G = _envelope(np.vstack(new))
+        G = _envelope(np.unique(np.round(np.vstack(new) / quantum) * quantum, axis=0))
     v = float((G @ np.asarray(start, float)).max())
     lo_r = min(float(R.min()), float(dec.min(initial=np.inf)) * (1 - g), 0.0)
     hi_r = max(float(R.max()), float(dec.max(initial=-np.inf)) * (1 - g), 0.0)
     tail = g**steps / (1 - g)
-    return v + tail * lo_r - 1e-9, v + tail * hi_r + 1e-9
+    rounding = quantum / (1 - g)
+    return v + tail * lo_r - rounding - 1e-9, v + tail * hi_r + rounding + 1e-9
 
 
 def _arrays(spec) -> SparseArrays:
