@@ -371,31 +371,7 @@ class _Solver:
         self.controller_seconds = 0.0
         self.controller_ok = True
         self._prune_at = 64  # prune the lower bound at sampled beliefs when it has this many vectors
-        # blind policies: alpha <- R_a + g T_a alpha from min R_a / (1 - g): increasing lower bounds, every
-        # action at once through one block-diagonal product
-        import scipy.sparse as sp
-
-        n_s = arrays.n_states
-        Tblk = sp.block_diag([t.tocsr() for t in arrays.T], format="csr")  # noqa: N806
-        blind_all = np.repeat(R.min(axis=1, initial=0.0) / (1.0 - g), n_s)
-        Rflat = R.ravel()  # noqa: N806
-        for _ in range(10_000):
-            nxt = Rflat + g * (Tblk @ blind_all)
-            np.maximum(nxt, blind_all, out=nxt)  # monotone; guards round-off only
-            done = float(np.abs(nxt - blind_all).max()) <= 1e-9 * scale
-            blind_all = nxt
-            if done or (deadline is not None and time.perf_counter() >= deadline + 0.1 * (budget or 0)):
-                break
-        for a in range(n_a):
-            alpha = blind_all[a * n_s : (a + 1) * n_s]
-            blind = {x: self.n_ids + x for x in range(fm.n_groups)}  # "always a" continues with itself
-            for x, grp in enumerate(fm.groups):
-                refs = []
-                for bi, bt in enumerate(fm.batches(x)):
-                    cols = np.flatnonzero(bt.action == a)
-                    if len(cols):
-                        refs.append((bi, cols, np.full(len(cols), blind[bt.x2], dtype=np.int64)))
-                self._add_lower(x, alpha[grp], a, refs)
+        self._add_blind_policies(arrays, R, scale, deadline)
         for x in range(fm.n_groups):
             for k in range(fm.n_decisions):
                 self._add_lower(x, fm.decisions[x][k], n_a + k, None)
@@ -423,6 +399,36 @@ class _Solver:
         self.stats.fib_iterations = self.fib.iterations
         self.stats.fib_converged = self.fib.converged
         self.stats.kernels = self.kernels
+
+    def _add_blind_policies(self, arrays: SparseArrays, R: np.ndarray, scale: float,  # noqa: N803
+                            deadline: float | None) -> None:
+        """The lower bound's first vectors: each blind policy "always ``a``", by
+        :math:`\\alpha \\leftarrow R_a + \\gamma T_a \\alpha` from :math:`\\min R_a / (1 - \\gamma)`
+        (increasing lower bounds), every action at once through one block-diagonal product."""
+        fm, g, n_a, budget = self.fm, self.g, self.fm.n_actions, self.o.time_budget
+        import scipy.sparse as sp
+
+        n_s = arrays.n_states
+        Tblk = sp.block_diag([t.tocsr() for t in arrays.T], format="csr")  # noqa: N806
+        blind_all = np.repeat(R.min(axis=1, initial=0.0) / (1.0 - g), n_s)
+        Rflat = R.ravel()  # noqa: N806
+        for _ in range(10_000):
+            nxt = Rflat + g * (Tblk @ blind_all)
+            np.maximum(nxt, blind_all, out=nxt)  # monotone; guards round-off only
+            done = float(np.abs(nxt - blind_all).max()) <= 1e-9 * scale
+            blind_all = nxt
+            if done or (deadline is not None and time.perf_counter() >= deadline + 0.1 * (budget or 0)):
+                break
+        for a in range(n_a):
+            alpha = blind_all[a * n_s : (a + 1) * n_s]
+            blind = {x: self.n_ids + x for x in range(fm.n_groups)}  # "always a" continues with itself
+            for x, grp in enumerate(fm.groups):
+                refs = []
+                for bi, bt in enumerate(fm.batches(x)):
+                    cols = np.flatnonzero(bt.action == a)
+                    if len(cols):
+                        refs.append((bi, cols, np.full(len(cols), blind[bt.x2], dtype=np.int64)))
+                self._add_lower(x, alpha[grp], a, refs)
 
     # ----------------------------------------------------------------- bounds
     def use_compiled(self) -> None:
