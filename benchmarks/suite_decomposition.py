@@ -32,14 +32,17 @@ import statistics
 import time
 import tracemalloc
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 import beliefplan
-from beliefplan.decompose import Factors, baselines
+from beliefplan.decompose import DecomposeStats, Factors, baselines
 from beliefplan.plans.nodes import LeafNode
 from benchmarks.suites import Context
+
+if TYPE_CHECKING:
+    from domains.gap_field.problem import GapFieldProblem
 
 NAME = "decomposition"
 TITLE = "Planning by decomposition on gap fields (issue 22)"
@@ -85,26 +88,45 @@ def field_params(layout: str, nodes: int, seed: int) -> dict[str, Any]:
     return {"layout": "delaunay", "nodes": nodes, "seed": seed}
 
 
+def _field(**params: Any) -> GapFieldProblem:
+    """``beliefplan.make("gap-field", **params)``, typed as the field the registry builds."""
+    return cast("GapFieldProblem", beliefplan.make("gap-field", **params))
+
+
+def _decomposed_stats(plan: beliefplan.Plan) -> DecomposeStats:
+    """The statistics of a plan of ``beliefplan.plan(..., decompose=True)``."""
+    assert isinstance(plan.stats, DecomposeStats)
+    return plan.stats
+
+
+def _joint_limit(problem: GapFieldProblem) -> int:
+    """The most live gaps the joint (monolithic) search accepts on ``problem``, as its factors declare."""
+    factors = problem.capability(Factors)
+    assert factors is not None and factors.joint_limit is not None
+    return factors.joint_limit
+
+
 def exact_params(layout: str, gaps: int, seed: int) -> dict[str, Any]:
     """The exactness set's field: small enough for the monolithic planner."""
     nodes = {"series": 3 * gaps + 1 + 2, "parallel": 2 * gaps + 3 + 3, "delaunay": 20}[layout]
     return {"layout": layout, "nodes": nodes, "gaps": gaps, "seed": seed, "viewpoints": 2}
 
 
-def exact_fields(layout: str, gaps: int, count: int, budget: float) -> list[tuple[Any, Any, float]]:
+def exact_fields(layout: str, gaps: int, count: int,
+                 budget: float) -> list[tuple[GapFieldProblem, beliefplan.Plan, float]]:
     """``count`` fields of the exactness set with the monolithic plan and its time.
 
     Seeds from 1000 on, every 17th; a Delaunay field whose optimal plan decides at once
     (the detour or a pass: its gaps do not matter) is passed over, up to 200 seeds, so that
     the comparison is on fields where looking pays.
     """
-    out = []
+    out: list[tuple[GapFieldProblem, beliefplan.Plan, float]] = []
     for k in range(200 if layout == "delaunay" else count):
         if len(out) >= count:
             break
         params = exact_params(layout, gaps, 1000 + 17 * k)
         try:
-            p = beliefplan.make("gap-field", **params)
+            p = _field(**params)
         except beliefplan.InvalidProblem:
             continue
         t0 = time.perf_counter()
@@ -148,11 +170,12 @@ def _exactness(ctx: Context, s: Settings) -> tuple[dict[str, Any], list[dict[str
                 opt, got = mono.expected_cost, dec.expected_cost
                 rel = got / opt - 1.0
                 inside = abs(got - opt) <= dec.bound + 1e-9 * max(1.0, opt)
-                d = {"layout": layout, "gaps": gaps, "live": len(p.initial_belief.live),
-                     "seed": params["seed"],
-                     "monolithic": opt, "decomposed": got, "difference": got - opt, "relative": rel,
-                     "bound": dec.bound, "inside": inside, "series": dec.stats.series,
-                     "monolithic_s": tm, "decomposed_s": td}
+                d: dict[str, Any] = {
+                    "layout": layout, "gaps": gaps, "live": len(p.initial_belief.live),
+                    "seed": params["seed"],
+                    "monolithic": opt, "decomposed": got, "difference": got - opt, "relative": rel,
+                    "bound": dec.bound, "inside": inside, "series": _decomposed_stats(dec).series,
+                    "monolithic_s": tm, "decomposed_s": td}
                 data.append(d)
                 ctx.log(f"[{NAME}] exact {layout} {gaps} gaps seed {params['seed']}: {opt:.6f} vs {got:.6f} "
                         f"({tm:.2f} s / {td:.3f} s)")
@@ -196,20 +219,21 @@ def _quality(ctx: Context, s: Settings) -> tuple[dict[str, Any], list[dict[str, 
             gaps_seen, mono_solved, peak = [], 0, math.nan
             for k in range(s.instances):
                 seed = 500 + 31 * k + nodes
-                p = beliefplan.make("gap-field", **field_params(layout, nodes, seed))
+                p = _field(**field_params(layout, nodes, seed))
                 gaps_seen.append(len(p.initial_belief.live))
                 h = _hindsight(p, seed, s.worlds)
                 dec = beliefplan.plan(p, horizon=p.default_horizon, decompose=True)
                 res = {"decomposed": _episodes(p, dec, seed, s.worlds)}
-                first.append(dec.stats.first_decision_seconds)
-                later += dec.stats.decision_seconds[1:]
+                dst = _decomposed_stats(dec)
+                first.append(dst.first_decision_seconds)
+                later += dst.decision_seconds[1:]
                 t0 = time.perf_counter()
                 omt = baselines.optimistic(p)
                 res["optimistic"] = _episodes(p, omt, seed, s.worlds)
                 omt_made = omt.made()
                 omt_times.append((time.perf_counter() - t0) / max(1, omt_made))
                 res["pessimistic"] = _episodes(p, baselines.pessimistic(p), seed, s.worlds)
-                if len(p.initial_belief.live) <= p.capability(Factors).joint_limit:
+                if len(p.initial_belief.live) <= _joint_limit(p):
                     t0 = time.perf_counter()
                     mono = beliefplan.plan(p, horizon=p.default_horizon, time_budget=s.mono_budget)
                     mono_times.append(time.perf_counter() - t0)
@@ -293,7 +317,7 @@ def _scale(ctx: Context, s: Settings) -> tuple[dict[str, Any] | None, dict[str, 
     data: dict[str, Any] = {"fields": []}
     for k, gaps in [(k, g) for g in (25, None) for k in range(s.scale_instances)]:
         seed = 9000 + k
-        p = beliefplan.make("gap-field", layout="delaunay", nodes=100, gaps=gaps, seed=seed)
+        p = _field(layout="delaunay", nodes=100, gaps=gaps, seed=seed)
         holder: dict[str, Any] = {}
 
         def run(p: Any = p, seed: int = seed, holder: dict[str, Any] = holder) -> None:
@@ -334,7 +358,7 @@ def _scale(ctx: Context, s: Settings) -> tuple[dict[str, Any] | None, dict[str, 
     fields = [exact_params(layout, gaps, 77) for layout in ("series", "parallel") for gaps in s.mono_gaps]
     fields += [{"layout": "delaunay", "nodes": nodes, "seed": 77} for nodes in s.mono_nodes]
     for params in fields:
-        p = beliefplan.make("gap-field", **params)
+        p = _field(**params)
         live = len(p.initial_belief.live)
         t0 = time.perf_counter()
         mono = beliefplan.plan(p, horizon=p.default_horizon, time_budget=s.mono_budget)

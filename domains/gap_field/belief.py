@@ -50,6 +50,11 @@ class GapBelief(Belief):
     """
 
     __slots__ = ("hypotheses", "looks", "done", "_key", "_p")
+    hypotheses: tuple[tuple[str | None, float, float, float], ...]
+    looks: int
+    done: str | None
+    _key: Hashable
+    _p: dict[float, float]  # p_wide's memo, by width
 
     def __init__(self, hypotheses: Sequence[tuple[str | None, float, float, float]], looks: int = 0,
                  done: str | None = None) -> None:
@@ -136,6 +141,8 @@ class FieldBelief(Belief):
     """
 
     __slots__ = ("gaps", "_key")
+    gaps: tuple[GapBelief, ...]
+    _key: tuple[Hashable, ...]
 
     def __init__(self, gaps: Sequence[GapBelief]) -> None:
         parts = tuple(gaps)

@@ -12,7 +12,7 @@ rooms (:func:`beliefplan.decompose.check_series` verifies them).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import networkx as nx
 import numpy as np
@@ -58,7 +58,8 @@ def _series(field: GapFieldProblem) -> tuple[Any, Callable[[Pose], int] | None,
     def poses(i: int) -> set[Pose]:
         return {a.target for a in field.looks(i)} | {s for s, _ in field.crossing_ends(i)}
 
-    return series, table.__getitem__, poses
+    # the field's poses are node indices into the table
+    return series, cast("Callable[[Pose], int]", table.__getitem__), poses
 
 
 def field_factors(field: GapFieldProblem, world: GapFieldWorld) -> Factors:

@@ -231,7 +231,7 @@ def _prior(p: GapFieldParams, q: float, frame: _Frame, g: GapSketch, first: np.n
         for rn, rp, rw in (("R1", R1, wt), ("R2", R2, 1 - wt)):
             var = float(_width_var(lp, rp, view[None], rig)[0]) if p.layout == "two-box" else sd * sd
             combos.append((f"{ln}-{rn}", lw * rw, float(np.linalg.norm(rp - lp)) - base, var,
-                           tuple(map(float, lp)), tuple(map(float, rp))))
+                           (float(lp[0]), float(lp[1])), (float(rp[0]), float(rp[1]))))
     if g.width is not None:
         mu = g.width
         q = sum(w * p_narrow(mu + off, var, W) for _, w, off, var, _, _ in combos)

@@ -11,7 +11,7 @@ looks and bounds every action's value from below (``docs/gap-field.md``).
 from __future__ import annotations
 
 from itertools import product
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -97,12 +97,12 @@ class GapFieldHints(SearchHints):
         b: FieldBelief = belief  # type: ignore[assignment]
         live = b.live
         if len(live) > _ENUMERATE:
-            return float(self._optimistic(live)[pose])  # type: ignore[index]
+            return float(self._optimistic(live)[cast(int, pose)])  # the field's poses are node indices
         table, subsets = self._bound_table(live)
         ps = np.array([self.field.p_open(b, i) for i in live])
         weights = np.array([float(np.prod(np.where(np.array(bits, dtype=bool), ps, 1.0 - ps)))
                             for bits in subsets]) if live else np.ones(1)
-        col = table[:, pose]  # type: ignore[index]
+        col = table[:, cast(int, pose)]
         return float(weights @ np.where(np.isfinite(col), col, 0.0))
 
     def lower_bound(self, belief: Belief, pose: Pose, horizon: int) -> float:

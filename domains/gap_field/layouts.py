@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TypedDict
 
 import numpy as np
 
@@ -242,8 +243,8 @@ def delaunay(p: GapFieldParams, rng: np.random.Generator) -> Sketch:
             edges.add((min(u, v), max(u, v)))
     ordered = sorted(edges)
     d = np.linalg.norm(pts[:, None] - pts[None], axis=-1)
-    start, goal = np.unravel_index(int(np.argmax(d)), d.shape)
-    start, goal = int(min(start, goal)), int(max(start, goal))
+    far_a, far_b = np.unravel_index(int(np.argmax(d)), d.shape)
+    start, goal = int(min(far_a, far_b)), int(max(far_a, far_b))
     certain = nx.Graph()
     certain.add_nodes_from(range(n))
     certain.add_edges_from(ordered)
@@ -275,8 +276,9 @@ def delaunay(p: GapFieldParams, rng: np.random.Generator) -> Sketch:
         direction = (b - a) / length
         md = _mouth_distance(p, length)
         centre = (a + b) / 2
-        near = s.add(tuple(centre - md * direction), "mouth")
-        far = s.add(tuple(centre + md * direction), "mouth")
+        lo, hi = centre - md * direction, centre + md * direction
+        near = s.add((lo[0], lo[1]), "mouth")
+        far = s.add((hi[0], hi[1]), "mouth")
         s.link(u, near)
         s.link(far, v)
         s.gaps.append(GapSketch((near, far), (float(centre[0]), float(centre[1])),
@@ -286,8 +288,17 @@ def delaunay(p: GapFieldParams, rng: np.random.Generator) -> Sketch:
     return s
 
 
+class _TwoBoxWorld(TypedDict):
+    start: tuple[float, float]  # (x, z)
+    destination: tuple[float, float]
+    passage: tuple[float, float, float]  # x, z from, z to
+    left_box: tuple[float, float, float, float]  # x0, x1, z0, z1
+    right_box: tuple[float, float, float, float]
+    search: tuple[float, float, float, float, float]  # x0, x1, z0, z1, step
+
+
 #: The two-box domain's default world (domains/two_box/data/default.toml), metres.
-TWO_BOX = {
+TWO_BOX: _TwoBoxWorld = {
     "start": (-0.5, 0.0), "destination": (0.0, 6.0), "passage": (-2.5, 2.0, 4.5),
     "left_box": (-1.3, -0.3025, 2.83, 3.23), "right_box": (0.3025, 1.3, 2.83, 3.23),
     "search": (-1.5, 1.5, 0.0, 2.0, 0.25),

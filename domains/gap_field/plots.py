@@ -12,7 +12,7 @@ that run only.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -26,7 +26,7 @@ MAX_STEPS = 40
 
 def likeliest_run(plan: Any, *, max_steps: int = MAX_STEPS) -> list[Any]:
     """The nodes of the plan's likeliest run: ``open`` after a crossing, else the likeliest outcome."""
-    out = []
+    out: list[Any] = []
     n = plan.root
     while len(out) < max_steps:
         out.append(n)
@@ -80,10 +80,11 @@ def plot_field(problem: Any, path: str, *, plan: Any = None, title: str | None =
         seen.update(g.viewpoints)
     views = sorted(seen)
     if views:
-        ax.scatter(*pos[views].T, s=6, color="tab:purple", zorder=4, label="viewpoints")
+        xs, zs = pos[views].T
+        ax.scatter(xs, zs, s=6, color="tab:purple", zorder=4, label="viewpoints")
     s, t = problem.sketch.start, problem.sketch.goal
-    ax.scatter(*pos[s], marker="^", s=90, color="tab:green", zorder=7, label="start")
-    ax.scatter(*pos[t], marker="*", s=140, color="tab:red", zorder=7, label="goal")
+    ax.scatter(pos[s][0], pos[s][1], marker="^", s=90, color="tab:green", zorder=7, label="start")
+    ax.scatter(pos[t][0], pos[t][1], marker="*", s=140, color="tab:red", zorder=7, label="goal")
     if plan is not None:
         _draw_run(problem, ax, plan)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, 1))
@@ -124,7 +125,7 @@ def _draw_run(problem: Any, ax: Any, plan: Any) -> None:
         a = n.action
         kind, i, j = problem.parse(a)
         if kind == "look":
-            seg = _path(problem, x, int(a.target))
+            seg = _path(problem, x, int(cast(int, a.target)))
             ax.plot(*seg.T, color="tab:blue", lw=2.0, zorder=5, label=None if drove else "driven")
             drove = True
             c = problem.gaps[i].sketch.centre

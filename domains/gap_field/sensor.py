@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -83,7 +83,7 @@ class GapFieldSensor(SensorModel):
             return out
         if kind != "look":
             raise InvalidProblem(f"{OWNER}: {a.name!r} is a decision, not an action")
-        v = int(a.target)
+        v = int(cast(int, a.target))
         key = (i, part.key, v)
         cells = self._look_cache.get(key) if extra is None else None
         if cells is None:
@@ -191,8 +191,8 @@ class GapFieldSensor(SensorModel):
                 k = next((n for n, h in enumerate(g.hypotheses) if h.label == label), None)
                 if k is None:
                     raise InvalidProblem(f"{OWNER}: gap {g.name} has no hypothesis {label!r}")
-                noise = float(g.noise_at(int(action.target))[k])
-                return self.fused_reading(belief, i, label, noise, float(m))
+                noise = float(g.noise_at(int(cast(int, action.target)))[k])
+                return self.fused_reading(cast(FieldBelief, belief), i, label, noise, float(m))
         return as_reading(measurement)
 
     def sample_reading(self, world: Any, belief: Belief, pose: Pose, action: Action,
@@ -210,6 +210,6 @@ class GapFieldSensor(SensorModel):
         if kind == "cross":
             return Reading(name="open" if width >= self.W else "blocked")
         label = f.gaps[i].hypotheses[k].label
-        R = float(f.gaps[i].noise_at(int(action.target))[k])
+        R = float(f.gaps[i].noise_at(int(cast(int, action.target)))[k])
         z = width + float(rng.normal(0.0, math.sqrt(R)))
         return self.fused_reading(belief, i, label, R, z)  # type: ignore[arg-type]
