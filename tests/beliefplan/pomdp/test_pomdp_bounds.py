@@ -94,10 +94,12 @@ def test_qmdp_fib_exact_upper_chain(spec: POMDPSpec, data: st.DataObject) -> Non
                 assert np.all(fib.action_lower(b, h) <= np.array(qs)), (h, fib.action_lower(b, h), qs)
                 assert np.all(qmdp.action_lower(b, h) <= fib.action_lower(b, h) + 1e-9)
         np.testing.assert_allclose(
-            fib.lower_many(np.vstack(beliefs), 2), [fib.lower(x, 2) for x in beliefs], rtol=1e-12
+            fib.lower_many(np.vstack(beliefs), 2), [fib.lower(x, 2) for x in beliefs], rtol=1e-12,
+            atol=1e-14 * (1.0 + _tol(spec, 2) / 1e-7),  # a value near 0 differs in its last bits
         )
         np.testing.assert_allclose(
-            fib.upper_many(np.vstack(beliefs), 2), [fib.upper(x, 2) for x in beliefs], rtol=1e-12
+            fib.upper_many(np.vstack(beliefs), 2), [fib.upper(x, 2) for x in beliefs], rtol=1e-12,
+            atol=1e-14 * (1.0 + _tol(spec, 2) / 1e-7),  # a value near 0 differs in its last bits
         )
 
 
