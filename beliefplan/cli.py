@@ -99,7 +99,9 @@ class UsageError(BeliefPlanError):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # one line, exit 2
-        raise UsageError(f"{self.prog}: {message}")
+        # main prints "beliefplan: error: ": name the sub-command (if any) after it, not the program again
+        command = self.prog.split(" ", 1)[1] if " " in self.prog else ""
+        raise UsageError(f"{command}: {message}" if command else message)
 
 
 class ScriptParser(argparse.ArgumentParser):

@@ -304,7 +304,8 @@ class Reading:
         The discrete part: the reported hypothesis (``"L1-R1"``) or the
         observation's name (``"tiger-left"``).
     value : float or None
-        The continuous measured value (the fused gap ``d`` in metres).
+        The continuous measured value (the fused gap ``d`` in metres); a
+        finite number (NaN and both infinities are refused).
     label : str or None
         An outcome label (what :meth:`Simulator.step` reports when a domain
         gives no structured reading); matched against branch labels when the
@@ -343,8 +344,10 @@ class Reading:
 
 
 def _real(x: Any, what: str) -> float:
-    if isinstance(x, bool) or not isinstance(x, Real) or math.isnan(x):
-        raise InvalidProblem(f"{what} must be a number, got {x!r}")
+    # an infinite measurement is refused whatever its sign: -inf would fall in a lowest interval
+    # [-inf, t) and +inf in none, while no sensor measures either (NaN is no measurement at all)
+    if isinstance(x, bool) or not isinstance(x, Real) or not math.isfinite(x):
+        raise InvalidProblem(f"{what} must be a finite number, got {x!r}")
     return float(x)
 
 

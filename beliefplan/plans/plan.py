@@ -213,7 +213,9 @@ class Plan:
         ``outcomes`` name their child by its ``id``, the node's index in
         ``nodes``, and carry their condition's fields (``hypothesis``,
         ``observation``, ``variable``, ``interval`` or ``intervals``,
-        ``unit``; :meth:`Condition.to_dict`).  :func:`beliefplan.load_plan`
+        ``unit``; :meth:`Condition.to_dict`) and a ``label`` that states the
+        condition as the text rendering does (:attr:`Branch.text`:
+        ``"L1-R1, d >= 0.6155 m"``).  :func:`beliefplan.load_plan`
         reads it back.  A node that memoization shares is written once, so the
         size is linear in the number of distinct nodes, and the JSON nests
         no deeper than a few levels however deep the plan is (nested trees
@@ -241,7 +243,7 @@ class Plan:
                     action=n.action.name,
                     target=jsonable(n.action.target),
                     action_cost=jsonable(n.action_cost),
-                    outcomes=[{"probability": jsonable(b.probability), "label": b.label,
+                    outcomes=[{"probability": jsonable(b.probability), "label": b.text,
                                **b.when.to_dict(), "node": ids[id(b.node)]} for b in n.branches],
                 )
             nodes.append(base)

@@ -57,6 +57,20 @@ def _decimal(name: str, text: str, what: str, spec: str) -> Decimal:
     return d
 
 
+#: Whole-number ranges are drawn by numpy as 64-bit integers.
+_INT64 = 2**63 - 1
+
+
+def _check_width(name: str, spec: str, lo: Decimal, hi: Decimal, whole: bool) -> None:
+    """Refuse a range whose ends or width a sample cannot be drawn over: ``hi - lo`` must be a
+    finite float (``-1e308:1e308`` is not: uniform sampling overflows), whole ends 64-bit integers."""
+    if whole and not (-_INT64 - 1 <= lo and hi <= _INT64):
+        raise InvalidProblem(f"--param {name}={spec}: whole-number ends must lie in [-2**63, 2**63 - 1]")
+    if not math.isfinite(float(hi) - float(lo)):
+        raise InvalidProblem(f"--param {name}={spec}: the width hi - lo = {hi - lo:.4g} is more than the "
+                             "largest float (about 1.8e308); expected a narrower range")
+
+
 def _is_whole(text: str) -> bool:
     try:
         int(text.strip())
@@ -126,7 +140,8 @@ def parse_param_spec(text: str) -> ParamSpec:
     InvalidProblem
         Naming the spec and what was expected: no ``=``, a name that is not an
         identifier, a bound or step that is not a finite number, a step <= 0,
-        ``hi < lo``, a grid of more than :data:`MAX_SITUATIONS` values.
+        ``hi < lo``, a width ``hi - lo`` beyond the largest float (or whole ends beyond
+        64 bits), a grid of more than :data:`MAX_SITUATIONS` values.
 
     Examples
     --------
@@ -159,6 +174,7 @@ def parse_param_spec(text: str) -> ParamSpec:
             raise InvalidProblem(f"--param {name}={spec}: hi {parts[1].strip()} is below lo "
                                  f"{parts[0].strip()}; expected lo <= hi")
         whole = all(_is_whole(p) for p in parts)
+        _check_width(name, spec, lo, hi, whole)
         num = int if whole else float
         if len(parts) == 2:
             return ParamSpec(name, spec, "range", num(lo), num(hi), whole=whole)

@@ -133,6 +133,13 @@ def figures_handler(args: argparse.Namespace) -> int:
     viewpoint = _viewpoint(args.viewpoint)
     params: dict[str, Any] = dict(parse_param(t) for t in args.param or ())
     s = load_scenario(args.scenario, **params)
+    if viewpoint is not None:  # in the scenario's world, before anything is rendered
+        from .figures import check_viewpoint
+
+        try:
+            viewpoint = check_viewpoint(s, viewpoint)
+        except InvalidProblem as exc:
+            raise UsageError(f"--viewpoint {args.viewpoint}: {exc}") from None
     _out_folder(args.out)
     with quiet(args.json):  # a plug-in's own flags are not seen by the core's --json switch
         report("two-box figures: rendering and matching the first look")

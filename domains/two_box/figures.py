@@ -29,7 +29,7 @@ from beliefplan.plugins import report, save_figure  # noqa: E402
 from .belief import cov_matrix  # noqa: E402
 from .plots import draw_world, plan_paths, plot_plan, xy  # noqa: E402
 
-__all__ = ["FIGURES", "figure_names", "write_figures", "plan_look", "fig4", "fig6", "fig7",
+__all__ = ["FIGURES", "figure_names", "write_figures", "plan_look", "check_viewpoint", "fig4", "fig6", "fig7",
            "fig8", "fig10", "fig11", "fig12"]
 
 _DPI = 120
@@ -276,6 +276,7 @@ def fig10(problem: Any, path: str, *, plan: Any = None, viewpoint: Any = None, *
         viewpoint = plan_look(plan) if plan is not None else None
         if viewpoint is None:
             raise InvalidProblem("the plan makes no observation: give a viewpoint for Fig. 10")
+    viewpoint = check_viewpoint(problem.scenario, viewpoint)
     from sensors.stereo import heading_towards
 
     s, view = problem.scenario, problem.view
@@ -422,16 +423,50 @@ def figure_names(text: str | None) -> list[str]:
     return [n for n in FIGURES if n in names]
 
 
+def check_viewpoint(scenario: Any, viewpoint: Any) -> tuple[float, float]:
+    """``viewpoint`` as ``(x, z)`` if the rig can stand there in ``scenario``'s world.
+
+    The scenario's coordinates lie within :data:`~domains.two_box.scenario.WORLD_EXTENT`
+    of the origin (its ``LIMITS``), and a viewpoint must too, outside both boxes
+    (on a box's edge is allowed, as for the observation grid).
+
+    Raises
+    ------
+    InvalidProblem
+        For a viewpoint that is not two finite numbers, lies outside the world
+        or inside a box; the message names it and the range.
+    """
+    from .scenario import WORLD_EXTENT
+
+    try:
+        x, z = (float(v) for v in viewpoint)
+    except (TypeError, ValueError):
+        raise InvalidProblem(f"a viewpoint must be two numbers (x, z) in metres, got {viewpoint!r}") from None
+    if not (np.isfinite(x) and np.isfinite(z)):
+        raise InvalidProblem(f"a viewpoint must be two finite numbers (x, z), got ({x!r}, {z!r})")
+    if max(abs(x), abs(z)) > WORLD_EXTENT:
+        raise InvalidProblem(f"the viewpoint ({x:g}, {z:g}) must lie within [-{WORLD_EXTENT:g}, "
+                             f"{WORLD_EXTENT:g}] m on both axes (the two-box world's extent)")
+    for box in ("left_box", "right_box"):
+        x0, x1, z0, z1 = (getattr(scenario, f"{box}_{a}") for a in ("x_min", "x_max", "z_min", "z_max"))
+        if min(x0, x1) < x < max(x0, x1) and min(z0, z1) < z < max(z0, z1):
+            raise InvalidProblem(f"the viewpoint ({x:g}, {z:g}) is inside the {box.replace('_', ' ')} "
+                                 f"[{x0:g}, {x1:g}] x [{z0:g}, {z1:g}]; the rig must stand outside both boxes")
+    return x, z
+
+
 def write_figures(problem: Any, out: str, *, only: Sequence[str] | None = None,
                   plan: Any = None, viewpoint: Any = None) -> list[str]:
     """Draw the figures ``only`` (default: all of :data:`FIGURES`) as ``out/figN.png``.
 
     ``plan`` (default: planned now with the problem's horizon and compressed)
     is used by Figs. 10 and 12; ``viewpoint`` ``(x, z)`` is where Fig. 10
-    looks from (default: the plan's first look).  Returns the paths written,
-    in paper order.
+    looks from (default: the plan's first look; :func:`check_viewpoint` says
+    where it may be).  Returns the paths written, in paper order.
     """
     names = list(FIGURES) if only is None else [n for n in FIGURES if n in set(only)]
+    if viewpoint is not None:
+        viewpoint = check_viewpoint(problem.scenario, viewpoint)
     if plan is None and _NEED_PLAN & set(names) and not (names == ["fig10"] and viewpoint is not None):
         from beliefplan import plan as run_plan
 

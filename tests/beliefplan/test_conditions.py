@@ -85,7 +85,7 @@ def test_as_reading_takes_what_a_control_loop_has():
     for bad in (object(), True, [1, 2]):
         with pytest.raises(InvalidProblem, match="cannot read the measurement"):
             as_reading(bad)
-    with pytest.raises(InvalidProblem, match="must be a number"):
+    with pytest.raises(InvalidProblem, match="must be a finite number"):
         Reading("x", math.nan)
 
 

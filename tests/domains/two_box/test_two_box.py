@@ -214,7 +214,9 @@ def test_json_labels_outcomes_and_leaves(default_plan):
         else:
             decisions.add(n["decision"])
     assert decisions == {"pass", "detour"}
-    assert all(o["label"].split(" ")[1].startswith("d=") for o in outs)
+    # each label states the outcome's interval, as the text rendering does (issue 23)
+    assert [o["label"] for o in outs] == [b.text for b in default_plan.root.branches]
+    assert any(", d < " in o["label"] or " <= d < " in o["label"] or ", d >= " in o["label"] for o in outs)
     assert d["notes"] == []
 
 
