@@ -13,6 +13,7 @@ __all__ = [
     "BeliefPlanError",
     "InvalidBelief",
     "InvalidProblem",
+    "InvalidArgument",
     "UnknownDomain",
     "ParseError",
     "FusionError",
@@ -36,6 +37,17 @@ class InvalidBelief(BeliefPlanError, ValueError):
 
 class InvalidProblem(BeliefPlanError, ValueError):
     """A problem, domain parameter or planner option is out of range."""
+
+
+class InvalidArgument(InvalidProblem, TypeError):
+    """A public function was given an argument of the wrong kind.
+
+    A domain name where a problem is expected (``evaluate("tiger", plan)``),
+    arguments swapped (``evaluate(plan, problem)``), a seed that is not one.
+    The message names the function, the argument and what was expected.  It
+    is an :class:`InvalidProblem` (so ``except InvalidProblem`` keeps catching
+    misuse) and a ``TypeError``, as Python's own wrong-type errors are.
+    """
 
 
 class UnknownDomain(BeliefPlanError, KeyError):

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["jsonable", "dumps", "read_json_file", "number"]
+__all__ = ["jsonable", "dumps", "read_json_file", "number", "nesting_depth"]
 
 
 def jsonable(value: Any) -> Any:
@@ -78,6 +78,20 @@ def number(value: Any, what: str, *, null_ok: bool = True) -> float:
     return float(value)
 
 
+def nesting_depth(text: str) -> int:
+    """How deeply the arrays and objects of the JSON ``text`` nest, without recursion (strings skipped).
+
+    >>> nesting_depth('{"a": [[1], "]]]"]}')
+    3
+    """
+    import re
+
+    bare = re.sub(r'"(?:[^"\\]|\\.)*"', "", text).encode("utf-8", "replace")
+    b = np.frombuffer(bare, dtype=np.uint8)
+    step = (b == ord("[")).astype(np.int64) + (b == ord("{")) - (b == ord("]")) - (b == ord("}"))
+    return int(np.cumsum(step).max(initial=0))
+
+
 def read_json_file(path: Any, *, what: str, max_bytes: int) -> Any:
     """The JSON value in the file ``path`` (a plan, a rules file), read whole.
 
@@ -86,7 +100,8 @@ def read_json_file(path: Any, *, what: str, max_bytes: int) -> Any:
     ParseError
         Naming the file, for a folder, a file over ``max_bytes`` (checked
         from its size before reading), one that cannot be read, text that is
-        not UTF-8, or malformed JSON (with its line and column).  ``what``
+        not UTF-8, malformed JSON (with its line and column), or JSON nested
+        more deeply than the decoder's recursion allows (with the depth).  ``what``
         names the content in the messages (``"plan"``).
     """
     import os
@@ -101,7 +116,12 @@ def read_json_file(path: Any, *, what: str, max_bytes: int) -> Any:
         if size > max_bytes:
             raise ParseError(f"the {what} file is {size} bytes; at most {max_bytes} are read", path=p)
         with open(p, encoding="utf-8") as fh:
-            return json.load(fh)
+            text = fh.read()
+        try:
+            return json.loads(text)
+        except RecursionError:  # the C decoder recurses once per level of nesting
+            raise ParseError(f"the {what} file nests its values {nesting_depth(text):,} levels deep, more "
+                             f"than JSON is read here (a {what} nests a few levels)", path=p) from None
     except OSError as exc:
         raise ParseError(f"cannot read the {what}: {exc.strerror or exc}", path=p) from None
     except UnicodeDecodeError:

@@ -76,7 +76,7 @@ from .errors import InvalidBelief, InvalidProblem
 from .interfaces import Action, Belief, Decision, Pose, Problem, SearchHints
 from .plans.plan import Branch, DecisionNode, LeafNode, Plan, PlanNode, PlanStats
 from .pomdp import search as pomdp_search
-from .validation import check_number
+from .validation import check_number, check_problem
 
 __all__ = ["PlannerOptions", "plan", "ENGINES"]
 
@@ -604,6 +604,7 @@ def plan(
     >>> p.first_action.name
     'listen'
     """
+    check_problem(problem, "plan")
     if decompose or horizon is None or target_gap is not None:
         return _elsewhere(problem, decompose, horizon, belief, pose, check_model, time_budget, target_gap,
                           (prune_below, memoize, hill_climb, restarts, branch_and_bound, node_budget, engine))

@@ -23,6 +23,7 @@ from .interfaces import Problem, Simulator, Step
 from .jsonsafe import jsonable
 from .plans.executor import Executor
 from .plans.plan import DecisionNode, LeafNode, Plan
+from .validation import check_plan, check_problem, check_seed
 
 __all__ = ["SimulationResult", "simulate", "as_generator", "step_reading"]
 
@@ -135,7 +136,10 @@ def simulate(
     >>> abs(res.z_score) < 4
     True
     """
-    if not isinstance(episodes, (int, np.integer)) or episodes < 1:
+    check_problem(problem, "simulate")
+    check_plan(plan, "simulate")
+    check_seed(seed, "simulate")
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
         raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
     world_model, rng, g = _simulator(problem), as_generator(seed), problem.discount
     costs = np.empty(int(episodes))

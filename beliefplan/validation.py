@@ -16,9 +16,9 @@ import numbers
 import reprlib
 from typing import Any
 
-from .errors import InvalidProblem
+from .errors import InvalidArgument, InvalidProblem
 
-__all__ = ["check_number", "check_params"]
+__all__ = ["check_number", "check_params", "check_problem", "check_plan", "check_seed"]
 
 
 def _range_text(gt: float | None, ge: float | None, lt: float | None, le: float | None) -> str:
@@ -104,3 +104,75 @@ def check_params(owner: str, values: dict[str, Any], **bounds: Any) -> dict[str,
     {'side': 6.0, 'spacing': 0.5}
     """
     return {k: check_number(k, v, owner=owner, **bounds) for k, v in values.items()}
+
+
+def _kind(value: Any) -> str:
+    """``value`` in a message: a short repr for strings and numbers, else its kind."""
+    if value is None or isinstance(value, (str, bytes, bool, int, float)):
+        return reprlib.repr(value)
+    return f"a {type(value).__name__}"
+
+
+def check_problem(value: Any, function: str, argument: str = "problem") -> Any:
+    """``value`` if it is a :class:`~beliefplan.Problem` (or has its belief and actions).
+
+    Raises
+    ------
+    InvalidArgument
+        Naming ``function``, the ``argument`` and what was given: a domain
+        name (build it with :func:`beliefplan.make`), a plan (arguments
+        swapped?), anything else.
+    """
+    from .interfaces import Problem
+
+    if isinstance(value, Problem) or (hasattr(value, "initial_belief") and hasattr(value, "actions")):
+        return value
+    hint = ""
+    if isinstance(value, str):
+        hint = f" (a domain name? build the problem with beliefplan.make({value!r}))"
+    elif hasattr(value, "root"):
+        hint = f" (a plan: the arguments are {function}(problem, plan))"
+    raise InvalidArgument(f"{function}: {argument} must be a Problem (beliefplan.make(...)), "
+                          f"got {_kind(value)}{hint}")
+
+
+def check_plan(value: Any, function: str, argument: str = "plan") -> Any:
+    """``value`` if it is a plan (a :class:`~beliefplan.Plan`, a policy graph: it has a plan ``root``).
+
+    Raises
+    ------
+    InvalidArgument
+        Naming ``function``, the ``argument`` and what was given (a plan's
+        JSON: read it with :func:`beliefplan.load_plan`; a problem: the
+        arguments swapped?).
+    """
+    from .plans.nodes import DecisionNode, LeafNode
+
+    if isinstance(getattr(value, "root", None), (DecisionNode, LeafNode)):
+        return value
+    hint = ""
+    if isinstance(value, (str, dict)) or hasattr(value, "__fspath__"):
+        hint = " (a plan's file or JSON? read it with beliefplan.load_plan(path))"
+    elif hasattr(value, "initial_belief"):
+        hint = f" (a problem: the arguments are {function}(problem, plan))"
+    raise InvalidArgument(f"{function}: {argument} must be a Plan (beliefplan.plan(...) or "
+                          f"beliefplan.load_plan(...)), got {_kind(value)}{hint}")
+
+
+def check_seed(value: Any, function: str) -> Any:
+    """``value`` if numpy can seed a generator from it: None, a whole number >= 0, a
+    ``SeedSequence`` or a ``Generator``.
+
+    Raises
+    ------
+    InvalidArgument
+        Naming ``function`` and the seed.
+    """
+    import numpy as np
+
+    if value is None or isinstance(value, (np.random.Generator, np.random.SeedSequence)):
+        return value
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 0:
+        return value
+    raise InvalidArgument(f"{function}: seed must be None, a whole number >= 0, a numpy SeedSequence "
+                          f"or Generator, got {_kind(value)}")

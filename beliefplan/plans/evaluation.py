@@ -241,10 +241,13 @@ def evaluate(problem: Problem, plan: Plan, *, belief: Belief | None = None, pose
     >>> abs(beliefplan.evaluate(tiger, p).expected_cost - p.expected_cost) < 1e-9
     True
     """
+    from ..validation import check_plan, check_problem
     from .alpha import AlphaPlan, evaluate_alpha
 
+    check_problem(problem, "evaluate")
     if isinstance(plan, AlphaPlan):  # an infinite-horizon policy: valued by simulation
         return evaluate_alpha(problem, plan, episodes=episodes, seed=seed)
+    check_plan(plan, "evaluate")
     t0 = time.perf_counter()
     b0 = problem.initial_belief if belief is None else belief
     x0 = problem.initial_pose if pose is None else pose

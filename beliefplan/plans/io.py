@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..conditions import Condition
-from ..errors import BeliefPlanError, InvalidProblem, ParseError
+from ..errors import BeliefPlanError, InvalidArgument, InvalidProblem, ParseError
 from ..interfaces import Action, Decision
 from ..jsonsafe import number as _number
 from ..jsonsafe import read_json_file
@@ -28,10 +28,16 @@ MAX_PLAN_BYTES = 64 * 2**20
 _CONDITION_KEYS = ("hypothesis", "observation", "variable", "interval", "intervals", "unit")
 
 
-def _hashable(x: Any) -> Any:
+#: How deeply a pose or target may nest (ours nest one or two levels).
+MAX_NESTING = 16
+
+
+def _hashable(x: Any, depth: int = 0) -> Any:
     """JSON lists back to the tuples they were written from (targets and poses)."""
     if isinstance(x, list):
-        return tuple(_hashable(v) for v in x)
+        if depth >= MAX_NESTING:
+            raise InvalidProblem(f"a pose or target nests lists more than {MAX_NESTING} levels deep")
+        return tuple(_hashable(v, depth + 1) for v in x)
     return x
 
 
@@ -148,6 +154,8 @@ def load_plan(path: str | os.PathLike[str]) -> Plan:
     The file may be the plan itself or the CLI's output object holding it
     under ``"plan"``.
     """
+    if not isinstance(path, (str, os.PathLike)):
+        raise InvalidArgument(f"load_plan: path must be a file's path (str or os.PathLike), got {path!r:.80}")
     p = os.fspath(path)
     data = read_json_file(p, what="plan", max_bytes=MAX_PLAN_BYTES)
     if isinstance(data, Mapping) and "nodes" not in data and isinstance(data.get("plan"), Mapping):
