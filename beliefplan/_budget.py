@@ -19,7 +19,13 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # pragma: no cover
     from .plans.plan import PlanStats
 
-__all__ = ["Budget", "clipped_estimate"]
+__all__ = ["Budget", "clipped_estimate", "SECONDS_PER_NODE"]
+
+#: Seconds reserved, under a time budget, for each plan node the search has made, for what
+#: follows the search: building the plan tree, compressing, rendering and writing it.  Measured
+#: (issue 23): on a finite POMDP of 256 observations at h = 2 (65,793 nodes), compressing took
+#: 68 us a node, ``to_dict`` 24 us and the JSON text 38 us, 130 us in all.
+SECONDS_PER_NODE = 150e-6
 
 
 class Budget:
@@ -38,20 +44,42 @@ class Budget:
         and the plan tree has to be built).
     share : float
         The fraction of ``time_budget`` before the deadline.
+
+    Attributes
+    ----------
+    base : int
+        Nodes made before the current search (the anytime search's earlier
+        iterations, whose trees are dropped): not counted in the reserve.
+
+    Notes
+    -----
+    The time is also up once the nodes made (decision nodes expanded and
+    leaves) would take more than the rest of ``time_budget`` to be built and
+    written at :data:`SECONDS_PER_NODE` each: so a budget bounds the command,
+    not only the search (a plan of 65,793 nodes found in 1.2 s took 10 s more
+    to write).
     """
 
-    __slots__ = ("stats", "node_budget", "deadline")
+    __slots__ = ("stats", "node_budget", "deadline", "end", "base")
 
     def __init__(self, stats: PlanStats, node_budget: int | None, time_budget: float | None,
                  share: float) -> None:
         self.stats = stats
         self.node_budget = node_budget
-        self.deadline = None if time_budget is None else time.perf_counter() + share * time_budget
+        now = time.perf_counter()
+        self.deadline = None if time_budget is None else now + share * time_budget
+        self.end = None if time_budget is None else now + time_budget
+        self.base = 0
 
     def past_deadline(self) -> bool:
-        """Whether the time is up (then the budget is exhausted)."""
-        if self.deadline is not None and time.perf_counter() >= self.deadline:
-            self.stats.budget_exhausted = True
+        """Whether the time is up, or the nodes made so far would take the rest of it to write
+        (then the budget is exhausted)."""
+        if self.deadline is None or self.end is None:
+            return False
+        now = time.perf_counter()
+        st = self.stats
+        if now >= self.deadline or now + SECONDS_PER_NODE * (st.nodes_expanded + st.leaves - self.base) >= self.end:
+            st.budget_exhausted = True
             return True
         return False
 

@@ -51,6 +51,7 @@ import os
 import signal
 import sys
 import threading
+import time
 import warnings
 from collections.abc import Collection, Sequence
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -379,7 +380,13 @@ def _show_lazy(args: argparse.Namespace, problem: Problem, result: Any) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .simulate import MAX_EPISODES
+
+    if args.episodes > MAX_EPISODES and args.horizon != INFINITE:  # before any work
+        raise UsageError(f"--episodes {args.episodes}: at most {MAX_EPISODES:,} (docs/limits.md); "
+                         "give --time-budget to run as many as fit in it")
     problem = _problem(args)
+    start = time.perf_counter()
     if args.baseline is not None:
         if args.decompose or args.horizon == INFINITE:
             raise UsageError("--baseline excludes --decompose and --horizon inf")
@@ -411,8 +418,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         print(f"\r{done}/{total} episodes", end="", file=sys.stderr, flush=True)
 
     show = args.progress or (sys.stderr.isatty() and not args.json)
-    sim = simulate(
-        problem, result, episodes=args.episodes, seed=args.seed, progress=progress if show else None
+    left = None if args.time_budget is None else max(1e-9, args.time_budget - (time.perf_counter() - start))
+    sim = simulate(  # the budget covers the search and the simulation
+        problem, result, episodes=args.episodes, seed=args.seed, progress=progress if show else None,
+        time_budget=left,
     )
     return _print_simulation(args, sim, result, show=show)
 
@@ -437,6 +446,8 @@ def _print_simulation(args: argparse.Namespace, sim: Any, result: Any, *, show: 
         print(f"planned expected cost {sim.planned_cost:.6g} (bound {result.bound:.3g})")
         print(f"mean realized cost    {sim.mean_cost:.6g} +- {sim.stderr:.3g} (95% CI [{lo:.6g}, {hi:.6g}]), "
               f"{sim.episodes} episodes, z = {sim.z_score:.2f}")
+        if sim.partial:
+            print(f"partial: the time budget ran out after {sim.episodes} of {sim.requested} episodes")
         for leaf, n in list(sim.leaf_counts.items())[: args.leaves]:
             print(f"  {n:>7}  {leaf}")
         if len(sim.leaf_counts) > args.leaves:
@@ -540,7 +551,8 @@ def _planner_options(p: argparse.ArgumentParser) -> None:
                        help="try every viewpoint (exhaustive, exact)")
     p.add_argument("--no-bnb", action="store_true", help="disable branch-and-bound")
     p.add_argument("--time-budget", type=_seconds, metavar="S",
-                   help="stop the search after S seconds (building the problem is not included)")
+                   help="S seconds for the search and writing its plan (building the problem is not "
+                        "included); simulate: for the episodes too, partial if they do not all fit")
     p.add_argument("--node-budget", type=_positive_int, metavar="N", help="stop after N decision nodes")
     p.add_argument("--decompose", action="store_true",
                    help="plan one factor at a time (problems that declare factors; docs/decomposition.md)")

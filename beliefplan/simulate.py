@@ -11,6 +11,7 @@ confidence interval and how often each leaf was reached.
 from __future__ import annotations
 
 import math
+import time
 from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
@@ -23,9 +24,9 @@ from .interfaces import Problem, Simulator, Step
 from .jsonsafe import jsonable
 from .plans.executor import Executor
 from .plans.plan import DecisionNode, LeafNode, Plan
-from .validation import check_plan, check_problem, check_seed
+from .validation import check_number, check_plan, check_problem, check_seed
 
-__all__ = ["SimulationResult", "simulate", "as_generator", "step_reading"]
+__all__ = ["SimulationResult", "simulate", "as_generator", "step_reading", "MAX_EPISODES"]
 
 
 def as_generator(seed: Any) -> np.random.Generator:
@@ -57,6 +58,11 @@ class SimulationResult:
         Every episode's realized cost.
     events : dict
         How often each of the domain's named events (:attr:`Step.events`) happened.
+    requested : int
+        The episodes asked for; ``episodes`` is fewer when a time budget ran out.
+    partial : bool
+        Whether the time budget ran out before ``requested`` episodes (the
+        statistics are those of the ``episodes`` run).
     """
 
     episodes: int
@@ -67,6 +73,8 @@ class SimulationResult:
     leaf_counts: dict[str, int]
     costs: np.ndarray = field(repr=False)
     events: dict[str, int] = field(default_factory=dict)
+    requested: int = 0
+    partial: bool = False
 
     @property
     def z_score(self) -> float:
@@ -86,6 +94,8 @@ class SimulationResult:
             "z_score": self.z_score,
             "leaf_counts": dict(self.leaf_counts),
             "events": dict(self.events),
+            "requested": self.requested or self.episodes,
+            "partial": self.partial,
         })
 
 
@@ -103,8 +113,16 @@ def _simulator(problem: Problem) -> Simulator:
     return world_model
 
 
+#: The most episodes one :func:`simulate` call runs (docs/limits.md): their costs are kept
+#: (8 bytes each), and at 0.1-1 ms an episode (Tiger at h = 3: 0.45 ms) a million take minutes;
+#: beyond that the standard error shrinks too slowly to be worth it (tenfold more episodes make it
+#: 3.2 times smaller).
+MAX_EPISODES = 1_000_000
+
+
 def simulate(
-    problem: Problem, plan: Plan, *, episodes: int, seed: Any = None, progress: Any = None
+    problem: Problem, plan: Plan, *, episodes: int, seed: Any = None, progress: Any = None,
+    time_budget: float | None = None,
 ) -> SimulationResult:
     """Execute ``plan`` in ``episodes`` true worlds drawn from the initial belief.
 
@@ -118,6 +136,9 @@ def simulate(
         Source of all randomness (normalized once to a ``numpy.random.Generator``).
     progress : callable, optional
         Called as ``progress(done, episodes)`` every few episodes.
+    time_budget : float, optional
+        Seconds: no episode starts after them (at least one is run); the
+        result is then ``partial``, with the episodes that were run.
 
     Returns
     -------
@@ -126,7 +147,8 @@ def simulate(
     Raises
     ------
     InvalidProblem
-        If ``episodes`` is not a positive integer, or the problem declares no simulator.
+        If ``episodes`` is not a whole number in [1, :data:`MAX_EPISODES`], ``time_budget``
+        not a number of seconds > 0, or the problem declares no simulator.
 
     Examples
     --------
@@ -141,13 +163,23 @@ def simulate(
     check_seed(seed, "simulate")
     if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
         raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
+    if episodes > MAX_EPISODES:
+        raise InvalidProblem(f"episodes must be at most {MAX_EPISODES:,}, got {episodes:,} (docs/limits.md; "
+                             "give a time budget to run as many as fit in it)")
+    if time_budget is not None:
+        check_number("time_budget", time_budget, gt=0.0)
+    end = None if time_budget is None else time.perf_counter() + float(time_budget)
     world_model, rng, g = _simulator(problem), as_generator(seed), problem.discount
     costs = np.empty(int(episodes))
     counts: Counter[str] = Counter()
     events: Counter[str] = Counter()
     step_every = max(1, episodes // 20)
     run = Executor(plan)  # the executor a robot would use: branches picked by their conditions
+    done = int(episodes)
     for e in range(int(episodes)):
+        if end is not None and e > 0 and time.perf_counter() >= end:
+            done = e
+            break
         world = world_model.sample_world(rng)
         run.reset()
         total, disc = 0.0, 1.0
@@ -173,10 +205,11 @@ def simulate(
         costs[e] = total
         if progress is not None and (e + 1) % step_every == 0:
             progress(e + 1, int(episodes))
+    costs = costs[:done]
     mean = float(costs.mean())
-    se = float(costs.std(ddof=1) / math.sqrt(episodes)) if episodes > 1 else math.inf
+    se = float(costs.std(ddof=1) / math.sqrt(done)) if done > 1 else math.inf
     return SimulationResult(
-        episodes=int(episodes),
+        episodes=done,
         planned_cost=plan.expected_cost,
         mean_cost=mean,
         stderr=se,
@@ -184,4 +217,6 @@ def simulate(
         leaf_counts=dict(counts.most_common()),
         costs=costs,
         events=dict(sorted(events.items())),
+        requested=int(episodes),
+        partial=done < episodes,
     )

@@ -550,6 +550,7 @@ def solve(problem: DiscretePOMDP, opts: _Options, belief: Any, stats: PlanStats)
         depth, complete = 1, False
         while not complete:
             s.memo, s.floor = {}, max(0, h - depth)
+            s.budget.base = stats.nodes_expanded + stats.leaves  # this iteration's tree is what is written
             try:
                 rec = s.solve(probs, key, h, 1.0)
             except _OutOfTime:
