@@ -78,7 +78,8 @@ class Budget:
             return False
         now = time.perf_counter()
         st = self.stats
-        if now >= self.deadline or now + SECONDS_PER_NODE * (st.nodes_expanded + st.leaves - self.base) >= self.end:
+        made = st.nodes_expanded + st.leaves - self.base
+        if now >= self.deadline or now + SECONDS_PER_NODE * made >= self.end:
             st.budget_exhausted = True
             return True
         return False

@@ -190,8 +190,9 @@ def _check_cost(problem: Problem, what: str, pose: Pose, cost: float) -> float:
 
 
 def _start_belief(problem: Problem, belief: Any) -> Belief:
-    """The belief to plan from (``None``: the problem's), checked to be of its belief type and shape."""
-    own = problem.initial_belief
+    """The belief to plan from (``None``: the problem's), checked to be of its belief type and shape
+    (and ``problem`` to be one: :func:`~beliefplan.validation.check_problem`)."""
+    own = check_problem(problem, "plan").initial_belief
     if belief is None:
         return own
     if not isinstance(belief, Belief):
@@ -641,6 +642,7 @@ def _elsewhere(problem: Problem, decompose: bool, horizon: int | None, belief: B
 def _infinite(problem: Problem, horizon: int | None, time_budget: float | None, target_gap: float | None,
               belief: Belief | None) -> Plan:
     """The discounted infinite horizon: an alpha-vector policy (``target_gap`` needs ``horizon=None``)."""
+    check_problem(problem, "plan")
     if horizon is not None:
         raise InvalidProblem(f"target_gap applies to horizon=None (infinite horizon) only, "
                              f"got horizon={horizon!r}")

@@ -257,7 +257,7 @@ def make(name: str, **params: Any) -> Problem:
     0.95
     """
     reg = registry()
-    spec = reg.get(name)
+    spec = reg.get(name) if isinstance(name, str) else None
     if spec is None:
         raise UnknownDomain(f"unknown domain {name!r}; registered: {', '.join(reg) or '(none)'}")
     sig = inspect.signature(spec.factory)

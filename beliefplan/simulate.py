@@ -120,6 +120,49 @@ def _simulator(problem: Problem) -> Simulator:
 MAX_EPISODES = 1_000_000
 
 
+def _check_arguments(problem: Problem, plan: Plan, episodes: Any, seed: Any,
+                     time_budget: Any) -> float | None:
+    """Refuse what :func:`simulate` cannot run; return the time budget's end (``perf_counter``)."""
+    check_problem(problem, "simulate")
+    check_plan(plan, "simulate")
+    check_seed(seed, "simulate")
+    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
+        raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
+    if episodes > MAX_EPISODES:
+        raise InvalidProblem(f"episodes must be at most {MAX_EPISODES:,}, got {episodes:,} (docs/limits.md; "
+                             "give a time budget to run as many as fit in it)")
+    if time_budget is None:
+        return None
+    return time.perf_counter() + check_number("time_budget", time_budget, gt=0.0)
+
+
+def _episode(world_model: Simulator, run: Executor, g: float, rng: np.random.Generator,
+             events: Counter[str]) -> tuple[float, str]:
+    """One episode in a world drawn from the start: its discounted cost and its path's text."""
+    world = world_model.sample_world(rng)
+    run.reset()
+    total, disc = 0.0, 1.0
+    path: list[str] = []
+    while not run.done:
+        node = run.node
+        assert isinstance(node, DecisionNode)
+        st = world_model.step(world, node.belief, node.pose, node.action, rng)
+        total += disc * st.cost
+        disc *= g
+        world = st.world
+        events.update(st.events)
+        run.observe(step_reading(st))
+        path.append(f"{node.action.name}:{run.history[-1].branch.text}")
+    leaf = run.node
+    assert isinstance(leaf, LeafNode)
+    if leaf.decision is not None:
+        total += disc * world_model.realized_decision_cost(world, leaf.pose, leaf.decision)
+        path.append(leaf.decision.name)
+    else:
+        path.append(f"<{leaf.reason}>")
+    return total, " > ".join(path)
+
+
 def simulate(
     problem: Problem, plan: Plan, *, episodes: int, seed: Any = None, progress: Any = None,
     time_budget: float | None = None,
@@ -158,18 +201,8 @@ def simulate(
     >>> abs(res.z_score) < 4
     True
     """
-    check_problem(problem, "simulate")
-    check_plan(plan, "simulate")
-    check_seed(seed, "simulate")
-    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
-        raise InvalidProblem(f"episodes must be a positive integer, got {episodes!r}")
-    if episodes > MAX_EPISODES:
-        raise InvalidProblem(f"episodes must be at most {MAX_EPISODES:,}, got {episodes:,} (docs/limits.md; "
-                             "give a time budget to run as many as fit in it)")
-    if time_budget is not None:
-        check_number("time_budget", time_budget, gt=0.0)
-    end = None if time_budget is None else time.perf_counter() + float(time_budget)
-    world_model, rng, g = _simulator(problem), as_generator(seed), problem.discount
+    end = _check_arguments(problem, plan, episodes, seed, time_budget)
+    world_model, rng = _simulator(problem), as_generator(seed)
     costs = np.empty(int(episodes))
     counts: Counter[str] = Counter()
     events: Counter[str] = Counter()
@@ -180,29 +213,8 @@ def simulate(
         if end is not None and e > 0 and time.perf_counter() >= end:
             done = e
             break
-        world = world_model.sample_world(rng)
-        run.reset()
-        total, disc = 0.0, 1.0
-        path: list[str] = []
-        while not run.done:
-            node = run.node
-            assert isinstance(node, DecisionNode)
-            st = world_model.step(world, node.belief, node.pose, node.action, rng)
-            total += disc * st.cost
-            disc *= g
-            world = st.world
-            events.update(st.events)
-            run.observe(step_reading(st))
-            path.append(f"{node.action.name}:{run.history[-1].branch.text}")
-        leaf = run.node
-        assert isinstance(leaf, LeafNode)
-        if leaf.decision is not None:
-            total += disc * world_model.realized_decision_cost(world, leaf.pose, leaf.decision)
-            path.append(leaf.decision.name)
-        else:
-            path.append(f"<{leaf.reason}>")
-        counts[" > ".join(path)] += 1
-        costs[e] = total
+        costs[e], path = _episode(world_model, run, problem.discount, rng, events)
+        counts[path] += 1
         if progress is not None and (e + 1) % step_every == 0:
             progress(e + 1, int(episodes))
     costs = costs[:done]

@@ -451,7 +451,8 @@ def check_viewpoint(scenario: Any, viewpoint: Any) -> tuple[float, float]:
         x0, x1, z0, z1 = (getattr(scenario, f"{box}_{a}") for a in ("x_min", "x_max", "z_min", "z_max"))
         if min(x0, x1) < x < max(x0, x1) and min(z0, z1) < z < max(z0, z1):
             raise InvalidProblem(f"the viewpoint ({x:g}, {z:g}) is inside the {box.replace('_', ' ')} "
-                                 f"[{x0:g}, {x1:g}] x [{z0:g}, {z1:g}]; the rig must stand outside both boxes")
+                                 f"[{x0:g}, {x1:g}] x [{z0:g}, {z1:g}]; the rig must stand outside "
+                                 "both boxes")
     return x, z
 
 

@@ -39,21 +39,25 @@ def _calls(problem, plan):
             (f"plan-problem-{k}", lambda b=bad: beliefplan.plan(b, horizon=2), "problem"),
             (f"evaluate-problem-{k}", lambda b=bad: beliefplan.evaluate(b, plan), "problem"),
             (f"evaluate-plan-{k}", lambda b=bad: beliefplan.evaluate(problem, b), "plan"),
-            (f"simulate-problem-{k}", lambda b=bad: beliefplan.simulate(b, plan, episodes=2, seed=0), "problem"),
+            (f"simulate-problem-{k}", lambda b=bad: beliefplan.simulate(b, plan, episodes=2, seed=0),
+             "problem"),
             (f"simulate-plan-{k}", lambda b=bad: beliefplan.simulate(problem, b, episodes=2, seed=0), "plan"),
-            (f"simulate-episodes-{k}", lambda b=bad: beliefplan.simulate(problem, plan, episodes=b, seed=0),
-             "episodes"),
-            (f"load_plan-{k}", lambda b=bad: beliefplan.load_plan(b), "tiger" if isinstance(bad, str) else "path"),
-            (f"plan-horizon-{k}", lambda b=bad: beliefplan.plan(problem, horizon=b if b is not None else "x"),
-             "horizon"),
-            (f"plan-time_budget-{k}", lambda b=bad: beliefplan.plan(problem, horizon=2, time_budget=b
-                                                                    if b is not None else "x"), "time_budget"),
+            *([] if k == "int" else [  # 3 episodes, 3 steps: valid
+                (f"simulate-episodes-{k}",
+                 lambda b=bad: beliefplan.simulate(problem, plan, episodes=b, seed=0), "episodes"),
+                (f"plan-horizon-{k}",
+                 lambda b=bad: beliefplan.plan(problem, horizon=b if b is not None else "x"), "horizon")]),
+            (f"load_plan-{k}", lambda b=bad: beliefplan.load_plan(b),
+             "tiger" if isinstance(bad, str) else "path"),
         ]
+        if not isinstance(bad, (int, float)) or isinstance(bad, bool) or math.isnan(bad):
+            out.append((f"plan-time_budget-{k}", lambda b=bad: beliefplan.plan(
+                problem, horizon=2, time_budget=b if b is not None else "x"), "time_budget"))
         if not isinstance(bad, int) or isinstance(bad, bool):
-            out.append((f"simulate-seed-{k}", lambda b=bad: beliefplan.simulate(problem, plan, episodes=2,
-                                                                              seed=b if b is not None else -1),
-                        "seed"))
-            out.append((f"make-{k}", lambda b=bad: beliefplan.make(b), "domain"))
+            out.append((f"simulate-seed-{k}", lambda b=bad: beliefplan.simulate(
+                problem, plan, episodes=2, seed=b if b is not None else -1), "seed"))
+            if k != "name":
+                out.append((f"make-{k}", lambda b=bad: beliefplan.make(b), "domain"))
     out += [
         ("evaluate-swapped", lambda: beliefplan.evaluate(plan, problem), "problem"),
         ("simulate-swapped", lambda: beliefplan.simulate(plan, problem, episodes=2, seed=0), "problem"),
@@ -65,7 +69,7 @@ def _calls(problem, plan):
 
 def test_every_public_function_refuses_wrong_arguments_with_our_errors(tiger, tiger_plan):
     calls = _calls(tiger, tiger_plan)
-    assert len(calls) > 100
+    assert len(calls) > 90
     for name, call, word in calls:
         with pytest.raises(BeliefPlanError) as info:
             call()
@@ -73,7 +77,7 @@ def test_every_public_function_refuses_wrong_arguments_with_our_errors(tiger, ti
 
 
 def test_a_domain_name_or_swapped_arguments_are_named_as_such(tiger, tiger_plan):
-    with pytest.raises(InvalidArgument, match=r"evaluate: problem must be a Problem.*beliefplan.make\('tiger'\)"):
+    with pytest.raises(InvalidArgument, match=r"evaluate: problem must be a Problem.*make\('tiger'\)"):
         beliefplan.evaluate("tiger", tiger_plan)
     with pytest.raises(InvalidArgument, match=r"arguments are evaluate\(problem, plan\)"):
         beliefplan.evaluate(tiger_plan, tiger)

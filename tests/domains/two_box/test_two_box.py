@@ -200,7 +200,7 @@ def test_json_labels_outcomes_and_leaves(default_plan):
     d = json.loads(json.dumps(default_plan.to_dict()))
     nodes = d["nodes"]
     outs = nodes[d["root"]]["outcomes"]
-    assert {o["label"].split(" ")[0] for o in outs} == {f"L{i}-R{j}" for i in (1, 2)
+    assert {o["label"].split(",")[0] for o in outs} == {f"L{i}-R{j}" for i in (1, 2)
                                                       for j in (1, 2, 3)}
     # a root outcome ends in a decision or in a second look whose outcomes all do
     decisions = set()
