@@ -53,7 +53,7 @@ def plan_from_dict(d: Mapping[str, Any]) -> Plan:
     if not isinstance(d, Mapping) or not isinstance(d.get("nodes"), list):
         raise InvalidProblem("a plan's JSON must be an object with a 'nodes' list (Plan.to_dict)")
     by_id = _nodes_by_id(d["nodes"])
-    root_id = d.get("root", 0)
+    root_id = _node_id(d.get("root", 0), "the plan's root")
     if root_id not in by_id:
         raise InvalidProblem(f"the plan's root {root_id!r} is not among its node ids")
     built = _build(by_id, root_id)
@@ -65,6 +65,13 @@ def plan_from_dict(d: Mapping[str, Any]) -> Plan:
                 notes=_notes(d.get("notes", [])))
 
 
+def _node_id(value: Any, where: str) -> Any:
+    """A node id as :meth:`Plan.to_dict` writes it: a whole number or a string."""
+    if isinstance(value, bool) or not isinstance(value, (int, str)):
+        raise InvalidProblem(f"{where} must be a node id (a whole number), got {value!r:.80}")
+    return value
+
+
 def _nodes_by_id(raw: list[Any]) -> dict[Any, Mapping[str, Any]]:
     """The JSON nodes by id, each checked to be an object with an id and a type."""
     by_id: dict[Any, Mapping[str, Any]] = {}
@@ -72,7 +79,7 @@ def _nodes_by_id(raw: list[Any]) -> dict[Any, Mapping[str, Any]]:
         if not isinstance(n, Mapping) or "id" not in n or n.get("type") not in ("leaf", "decision"):
             raise InvalidProblem(f"plan node {k} must be an object with an 'id' and a 'type' "
                                  f"of 'leaf' or 'decision', got {n!r:.120}")
-        by_id[n["id"]] = n
+        by_id[_node_id(n["id"], f"plan node {k}: id")] = n
     return by_id
 
 
@@ -90,8 +97,11 @@ def _build(by_id: Mapping[Any, Mapping[str, Any]], root_id: Any) -> dict[Any, Pl
         n = by_id.get(i)
         if n is None:
             raise InvalidProblem(f"the plan names node {i!r}, which it does not contain")
-        kids = [o.get("node") for o in n.get("outcomes", []) if isinstance(o, Mapping)] \
-            if n["type"] == "decision" else []
+        outcomes = n.get("outcomes", []) if n["type"] == "decision" else []
+        if not isinstance(outcomes, list):
+            raise InvalidProblem(f"node {i!r}: outcomes must be a list, got {outcomes!r:.80}")
+        kids = [_node_id(o.get("node"), f"node {i!r}: an outcome's node") for o in outcomes
+                if isinstance(o, Mapping)]
         pending = [c for c in kids if c not in built]
         if state.get(i) == 1 and pending:
             raise InvalidProblem(f"the plan's nodes form a cycle through node {i!r}")

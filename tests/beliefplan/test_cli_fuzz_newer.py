@@ -112,6 +112,7 @@ def _evaluate_once(folder, words, mutated, run) -> None:
     args = ("evaluate", *(swap.get(w, w) for w in words))
     proc = run(*args, cwd=folder)
     assert_contract(proc, args)
+    assert "internal error" not in proc.stderr, (args, proc.stderr)
 
 
 @settings(max_examples=FEW, deadline=None, derandomize=True, database=None,
@@ -157,6 +158,7 @@ def _figures_once(folder, words, run) -> None:
     args = ("two-box", "figures", *(swap.get(w, w) for w in words))
     proc = run(*args, cwd=folder)
     assert_contract(proc, args)
+    assert "internal error" not in proc.stderr, (args, proc.stderr)
 
 
 @settings(max_examples=max(4, FEW // 2), deadline=None, derandomize=True, database=None,
