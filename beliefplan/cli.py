@@ -446,7 +446,7 @@ def _print_simulation(args: argparse.Namespace, sim: Any, result: Any, *, show: 
         print(f"planned expected cost {sim.planned_cost:.6g} (bound {result.bound:.3g})")
         print(f"mean realized cost    {sim.mean_cost:.6g} +- {sim.stderr:.3g} (95% CI [{lo:.6g}, {hi:.6g}]), "
               f"{sim.episodes} episodes, z = {sim.z_score:.2f}")
-        if sim.partial:
+        if getattr(sim, "partial", False):
             print(f"partial: the time budget ran out after {sim.episodes} of {sim.requested} episodes")
         for leaf, n in list(sim.leaf_counts.items())[: args.leaves]:
             print(f"  {n:>7}  {leaf}")

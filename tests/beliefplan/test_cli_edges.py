@@ -20,7 +20,7 @@ from beliefplan.errors import BeliefPlanError, InvalidProblem
 
 # ------------------------------------------------------------------ usage errors: one prefix
 @pytest.mark.parametrize("args", [
-    ("plan", "tiger", "--decompose"),
+    ("plan", "tiger", "--no-such-flag"),
     ("plan", "tiger", "--horizon", "x"),
     ("simulate", "tiger"),
     ("no-such-command",),
