@@ -605,11 +605,10 @@ def plan(
     >>> p.first_action.name
     'listen'
     """
-    check_problem(problem, "plan")
     if decompose or horizon is None or target_gap is not None:
         return _elsewhere(problem, decompose, horizon, belief, pose, check_model, time_budget, target_gap,
                           (prune_below, memoize, hill_climb, restarts, branch_and_bound, node_budget, engine))
-    climb = problem.default_hill_climb if hill_climb is None else hill_climb
+    climb = getattr(problem, "default_hill_climb", False) if hill_climb is None else hill_climb
     opts = PlannerOptions(
         horizon=horizon, prune_below=prune_below, memoize=memoize, hill_climb=bool(climb),
         restarts=restarts, branch_and_bound=branch_and_bound, time_budget=time_budget,
@@ -631,6 +630,7 @@ def _elsewhere(problem: Problem, decompose: bool, horizon: int | None, belief: B
     """
     if not decompose:
         return _infinite(problem, horizon, time_budget, target_gap, belief)
+    check_problem(problem, "plan")
     if (time_budget, target_gap, *search) != (None, None, 0.0, True, None, 2, True, None, "auto"):
         raise InvalidProblem("decompose=True takes horizon, belief, pose and check_model only; the search "
                              "options (prune_below, memoize, hill_climb, ...) do not apply to it")

@@ -160,8 +160,8 @@ def check_plan(value: Any, function: str, argument: str = "plan") -> Any:
 
 
 def check_seed(value: Any, function: str) -> Any:
-    """``value`` if numpy can seed a generator from it: None, a whole number >= 0, a
-    ``SeedSequence`` or a ``Generator``.
+    """``value`` if numpy can seed a generator from it: None, a whole number >= 0 (or a
+    sequence of them), a ``SeedSequence`` or a ``Generator``.
 
     Raises
     ------
@@ -172,7 +172,10 @@ def check_seed(value: Any, function: str) -> Any:
 
     if value is None or isinstance(value, (np.random.Generator, np.random.SeedSequence)):
         return value
-    if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= 0:
+    def whole(v: Any) -> bool:
+        return bool(isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 0)
+
+    if whole(value) or (isinstance(value, (list, tuple)) and value and all(whole(v) for v in value)):
         return value
-    raise InvalidArgument(f"{function}: seed must be None, a whole number >= 0, a numpy SeedSequence "
-                          f"or Generator, got {_kind(value)}")
+    raise InvalidArgument(f"{function}: seed must be None, a whole number >= 0 (or a list of them), "
+                          f"a numpy SeedSequence or Generator, got {_kind(value)}")

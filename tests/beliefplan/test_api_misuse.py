@@ -53,7 +53,7 @@ def _calls(problem, plan):
         if not isinstance(bad, (int, float)) or isinstance(bad, bool) or math.isnan(bad):
             out.append((f"plan-time_budget-{k}", lambda b=bad: beliefplan.plan(
                 problem, horizon=2, time_budget=b if b is not None else "x"), "time_budget"))
-        if not isinstance(bad, int) or isinstance(bad, bool):
+        if (not isinstance(bad, int) or isinstance(bad, bool)) and k != "list":  # [1, 2] seeds numpy
             out.append((f"simulate-seed-{k}", lambda b=bad: beliefplan.simulate(
                 problem, plan, episodes=2, seed=b if b is not None else -1), "seed"))
             if k != "name":
@@ -62,6 +62,8 @@ def _calls(problem, plan):
         ("evaluate-swapped", lambda: beliefplan.evaluate(plan, problem), "problem"),
         ("simulate-swapped", lambda: beliefplan.simulate(plan, problem, episodes=2, seed=0), "problem"),
         ("simulate-seed-negative", lambda: beliefplan.simulate(problem, plan, episodes=2, seed=-1), "seed"),
+        ("simulate-seed-bad-list",
+         lambda: beliefplan.simulate(problem, plan, episodes=2, seed=[1, "a"]), "seed"),
         ("executor-observe-inf", lambda: plan.executor().observe(-math.inf), "finite"),
     ]
     return out
