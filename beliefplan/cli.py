@@ -597,7 +597,7 @@ def _stand_in(ep: EntryPoint) -> Any:
 
     def handler(args: argparse.Namespace) -> int:
         parser = _build_parser(load=(ep.name,), strict=True)
-        real = parser.parse_args([ep.name, *args.plugin_args])
+        real = _parse(parser, [ep.name, *args.plugin_args])  # --json -h: the help as JSON here too
         return int(real.func(real) or 0)
 
     return handler
