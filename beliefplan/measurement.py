@@ -407,7 +407,7 @@ class AxesBins:
                 continue
             edges = merge_cuts(self.edges[0], points)
             probs, reps = normal_cells(x0, float(self.spread[0]), edges)
-            lows = np.concatenate([[-np.inf], edges])
+            lows, highs = np.concatenate([[-np.inf], edges]), np.concatenate([edges, [np.inf]])
             home = np.atleast_1d(bin_index(self.edges[0], lows)).tolist() if self.n > 1 else [0] * lows.size
             conds = self._column(edges, other)
             part = dict.fromkeys(home, 0)
@@ -420,10 +420,26 @@ class AxesBins:
                     label = o.label
                 else:
                     label, part[i] = f"{o.label} part{part[i]}", part[i] + 1
-                mean = np.array([x - float(self.origin[0]), *o.belief.mean[1:].tolist()])
+                m0 = _inside(x, float(self.origin[0]), float(lows[c]), float(highs[c]))
+                mean = np.array([m0, *o.belief.mean[1:].tolist()])
                 post = GaussianBelief._trusted(mean, first.cov, self._decimals)
                 out.append(Outcome(p * p_other, post, pose, label, conds[c]))
         return out
+
+
+def _inside(x: float, origin: float, lo: float, hi: float) -> float:
+    """``x - origin``, moved by the last bits it needs so that ``origin + result`` lies in ``[lo, hi)``
+    (a cell's conditional mean may round onto its upper end: a cell [1 - 1e-9, 1) had mean 1.0)."""
+    est = min(max(x, lo), float(np.nextafter(hi, -np.inf)))
+    for _ in range(8):
+        v = origin + (est - origin)
+        if v >= hi:
+            est = float(np.nextafter(est, -np.inf))
+        elif v < lo:
+            est = float(np.nextafter(est, np.inf))
+        else:
+            break
+    return est - origin
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
@@ -164,6 +164,7 @@ def test_an_anisotropic_look_carries_labels_only_and_cannot_be_cut():
 @settings(max_examples=8, deadline=None)
 @given(st.floats(0.05, 2.0), st.floats(0.1, 1.5), st.integers(2, 4),
        st.lists(st.floats(-3.0, 3.0), max_size=3))
+@example(var=1.0, noise=1.0, n=2, extra=[-1e-9])  # the cell [1 - 1e-9, 1) had its mean at 1.0
 def test_cut_axes_bins_sum_to_one_keep_bayes_and_lie_inside_their_bins(var, noise, n, extra):
     belief = GaussianBelief([0.0, 0.0], np.eye(2) * var)
     look = _axes_look(noise, n, origin=(1.0, 1.0))
