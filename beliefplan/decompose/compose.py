@@ -13,7 +13,7 @@ Its cost from pose :math:`y` is the composed value of the rest,
     W_j(y) = V_{f_j}\\big(y;\\ \\text{next} \\mapsto W_{j+1}\\big),
 
 each :math:`V_{f_j}` an exact expectimin search of eq. 3 by the planner we
-have (:class:`beliefplan.planner._Search`, with its memoization and
+have (:class:`beliefplan.expectimin.Search`, with its memoization and
 branch-and-bound).  :math:`W_1(x)` is the exact expected cost of a plan the
 problem can follow, so it bounds the optimum from above; adding a factor to
 the sequence never raises it (the subproblem may hand over at once).
@@ -38,8 +38,8 @@ import math
 from collections.abc import Callable, Hashable, Sequence
 from typing import Any, NamedTuple
 
+from ..expectimin import PlannerOptions, Search, check_cost, check_outcomes
 from ..interfaces import Action, Belief, CostModel, Decision, Pose, Problem, SearchHints
-from ..planner import PlannerOptions, _check_cost, _check_outcomes, _Search
 from ..plans.nodes import Branch, DecisionNode, LeafNode, PlanNode, PlanStats
 from .factors import Factors
 
@@ -189,7 +189,7 @@ class Stage:
         self.key: Hashable = (i, part_key, nxt.key)
         self.belief = belief
         self.sub = _Subproblem(composer, i, nxt, belief)
-        self.search = _Search(self.sub, composer.options, composer.sub_stats)
+        self.search = Search(self.sub, composer.options, composer.sub_stats)
         self._entries: dict[Pose, PlanNode] = {}
         self._after: dict[Action, _After] = {}
 
@@ -213,7 +213,7 @@ class Stage:
             after = self.after(a, pose)
             c = sub.action_cost(b, pose, a)
             if self.c.options.check_model:
-                _check_cost(sub, f"the cost of {a.name}", pose, c)
+                check_cost(sub, f"the cost of {a.name}", pose, c)
             v = c + after.value
             if v < best.expected_cost:
                 best = DecisionNode(b, pose, h, v, a, c, after.branches)
@@ -226,7 +226,7 @@ class Stage:
             sub, b, h = self.sub, self.belief, self.c.factors.steps
             outs = list(sub.outcomes(b, pose, a))
             if self.c.options.check_model:
-                _check_outcomes(sub, pose, a, outs)
+                check_outcomes(sub, pose, a, outs)
             total, branches = 0.0, []
             for o in outs:
                 child = self.search.solve(o.belief, o.pose, h - 1, 1.0)

@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from ..errors import InvalidProblem
+from ..expectimin import PlannerOptions
 from ..interfaces import Belief, Pose, Problem
-from ..planner import PlannerOptions
 from ..plans.nodes import DecisionNode, LeafNode, PlanNode, PlanStats
 from ..validation import check_number
 from .bounds import hindsight_bound, roads_of

@@ -87,7 +87,7 @@ def applies(problem: Any) -> bool:
     return type(problem.capability(SearchHints)) is _Hints
 
 
-class _Search:
+class Search:
     def __init__(self, m: DiscretePOMDP, opts: _Options, stats: PlanStats) -> None:
         self.o = opts
         self.stats = stats
@@ -533,7 +533,7 @@ def solve(problem: DiscretePOMDP, opts: _Options, belief: Any, stats: PlanStats)
     the estimates.  An iteration cut short by the deadline is dropped at once,
     so the answer comes within the budget however deep the horizon.
     """
-    s = _Search(problem, opts, stats)
+    s = Search(problem, opts, stats)
     probs = np.array(belief.probs, dtype=float)
     if probs.shape != (s.n_s,):
         from ..errors import InvalidBelief

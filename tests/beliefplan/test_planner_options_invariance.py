@@ -87,7 +87,7 @@ def test_memoization_does_not_move_a_climb_on_a_plateau() -> None:
 
 
 def test_a_climb_step_needs_more_than_round_off() -> None:
-    from beliefplan.planner import CLIMB_TIE, _lower
+    from beliefplan.expectimin import CLIMB_TIE, _lower
 
     assert _lower(1.0, 1.0 + 2 * CLIMB_TIE) and not _lower(1.0, 1.0 + CLIMB_TIE / 2)
     assert not _lower(1.6477466844864797, 1.64774668448648)
