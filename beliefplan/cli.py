@@ -163,10 +163,11 @@ def check_plot_path(path: str | None) -> None:
 
 
 def _check_folder(flag: str, path: str) -> None:
-    """Refuse an output ``path`` whose folder does not exist (one line, before any work)."""
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise UsageError(f"{flag} {path!r}: folder {folder!r} does not exist")
+    """Refuse an output ``path`` that is empty, a folder, or in a missing or unwritable folder
+    (one line, before any work: :func:`beliefplan.files.check_output_file`)."""
+    from .files import check_output_file
+
+    check_output_file(flag, path)
 
 
 def check_graph_path(path: str | None) -> None:
@@ -210,11 +211,14 @@ def _problem(args: argparse.Namespace) -> Problem:
         params["scenario"] = args.scenario
     target = args.domain
     if is_pomdp_path(target):
+        from .files import check_input_file
+
         suffix = os.path.splitext(target)[1].lower()
         if os.path.isdir(target):
             raise UsageError(f"{target!r} is a folder, not a {suffix} file")
-        if not os.path.isfile(target):
+        if not os.path.exists(target):
             raise UsageError(f"no such {suffix} file: {target!r}")
+        check_input_file(target, what=suffix, max_bytes=None)  # not a device, not a pipe
         return make("pomdp-file", path=target, **params)
     return make(target, **params)
 

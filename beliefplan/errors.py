@@ -18,6 +18,7 @@ __all__ = [
     "ParseError",
     "FusionError",
     "OutsidePlan",
+    "OutputError",
 ]
 
 
@@ -99,3 +100,17 @@ class OutsidePlan(BeliefPlanError, RuntimeError):
     lists the branches' conditions.
     """
 
+
+
+class OutputError(BeliefPlanError, OSError):
+    """An output file or folder cannot be written (an empty path, a missing or read-only folder).
+
+    The message names the path the user gave (never a temporary file) and the
+    reason; :mod:`beliefplan.files` raises it before any work where it can.
+    """
+
+    def __init__(self, message: str):
+        super().__init__(message)
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""

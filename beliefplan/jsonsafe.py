@@ -98,8 +98,8 @@ def read_json_file(path: Any, *, what: str, max_bytes: int) -> Any:
     Raises
     ------
     ParseError
-        Naming the file, for a folder, a file over ``max_bytes`` (checked
-        from its size before reading), one that cannot be read, text that is
+        Naming the file, for a folder, a device or a pipe, a file over ``max_bytes``
+        (checked from its size before reading), one that cannot be read, text that is
         not UTF-8, malformed JSON (with its line and column), or JSON nested
         more deeply than the decoder's recursion allows (with the depth).  ``what``
         names the content in the messages (``"plan"``).
@@ -107,16 +107,12 @@ def read_json_file(path: Any, *, what: str, max_bytes: int) -> Any:
     import os
 
     from .errors import ParseError
+    from .files import read_input_bytes
 
     p = os.fspath(path)
     try:
-        if os.path.isdir(p):
-            raise ParseError(f"is a folder, not a {what} file", path=p)
-        size = os.path.getsize(p)
-        if size > max_bytes:
-            raise ParseError(f"the {what} file is {size} bytes; at most {max_bytes} are read", path=p)
-        with open(p, encoding="utf-8") as fh:
-            text = fh.read()
+        data = read_input_bytes(p, what=what, max_bytes=max_bytes)  # a regular file: no device, no pipe
+        text = data.decode("utf-8")
         try:
             return json.loads(text)
         except RecursionError:  # the C decoder recurses once per level of nesting

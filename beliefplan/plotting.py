@@ -16,10 +16,19 @@ def write_atomically(path: str | os.PathLike[str], write: Callable[[str], Any]) 
     The temporary file sits in the target's folder with the same extension
     (so that writers that pick a format from it, like matplotlib, still
     can), and the result gets an ordinary file's mode (``0o666`` less the umask).
+    A system error while writing (a read-only folder, a full disk) is raised as
+    :class:`~beliefplan.errors.OutputError` naming ``path``, not the temporary file.
     """
-    path = os.path.abspath(os.fspath(path))
+    from .errors import OutputError
+    from .files import write_error
+
+    given = os.fspath(path)
+    path = os.path.abspath(given)
     ext = os.path.splitext(path)[1]
-    fd, tmp = tempfile.mkstemp(prefix=".beliefplan-", suffix=ext, dir=os.path.dirname(path))
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".beliefplan-", suffix=ext, dir=os.path.dirname(path))
+    except OSError as exc:
+        raise write_error(given, exc) from None
     os.close(fd)
     try:
         write(tmp)
@@ -27,9 +36,11 @@ def write_atomically(path: str | os.PathLike[str], write: Callable[[str], Any]) 
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and not isinstance(exc, OutputError):
+            raise write_error(given, exc) from None
         raise
 
 

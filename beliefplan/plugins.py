@@ -22,11 +22,18 @@ Command line (:mod:`beliefplan.cli`)
     :class:`UsageError` (a bad argument: one line, exit 2),
     :func:`parse_param` (``KEY=VALUE``), :func:`check_plot_path`, and the
     argument types :func:`positive_int` and :func:`nonneg_int`.
+Paths (:mod:`beliefplan.files`)
+    :func:`check_input_file` and :func:`read_input_bytes` (a regular file of
+    bounded size: no device, no pipe), :func:`check_output_file` and
+    :func:`check_output_folder` (not empty, the right kind, a folder that takes
+    a new file), checked before any work; :class:`OutputError`, what they raise.
 """
 
 from __future__ import annotations
 
 from .cli import UsageError, check_plot_path, nonneg_int, parse_param, positive_int
+from .errors import OutputError
+from .files import check_input_file, check_output_file, check_output_folder, read_input_bytes
 from .jsonsafe import dumps
 from .plotting import save_figure, write_atomically
 from .progress import quiet, report
@@ -42,4 +49,9 @@ __all__ = [
     "check_plot_path",
     "positive_int",
     "nonneg_int",
+    "check_input_file",
+    "read_input_bytes",
+    "check_output_file",
+    "check_output_folder",
+    "OutputError",
 ]

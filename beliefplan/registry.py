@@ -57,6 +57,13 @@ class DomainSpec:
 
     __slots__ = ("name", "description", "_factory", "_entry_point")
 
+    def takes_any_keyword(self) -> bool:
+        """Whether the factory takes ``**kwargs`` without declaring its parameters (see :meth:`parameters`)."""
+        if callable(getattr(self.factory, "parameters", None)):
+            return False
+        sig = inspect.signature(self.factory)
+        return any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
+
     def __init__(
         self,
         name: str,
@@ -104,7 +111,16 @@ class DomainSpec:
         return self._factory is not None
 
     def parameters(self) -> dict[str, Any]:
-        """The factory's keyword parameters and their defaults (imports an entry point's factory)."""
+        """The factory's keyword parameters and their defaults (imports an entry point's factory).
+
+        A factory that takes ``**kwargs`` may declare its real parameters with
+        an attribute ``parameters``, a callable returning them as a mapping
+        of names to defaults (the two-box factory takes the fields of its
+        scenario so); they are returned then.
+        """
+        declared = getattr(self.factory, "parameters", None)
+        if callable(declared):
+            return dict(declared())
         sig = inspect.signature(self.factory)
         return {
             k: (None if v.default is inspect.Parameter.empty else v.default)

@@ -42,9 +42,37 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _workers(text: str) -> int:
+    """``--workers``: checked at parse time (a huge count would start that many processes)."""
+    from ..errors import InvalidProblem
+    from .run import check_workers
+
+    try:
+        return check_workers(int(text) if len(text) < 12 else -1)
+    except (ValueError, InvalidProblem):
+        from .run import max_workers
+
+        raise argparse.ArgumentTypeError(f"expected a whole number in [0, {max_workers()}], "
+                                         f"got {text[:40]!r}") from None
+
+
+def _scheduler(text: str) -> str:
+    """``--scheduler``: its form checked at parse time (the connection when the sweep starts)."""
+    from ..errors import InvalidProblem
+    from .run import parse_scheduler
+
+    try:
+        parse_scheduler(text)
+    except InvalidProblem as exc:
+        raise argparse.ArgumentTypeError(str(exc).partition(": ")[2]) from None
+    return text
+
+
 def add_sweep_command(subparsers: Any) -> None:
     """Add ``beliefplan sweep`` to the CLI's sub-command parsers."""
     from beliefplan.cli import nonneg_int, positive_int
+
+    from .run import MAX_WORKERS, WORKERS_PER_CORE
 
     p = subparsers.add_parser("sweep", help="plan many situations (a grid or random samples of parameters)",
                               description="Plan every combination of domain parameters, or random samples "
@@ -61,9 +89,11 @@ def add_sweep_command(subparsers: Any) -> None:
                    help="N random situations instead of the grid")
     p.add_argument("--seed", type=nonneg_int, metavar="S", help="the seed of --samples")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=nonneg_int, metavar="N",
-                       help="local dask worker processes (default: every core; 0: plan in this process)")
-    where.add_argument("--scheduler", metavar="ADDRESS", help="a running dask.distributed scheduler")
+    where.add_argument("--workers", type=_workers, metavar="N",
+                       help="local dask worker processes (default: every core; 0: plan in this process; "
+                            f"at most {WORKERS_PER_CORE} per core and {MAX_WORKERS} in all)")
+    where.add_argument("--scheduler", type=_scheduler, metavar="ADDRESS",
+                       help="a running dask.distributed scheduler, [tcp://]HOST:PORT")
     p.add_argument("--json", action="store_true", help="print one JSON object summarizing the sweep")
     p.set_defaults(func=_cmd_sweep)
 

@@ -8,6 +8,8 @@ Each ``--param NAME=SPEC`` gives one parameter its values:
   ``0.5800000000000001``; whole numbers give ints;
 * ``a,b,c``, a list (one value is a list of one); each item is JSON
   (``0.5``, ``true``, ``"left"``) or else a string, as ``--param`` of ``plan`` reads it;
+  a list of numbers some of which have a fraction is a list of floats
+  (``0.5,1,2`` gives ``0.5, 1.0, 2.0``, as a grid would);
 * ``lo:hi``, a range, only with ``samples``.
 
 Without ``samples`` the situations are every combination (the first
@@ -189,11 +191,22 @@ def parse_param_spec(text: str) -> ParamSpec:
         values = tuple(num(lo + i * step) for i in range(n))
         return ParamSpec(name, spec, "grid", num(lo), num(hi), num(step), values, whole)
     items = spec.split(",") if not spec.startswith(("[", "{")) else [spec]
-    values = tuple(_value(item, name, spec) for item in items)
+    values = _numbers_alike(tuple(_value(item, name, spec) for item in items))
     if len(values) > MAX_SITUATIONS:
         raise InvalidProblem(f"--param {name}={spec[:40]}...: {len(values):,} values; at most "
                              f"{MAX_SITUATIONS:,} situations per sweep")
     return ParamSpec(name, spec, "list", values=values)
+
+
+def _numbers_alike(values: tuple[Any, ...]) -> tuple[Any, ...]:
+    """A list of numbers of which some have a fraction as floats, as a grid's values are
+    (``0.5,1,2`` is ``0.5, 1.0, 2.0``), so that its column in ``rows.parquet`` is numeric."""
+    def number(v: Any) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+    if values and all(number(v) for v in values) and any(isinstance(v, float) for v in values):
+        return tuple(float(v) for v in values)
+    return values
 
 
 def _as_spec(name: str, value: Any) -> ParamSpec:
@@ -202,7 +215,7 @@ def _as_spec(name: str, value: Any) -> ParamSpec:
     if isinstance(value, str):
         return parse_param_spec(f"{name}={value}")
     if isinstance(value, Sequence):
-        values = tuple(value)
+        values = _numbers_alike(tuple(value))
         if not values:
             raise InvalidProblem(f"parameter {name!r}: no values")
         for v in values:
@@ -261,6 +274,11 @@ class SweepSpec:
             seen.add(s.name)
         if horizon is not None and (isinstance(horizon, bool) or not isinstance(horizon, int) or horizon < 0):
             raise InvalidProblem(f"horizon must be a whole number >= 0, got {horizon!r}")
+        from ..planner import MAX_HORIZON
+
+        if horizon is not None and horizon > MAX_HORIZON:  # the words of plan's own refusal
+            raise InvalidProblem(f"horizon must be at most {MAX_HORIZON} (the deepest plan the search "
+                                 f"can recurse into and write), got {horizon!r}")
         if samples is None:
             if seed is not None:
                 raise InvalidProblem(f"--seed {seed} is for --samples N; a grid sweep is not random")

@@ -24,11 +24,11 @@ that dies while planning a situation (after the scheduler's retries,
 
 from __future__ import annotations
 
-import inspect
 import json
 import logging
 import math
 import os
+import re
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -43,6 +43,7 @@ from .store import (
     ROWS_FILE,
     SPEC_FILE,
     append_row,
+    check_row,
     error_row,
     load_jsonl,
     normalize_row,
@@ -50,10 +51,90 @@ from .store import (
     write_parquet,
 )
 
-__all__ = ["plan_situation", "sweep", "SweepResult", "PROGRESS_FRACTION"]
+__all__ = ["plan_situation", "sweep", "SweepResult", "PROGRESS_FRACTION", "max_workers", "check_workers",
+           "parse_scheduler", "check_scheduler", "CONNECT_TIMEOUT", "WORKERS_PER_CORE", "MAX_WORKERS"]
 
 #: A progress line each time this fraction of the situations more is done (and one at the end).
 PROGRESS_FRACTION = 0.02
+#: Local worker processes per core at most (each holds a Python and its imports; docs/limits.md) ...
+WORKERS_PER_CORE = 4
+#: ... and at most this many in all, whatever the machine.
+MAX_WORKERS = 256
+#: Seconds to wait for a ``--scheduler`` to answer before the sweep is refused.
+CONNECT_TIMEOUT = 5.0
+#: The address schemes of ``dask.distributed`` a ``--scheduler`` may name.
+SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+_ADDRESS = re.compile(r"(?:(?P<scheme>[A-Za-z][A-Za-z0-9+.-]*)://)?"
+                      r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9._-]*[A-Za-z0-9])?)"
+                      r":(?P<port>[0-9]+)")
+
+
+def max_workers() -> int:
+    """The most local worker processes a sweep starts: :data:`WORKERS_PER_CORE` per core, at most
+    :data:`MAX_WORKERS` (8 on a machine of 2 cores)."""
+    return min(MAX_WORKERS, WORKERS_PER_CORE * _cores())
+
+
+def check_workers(workers: Any) -> int:
+    """``workers`` if it is a whole number in ``[0, max_workers()]``, else :class:`InvalidProblem`."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 0 <= workers <= max_workers():
+        raise InvalidProblem(f"--workers must be a whole number in [0, {max_workers()}] ({WORKERS_PER_CORE} "
+                             f"per core, at most {MAX_WORKERS}), got {workers!r:.40}")
+    return workers
+
+
+def parse_scheduler(address: Any) -> tuple[str, str, int]:
+    """``(scheme, host, port)`` of a scheduler's address ``[SCHEME://]HOST:PORT`` (scheme ``tcp`` by default).
+
+    Raises
+    ------
+    InvalidProblem
+        For anything else: no port, a port outside ``1..65535``, an unknown scheme, a malformed host.
+
+    Examples
+    --------
+    >>> parse_scheduler("tcp://10.0.0.5:8786"), parse_scheduler("[::1]:8786")
+    (('tcp', '10.0.0.5', 8786), ('tcp', '::1', 8786))
+    """
+    expected = "expected [tcp://]HOST:PORT with a port in 1..65535"
+    m = _ADDRESS.fullmatch(address.strip()) if isinstance(address, str) else None
+    if m is None:
+        raise InvalidProblem(f"--scheduler {address!r:.80}: not a scheduler's address; {expected}")
+    scheme = (m.group("scheme") or "tcp").lower()
+    if scheme not in SCHEMES:
+        raise InvalidProblem(f"--scheduler {address!r:.80}: unknown scheme {scheme!r}; expected one of "
+                             f"{', '.join(SCHEMES)}")
+    port = int(m.group("port"))
+    if not 1 <= port <= 65535:
+        raise InvalidProblem(f"--scheduler {address!r:.80}: port {m.group('port')} is outside 1..65535")
+    return scheme, m.group("host").strip("[]"), port
+
+
+def check_scheduler(address: str, *, timeout: float = CONNECT_TIMEOUT) -> str:
+    """``address``, after checking its form (:func:`parse_scheduler`) and that something listens there.
+
+    One TCP connection is tried with a ``timeout`` of a few seconds, so that a
+    wrong address fails at once instead of after dask's own retries.
+
+    Raises
+    ------
+    InvalidProblem
+        For a malformed address; :class:`~beliefplan.errors.BeliefPlanError`
+        when the host is unknown, refuses the connection or does not answer.
+    """
+    import socket
+
+    from ..errors import BeliefPlanError
+
+    scheme, host, port = parse_scheduler(address)
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            pass
+    except OSError as exc:
+        reason = ("no answer within {:g} s".format(timeout) if isinstance(exc, TimeoutError)
+                  else exc.strerror or "unreachable")
+        raise BeliefPlanError(f"--scheduler {address!r}: cannot connect to {host}:{port} ({reason})") from None
+    return address.strip()
 
 
 def plan_situation(domain: str, params: Mapping[str, Any], *, scenario: str | None = None,
@@ -221,31 +302,40 @@ def _check_domain(spec: SweepSpec) -> None:
         from ..errors import UnknownDomain
 
         raise UnknownDomain(f"unknown domain {spec.domain!r}; registered: {', '.join(reg) or '(none)'}")
-    sig = inspect.signature(dom.factory)
-    if any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
-        return
+    if dom.takes_any_keyword():
+        return  # nothing to check the names against: the first situation's build will
+    known = dom.parameters()
     names = [p.name for p in spec.params] + (["scenario"] if spec.scenario is not None else [])
     for name in names:
-        if name not in sig.parameters:
+        if name not in known:
+            shown = ", ".join(list(known)[:12]) + (f", ... ({len(known)} in all)" if len(known) > 12 else "")
             raise InvalidProblem(f"domain {spec.domain!r} has no parameter {name!r}; "
-                                 f"parameters: {', '.join(dom.parameters()) or '(none)'}")
+                                 f"parameters: {shown or '(none)'}")
 
 
 def _check_out(out: str, spec: SweepSpec) -> None:
-    """Refuse an ``out`` that is a file, in a missing folder, or a sweep of another setting."""
+    """Refuse an ``out`` that is a file, in a missing folder, a sweep of another setting, or a
+    folder holding rows without the ``sweep.json`` that says what they are."""
+    from ..files import read_input_bytes
+
     parent = os.path.dirname(out)
     if os.path.exists(out) and not os.path.isdir(out):
         raise InvalidProblem(f"--out {out!r} is a file; expected a sweep folder (new or to resume)")
     if not os.path.isdir(parent):
         raise InvalidProblem(f"--out {out!r}: folder {parent!r} does not exist")
     path = os.path.join(out, SPEC_FILE)
-    if not os.path.exists(path):
+    if not os.path.lexists(path):
+        held = [f for f in (ROWS_FILE, PARQUET_FILE) if os.path.lexists(os.path.join(out, f))]
+        if held:
+            raise InvalidProblem(f"--out {out!r} holds {held[0]} but no {SPEC_FILE}: rows of an unknown "
+                                 "sweep, not added to; expected a sweep's folder to resume, or a new folder")
         return
     try:
-        with open(path, encoding="utf-8") as f:
-            old = json.loads(f.read())
+        old = json.loads(read_input_bytes(path, what="sweep description", max_bytes=1 << 24).decode("utf-8"))
         if not isinstance(old, dict):
             raise ValueError("not a JSON object")
+    except ParseError:
+        raise
     except ValueError as exc:
         raise ParseError(f"not a sweep's description ({exc})", path=path) from None
     for key in ("domain", "scenario", "horizon"):
@@ -327,14 +417,17 @@ def sweep(domain: str, params: Sequence[str] | Mapping[str, Any] = (), *, out: s
     """
     start = time.monotonic()
     spec = _checked_spec(domain, params, scenario, horizon, samples, seed, workers, scheduler)
+    if scheduler is not None:
+        scheduler = check_scheduler(scheduler)
     situations = spec.situations()
-    out = _prepare_out(out, spec)
+    out = _checked_out(out, spec)  # nothing is written before every check has passed
     rows_path = os.path.join(out, ROWS_FILE)
-    found: dict[str, dict[str, Any]] = {}
-    for row in load_jsonl(rows_path, repair=True):
-        found.setdefault(row["id"], normalize_row(row))
+    found = _resumed_rows(rows_path, spec)
     ids = [situation_id(domain, s, scenario=spec.scenario, horizon=spec.horizon) for s in situations]
     todo = [(sid, s) for sid, s in zip(ids, situations) if sid not in found]
+    if todo:
+        _check_first_build(spec, todo[0][1])
+    _prepare_out(out, spec)
     resumed = len(situations) - len(todo)
     local = _cores() if workers is None else workers  # a LocalCluster's processes (unused with a scheduler)
     n_workers: int | str = scheduler if scheduler is not None else local
@@ -367,25 +460,88 @@ def _checked_spec(domain: str, params: Sequence[str] | Mapping[str, Any],
     """The sweep's spec, after every check that comes before any work (see :func:`sweep`)."""
     if scenario is not None:
         scenario = os.path.abspath(os.fspath(scenario))
-        if not os.path.isfile(scenario):
-            raise InvalidProblem(f"--scenario {scenario!r}: no such file")
+        from ..files import check_input_file
+
+        check_input_file(scenario, what="scenario", max_bytes=None)  # the domain reads at most its limit
     spec = SweepSpec.parse(domain, params, scenario=scenario, horizon=horizon, samples=samples, seed=seed)
     if scheduler is not None and workers is not None:
         raise InvalidProblem(f"--workers {workers} and --scheduler {scheduler!r} exclude each other: "
                              "the scheduler's cluster has its own workers")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
-        raise InvalidProblem(f"--workers must be a whole number >= 0, got {workers!r}")
+    if workers is not None:
+        check_workers(workers)
     _check_domain(spec)
     return spec
 
 
-def _prepare_out(out: str | os.PathLike[str], spec: SweepSpec) -> str:
-    """The sweep's folder as an absolute path: checked, created, its ``sweep.json`` written."""
+def _checked_out(out: Any, spec: SweepSpec) -> str:
+    """The sweep's folder as an absolute path, checked (:func:`_check_out`); nothing written yet."""
+    from ..files import check_output_folder
+
+    if not isinstance(out, (str, os.PathLike)):
+        raise InvalidProblem(f"sweep: out must be the path of the sweep's folder (a str or path), got {out!r}")
+    check_output_folder("--out", out)
     path = os.path.abspath(os.fspath(out))
     _check_out(path, spec)
-    os.makedirs(path, exist_ok=True)
-    _write_spec(path, spec)
     return path
+
+
+def _prepare_out(path: str, spec: SweepSpec) -> None:
+    """Create the checked folder ``path``, cut a row the last run left half-written, write ``sweep.json``."""
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        from ..files import write_error
+
+        raise write_error(path, exc) from None
+    load_jsonl(os.path.join(path, ROWS_FILE), repair=True)
+    _write_spec(path, spec)
+
+
+def _resumed_rows(rows_path: str, spec: SweepSpec) -> dict[str, dict[str, Any]]:
+    """The rows a folder holds already, each checked: its fields, and its id against its parameters.
+
+    Raises
+    ------
+    ParseError
+        ``rows.jsonl:LINE:``, for a row that is malformed or is not a row of
+        this sweep's domain, scenario and horizon (before any work).
+    """
+    found: dict[str, dict[str, Any]] = {}
+    for i, raw in enumerate(load_jsonl(rows_path)):
+        row = check_row(raw, path=rows_path, line=i + 1)
+        if row["id"] != situation_id(spec.domain, row["params"], scenario=spec.scenario, horizon=spec.horizon):
+            raise ParseError(f"the row's id does not match its parameters for domain {spec.domain!r}, "
+                             f"scenario {spec.scenario!r} and horizon {spec.horizon!r}: not a row of this "
+                             "sweep; expected the rows a sweep wrote, or a new folder", line=i + 1,
+                             path=rows_path)
+        found.setdefault(row["id"], row)
+    return found
+
+
+def _check_first_build(spec: SweepSpec, first: Mapping[str, Any]) -> None:
+    """Build the first situation to plan before any work; refuse the sweep if it fails for a reason
+    of its own (a scenario file that is not TOML, an unknown name), not of its values.
+
+    A failure that building the domain with only the sweep's scenario (no swept value) repeats is
+    the sweep's and refused; one that only the swept values cause is that situation's error row.
+    """
+    from ..errors import BeliefPlanError
+    from ..registry import make
+
+    base = {} if spec.scenario is None else {"scenario": spec.scenario}
+    try:
+        make(spec.domain, **{**first, **base})
+        return
+    except Exception as exc:
+        first_error = exc
+    try:
+        make(spec.domain, **base)
+    except Exception:
+        if isinstance(first_error, BeliefPlanError):
+            raise first_error from None
+        text = str(first_error).strip().splitlines()
+        raise InvalidProblem(f"sweep: domain {spec.domain!r} cannot be built"
+                             + (f": {text[0]}" if text else "")) from None
 
 
 def _plan_rows(task: Task, spec: SweepSpec, todo: list[tuple[str, dict[str, Any]]], rows_path: str,
@@ -444,7 +600,7 @@ def _run_distributed(task: Task, spec: SweepSpec, todo: list[tuple[str, dict[str
                                    preload=[__name__])  # dask_setup: the workers leave Ctrl-C to us
             client = Client(cluster)
         else:
-            client = Client(scheduler)
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         keys = [f"beliefplan-sweep-{sid}" for sid, _ in todo]
         by_key = dict(zip(keys, todo))
         futures = client.map(task, [spec.domain] * len(todo), [s for _, s in todo], key=keys,

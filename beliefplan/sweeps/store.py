@@ -66,6 +66,7 @@ __all__ = [
     "error_row",
     "append_row",
     "normalize_row",
+    "check_row",
     "load_jsonl",
     "read_rows",
     "write_parquet",
@@ -140,6 +141,59 @@ def normalize_row(row: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
+def _is_real(v: Any, *, infinite: bool = False) -> bool:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return infinite and v in ("inf", "-inf")
+    return math.isfinite(v) or (infinite and not math.isnan(v))
+
+
+def _row_problem(row: Mapping[str, Any]) -> str | None:
+    """What is wrong with a row read from a file (a field and what it must be), or ``None``."""
+    missing = [k for k in ROW_FIELDS if k not in row]
+    if missing:
+        return f"no field {missing[0]!r}; a row has the fields {', '.join(ROW_FIELDS)}"
+    checks = [
+        ("id", isinstance(row["id"], str) and len(row["id"]) == 40
+         and all(c in "0123456789abcdef" for c in row["id"]), "a SHA-1 of 40 hex digits"),
+        ("params", isinstance(row["params"], dict), "an object of parameters"),
+        ("status", row["status"] in ("ok", "error"), '"ok" or "error"'),
+        ("error", row["error"] is None or isinstance(row["error"], str), "a string or null"),
+        ("expected_cost", row["expected_cost"] is None or _is_real(row["expected_cost"], infinite=True),
+         "a number or null"),
+        ("first_action", row["first_action"] is None or isinstance(row["first_action"], str),
+         "a string or null"),
+        ("pattern", row["pattern"] is None or isinstance(row["pattern"], str), "a string or null"),
+        ("seconds", _is_real(row["seconds"]) and row["seconds"] >= 0, "a number >= 0"),
+        ("nodes", row["nodes"] is None or (isinstance(row["nodes"], int) and not isinstance(row["nodes"], bool)
+                                           and row["nodes"] >= 0), "a whole number >= 0 or null"),
+        ("plan", row["plan"] is None or isinstance(row["plan"], dict), "an object or null"),
+    ]
+    for name, ok, expected in checks:
+        if not ok:
+            return f"field {name!r} must be {expected}, got {row[name]!r:.60}"
+    if row["status"] == "ok":
+        for name in ("expected_cost", "pattern", "plan"):
+            if row[name] is None:
+                return f"a row of status \"ok\" needs its field {name!r}, got null"
+    elif not isinstance(row["error"], str):
+        return "a row of status \"error\" needs its field 'error' (a string), got null"
+    return None
+
+
+def check_row(row: Any, *, path: str | None = None, line: int | None = None) -> dict[str, Any]:
+    """``row`` (read from a file) normalized, after checking each field's type (:data:`ROW_FIELDS`).
+
+    Raises
+    ------
+    ParseError
+        Naming the file, the line and the field, for a row that parses but is not a sweep's row.
+    """
+    problem = "not a JSON object" if not isinstance(row, dict) else _row_problem(row)
+    if problem is not None:
+        raise ParseError(f"not a row of a sweep: {problem}", line=line, path=path)
+    return normalize_row(row)
+
+
 def load_jsonl(path: str | os.PathLike[str], *, repair: bool = False) -> list[dict[str, Any]]:
     """The rows of a ``rows.jsonl`` file, in file order; ``[]`` if there is none.
 
@@ -152,11 +206,12 @@ def load_jsonl(path: str | os.PathLike[str], *, repair: bool = False) -> list[di
     ParseError
         For a line before the last that is not a JSON object (``FILE:LINE:``).
     """
+    from ..files import read_input_bytes
+
     path = os.fspath(path)
-    if not os.path.exists(path):
+    if not os.path.lexists(path):
         return []
-    with open(path, "rb") as f:
-        data = f.read()
+    data = read_input_bytes(path, what="sweep rows")  # a regular file: not a device, not a pipe
     rows: list[dict[str, Any]] = []
     good = 0  # bytes of whole rows
     lines = data.split(b"\n")
@@ -208,7 +263,7 @@ def read_rows(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
         raise FileNotFoundError(f"no such file: {path!r}")
     if path.lower().endswith(".parquet"):
         return _read_parquet(path)
-    return [normalize_row(r) for r in load_jsonl(path)]
+    return [check_row(r, path=path, line=i + 1) for i, r in enumerate(load_jsonl(path))]
 
 
 # ------------------------------------------------------------------ parquet
@@ -278,6 +333,9 @@ def _read_parquet(path: str) -> list[dict[str, Any]]:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    from ..files import check_input_file
+
+    check_input_file(path, what="Parquet rows")
     try:
         table = pq.read_table(path)
     except (pa.ArrowInvalid, OSError) as exc:

@@ -37,6 +37,7 @@ import os
 from pathlib import Path
 
 from beliefplan.errors import InvalidProblem, ParseError
+from beliefplan.plugins import check_input_file
 from beliefplan.pomdp import DiscretePOMDP
 
 from .limits import (
@@ -78,6 +79,7 @@ def read_pomdp(path: str | os.PathLike[str]) -> DiscretePOMDP:
 
 def _read_text(path: str) -> str:
     """The text of the file at ``path`` (UTF-8, an optional BOM, any line ends), or a ParseError."""
+    check_input_file(path, what=".pomdp", max_bytes=None)  # a regular file: not a device, not a pipe
     try:
         with open(path, "rb") as f:
             data = f.read(MAX_FILE_BYTES + 1)  # at most this much, even from a device

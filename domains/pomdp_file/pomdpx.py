@@ -81,6 +81,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from beliefplan.errors import ParseError
+from beliefplan.plugins import check_input_file
 from beliefplan.pomdp import DiscretePOMDP, row_products
 
 from .limits import MAX_ABS_VALUE, MAX_MEMORY, format_bytes, memory_needed
@@ -839,6 +840,7 @@ def read_pomdpx(path: str | os.PathLike[str], *, carry_observed: str = "auto") -
 
 
 def _read_bytes(path: str) -> bytes:
+    check_input_file(path, what=".pomdpx", max_bytes=None)  # a regular file: not a device, not a pipe
     try:
         with open(path, "rb") as f:
             data = f.read(MAX_POMDPX_BYTES + 1)

@@ -122,3 +122,15 @@ def make_two_box(*, scenario: str | None = None, **overrides: Any) -> TwoBoxProb
     from .scenario import load_scenario
 
     return TwoBoxProblem.from_scenario(load_scenario(scenario, **overrides))
+
+
+def _parameters() -> dict[str, Any]:
+    """The keywords :func:`make_two_box` takes: ``scenario`` and the fields of :class:`TwoBoxScenario`."""
+    from dataclasses import fields
+
+    from .scenario import TwoBoxScenario
+
+    return {"scenario": None, **{f.name: f.default for f in fields(TwoBoxScenario)}}
+
+
+make_two_box.parameters = _parameters  # type: ignore[attr-defined]  # beliefplan's DomainSpec.parameters

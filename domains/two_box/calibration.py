@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from beliefplan import InvalidProblem, ParseError
-from beliefplan.plugins import write_atomically
+from beliefplan.plugins import check_input_file, write_atomically
 
 from .scenario import TwoBoxScenario
 
@@ -286,6 +286,7 @@ class Calibration:
         OSError
             If it cannot be read.
         """
+        check_input_file(path, what="calibration", max_bytes=None)  # not a device, not a pipe
         with open(path, "rb") as f:
             data = f.read(MAX_CALIBRATION_BYTES + 1)
         if len(data) > MAX_CALIBRATION_BYTES:

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from beliefplan import InvalidProblem, ParseError
+from beliefplan.plugins import check_input_file
 from beliefplan.validation import check_number
 
 if sys.version_info >= (3, 11):
@@ -594,6 +595,7 @@ def _key_lines(text: str) -> dict[str, int]:
 
 def _read_text(p: Path) -> str:
     """The scenario file as text: at most :data:`MAX_SCENARIO_BYTES`, UTF-8 (TOML's encoding)."""
+    check_input_file(p, what="scenario", max_bytes=None)  # a regular file: not a device, not a pipe
     try:
         with p.open("rb") as f:
             data = f.read(MAX_SCENARIO_BYTES + 1)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 import re
+import stat
 import sys
 import tempfile
 from collections.abc import Iterator
@@ -45,7 +46,7 @@ _DAMAGED = re.compile(r"error|premature|corrupt|incomplete|truncat|invalid|crc|b
 
 def _open_file(path: str) -> str:
     """The image format of ``path`` by its signature; refuses missing, empty and non-image files."""
-    if not os.path.isfile(path):
+    if not os.path.isfile(path) or not stat.S_ISREG(os.stat(path).st_mode):
         what = "a directory" if os.path.isdir(path) else "no such file"
         raise ImageError(f"cannot read image {path!r}: {what}")
     try:
