@@ -165,9 +165,13 @@ def check_plot_path(path: str | None) -> None:
 def _check_folder(flag: str, path: str) -> None:
     """Refuse an output ``path`` that is empty, a folder, or in a missing or unwritable folder
     (one line, before any work: :func:`beliefplan.files.check_output_file`)."""
+    from .errors import OutputError
     from .files import check_output_file
 
-    check_output_file(flag, path)
+    try:
+        check_output_file(flag, path)
+    except OutputError as exc:  # a bad argument of the command line
+        raise UsageError(str(exc)) from None
 
 
 def check_graph_path(path: str | None) -> None:

@@ -110,6 +110,8 @@ def read_json_file(path: Any, *, what: str, max_bytes: int) -> Any:
     from .files import read_input_bytes
 
     p = os.fspath(path)
+    if not os.path.lexists(p):
+        raise ParseError(f"cannot read the {what}: no such file", path=p)
     try:
         data = read_input_bytes(p, what=what, max_bytes=max_bytes)  # a regular file: no device, no pipe
         text = data.decode("utf-8")

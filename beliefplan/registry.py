@@ -58,7 +58,7 @@ class DomainSpec:
     __slots__ = ("name", "description", "_factory", "_entry_point")
 
     def takes_any_keyword(self) -> bool:
-        """Whether the factory takes ``**kwargs`` without declaring its parameters (see :meth:`parameters`)."""
+        """Whether the factory takes ``**kwargs`` and declares no parameters (see :meth:`parameters`)."""
         if callable(getattr(self.factory, "parameters", None)):
             return False
         sig = inspect.signature(self.factory)

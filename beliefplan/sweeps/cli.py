@@ -109,16 +109,11 @@ __all__ += ["add_rules_command"]
 
 
 def _rules_out_path(flag: str, path: str) -> None:
-    """Refuse an output path that is a folder or in no folder, before any work (one line, exit 2)."""
-    import os
+    """Refuse an output path that is empty, a folder, or in a missing or unwritable folder, before
+    any work (one line, exit 2: :func:`beliefplan.files.check_output_file`)."""
+    from ..files import check_output_file
 
-    from ..cli import UsageError
-
-    if os.path.isdir(path):
-        raise UsageError(f"{flag} {path!r} is a folder; give a file name")
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise UsageError(f"{flag} {path!r}: folder {folder!r} does not exist")
+    check_output_file(flag, path)
 
 
 def _rules_params(texts: Any) -> dict[str, Any]:
@@ -181,6 +176,8 @@ def _rules_apply(args: Any) -> int:
     rules = Rules.load(args.rules)
     params = _rules_params(args.param)
     predicted = rules.predict(params)  # refuses missing, unknown and non-numeric parameters
+    # the domain refuses the values it forbids (robot_width=-1), in its own words, before any answer
+    problem = situation_problem(rules.domain, {**rules.fixed, **params}, rules.scenario)
     chosen = rules.nearest(params, predicted)
     plan = plan_from_dict(chosen["plan"])
     outside = rules.inside(params)
@@ -188,7 +185,7 @@ def _rules_apply(args: Any) -> int:
     if args.evaluate:
         from ..plans.evaluation import evaluate
 
-        evaluated = evaluate(situation_problem(rules.domain, {**rules.fixed, **params}, rules.scenario), plan)
+        evaluated = evaluate(problem, plan)
     if args.json:
         out = {"pattern": predicted, "params": params,
                "example": {"id": chosen["id"], "params": chosen["params"],
@@ -240,8 +237,8 @@ def _rules_plot(args: Any) -> int:
     from .plots import cost_curve, phase_diagram
     from .rules import Rules, read_sweep
 
-    check_plot_path(args.out)
     _rules_out_path("--out", args.out)
+    check_plot_path(args.out)
     rules = Rules.load(args.rules) if args.rules else None
     rows, meta = read_sweep(args.sweep)
     if rules is not None and rules.domain != meta["domain"]:

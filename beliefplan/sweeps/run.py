@@ -131,7 +131,7 @@ def check_scheduler(address: str, *, timeout: float = CONNECT_TIMEOUT) -> str:
         with socket.create_connection((host, port), timeout=timeout):
             pass
     except OSError as exc:
-        reason = ("no answer within {:g} s".format(timeout) if isinstance(exc, TimeoutError)
+        reason = (f"no answer within {timeout:g} s" if isinstance(exc, TimeoutError)
                   else exc.strerror or "unreachable")
         raise BeliefPlanError(f"--scheduler {address!r}: cannot connect to {host}:{port} ({reason})") from None
     return address.strip()
@@ -458,6 +458,13 @@ def _checked_spec(domain: str, params: Sequence[str] | Mapping[str, Any],
                   scenario: str | os.PathLike[str] | None, horizon: int | None, samples: int | None,
                   seed: int | None, workers: int | None, scheduler: str | None) -> SweepSpec:
     """The sweep's spec, after every check that comes before any work (see :func:`sweep`)."""
+    if not isinstance(domain, str):
+        raise InvalidProblem(f"sweep: domain must be a registered domain's name (a str), got {domain!r:.60}")
+    if not isinstance(params, (str, Sequence, Mapping)):
+        raise InvalidProblem("sweep: params must be a list of NAME=SPEC strings or a mapping of names "
+                             f"to specs, got {params!r:.60}")
+    if scenario is not None and not isinstance(scenario, (str, os.PathLike)):
+        raise InvalidProblem(f"sweep: scenario must be a file's path, got {scenario!r:.60}")
     if scenario is not None:
         scenario = os.path.abspath(os.fspath(scenario))
         from ..files import check_input_file
@@ -478,7 +485,8 @@ def _checked_out(out: Any, spec: SweepSpec) -> str:
     from ..files import check_output_folder
 
     if not isinstance(out, (str, os.PathLike)):
-        raise InvalidProblem(f"sweep: out must be the path of the sweep's folder (a str or path), got {out!r}")
+        raise InvalidProblem(f"sweep: out must be the path of the sweep's folder (a str or path), "
+                             f"got {out!r:.60}")
     check_output_folder("--out", out)
     path = os.path.abspath(os.fspath(out))
     _check_out(path, spec)
@@ -509,7 +517,8 @@ def _resumed_rows(rows_path: str, spec: SweepSpec) -> dict[str, dict[str, Any]]:
     found: dict[str, dict[str, Any]] = {}
     for i, raw in enumerate(load_jsonl(rows_path)):
         row = check_row(raw, path=rows_path, line=i + 1)
-        if row["id"] != situation_id(spec.domain, row["params"], scenario=spec.scenario, horizon=spec.horizon):
+        own = situation_id(spec.domain, row["params"], scenario=spec.scenario, horizon=spec.horizon)
+        if row["id"] != own:
             raise ParseError(f"the row's id does not match its parameters for domain {spec.domain!r}, "
                              f"scenario {spec.scenario!r} and horizon {spec.horizon!r}: not a row of this "
                              "sweep; expected the rows a sweep wrote, or a new folder", line=i + 1,

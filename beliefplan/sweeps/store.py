@@ -164,8 +164,8 @@ def _row_problem(row: Mapping[str, Any]) -> str | None:
          "a string or null"),
         ("pattern", row["pattern"] is None or isinstance(row["pattern"], str), "a string or null"),
         ("seconds", _is_real(row["seconds"]) and row["seconds"] >= 0, "a number >= 0"),
-        ("nodes", row["nodes"] is None or (isinstance(row["nodes"], int) and not isinstance(row["nodes"], bool)
-                                           and row["nodes"] >= 0), "a whole number >= 0 or null"),
+        ("nodes", row["nodes"] is None or (type(row["nodes"]) is int and row["nodes"] >= 0),
+         "a whole number >= 0 or null"),
         ("plan", row["plan"] is None or isinstance(row["plan"], dict), "an object or null"),
     ]
     for name, ok, expected in checks:

@@ -595,7 +595,8 @@ def _key_lines(text: str) -> dict[str, int]:
 
 def _read_text(p: Path) -> str:
     """The scenario file as text: at most :data:`MAX_SCENARIO_BYTES`, UTF-8 (TOML's encoding)."""
-    check_input_file(p, what="scenario", max_bytes=None)  # a regular file: not a device, not a pipe
+    if p.exists() and not p.is_dir():
+        check_input_file(p, what="scenario", max_bytes=None)  # a regular file: not a device, not a pipe
     try:
         with p.open("rb") as f:
             data = f.read(MAX_SCENARIO_BYTES + 1)

@@ -80,8 +80,15 @@ def fit_rules(rows: Iterable[Mapping[str, Any]], meta: Mapping[str, Any], *, max
         Without a domain in ``meta``, without an ok row, for bad options, or
         for a parameter that varies and is not a number.
     """
-    _check_options(meta, max_depth, test_fraction)
+    _check_options(meta, max_depth, test_fraction, seed)
+    if isinstance(rows, (str, bytes)) or not isinstance(rows, Iterable):
+        raise InvalidProblem(f"fit_rules: rows must be an iterable of sweep rows (read_sweep), "
+                             f"got {rows!r:.60}")
     rows = list(rows)
+    for i, r in enumerate(rows):
+        if not isinstance(r, Mapping) or not isinstance(r.get("params"), Mapping) or "id" not in r:
+            raise InvalidProblem(f"rows[{i}] must be a sweep's row (a dict with 'id' and 'params'), "
+                                 f"got {r!r:.60}")
     good = sorted(ok_rows(rows), key=lambda r: str(r["id"]))
     if not good:
         raise InvalidProblem(f"none of the {len(rows)} situations was planned (no ok rows) to fit rules to")
@@ -108,12 +115,19 @@ def fit_rules(rows: Iterable[Mapping[str, Any]], meta: Mapping[str, Any], *, max
     return replace(rules, regret=held, timing=timing)
 
 
-def _check_options(meta: Any, max_depth: Any, test_fraction: Any) -> None:
+#: The largest ``seed`` (scikit-learn's ``random_state`` is a 32-bit unsigned number).
+MAX_SEED = 2**32 - 1
+
+
+def _check_options(meta: Any, max_depth: Any, test_fraction: Any, seed: Any) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise InvalidProblem(f"seed must be a whole number in [0, {MAX_SEED}], got {seed!r:.40}")
     if not isinstance(meta, Mapping) or not isinstance(meta.get("domain"), str):
         raise InvalidProblem("the sweep's metadata names no domain")
     if isinstance(max_depth, bool) or not isinstance(max_depth, int) or max_depth < 1:
         raise InvalidProblem(f"max_depth must be a whole number >= 1, got {max_depth!r}")
-    if not (isinstance(test_fraction, (int, float)) and 0.0 <= test_fraction < 1.0):
+    if isinstance(test_fraction, bool) or not (isinstance(test_fraction, (int, float))
+                                               and 0.0 <= test_fraction < 1.0):
         raise InvalidProblem(f"test_fraction must be in [0, 1), got {test_fraction!r}")
 
 

@@ -32,6 +32,89 @@ FORMAT = "beliefplan-rules"
 VERSION = 1
 _MAX_RULES_BYTES = 256 * 2**20
 
+def _need(ok: bool, name: str, expected: str, value: Any = None) -> None:
+    if not ok:
+        raise InvalidProblem(f"rules file: field {name!r} must be {expected}, got {value!r:.60}")
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+
+
+def _optional_number(v: Any) -> bool:
+    return v is None or is_number(v)
+
+
+def _field(d: Mapping[str, Any], name: str, kind: type | tuple[type, ...], expected: str,
+           prefix: str = "") -> Any:
+    if name not in d:
+        raise InvalidProblem(f"rules file: no field {prefix + name!r} ({expected})")
+    _need(isinstance(d[name], kind) and not isinstance(d[name], bool), prefix + name, expected, d[name])
+    return d[name]
+
+
+def _check_fields(d: Mapping[str, Any]) -> None:
+    """Refuse a rules file whose fields are missing or of the wrong type, naming the first such field."""
+    _field(d, "domain", str, "a domain name")
+    _need(d.get("scenario") is None or isinstance(d.get("scenario"), str), "scenario", "a path or null",
+          d.get("scenario"))
+    _need(d.get("horizon") is None or _is_int(d.get("horizon")), "horizon", "a whole number >= 0 or null",
+          d.get("horizon"))
+    params = _field(d, "parameters", list, "a list of parameter names")
+    for i, k in enumerate(params):
+        _need(isinstance(k, str), f"parameters[{i}]", "a parameter name", k)
+    _need(d.get("fixed") is None or isinstance(d.get("fixed"), Mapping), "fixed", "an object", d.get("fixed"))
+    ranges = _field(d, "ranges", Mapping, "an object of [low, high] per parameter")
+    for k in params:
+        r = ranges.get(k)
+        _need(isinstance(r, list) and len(r) == 2 and all(is_number(v) for v in r) and r[0] <= r[1],
+              f"ranges.{k}", "a list [low, high] of finite numbers", r)
+    _field(d, "tree", list, "a list of tree nodes")
+    _field(d, "rules_text", str, "the rules as text")
+    for i, p in enumerate(_field(d, "patterns", list, "a list of patterns")):
+        at = f"patterns[{i}]"
+        _need(isinstance(p, Mapping), at, "an object", p)
+        _field(p, "pattern", str, "a pattern", at + ".")
+        _need(_is_int(p.get("count")), at + ".count", "a whole number >= 0", p.get("count"))
+        _need(is_number(p.get("share")), at + ".share", "a number", p.get("share"))
+        ex = _field(p, "example", Mapping, "an object with id and params", at + ".")
+        _field(ex, "id", str, "a situation id", at + ".example.")
+        _field(ex, "params", Mapping, "an object of parameters", at + ".example.")
+    for i, s in enumerate(_field(d, "situations", list, "a list of training situations")):
+        _need(isinstance(s, Mapping), f"situations[{i}]", "an object", s)
+        _field(s, "id", str, "a situation id", f"situations[{i}].")
+        _need(_optional_number(s.get("expected_cost")), f"situations[{i}].expected_cost", "a number or null",
+              s.get("expected_cost"))
+    acc = _field(d, "accuracy", Mapping, "an object")
+    for k in ("train", "test"):
+        _need(_optional_number(acc.get(k)), f"accuracy.{k}", "a number or null", acc.get(k))
+    for k in ("n_train", "n_test"):
+        _need(acc.get(k) is None or _is_int(acc.get(k)), f"accuracy.{k}", "a whole number", acc.get(k))
+    regret = _field(d, "regret", Mapping, "an object")
+    for k in ("situations", "evaluated", "failed"):
+        _need(_is_int(regret.get(k)), f"regret.{k}", "a whole number >= 0", regret.get(k))
+    _need(regret.get("unoffered", 0) is None or _is_int(regret.get("unoffered", 0)), "regret.unoffered",
+          "a whole number >= 0", regret.get("unoffered"))
+    for k in ("mean", "max", "min", "share_positive"):
+        _need(_optional_number(regret.get(k)), f"regret.{k}", "a number or null", regret.get(k))
+    rows = regret.get("rows", [])
+    _need(isinstance(rows, list), "regret.rows", "a list", rows)
+    for i, r in enumerate(rows):
+        at = f"regret.rows[{i}]"
+        _need(isinstance(r, Mapping), at, "an object", r)
+        for k in ("id", "example"):
+            _field(r, k, str, "a situation id", at + ".")
+        _field(r, "params", Mapping, "an object", at + ".")
+        for k in ("pattern", "predicted"):
+            _field(r, k, str, "a pattern", at + ".")
+        _need(r.get("error") is None or isinstance(r.get("error"), str), at + ".error", "a string or null",
+              r.get("error"))
+    for name in ("timing", "options"):
+        _need(d.get(name) is None or isinstance(d.get(name), Mapping), name, "an object", d.get(name))
+    for k, v in (d.get("timing") or {}).items():
+        _need(is_number(v), f"timing.{k}", "a number", v)
+
+
 @dataclass(frozen=True, eq=False)
 class Rules:
     """A fitted planning rule (:func:`fit_rules`), as saved to and read from a rules file.
@@ -199,6 +282,7 @@ class Rules:
             raise InvalidProblem(f"not a rules file (its 'format' must be {FORMAT!r})")
         if d.get("version") != VERSION:
             raise InvalidProblem(f"rules file version {d.get('version')!r}; this beliefplan reads {VERSION}")
+        _check_fields(d)
         try:
             params = tuple(str(k) for k in d["parameters"])
             tree = [dict(n) for n in d["tree"]] if isinstance(d["tree"], list) else d["tree"]
@@ -218,10 +302,11 @@ class Rules:
                 situations=situations, accuracy=dict(d["accuracy"]),
                 regret=RegretSummary.from_dict(d["regret"]), timing=dict(d.get("timing") or {}),
                 options=dict(d.get("options") or {}))
-        except (KeyError, TypeError, ValueError, IndexError) as exc:
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
             if isinstance(exc, BeliefPlanError):
                 raise
-            raise InvalidProblem(f"malformed rules file: {type(exc).__name__} {exc}") from None
+            raise InvalidProblem(f"malformed rules file: {str(exc)[:200] or 'a field of the wrong type'}") \
+                from None
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the rules as strict JSON to ``path``, atomically (never half-written)."""
@@ -244,7 +329,8 @@ class Rules:
         ParseError
             Naming the file, for one that cannot be read, is not JSON or not rules.
         """
-
+        if not isinstance(path, (str, os.PathLike)):
+            raise InvalidProblem(f"Rules.load: path must be a rules file's path, got {path!r:.60}")
         p = os.fspath(path)
         data = read_json_file(p, what="rules", max_bytes=_MAX_RULES_BYTES)
         try:

@@ -128,18 +128,22 @@ def read_sweep(path: str | os.PathLike[str]) -> tuple[list[dict[str, Any]], dict
     ParseError
         For a missing or malformed ``sweep.json`` or rows (naming the file).
     """
+    from ...files import read_input_bytes
     from ..store import SPEC_FILE, read_rows
 
+    if not isinstance(path, (str, os.PathLike)):
+        raise InvalidProblem(f"read_sweep: path must be a sweep's folder or rows file, got {path!r:.60}")
     p = os.fspath(path)
     if not os.path.exists(p):
         raise ParseError("no such sweep folder or rows file", path=p)
     folder = p if os.path.isdir(p) else os.path.dirname(os.path.abspath(p))
     spec = os.path.join(folder, SPEC_FILE)
+    if not os.path.lexists(spec):
+        raise ParseError(f"no {SPEC_FILE} beside the rows: not a sweep's folder", path=folder)
     try:
-        with open(spec, encoding="utf-8") as fh:
-            meta = json.load(fh)
-    except FileNotFoundError:
-        raise ParseError(f"no {SPEC_FILE} beside the rows: not a sweep's folder", path=folder) from None
+        meta = json.loads(read_input_bytes(spec, what="sweep description", max_bytes=1 << 24).decode("utf-8"))
+    except ParseError:
+        raise
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ParseError(f"cannot read the sweep's metadata: {exc}", path=spec) from None
     if not isinstance(meta, dict) or not isinstance(meta.get("domain"), str):

@@ -101,7 +101,7 @@ def test_samples_are_reproducible_and_in_range():
     (["--param", "accuracy=a:b:c"], ["'a'"]),
     (["--param", "accuracy=0:1:1e-6"], ["at most 100,000"]),
     (["--samples", "4", "--seed", "0", "--param", "accuracy=0.5,0.6"], ["no --param gives a range"]),
-    (["--param", "accuracy=0.5", "--workers", "-1"], ["--workers", "'-1'", ">= 0"]),
+    (["--param", "accuracy=0.5", "--workers", "-1"], ["--workers", "'-1'", "a whole number in [0, "]),
     (["--param", "accuracy=0.5", "--workers", "1", "--scheduler", "tcp://x:1"], ["not allowed with"]),
     (["--param", "nope=1"], ["no parameter 'nope'"]),
 ])

@@ -704,8 +704,8 @@ def test_empty_folder_device_and_too_large_files_are_parse_errors(tmp_path):
         fh.truncate(MAX_FILE_BYTES + 1)
     with pytest.raises(ParseError, match=rf"^{big}: the file is larger than the limit of 16 MiB"):
         read_pomdp(big)
-    if os.path.exists("/dev/zero"):  # endless: read up to the limit only
-        with pytest.raises(ParseError, match="larger than the limit"):
+    if os.path.exists("/dev/zero"):  # endless: refused without reading (issue 23: regular files only)
+        with pytest.raises(ParseError, match="is a device, not a .pomdp file"):
             read_pomdp("/dev/zero")
 
 
