@@ -133,7 +133,8 @@ def check_scheduler(address: str, *, timeout: float = CONNECT_TIMEOUT) -> str:
     except OSError as exc:
         reason = (f"no answer within {timeout:g} s" if isinstance(exc, TimeoutError)
                   else exc.strerror or "unreachable")
-        raise BeliefPlanError(f"--scheduler {address!r}: cannot connect to {host}:{port} ({reason})") from None
+        raise BeliefPlanError(f"--scheduler {address!r}: cannot connect to {host}:{port} "
+                              f"({reason})") from None
     return address.strip()
 
 

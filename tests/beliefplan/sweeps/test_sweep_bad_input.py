@@ -48,7 +48,7 @@ def _refused(args, says, cwd):
 
 
 def _unblock(fifo, after=15.0):
-    """If a run opens ``fifo`` to read it (the defect), give it an end after ``after`` s instead of a hang."""
+    """If a run opens ``fifo`` to read it (the defect), end it after ``after`` s instead of a hang."""
     def run():
         time.sleep(after)
         try:
@@ -60,7 +60,7 @@ def _unblock(fifo, after=15.0):
     threading.Thread(target=run, daemon=True).start()
 
 
-# ----------------------------------------------------------------- 1. sweep's checks before the first situation
+# ---------------------------------------------- 1. sweep's checks before the first situation
 SWEEP_CASES = [
     # (arguments after "sweep", what the one line says)
     (("two-box", "--param", "no_such_param=1,2"), "has no parameter 'no_such_param'"),
@@ -71,7 +71,7 @@ SWEEP_CASES = [
     (("tiger", "--param", "accuracy=0.7", "--workers", "100000"), "a whole number in [0, "),
     (("tiger", "--param", "accuracy=0.7", "--workers", "12345678901234567890"), "a whole number in [0, "),
     (("tiger", "--param", "accuracy=0.7", "--scheduler", "not an address"), "expected [tcp://]HOST:PORT"),
-    (("tiger", "--param", "accuracy=0.7", "--scheduler", "127.0.0.1:99999"), "port 99999 is outside 1..65535"),
+    (("tiger", "--param", "accuracy=0.7", "--scheduler", "127.0.0.1:99999"), "port 99999 is outside"),
     (("tiger", "--param", "accuracy=0.7", "--scheduler", "127.0.0.1:0"), "outside 1..65535"),
     (("tiger", "--param", "accuracy=0.7", "--scheduler", "gopher://h:1"), "unknown scheme 'gopher'"),
     (("tiger", "--param", "accuracy=0.7", "--out", ""), "empty path"),
@@ -92,8 +92,8 @@ def test_sweep_refuses_before_the_first_situation(made, tmp_path, args, says):
 
 
 def test_a_value_one_situation_fails_on_stays_an_error_row(tmp_path):
-    proc = run_main("sweep", "tiger", "--param", "accuracy=2,0.8", "--horizon", "2", "--out", str(tmp_path / "s"),
-                    "--workers", "0", "--json")
+    proc = run_main("sweep", "tiger", "--param", "accuracy=2,0.8", "--horizon", "2",
+                    "--out", str(tmp_path / "s"), "--workers", "0", "--json")
     assert proc.returncode == 0
     assert json.loads(proc.stdout)["errors"] == 1
 
@@ -147,7 +147,7 @@ def test_a_resumed_wrong_row_is_refused_at_the_start(made, tmp_path, field, valu
     assert (out / "rows.jsonl").read_bytes() == before and not (out / "rows.parquet").exists()
 
 
-# ----------------------------------------------------------------- 3. paths, for every command
+# ---------------------------------------------- 3. paths, for every command
 def path_cases(d):
     s, r = str(d / "s"), str(d / "r.json")
     return [
@@ -199,7 +199,7 @@ def test_a_late_write_failure_names_the_users_path(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-# ----------------------------------------------------------------- 4. rules files that parse but are wrong
+# ---------------------------------------------- 4. rules files that parse but are wrong
 def _rules_edits():
     def pop(k):
         return lambda d: d.pop(k)
@@ -243,7 +243,7 @@ def test_a_rules_file_with_wrong_fields_names_the_field(made, tmp_path, i):
         _refused(args, says, tmp_path)
 
 
-# ----------------------------------------------------------------- 5. sweep rows keep types
+# ---------------------------------------------- 5. sweep rows keep types
 def test_a_list_of_numbers_is_a_numeric_parquet_column(tmp_path):
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -257,7 +257,7 @@ def test_a_list_of_numbers_is_a_numeric_parquet_column(tmp_path):
     assert [row["params"]["accuracy"] for row in r.rows[::2]] == [0.7, 1.0, 0.9]
 
 
-# ----------------------------------------------------------------- 6. the Python API's misuse
+# ---------------------------------------------- 6. the Python API's misuse
 def _api_cases(d):
     from beliefplan.sweeps.rules import Rules, fit_rules, read_sweep
     from beliefplan.sweeps.run import sweep
@@ -295,10 +295,11 @@ def test_python_api_misuse_raises_our_errors_naming_the_argument(made, i):
     assert not (made / "never").exists()
 
 
-# ----------------------------------------------------------------- 7. fuzz: random command lines, mutated files
+# ---------------------------------------------- 7. fuzz: random command lines, mutated files
 WORDS = st.sampled_from([
     "sweep", "rules", "fit", "show", "apply", "plot", "tiger", "two-box", "corridor", "nope",
-    "--param", "--out", "--scenario", "--horizon", "--samples", "--seed", "--workers", "--scheduler", "--json",
+    "--param", "--out", "--scenario", "--horizon", "--samples", "--seed", "--workers", "--scheduler",
+    "--json",
     "--x", "--y", "--at", "--rules", "--max-depth", "--test-fraction", "--evaluate", "--depth",
     "accuracy=0.6:0.9:0.1", "accuracy=0.5:1", "accuracy=2", "accuracy=0.7,0.8", "listen_cost=1,2",
     "accuracy=nan", "x=1:0:1", "=", "a=b=c", "0", "1", "-1", "100001", "1e308", "nan", "", "/dev/zero",
@@ -362,7 +363,7 @@ def _mutate(data: bytes, rng: random.Random) -> bytes:
 
 
 def _fuzz_files(made, folder, seed, run):
-    """A mutated copy of the sweep's rows (resumed, fitted), of the rules (shown, applied) and of a scenario."""
+    """Mutated copies of the sweep's rows (resumed, fitted) and of its rules (shown, applied)."""
     rng = random.Random(seed)
     s = _copy_sweep(made, folder / "s")
     rows = (s / "rows.jsonl").read_bytes()
