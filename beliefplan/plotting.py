@@ -24,6 +24,8 @@ def write_atomically(path: str | os.PathLike[str], write: Callable[[str], Any]) 
 
     given = os.fspath(path)
     path = os.path.abspath(given)
+    if os.path.lexists(path) and not os.path.isfile(path):  # never replace a device, a pipe, a folder
+        raise OutputError(f"cannot write {given!r}: not a regular file")
     ext = os.path.splitext(path)[1]
     try:
         fd, tmp = tempfile.mkstemp(prefix=".beliefplan-", suffix=ext, dir=os.path.dirname(path))

@@ -418,8 +418,7 @@ def sweep(domain: str, params: Sequence[str] | Mapping[str, Any] = (), *, out: s
     """
     start = time.monotonic()
     spec = _checked_spec(domain, params, scenario, horizon, samples, seed, workers, scheduler)
-    if scheduler is not None:
-        scheduler = check_scheduler(scheduler)
+    scheduler = None if scheduler is None else check_scheduler(scheduler)
     situations = spec.situations()
     out = _checked_out(out, spec)  # nothing is written before every check has passed
     rows_path = os.path.join(out, ROWS_FILE)

@@ -158,7 +158,8 @@ def path_cases(d):
         (("rules", "plot", s, "--x", "accuracy", "--out", ""), "empty path"),
         (("plan", "tiger", "--horizon", "1", "--graph", "/proc/g.dot"), "cannot create a file"),
         (("plan", "tiger", "--horizon", "1", "--plot", "/proc/p.png"), "cannot create a file"),
-        (("rules", "fit", s, "--out", "/dev/null"), "is not a regular file"),
+        # never a real device as an output here: a regression would replace it for the whole machine
+        (("rules", "fit", s, "--out", str(d / "fifo")), "is not a regular file"),
         (("plan", str(d / "fifo.pomdp")), "is a named pipe"),
         (("evaluate", "tiger", "/dev/zero"), "is a device"),
         (("evaluate", "tiger", str(d / "fifo.json")), "is a named pipe"),
@@ -302,7 +303,7 @@ WORDS = st.sampled_from([
     "--json",
     "--x", "--y", "--at", "--rules", "--max-depth", "--test-fraction", "--evaluate", "--depth",
     "accuracy=0.6:0.9:0.1", "accuracy=0.5:1", "accuracy=2", "accuracy=0.7,0.8", "listen_cost=1,2",
-    "accuracy=nan", "x=1:0:1", "=", "a=b=c", "0", "1", "-1", "100001", "1e308", "nan", "", "/dev/zero",
+    "accuracy=nan", "x=1:0:1", "=", "a=b=c", "0", "1", "-1", "100001", "1e308", "nan", "",
     "/proc/x", "127.0.0.1:1", "{d}/s", "{d}/r.json", "{d}/bad.toml", "{d}/fifo", "{t}/new", "{t}/r.png",
     "accuracy", "listen_cost", "-h", "--",
 ])
