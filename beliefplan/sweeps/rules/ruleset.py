@@ -21,8 +21,8 @@ from ...errors import BeliefPlanError, InvalidProblem, ParseError
 from ...jsonsafe import dumps, jsonable, read_json_file
 from ...plans.io import plan_from_dict
 from ...plans.plan import Plan
-from .regret import RegretSummary
 from .situations import is_number
+from .summary import RegretSummary
 from .tree import check_tree, walk, walk_array
 
 __all__ = ["Rules", "FORMAT", "VERSION"]
