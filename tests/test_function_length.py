@@ -23,9 +23,7 @@ PARSERS: frozenset[str] = frozenset()
 
 #: Today's long functions in domains/ and sensors/ (issue 20 part 4), still to be split; the
 #: list may only shrink.
-KNOWN_DOMAIN_AND_SENSOR_OFFENDERS = frozenset({
-    "domains/two_box/sensor.py: predict",
-})
+KNOWN_DOMAIN_AND_SENSOR_OFFENDERS: frozenset[str] = frozenset()
 
 
 def long_functions(root: Path = ROOT, limit: int = MAX_LINES) -> dict[str, int]:

@@ -344,7 +344,6 @@ class TwoBoxSensor(SensorModel):
         report_labels, q = self.report_probs(belief, i)
         joint = np.array([h.weight for h in hyps])[:, None] * q
         totals = joint.sum(axis=0)
-        w = self.scenario.robot_width
         out = []
         for j, lab in enumerate(report_labels):
             total = float(totals[j])
@@ -359,44 +358,51 @@ class TwoBoxSensor(SensorModel):
                 out.append(Prediction(lab, (lab,), (total,),
                                       (TwoBoxBelief.trusted([h for _, h in kept], pose_var),), ()))
                 continue
-            h = hyps[k]
-            st = look_stats[k]
-            var1 = float(st.var1[i])
-            own: tuple[float, ...] = tuple(st.edges[i].tolist()) if st.split[i] else ()
-            lat = float(st.lateral_var[i]) if moving else 0.0  # type: ignore[index]
-            cut_here = bool(own) and bool(self.scenario.decision_cuts)
-            if cut_here:
-                rest = [(post[m], x) for m, x in enumerate(hyps) if m != k]
-                own = _union_cuts(own, decision_cuts(h, post[k], rest, var1, w, self.scenario.delta,
-                                                     lat))
-            if cuts.get(lab) or cut_here:
-                edges = _union_cuts(own, cuts.get(lab, ()))
-                probs, reps, shown = _cells(h, var1, edges, w, lat)
-            elif st.split[i]:
-                reps = st.reps[i].tolist()
-                probs = [1.0 / len(reps)] * len(reps)
-                edges = own
-                shown = st.means[i].tolist()
-            else:
-                reps, probs, edges, shown = [float(st.single[i])], [1.0], (), [h.gap_mean]
-            pls, prs = st.pl, st.pr
-            pl, pr = cov_tuple(pls[i]), cov_tuple(prs[i])
-            labels = [f"{lab} d={r:.4f}" for r in shown]
-            if len(set(labels)) < len(labels):
-                labels = [f"{x} [{n + 1}/{len(shown)}]" for n, x in enumerate(labels)]
-            base = Hypothesis(label=h.label, weight=post[k], left=h.left, right=h.right,
-                              left_mean=h.left_mean, left_cov=pl, right_mean=h.right_mean,
-                              right_cov=pr, gap_mean=h.gap_mean, gap_var=var1)
-            if moving:
-                base = base._replace(lr_cov=tuple(float(x) for x in st.plr[i].ravel()))  # type: ignore
-            beliefs = []
-            for r in reps:
-                fused = base._replace(gap_mean=r)
-                beliefs.append(TwoBoxBelief.trusted([fused if m == k else x for m, x in kept],
-                                                    pose_var))
-            out.append(Prediction(lab, tuple(labels), tuple(total * x for x in probs),
-                                  tuple(beliefs), edges))
+            out.append(self._fused(belief, lab, total, k, post, kept, look_stats[k], i, cuts, pose_var))
         return out
+
+    def _fused(self, belief: TwoBoxBelief, lab: str, total: float, k: int, post: list[float],
+               kept: list[tuple[int, Hypothesis]], st: LookStats, i: int, cuts: Mapping[str, Sequence[float]],
+               pose_var: float) -> Prediction:
+        """:meth:`predict`'s outcomes of a report of hypothesis ``k`` (probability ``total``): that
+        hypothesis fused in its bins (cut at ``cuts`` and, with decision cuts, where a decision
+        changes), the others kept at their posterior weights ``post``."""
+        h = belief.hypotheses[k]
+        w, moving = self.scenario.robot_width, self.scenario.motion_noise > 0
+        var1 = float(st.var1[i])
+        own: tuple[float, ...] = tuple(st.edges[i].tolist()) if st.split[i] else ()
+        lat = float(st.lateral_var[i]) if moving else 0.0  # type: ignore[index]
+        cut_here = bool(own) and bool(self.scenario.decision_cuts)
+        if cut_here:
+            rest = [(post[m], x) for m, x in enumerate(belief.hypotheses) if m != k]
+            own = _union_cuts(own, decision_cuts(h, post[k], rest, var1, w, self.scenario.delta,
+                                                 lat))
+        if cuts.get(lab) or cut_here:
+            edges = _union_cuts(own, cuts.get(lab, ()))
+            probs, reps, shown = _cells(h, var1, edges, w, lat)
+        elif st.split[i]:
+            reps = st.reps[i].tolist()
+            probs = [1.0 / len(reps)] * len(reps)
+            edges = own
+            shown = st.means[i].tolist()
+        else:
+            reps, probs, edges, shown = [float(st.single[i])], [1.0], (), [h.gap_mean]
+        pls, prs = st.pl, st.pr
+        pl, pr = cov_tuple(pls[i]), cov_tuple(prs[i])
+        labels = [f"{lab} d={r:.4f}" for r in shown]
+        if len(set(labels)) < len(labels):
+            labels = [f"{x} [{n + 1}/{len(shown)}]" for n, x in enumerate(labels)]
+        base = Hypothesis(label=h.label, weight=post[k], left=h.left, right=h.right,
+                          left_mean=h.left_mean, left_cov=pl, right_mean=h.right_mean,
+                          right_cov=pr, gap_mean=h.gap_mean, gap_var=var1)
+        if moving:
+            base = base._replace(lr_cov=tuple(float(x) for x in st.plr[i].ravel()))  # type: ignore
+        beliefs = []
+        for r in reps:
+            fused = base._replace(gap_mean=r)
+            beliefs.append(TwoBoxBelief.trusted([fused if m == k else x for m, x in kept],
+                                                pose_var))
+        return Prediction(lab, tuple(labels), tuple(total * x for x in probs), tuple(beliefs), edges)
 
     def prediction_for(self, belief: TwoBoxBelief, action: Action, reported: str, *,
                        pose: Pose | None = None) -> Prediction:
