@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
-from strategies import pomdp_specs
+from strategies import POMDPSpec, pomdp_specs
 
 from beliefplan.errors import InvalidProblem
 from beliefplan.pomdp.arrays import SparseArrays
@@ -31,8 +31,10 @@ def _envelope(lines: np.ndarray) -> np.ndarray:
     order = np.lexsort((lines[:, 0], slope))  # by slope, then intercept
     kept: list[np.ndarray] = []
     for ln in lines[order]:
-        if kept and math.isclose(kept[-1][1] - kept[-1][0], ln[1] - ln[0], abs_tol=1e-12):
-            kept.pop()  # same slope: the later one has the larger intercept
+        # same slope: the later one has the larger intercept.  Only an equal slope: two lines whose
+        # slopes differ by 1e-13 can differ by far more in intercept (the hull test below orders them)
+        if kept and kept[-1][1] - kept[-1][0] == ln[1] - ln[0]:
+            kept.pop()
         while len(kept) >= 2:
             a, b = kept[-2], kept[-1]
             # b is useless if the crossing of a and ln is left of the crossing of a and b
@@ -140,8 +142,18 @@ def _bracket_check(spec, steps: int, trials: int) -> None:
     assert sol.upper >= lo
 
 
+# value 5.852258674991129 (exact rational value iteration): the envelope above once merged two
+# lines of nearly equal slope and put its interval 6e-10 below it
+_NEAR_PARALLEL = POMDPSpec(
+    T=(((0.0, 1.0), (1.0, 0.0)), ((1.0, 0.0), (0.0, 1.0))),
+    O=(((0.0, 1.0), (0.0, 1.0)), ((0.9411233248004818, 0.05887667519951815), (0.0, 1.0))),
+    C=((0.0, 0.0), (-4.0, 0.0)), start=(0.6666666666666666, 0.3333333333333333), D=None, discount=0.5,
+)
+
+
 @settings(max_examples=6)
 @given(pomdp_specs(states=(2, 2), actions=(1, 2), observations=(1, 2), discount=0.5))
+@example(spec=_NEAR_PARALLEL)
 def test_bounds_bracket_the_exact_optimum(spec):
     _bracket_check(spec, steps=40, trials=8)
 
