@@ -301,6 +301,8 @@ def test_every_registered_domain_evaluates_its_own_plan_to_its_cost(name, reques
         assert plan.root.horizon == min(problem.default_horizon, 4)
     else:
         params = {"path": "domains/data/tiger.95.pomdp"} if name == "pomdp-file" else {}
+        if name == "rock-sample":  # RockSample(4,4): 0.05 s; the default (7,8)'s plan at horizon 3
+            params = {"n": 4, "k": 4}  # is as small (4 nodes, cost 0) and took 3.5 s to make
         problem = beliefplan.make(name, **params)
         plan = beliefplan.plan(problem, horizon=min(problem.default_horizon, 4))
     for version in (plan, plan.compress(), plan.policy_graph()):

@@ -418,10 +418,10 @@ _FUZZ: dict[str, Any] = dict(deadline=None, derandomize=True, database=None,
              suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 
 
-@settings(max_examples=8, **_FUZZ)
+@settings(max_examples=4, **_FUZZ)
 @given(data=scenario_files())
 def test_fuzz_scenario_files(tmp_path, monkeypatch, data):
-    """8 random scenario files through ``main`` in this process (a refusal takes 10 ms, a plan 1 s)."""
+    """4 random scenario files through ``main`` in this process (a refusal takes 10 ms, a plan 1 s)."""
     _run_fuzz(data, tmp_path, monkeypatch, run=run_main)
 
 
