@@ -31,9 +31,11 @@ def _envelope(lines: np.ndarray) -> np.ndarray:
     order = np.lexsort((lines[:, 0], slope))  # by slope, then intercept
     kept: list[np.ndarray] = []
     for ln in lines[order]:
-        # same slope: the later one has the larger intercept.  Only an equal slope: two lines whose
-        # slopes differ by 1e-13 can differ by far more in intercept (the hull test below orders them)
-        if kept and kept[-1][1] - kept[-1][0] == ln[1] - ln[0]:
+        # nearly the same slope (within 1e-12): the one with the larger intercept is above the other
+        # less 1e-12 on [0, 1]; keep it (lexsort put the larger intercept later only for equal slopes)
+        if kept and math.isclose(kept[-1][1] - kept[-1][0], ln[1] - ln[0], abs_tol=1e-12):
+            if kept[-1][0] >= ln[0]:
+                continue
             kept.pop()
         while len(kept) >= 2:
             a, b = kept[-2], kept[-1]
