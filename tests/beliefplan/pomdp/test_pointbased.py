@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import example, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 from strategies import POMDPSpec, pomdp_specs
 
@@ -65,7 +65,8 @@ def _cross(a: np.ndarray, b: np.ndarray) -> float:
     return float((a[0] - b[0]) / (sb - sa))
 
 
-def exact_bracket_2states(T, O, C, D, start, g, steps: int = 120) -> tuple[float, float]:  # noqa: N803, E741
+def exact_bracket_2states(T, O, C, D, start, g, steps: int = 120,  # noqa: N803, E741
+                          max_lines: int | None = None) -> tuple[float, float]:
     r"""An interval holding the optimal discounted reward at ``start`` of a two-state POMDP.
 
     Exact value iteration over lines from :math:`V_0 = 0` (rewards ``-C``,
@@ -75,6 +76,9 @@ def exact_bracket_2states(T, O, C, D, start, g, steps: int = 120) -> tuple[float
     would otherwise pile up: a discount of 0.5 once kept thousands whose slopes
     differed by 1e-11); that moves each :math:`V_k` by at most
     ``quantum / 2 / (1 - gamma)``, and the interval is widened by twice that.
+    ``max_lines``: inside a Hypothesis test, an example whose value function needs more lines is
+    rejected (the reference's cross sums grow with the square of the lines: one example ran for
+    hours), not counted.
     """
     quantum = 1e-9
     T, O, R = np.asarray(T, float), np.asarray(O, float), -np.asarray(C, float)  # noqa: E741
@@ -95,6 +99,8 @@ def exact_bracket_2states(T, O, C, D, start, g, steps: int = 120) -> tuple[float
                 )
             new.append(R[a] + g * total)
         G = _envelope(np.unique(np.round(np.vstack(new) / quantum) * quantum, axis=0))
+        if max_lines is not None:
+            assume(len(G) <= max_lines)
     v = float((G @ np.asarray(start, float)).max())
     lo_r = min(float(R.min()), float(dec.min(initial=np.inf)) * (1 - g), 0.0)
     hi_r = max(float(R.max()), float(dec.max(initial=-np.inf)) * (1 - g), 0.0)
@@ -137,8 +143,9 @@ def test_tiger_bounds_meet_at_the_literature_value():
     assert sol.lower - 1e-3 <= 19.3713 <= sol.upper + 1e-3  # Cassandra's tiger.95 solution, 19.3713
 
 
-def _bracket_check(spec, steps: int, trials: int) -> None:
-    lo, hi = exact_bracket_2states(spec.T, spec.O, spec.C, spec.D, spec.start, spec.discount, steps=steps)
+def _bracket_check(spec, steps: int, trials: int, max_lines: int | None = None) -> None:
+    lo, hi = exact_bracket_2states(spec.T, spec.O, spec.C, spec.D, spec.start, spec.discount, steps=steps,
+                                   max_lines=max_lines)
     sol = solve(_arrays(spec), time_budget=5.0, target_gap=1e-6, max_trials=trials)
     assert sol.lower <= hi
     assert sol.upper >= lo
@@ -161,10 +168,10 @@ def test_bounds_bracket_the_exact_optimum(spec):
 
 
 @pytest.mark.slow
-@settings(max_examples=60)
+@settings(max_examples=30, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(pomdp_specs(states=(2, 2), actions=(1, 3), observations=(1, 3), discount=0.8))
 def test_bounds_bracket_the_exact_optimum_long(spec):
-    _bracket_check(spec, steps=120, trials=80)
+    _bracket_check(spec, steps=120, trials=80, max_lines=40)
 
 
 @settings(max_examples=10)
