@@ -75,7 +75,8 @@ def exact_bracket_2states(T, O, C, D, start, g, steps: int = 120,  # noqa: N803,
     Each step's lines are rounded to a grid of ``quantum`` (nearly equal lines
     would otherwise pile up: a discount of 0.5 once kept thousands whose slopes
     differed by 1e-11); that moves each :math:`V_k` by at most
-    ``quantum / 2 / (1 - gamma)``, and the interval is widened by twice that.
+    ``quantum / 2 / (1 - gamma)``, and the interval is widened by twice that and by 1e-8 of the
+    value (the floating-point envelope's own error).
     ``max_lines``: inside a Hypothesis test, an example whose value function needs more lines is
     rejected (the reference's cross sums grow with the square of the lines: one example ran for
     hours), not counted.
@@ -105,7 +106,10 @@ def exact_bracket_2states(T, O, C, D, start, g, steps: int = 120,  # noqa: N803,
     lo_r = min(float(R.min()), float(dec.min(initial=np.inf)) * (1 - g), 0.0)
     hi_r = max(float(R.max()), float(dec.max(initial=-np.inf)) * (1 - g), 0.0)
     tail = g**steps / (1 - g)
-    rounding = quantum / (1 - g)
+    # the envelope's merges of nearly parallel lines and its crossings in floating point leave
+    # the iteration short of the optimum by up to about 1e-9 relative (18.954 came out as
+    # 18.95399998 on a two-observation model): a relative slack of 1e-8 covers it
+    rounding = quantum / (1 - g) + 1e-8 * max(1.0, abs(v))
     return v + tail * lo_r - rounding - 1e-9, v + tail * hi_r + rounding + 1e-9
 
 
@@ -160,9 +164,18 @@ _NEAR_PARALLEL = POMDPSpec(
 )
 
 
+_STAY = POMDPSpec(  # value 9.477 / (1 - 0.5) = 18.954 exactly; the reference gave 18.95399998
+    T=(((1.0, 0.0), (0.0, 1.0)), ((1.0, 0.0), (0.0, 1.0))),
+    O=(((0.46420581655480986, 0.5357941834451901), (0.4226703210649961, 0.5773296789350039)),
+       ((0.0, 1.0), (0.0, 1.0))),
+    C=((0.92, -9.477), (0.0, 0.0)), start=(0.0, 1.0), D=None, discount=0.5,
+)
+
+
 @settings(max_examples=6)
 @given(pomdp_specs(states=(2, 2), actions=(1, 2), observations=(1, 2), discount=0.5))
 @example(spec=_NEAR_PARALLEL)
+@example(spec=_STAY)
 def test_bounds_bracket_the_exact_optimum(spec):
     _bracket_check(spec, steps=40, trials=8)
 
