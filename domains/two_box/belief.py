@@ -82,6 +82,11 @@ def pass_probability(mean: Any, var: Any, width: float, lateral_var: Any = 0.0) 
     >>> round(float(pass_probability(0.7, 0.01, 0.6, 1e-4)), 6)
     0.797995
     """
+    if (isinstance(mean, float) and isinstance(var, float)
+            and isinstance(lateral_var, (int, float)) and not lateral_var > 0):
+        # the planner's hot path (Fig. 2's test on one hypothesis): the scalar branch below,
+        # without its array checks
+        return 0.5 * math.erfc((width - mean) / math.sqrt(2.0 * var))
     lv = np.asarray(lateral_var, dtype=float)
     if not np.any(lv > 0):
         if np.ndim(mean) == 0 and np.ndim(var) == 0:

@@ -140,8 +140,10 @@ def false_positions(
     xloc = b * (ul + ur) / (2 * dp)
     zl = np.broadcast_to(zl, xloc.shape)
     rot = rotation(q[:, 2])[:, None]  # (N, 1, 2, 2)
-    loc = np.stack([xloc, zl], -1)
-    pts = q[:, None, :2] + np.einsum("nsij,nsj->nsi", np.broadcast_to(rot, loc.shape + (2,)), loc)
+    # R loc written out (as einsum("nsij,nsj->nsi") sums it, equal to the bit)
+    turned = np.stack([rot[..., 0, 0] * xloc + rot[..., 0, 1] * zl,
+                       rot[..., 1, 0] * xloc + rot[..., 1, 1] * zl], -1)
+    pts = q[:, None, :2] + turned
     cov_l = local_covariance(
         xloc, zl, baseline=b, focal_px=f, sigma_l=rig.pixel_sigma, sigma_r=rig.pixel_sigma
     )
@@ -162,7 +164,9 @@ def _min_d2(
         pts, covs, valid = false_positions(true_point, poses, rig, dp, lens)
         diff = other - pts
         inv, _ = inverse_2x2(covs + cov_other)
-        d2 = np.einsum("nsi,nsij,nsj->ns", diff, inv, diff)
+        dx, dz = diff[..., 0], diff[..., 1]  # the quadratic form, in einsum's order of terms
+        d2 = (dx * inv[..., 0, 0] * dx + dx * inv[..., 0, 1] * dz
+              + dz * inv[..., 1, 0] * dx + dz * inv[..., 1, 1] * dz)
         d2 = np.where(valid, d2, np.inf)
         best = np.minimum(best, d2.min(axis=1))
     return best
