@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from cli_contract import PYTHON_NAMES, ROOT, TIGER_FILE, assert_contract, cli, run_main, strict_json
@@ -83,13 +84,25 @@ def test_a_deep_plan_is_written_as_parseable_json():
     strict_json(proc.stdout)
 
 
+def _wait_for_the_handler(pid: int, timeout: float = 30.0) -> None:
+    """Wait until process ``pid`` catches SIGTERM (its ``SigCgt`` mask in /proc: ``main`` has begun)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("SigCgt:") and int(line.split()[1], 16) >> (signal.SIGTERM - 1) & 1:
+                return
+        time.sleep(0.02)
+    raise AssertionError(f"process {pid} did not install its SIGTERM handler within {timeout} s")
+
+
 def test_sigterm_is_handled_like_ctrl_c_and_leaves_no_temporary_file(tmp_path):
     env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT)}
     # a search long enough to be interrupted while it runs, then the picture
     proc = subprocess.Popen([sys.executable, "-m", "beliefplan.cli", "plan", "corridor", "--horizon", "6",
                              "--plot", str(tmp_path / "plan.png")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    time.sleep(3.0)
+    _wait_for_the_handler(proc.pid)
+    time.sleep(1.0)  # the corridor is built in milliseconds: by now the search runs
     proc.send_signal(signal.SIGTERM)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 2, (proc.returncode, err)

@@ -117,12 +117,15 @@ def robustness(plan_width: float = 0.61, widths: Iterable[float] = DEFAULT_WIDTH
     pw = _width(plan_width)
     ws: Sequence[float] = [_width(w) for w in widths]
     made_for = make_two_box(scenario=scenario, robot_width=pw, **overrides)
-    fixed = beliefplan.plan(made_for, horizon=made_for.default_horizon).compress()
+    made_plan = beliefplan.plan(made_for, horizon=made_for.default_horizon)
+    fixed = made_plan.compress()
     rows = []
     for w in ws:
-        problem = made_for if w == pw else make_two_box(scenario=scenario, robot_width=w,
-                                                                **overrides)
-        own = beliefplan.plan(problem, horizon=problem.default_horizon)
+        if w == pw:  # its own plan is the one just made (planning is deterministic)
+            problem, own = made_for, made_plan
+        else:
+            problem = make_two_box(scenario=scenario, robot_width=w, **overrides)
+            own = beliefplan.plan(problem, horizon=problem.default_horizon)
         first = "stop" if own.first_action is None else own.first_action.name
         try:
             ev = beliefplan.evaluate(problem, fixed)

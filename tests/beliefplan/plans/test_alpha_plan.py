@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_contract import run_main
 
 import beliefplan
 from beliefplan.errors import InvalidProblem, ParseError
@@ -124,7 +124,8 @@ def test_infinite_horizon_needs_a_discount_below_one():
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "beliefplan.cli", *args], capture_output=True, text=True)
+    """``beliefplan ARGS`` in this process (the subprocess contract is tested in tests/beliefplan)."""
+    return run_main(*args)
 
 
 def test_cli_writes_a_policy_and_reads_it_back(tmp_path):

@@ -217,7 +217,7 @@ def test_cli_sigterm_keeps_the_finished_rows(tmp_path):
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     rows = out / "rows.jsonl"
     deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and (not rows.exists() or rows.stat().st_size < 2000):
+    while time.monotonic() < deadline and (not rows.exists() or rows.stat().st_size < 200):
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=30)
