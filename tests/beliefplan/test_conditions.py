@@ -113,3 +113,26 @@ def test_a_rectangle_holds_both_ranges():
         Condition(variable="x", also=(Condition.interval("x"),))
     with pytest.raises(InvalidProblem, match="named variables only"):
         Condition(variable="x", also=(Condition(hypothesis="H"),))
+
+
+_END = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-5, 5))
+
+
+@given(_END, _END, st.one_of(st.none(), st.sampled_from(["L1-R1", "x"])), st.sampled_from(["", "m"]),
+       st.one_of(st.none(), st.sampled_from(["d", "y"])))
+def test_interval_builds_what_the_constructor_builds(lo, hi, hypothesis, unit, variable):
+    """``Condition.interval`` skips ``__post_init__``: it must give the same condition (equal, same
+    hash and text) or the same error as the checked constructor."""
+    def built(make):
+        try:
+            return make()
+        except InvalidProblem as exc:
+            return str(exc)
+
+    fast = built(lambda: Condition.interval(variable, lo, hi, hypothesis=hypothesis, unit=unit))
+    checked = built(lambda: Condition(hypothesis=hypothesis, variable=variable, intervals=((lo, hi),),
+                                      unit=unit))
+    assert fast == checked
+    if isinstance(fast, Condition):
+        assert hash(fast) == hash(checked) and str(fast) == str(checked)
+        assert fast.intervals == checked.intervals and type(fast.intervals[0][0]) is float
