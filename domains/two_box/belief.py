@@ -168,7 +168,7 @@ class TwoBoxBelief(Belief):
     __slots__ = ("hypotheses", "pose_var", "_key", "_pp")
     hypotheses: tuple[Hypothesis, ...]
     pose_var: float
-    _key: tuple[Any, ...]
+    _key: tuple[Any, ...] | None
     _pp: dict[tuple[float, float], float]
 
     def __init__(self, hypotheses: Sequence[Hypothesis], pose_var: float = 0.0) -> None:
@@ -190,14 +190,7 @@ class TwoBoxBelief(Belief):
         object.__setattr__(self, "hypotheses", hyps)
         object.__setattr__(self, "pose_var", pose_var)
         object.__setattr__(self, "_pp", {})
-        key: tuple[Any, ...] = tuple(
-            (h.label, round(h.weight, 9) + 0.0, round(h.gap_mean, 7) + 0.0,
-             round(h.gap_var, 12) + 0.0)
-            for h in hyps
-        )
-        if pose_var > 0:  # the paper's beliefs (no motion noise) keep their keys
-            key += (("pose_var", round(pose_var, 15)),)
-        object.__setattr__(self, "_key", key)
+        object.__setattr__(self, "_key", None)  # made on first use: most posteriors are never keyed
 
     @classmethod
     def trusted(cls, hypotheses: Sequence[Hypothesis], pose_var: float = 0.0) -> TwoBoxBelief:
@@ -208,6 +201,15 @@ class TwoBoxBelief(Belief):
 
     @property
     def key(self) -> Hashable:
+        if self._key is None:
+            key: tuple[Any, ...] = tuple(
+                (h.label, round(h.weight, 9) + 0.0, round(h.gap_mean, 7) + 0.0,
+                 round(h.gap_var, 12) + 0.0)
+                for h in self.hypotheses
+            )
+            if self.pose_var > 0:  # the paper's beliefs (no motion noise) keep their keys
+                key += (("pose_var", round(self.pose_var, 15)),)
+            object.__setattr__(self, "_key", key)
         return self._key
 
     @property
