@@ -36,7 +36,7 @@ def _start_belief(problem: Problem, belief: Any) -> Belief:
         return own
     if not isinstance(belief, Belief):
         raise InvalidBelief(f"belief must be a Belief, got {type(belief).__name__}")
-    if type(belief) is not type(own):
+    if not isinstance(belief, type(own)):  # a domain's refinement of its type is one (light-dark's cells)
         raise InvalidBelief(f"{problem.name} plans over {type(own).__name__}, got a {type(belief).__name__}")
     for attr in ("probs", "mean"):  # discrete and grid beliefs, Gaussians
         mine, theirs = getattr(own, attr, None), getattr(belief, attr, None)

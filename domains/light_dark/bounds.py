@@ -28,6 +28,7 @@ from beliefplan import Action, Belief, GaussianBelief, SearchHints
 from beliefplan.beliefs import discretize_normal
 from beliefplan.measurement import AxesBins
 
+from .cells import CellBelief
 from .looks import CACHE_LIMIT, PositionSensor
 
 __all__ = ["LightDarkBounds", "LightDarkParameters", "Node"]
@@ -70,7 +71,10 @@ class Node:
         c = belief.cov
         trace = float(c[0, 0] + c[1, 1])
         g = world.goal
-        d = math.hypot(g[0] - pose[0] - m0, g[1] - pose[1] - m1)
+        if isinstance(belief, CellBelief):  # the estimate lies anywhere in its cell: E|goal - estimate|
+            d = belief.mean_distance((g[0] - pose[0], g[1] - pose[1]))
+        else:  # the estimate is the mean
+            d = math.hypot(g[0] - pose[0] - m0, g[1] - pose[1] - m1)
         q = 2.0 * world.motion_noise**2 * d
         self.belief, self.pose = belief, pose
         self.go = world.move_cost * d + world.miss_cost * (trace + q)

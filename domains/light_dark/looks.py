@@ -42,8 +42,12 @@ from beliefplan import (
     GaussianBelief,
     LinearGaussianMeasurement,
     LinearGaussianSensor,
+    Outcome,
 )
+from beliefplan.beliefs.discretize import normal_bin_edges
 from beliefplan.measurement import AxesBins
+
+from .cells import CellBelief, EstimateCells
 
 __all__ = ["CACHE_LIMIT", "PositionSensor", "X", "Y", "UNIT"]
 
@@ -73,6 +77,7 @@ class PositionSensor(LinearGaussianSensor):
     def __init__(self, noise_sd: Callable[[float], float], motion_noise: float, n_outcomes: int) -> None:
         self.noise_sd, self.motion_noise, self.n_outcomes = noise_sd, motion_noise, n_outcomes
         self._cache: dict[Any, AxesBins] = {}
+        self._outcomes: dict[int, tuple[AxesBins, Any, list[Outcome]]] = {}
         super().__init__(self._make_look)
 
     def _make_look(self, target: Any) -> LinearGaussianMeasurement:
@@ -126,10 +131,72 @@ class PositionSensor(LinearGaussianSensor):
             bins = self._cache[key] = found
         return bins
 
+    def outcomes(self, belief: Belief, pose: Any, action: Action) -> list[Outcome]:
+        """The look's outcomes, each belief a :class:`~domains.light_dark.cells.CellBelief`: the posterior
+        with the estimate's distribution in its cell (cached per look and viewpoint)."""
+        bins = self.predict(belief, pose, action)
+        target = action.target
+        hit = self._outcomes.get(id(bins))
+        if hit is not None and hit[0] is bins and hit[1] == target:
+            return hit[2]
+        if len(self._outcomes) > CACHE_LIMIT:
+            self._outcomes.clear()
+        centre, axes, scale = _frame(bins)
+        edges = normal_bin_edges(bins.n)
+        cells = EstimateCells.of_grid(centre, axes, scale, (edges, edges))
+        out = [_with_cell(o, cells, k) for k, o in enumerate(bins.outcomes(target))]
+        self._outcomes[id(bins)] = (bins, target, out)
+        return out
+
+    def outcomes_cut(self, belief: Belief, pose: Any, action: Action,
+                     cuts: dict[Any, tuple[float, ...]]) -> list[Outcome] | None:
+        """The outcomes cut at further points (:meth:`AxesBins.cut <beliefplan.measurement.AxesBins.cut>`),
+        each belief with its cell: the box of its condition."""
+        bins = self.predict(belief, pose, action)
+        found = bins.cut(cuts, action.target)
+        if found is None:
+            return None
+        assert bins.spread is not None
+        centre, axes, scale = _frame(bins)
+        middle = bins.origin + centre
+        lows, highs = [], []
+        for o in found:
+            assert o.condition is not None
+            box = [o.condition.range_of(name)[0] for name in bins.names]
+            lows.append([_standard(lo, middle[a], scale[a]) for a, (lo, _) in enumerate(box)])
+            highs.append([_standard(hi, middle[a], scale[a]) for a, (_, hi) in enumerate(box)])
+        cells = EstimateCells(centre, axes, scale, lows, highs)
+        return [_with_cell(o, cells, k) for k, o in enumerate(found)]
+
     def _single(self, target: Any) -> LinearGaussianMeasurement:
         """The look from ``target`` with one bin: for a look whose bins the coordinates cannot tell apart."""
         r = np.eye(2) * self.noise_sd(float(target[0])) ** 2
         return LinearGaussianMeasurement(r, bins=1, axes=(X, Y), origin=target, unit=UNIT)
+
+
+def _frame(bins: AxesBins) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The estimate's offset after the look as ``centre + axes @ (scale * w)``, ``w`` the standardized
+    innovation along the principal axes of ``S`` (what the bins cut).
+
+    The estimate is ``mu + K xi``, ``xi = U diag(sd) w``; the measurement noise is isotropic, so ``K``
+    and ``S`` share their eigenvectors ``U`` and ``K U = U diag(u_i' K u_i)``.  The bins' prior mean
+    ``mu``, gain ``K``, axes ``U`` and standard deviations ``sd`` are read from the prediction itself.
+    """
+    u, sd, k = bins._u, bins._sd, bins._k
+    gain = np.einsum("ai,ab,bi->i", u, k, u)
+    return np.asarray(bins._mu, dtype=float), u, gain * sd
+
+
+def _standard(end: float, middle: float, scale: float) -> float:
+    """An end of a condition's interval, in standard deviations of the estimate from ``middle``."""
+    if not math.isfinite(end) or scale <= 0:
+        return end if not math.isfinite(end) else math.copysign(math.inf, end - middle)
+    return (end - middle) / scale
+
+
+def _with_cell(o: Outcome, cells: EstimateCells, k: int) -> Outcome:
+    assert isinstance(o.belief, GaussianBelief)
+    return Outcome(o.probability, CellBelief.of(o.belief, cells, k), o.pose, o.label, o.condition)
 
 
 def _distinct(bins: AxesBins) -> bool:
