@@ -34,7 +34,7 @@ The model, as a beliefplan :class:`~beliefplan.Problem`:
   Joseph form filterpy uses) per prior covariance and target, shared by every
   belief that differs only by its mean offset;
 * the final decision "go-to-goal" drives from the estimated position to the
-  goal: ``move_cost * |goal - estimate| + miss_cost * E|error|^2``, the
+  goal: ``move_cost * E|goal - estimate| + miss_cost * E|error|^2``, the
   expected squared error being the trace of the covariance: the cost grows
   with the remaining uncertainty.  It is taken at once (Fig. 2 a) when the
   trace falls under ``decide_below``.
@@ -43,9 +43,13 @@ In execution (:meth:`LightDarkWorld.step <domains.light_dark.problem.LightDarkWo
 robot knows its real measurement
 and keeps the exact Kalman estimate; the plan's branch stands for it with the
 representative of its bin.  The covariance after a measurement does not depend
-on the measured value, so planned and realized uncertainty agree exactly; only
-the final drive's length differs, to second order in the spread within a bin
-divided by the distance to the goal.
+on the measured value, so planned and realized uncertainty agree exactly.  The
+final drive's length depends on where the estimate lies in its bin: each
+outcome's belief is a :class:`~domains.light_dark.cells.CellBelief` that
+carries the estimate's distribution within the bin, and "go-to-goal" charges
+the exact expected distance over it (:mod:`.cells`; charging it at the bin's
+mean, as before issue 23, was Jensen-optimistic: 6,749 planned against 13,606
+realized at ``motion_noise=10, initial_std=100``).
 
 Every covariance of the domain is a multiple of the identity, so a bin is a
 rectangle of the estimated position after the look.  An outcome's condition
@@ -69,6 +73,8 @@ by the action bound, exact and faster than hill-climbing on this domain
 
 The modules, one concept each, from the bottom up:
 
+* :mod:`.cells` -- :class:`~.cells.CellBelief`, an outcome's posterior with its estimate's cell, and
+  the exact expected distance over a cell;
 * :mod:`.looks` -- :class:`~.looks.PositionSensor`, the core's linear-Gaussian sensor, one look per
   viewpoint, shared by the beliefs of one covariance;
 * :mod:`.bounds` -- :class:`~.bounds.LightDarkBounds`, the search hints: the grid's graph, the

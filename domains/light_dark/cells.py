@@ -29,14 +29,15 @@ integral over an interval, in closed form with the normal CDF (the tilted
 truncated normal's moments).  What is left is one integral over ``s``,
 taken by the trapezoidal rule in ``u = ln s``, where the integrand decays
 exponentially at both ends.  Its error is bounded, not estimated: the
-integrand is analytic in the strip ``|Im u| < pi/6`` with
-:math:`\\int |g(u + iy)|\\,du \\le \\sqrt 2\\, I` there, so the rule's error is at
-most :math:`2\\sqrt 2\\, I / (e^{2\\pi (\\pi/6)/h} - 1)` (Trefethen & Weideman,
-"The exponentially convergent trapezoidal rule", SIAM Review 56, 2014,
-Theorem 5.1), 8.6e-16 of ``I`` at the step used; the two truncated tails are at
-most :math:`\\tfrac{2}{\\sqrt\\pi} (L^2 e^{u_0} + e^{-u_1}/e)` (:math:`L^2 =
-E|v|^2`, from :math:`x e^{-s^2 x} \\le 1/(e s^2)`), which
-:func:`mean_distance` returns with the value.
+integrand is analytic in the strip ``|Im u| < pi/4``, and on ``|Im u| <= pi/4 -
+0.005`` its integral along a line is at most :math:`I / \\sqrt{\\sin 0.01}`, so
+the rule's error is at most 8.3e-16 of ``I`` at the step used (Trefethen &
+Weideman, "The exponentially convergent trapezoidal rule", SIAM Review 56,
+2014, Theorem 5.1; :data:`RULE_BOUND`); the tails left out are bounded from
+:math:`g \\le \tfrac{2}{\\sqrt\\pi} L^2 e^u` on the left and :math:`g \\le
+\\min(\tfrac{2}{e\\sqrt\\pi} e^{-u}, 2\\sqrt\\pi\\, p_{max} e^{-3u})` on the right
+(:math:`L^2 = E|v|^2`, :math:`p_{max}` the largest density of ``v``), at most
+``TAIL * L``.  :func:`mean_distance` returns the bound with the value.
 """
 
 from __future__ import annotations
