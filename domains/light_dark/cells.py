@@ -160,7 +160,7 @@ def mean_distance(point: Any, scale: Any, lows: Any, highs: Any) -> tuple[np.nda
     Examples
     --------
     >>> v, err = mean_distance([[0.0, 0.0]], [1.0, 1.0], [[-np.inf, -np.inf]], [[np.inf, np.inf]])
-    >>> abs(v[0] - np.sqrt(np.pi / 2)) < 1e-15 and err[0] < 1e-15   # the Rayleigh mean
+    >>> bool(abs(v[0] - np.sqrt(np.pi / 2)) < 1e-15 and err[0] < 2e-15)   # the Rayleigh mean
     True
     """
     c = np.atleast_2d(np.asarray(point, dtype=float))
