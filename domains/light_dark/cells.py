@@ -50,7 +50,6 @@ import numpy as np
 from scipy import special
 
 from beliefplan import GaussianBelief
-from beliefplan.beliefs._checks import round_key
 
 __all__ = ["CellBelief", "EstimateCells", "mean_distance", "box_mean_distances", "STEP", "TAIL", "RULE_BOUND"]
 
@@ -67,6 +66,11 @@ RULE_BOUND = 2.0 / math.sqrt(math.sin(2 * 0.005)) / math.expm1(2.0 * math.pi * _
 TAIL = 1e-17
 _TWO_SQRT_PI = 2.0 / math.sqrt(math.pi)
 _INV_SQRT_2PI = 1.0 / math.sqrt(2.0 * math.pi)
+
+
+def round_key(arr: Any, decimals: int) -> tuple[float, ...]:
+    """``arr`` rounded to ``decimals``, flat, ``-0.0`` folded into ``0.0`` (as the beliefs' keys are)."""
+    return tuple((np.round(np.asarray(arr, dtype=float).ravel(), decimals) + 0.0).tolist())
 
 
 def _mass(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

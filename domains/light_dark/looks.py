@@ -44,7 +44,7 @@ from beliefplan import (
     LinearGaussianSensor,
     Outcome,
 )
-from beliefplan.beliefs.discretize import normal_bin_edges
+from beliefplan.beliefs import normal_bin_edges
 from beliefplan.measurement import AxesBins
 
 from .cells import CellBelief, EstimateCells
