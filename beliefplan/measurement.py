@@ -268,6 +268,18 @@ class AxesBins:
         self._conditions: tuple[Condition | None, ...] | None = None
         self._labels: tuple[str, ...] | None = None
 
+    def innovation_frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(prior_mean, gain, axes_u, axes_sd)``: what the bins were cut from, read-only.
+
+        The estimate after the look is ``origin + prior_mean + gain @ xi`` with the
+        innovation ``xi = axes_u @ diag(axes_sd) @ w``, ``w`` standard normal along the
+        principal axes that the bins cut (a domain that integrates over a bin needs it).
+        """
+        mu, k, u, sd = (np.array(a, dtype=float) for a in (self._mu, self._k, self._u, self._sd))
+        for a in (mu, k, u, sd):
+            a.setflags(write=False)
+        return mu, k, u, sd
+
     @property
     def aligned(self) -> bool:
         """Whether the bins are boxes of the estimate (and carry conditions)."""

@@ -182,9 +182,9 @@ def _frame(bins: AxesBins) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     and ``S`` share their eigenvectors ``U`` and ``K U = U diag(u_i' K u_i)``.  The bins' prior mean
     ``mu``, gain ``K``, axes ``U`` and standard deviations ``sd`` are read from the prediction itself.
     """
-    u, sd, k = bins._u, bins._sd, bins._k
+    mu, k, u, sd = bins.innovation_frame()
     gain = np.einsum("ai,ab,bi->i", u, k, u)
-    return np.asarray(bins._mu, dtype=float), u, gain * sd
+    return mu, u, gain * sd
 
 
 def _standard(end: float, middle: float, scale: float) -> float:
