@@ -207,7 +207,9 @@ def test_bounds_are_admissible_on_the_exact_plan_with_24_bins_and_two_looks():
 
 @pytest.mark.slow
 def test_bounds_are_admissible_on_the_exact_plan_over_the_coarse_grid():
-    _check_bounds_on_the_exact_plan(make_two_box(search_spacing=0.5), 3)
+    """Every coarse viewpoint, two looks, with 12 bins (the martingale holds for any count; 24 bins
+    over the whole grid took 143 s, and 24 bins with two looks are checked above)."""
+    _check_bounds_on_the_exact_plan(make_two_box(search_spacing=0.5, outcome_bins=12), 3)
 
 
 def test_calibrate_is_deterministic_and_round_trips(tmp_path):

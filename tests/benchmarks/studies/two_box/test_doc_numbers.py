@@ -45,8 +45,8 @@ def test_generated_block_is_current(block, rendered):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("block", SLOW, ids=lambda b: f"{b.doc}:{b.name}")
-def test_slow_generated_block_is_current(block):
-    _check_current(block, doc_numbers.render_blocks())
+def test_slow_generated_block_is_current(block, two_box):
+    _check_current(block, {block.name: block.render(two_box).strip()})  # this block only
 
 
 def test_the_default_plan_block_is_what_the_cli_prints(rendered, two_box_runs):
