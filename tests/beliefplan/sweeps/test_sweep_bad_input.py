@@ -389,7 +389,7 @@ def test_fuzz_mutated_rows_and_rules_files(made, tmp_path_factory, seed):
     _fuzz_files(made, tmp_path_factory.mktemp("fm"), seed, run_main)
 
 
-@pytest.mark.slow  # 20 random seeds a run (each up to five commands in subprocesses: about 10 s CPU a seed)
+@pytest.mark.slow  # 20 random seeds a run, each up to five commands in subprocesses
 @settings(max_examples=20, deadline=None, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(st.integers(0, 2**32 - 1))
