@@ -28,7 +28,11 @@ Lower bound
     vectors it dominates are removed (their references now lead to the new
     one), which never lowers :math:`V_L` anywhere.  While the vectors are small
     together, the controller's exact value raises them all
-    (:meth:`_Solver.evaluate_controller`); vectors that win at no backed-up
+    (:meth:`_Solver.evaluate_controller`), and a policy-improvement step
+    re-points each node's continuations to the best vectors at its
+    successors now and adds the re-pointed controller's exact values
+    (:meth:`_Solver.improve_controller`: this closes cycles, such as Tiger's
+    listen-then-open, that backups alone only unroll a trial at a time); vectors that win at no backed-up
     belief and that no kept vector continues with are pruned
     (:meth:`_Solver.prune_lower`, SARSOP's pruning kept sound).
 Upper bound
@@ -139,7 +143,9 @@ class SolverOptions:
 
     Besides the budget, the gap and the trials' shape: ``sweeps`` (value
     iteration of the upper bound on the graph of backed-up beliefs, and the
-    controller's exact value below), ``prune`` (pruning at backed-up beliefs)
+    controller's exact value below), ``improve`` (with ``sweeps``: the
+    policy-improvement step of the controller after each trial),
+    ``prune`` (pruning at backed-up beliefs)
     and ``kernels`` (``"auto"``, ``"numba"`` or ``"numpy"``: which inner loops
     run; "auto" starts with numpy and compiles after :data:`AUTO_SWITCH_AFTER`
     seconds of a long run).  None of them changes what the bounds mean.
@@ -155,6 +161,7 @@ class SolverOptions:
     sweeps: bool = True
     kernels: str = "auto"
     prune: bool = True
+    improve: bool = True
 
     def __post_init__(self) -> None:
         tb = self.time_budget
@@ -366,6 +373,7 @@ class _Solver:
         # that dominates them
         self.refs: dict[int, tuple[int, int, list[tuple[int, np.ndarray, np.ndarray]]]] = {}
         self.alias: dict[int, int] = {}
+        self.origin: dict[int, np.ndarray] = {}  # the belief each vector made by a backup was made at
         self.n_ids = 0
         self._colmats: dict[tuple[int, int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.controller_seconds = 0.0
@@ -443,22 +451,26 @@ class _Solver:
         for U in self.upper:
             U.K = K
 
-    def _add_lower(self, x: int, alpha: np.ndarray, action: int, refs: Any) -> None:
-        """Add a vector (a controller node: ``refs`` its continuations, ``None`` for a decision)."""
-        vid = self.n_ids
-        self.n_ids += 1
+    def _add_lower(self, x: int, alpha: np.ndarray, action: int, refs: Any, vid: int = -1) -> bool:
+        """Add a vector (a controller node: ``refs`` its continuations, ``None`` for a decision); ``vid``:
+        its id, allocated before (default: the next); returns whether it was kept."""
+        if vid < 0:
+            vid = self.n_ids
+            self.n_ids += 1
         low = self.lower[x]
         r = low.add(alpha, action, self.tol, vid)
         if r < 0:
             self.alias[vid] = low.blocker
             self.stats.pruned += 1
-            return
+            return False
         self.stats.pruned += r
         for old in low.evicted:
             self.alias[old] = vid
             self.refs.pop(old, None)
+            self.origin.pop(old, None)
         if refs is not None:
             self.refs[vid] = (x, action, refs)
+        return True
 
     def _resolve(self, vid: int) -> int:
         """The live vector that ``vid`` stands for (itself, or the one that removed it)."""
@@ -524,6 +536,7 @@ class _Solver:
             if gone:
                 for vid in ids[~mask].tolist():
                     self.refs.pop(vid, None)
+                    self.origin.pop(vid, None)
                 k = int(mask.sum())
                 L.V[:k] = L.V[: L.m][mask]
                 L.act[:k] = L.act[: L.m][mask]
@@ -532,6 +545,66 @@ class _Solver:
                 dropped += gone
         self.stats.pruned += dropped
         return dropped
+
+    def _controller_values(
+        self, nodes: dict[int, tuple[int, int, list[Any]]]
+    ) -> dict[int, np.ndarray] | None:
+        """The exact values of the controller nodes ``nodes`` (id -> (group, action, continuations)).
+
+        Solves :math:`\\alpha_k = R_{a_k} + \\gamma \\sum_{x', o} T_{a_k} \\mathrm{diag}(O_{a_k, o})\\,
+        \\alpha_{c(k, x', o)}` for the nodes' vectors, a continuation outside ``nodes`` (a decision, a
+        vector without continuations, or a kept vector when ``nodes`` are new) counting as the
+        constant it holds now.  ``None`` where the solution is not finite.
+        """
+        fm = self.fm
+        offset: dict[int, int] = {}
+        off = 0
+        for vid, (x, _a, _refs) in nodes.items():
+            offset[vid] = off
+            off += fm.size(x)
+        rhs = np.zeros(off)
+        rows: list[np.ndarray] = []
+        cols: list[np.ndarray] = []
+        vals: list[np.ndarray] = []
+        where: dict[int, tuple[int, int]] | None = None
+        for vid, (x, a, refs) in nodes.items():
+            o = offset[vid]
+            n = fm.size(x)
+            rhs[o : o + n] += fm.R[x][a]
+            for bi, cs, kids in refs:
+                x2 = fm.batches(x)[bi].x2
+                for col, kid in zip(cs.tolist(), kids.tolist()):
+                    if kid not in offset:
+                        kid = self._resolve(kid)
+                    s1, s2, v = self._colmat(x, bi, col)
+                    if kid in offset:
+                        rows.append(s1 + o)
+                        cols.append(s2 + offset[kid])
+                        vals.append(v)
+                    else:  # a constant
+                        if where is None:
+                            where = {int(i): (xx, r) for xx, L in enumerate(self.lower)
+                                     for r, i in enumerate(L.ids[: L.m].tolist())}
+                        _x2, r2 = where[kid]
+                        rhs[o : o + n] += np.bincount(s1, weights=v * self.lower[x2].V[r2, s2], minlength=n)
+        import scipy.sparse as sp
+
+        A = sp.csc_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(off, off)
+        ) if vals else sp.csc_matrix((off, off))
+        if off <= 1500:
+            sol = np.linalg.solve(np.eye(off) - A.toarray(), rhs)
+        else:
+            from scipy.sparse.linalg import spsolve
+
+            sol = spsolve(sp.identity(off, format="csc") - A, rhs)
+        if not np.all(np.isfinite(sol)):
+            return None
+        return {vid: sol[o : o + fm.size(nodes[vid][0])] for vid, o in offset.items()}
+
+    def _live(self) -> dict[int, tuple[int, int]]:
+        """Every kept vector's id -> (group, row)."""
+        return {int(i): (x, r) for x, L in enumerate(self.lower) for r, i in enumerate(L.ids[: L.m].tolist())}
 
     def evaluate_controller(self, max_unknowns: int = 3000) -> bool:
         """Raise every vector to the exact value of the controller it heads (policy evaluation).
@@ -548,57 +621,84 @@ class _Solver:
         """
         t = time.perf_counter()
         fm = self.fm
-        live: dict[int, tuple[int, int, int]] = {}  # id -> (group, row, offset)
-        off = 0
-        for vid, (x, _a, _refs) in self.refs.items():
-            L = self.lower[x]
-            hit = np.flatnonzero(L.ids[: L.m] == vid)
-            if not len(hit):
-                continue
-            live[vid] = (x, int(hit[0]), off)
-            off += fm.size(x)
-            if off > max_unknowns:
-                return False
-        if not live:
+        where = self._live()
+        nodes = {vid: ref for vid, ref in self.refs.items() if vid in where}
+        if not nodes or sum(fm.size(x) for x, _a, _r in nodes.values()) > max_unknowns:
             return False
-        rhs = np.zeros(off)
-        rows: list[np.ndarray] = []
-        cols: list[np.ndarray] = []
-        vals: list[np.ndarray] = []
-        for vid, (x, _r, o) in live.items():
-            _x, a, refs = self.refs[vid]
-            n = fm.size(x)
-            rhs[o : o + n] += fm.R[x][a]
-            for bi, cs, kids in refs:
-                x2 = fm.batches(x)[bi].x2
-                for col, kid in zip(cs.tolist(), kids.tolist()):
-                    kid = self._resolve(kid)
-                    s1, s2, v = self._colmat(x, bi, col)
-                    if kid in live:
-                        rows.append(s1 + o)
-                        cols.append(s2 + live[kid][2])
-                        vals.append(v)
-                    else:  # a decision (or a vector without continuations): a constant
-                        L2 = self.lower[x2]
-                        row = np.flatnonzero(L2.ids[: L2.m] == kid)
-                        rhs[o : o + n] += np.bincount(s1, weights=v * L2.V[row[0], s2], minlength=n)
-        import scipy.sparse as sp
-
-        A = sp.csc_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(off, off)
-        ) if vals else sp.csc_matrix((off, off))
-        if off <= 1500:
-            sol = np.linalg.solve(np.eye(off) - A.toarray(), rhs)
-        else:
-            from scipy.sparse.linalg import spsolve
-
-            sol = spsolve(sp.identity(off, format="csc") - A, rhs)
-        if np.all(np.isfinite(sol)):
-            for x, r, o in live.values():
+        sol = self._controller_values(nodes)
+        if sol is not None:
+            for vid, v in sol.items():
+                x, r = where[vid]
                 L = self.lower[x]
-                np.maximum(L.V[r], sol[o : o + fm.size(x)], out=L.V[r])
+                np.maximum(L.V[r], v, out=L.V[r])
         self.controller_seconds += time.perf_counter() - t
         return True
+
+    def improve_controller(self, max_unknowns: int = 3000) -> int:
+        """Policy improvement: re-point every node's continuations, and add the new controller's values.
+
+        Each kept vector made by a backup at a belief :math:`b_k` is a node of
+        a finite-state controller (:meth:`evaluate_controller`); its
+        continuations were the best vectors when it was made.  Here each node
+        gets a copy whose continuation after each successor
+        :math:`b_{k, x', o}` is the best vector there *now* (the copy of it
+        where it has one, so that the copies form a controller of their own:
+        this closes cycles, such as Tiger's listen-open-listen, that backups
+        alone only unroll), the copies are evaluated exactly as a
+        controller (:meth:`_controller_values`, the other vectors as
+        constants), and added as new vectors (Hansen 1998's policy
+        improvement, re-pointing at the nodes' beliefs).  A copy's value is
+        what executing its controller earns at least, so :math:`V_L` stays a
+        lower bound, and the kept vectors stay (unless a copy dominates them),
+        so :math:`V_L` falls nowhere.  Runs when the copies have at most
+        ``max_unknowns`` entries together; returns how many copies were kept.
+        """
+        t = time.perf_counter()
+        fm = self.fm
+        where = self._live()
+        old = [vid for vid in self.origin if vid in where and vid in self.refs]
+        if not old or sum(fm.size(self.refs[v][0]) for v in old) > max_unknowns:
+            return 0
+        copy = {vid: self.n_ids + i for i, vid in enumerate(old)}
+        self.n_ids += len(old)
+        nodes: dict[int, tuple[int, int, list[Any]]] = {}
+        for vid in old:
+            x, a, refs = self.refs[vid]
+            b = self.origin[vid]
+            before = {bi: kids for bi, _cs, kids in refs}
+            new_refs = []
+            for bi, bt in enumerate(fm.batches(x)):
+                cs = np.flatnonzero(bt.action == a)
+                if not len(cs):
+                    continue
+                L2 = self.lower[bt.x2]
+                pred = (bt.Tt @ b).reshape(-1, fm.size(bt.x2))
+                W = pred[bt.block[cs]] * bt.O[:, cs].T
+                vals = W @ L2.V[: L2.m].T
+                best = vals.argmax(axis=1)
+                kids = L2.ids[best].copy()
+                prev = before.get(bi)
+                if prev is not None:  # keep a continuation that is as good (and any where P(o) = 0)
+                    pos = np.array([where.get(self._resolve(int(k)), (bt.x2, -1))[1] for k in prev])
+                    ok = pos >= 0
+                    same = np.zeros(len(cs), dtype=bool)
+                    top = vals[np.arange(len(cs)), best]
+                    same[ok] = vals[np.flatnonzero(ok), pos[ok]] >= top[ok] - self.tol
+                    kids[same] = L2.ids[pos[same]]
+                new_refs.append((bi, cs, np.array([copy.get(int(k), int(k)) for k in kids], dtype=np.int64)))
+            nodes[copy[vid]] = (x, a, new_refs)
+        sol = self._controller_values(nodes)
+        kept = 0
+        if sol is not None:
+            beliefs = [self.origin[vid] for vid in old]  # an added copy may remove its original
+            for vid, b in zip(old, beliefs):
+                nid = copy[vid]
+                x, a, refs = nodes[nid]
+                if self._add_lower(x, sol[nid], a, refs, vid=nid):
+                    self.origin[nid] = b
+                    kept += 1
+        self.controller_seconds += time.perf_counter() - t
+        return kept
 
     def evaluate(self, x: int, b: np.ndarray) -> _Eval:
         fm, g, K = self.fm, self.g, self.K
@@ -650,7 +750,8 @@ class _Solver:
                     alpha, a, self.g, Tt.indptr, Tt.indices, Tt.data, fm.size(bt.x2), bt.O,
                     bt.block, bt.action, part.j, self.lower[bt.x2].V,
                 )
-            self._add_lower(x, alpha, a, refs)
+            if self._add_lower(x, alpha, a, refs):
+                self.origin[self.n_ids - 1] = b
         u = ev.upper
         if u < self.upper_value(x, b) - self.tol:
             self.upper[x].add(b, u)
@@ -841,6 +942,8 @@ class _Solver:
                 self.sweep_upper()
                 if self.controller_ok and self.controller_seconds <= 0.3 * (time.perf_counter() - self.t0):
                     self.controller_ok = self.evaluate_controller()
+                    if self.controller_ok and self.o.improve:
+                        self.improve_controller()
             n_vec = sum(L.m for L in self.lower)
             if self.o.prune and n_vec >= self._prune_at:
                 self.prune_lower()

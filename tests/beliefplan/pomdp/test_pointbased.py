@@ -434,3 +434,73 @@ def test_without_numba_the_numpy_twins_run(monkeypatch):
     assert S.kernels == "numpy"
     with pytest.raises(InvalidProblem, match="numba"):
         solve(arrays, time_budget=1.0, kernels="numba")
+
+
+def _improved(spec, trials: int):
+    """A solver after ``trials`` trials without policy improvement, then one improvement step."""
+    import time
+
+    from beliefplan.pomdp.pointbased import SolverOptions, _Solver
+
+    S = _Solver(_arrays(spec), SolverOptions(time_budget=5, max_trials=trials, improve=False),  # noqa: N806
+                time.perf_counter())
+    S.run()
+    S.evaluate_controller()
+    return S
+
+
+@settings(max_examples=8, deadline=None)
+@given(pomdp_specs(states=(2, 3), actions=(1, 3), observations=(1, 3), discount=0.6), st.integers(0, 2**31))
+def test_policy_improvement_adds_controller_values_and_never_lowers_the_bound(spec, seed):
+    S = _improved(spec, trials=3)  # noqa: N806
+    rng = np.random.default_rng(seed)
+    probes = {x: np.vstack([rng.dirichlet(np.ones(S.fm.size(x)), size=20), np.eye(S.fm.size(x))])
+              for x in range(S.fm.n_groups)}
+    before = {x: (P @ S.lower[x].V[: S.lower[x].m].T).max(axis=1) for x, P in probes.items()}
+    start_before = sum(p * S.lower_value(x, b) for x, p, b in S.root)
+    first_new = S.n_ids
+    S.improve_controller()
+    for x, P in probes.items():  # V_L falls nowhere
+        assert np.all((P @ S.lower[x].V[: S.lower[x].m].T).max(axis=1) >= before[x] - 1e-12)
+    assert sum(p * S.lower_value(x, b) for x, p, b in S.root) >= start_before - 1e-12
+    want = _controller_values(S)  # each node's value, by iterating its recursion on the dense model
+    live = {int(L.ids[r]) for L in S.lower for r in range(L.m)}
+    for L in S.lower:
+        for r in range(L.m):
+            vid = int(L.ids[r])
+            assert np.all(L.V[r] <= want[vid] + 1e-7)  # at most what executing its controller earns
+            kids = [int(k) for _bi, _c, ks in S.refs.get(vid, (0, 0, []))[2] for k in ks]
+            assert all(S._resolve(k) in live for k in kids)  # closed under continuations
+            if vid >= first_new and all(k in live for k in kids):  # a copy, none of its continuations merged
+                assert np.allclose(L.V[r], want[vid], atol=1e-7)  # exactly its controller's value
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@given(pomdp_specs(states=(2, 2), actions=(1, 2), observations=(1, 2), discount=0.5))
+@example(spec=_NEAR_PARALLEL)
+@example(spec=_STAY)
+def test_policy_improvement_keeps_the_bounds_around_the_exact_optimum(spec):
+    lo, hi = exact_bracket_2states(spec.T, spec.O, spec.C, spec.D, spec.start, spec.discount, steps=40,
+                                   max_lines=40)
+    S = _improved(spec, trials=4)  # noqa: N806
+    S.improve_controller()
+    assert sum(p * S.lower_value(x, b) for x, p, b in S.root) <= hi
+    sol = solve(_arrays(spec), time_budget=5.0, target_gap=1e-6, max_trials=6, improve=True)
+    assert sol.lower <= hi and sol.upper >= lo
+
+
+def _tiger() -> SparseArrays:
+    hear = [[0.85, 0.15], [0.15, 0.85]]
+    half = [[0.5, 0.5], [0.5, 0.5]]
+    T, O, C = [np.eye(2), half, half], [hear, half, half], [[1.0, 1.0], [100.0, -10.0], [-10.0, 100.0]]  # noqa: E741
+    return SparseArrays.from_dense(T, O, C, [0.5, 0.5], 0.95)
+
+
+def test_policy_improvement_closes_tigers_listening_cycle():
+    # without it, each trial's vectors continue with the last trial's: the gap closes about 8x a trial
+    # (Tiger at 0.95 then needs about 8 trials for 1e-4); re-pointing closes the cycle at once
+    sol = solve(_tiger(), time_budget=5.0, target_gap=1e-4, max_trials=3)
+    assert sol.gap <= 1e-4
+    assert abs(sol.lower - 19.3713) <= 1e-4  # Cassandra's tiger.95 solution, 19.3713
+    off = solve(_tiger(), time_budget=5.0, target_gap=1e-4, max_trials=3, improve=False)
+    assert off.gap > 1e-3
