@@ -28,10 +28,19 @@ def _saw_many(W: np.ndarray, c: np.ndarray, ptr: np.ndarray, idx: np.ndarray, in
     out = W @ c
     if n_pts:
         lens = np.diff(ptr[: n_pts + 1])
-        nz = lens > 0
-        starts = ptr[:n_pts][nz]
-        phi = np.minimum.reduceat(W[:, idx[: ptr[n_pts]]] * inv[: ptr[n_pts]], starts, axis=1)
-        out = out + np.minimum(0.0, (phi * d[:n_pts][nz]).min(axis=1))
+        # a point whose support is not inside a row's has phi = 0 there, its term 0: only the points
+        # whose first support state is in some row's support can lower a row
+        rel = np.flatnonzero(lens > 0)
+        rel = rel[(W[:, idx[ptr[rel]]] > 0.0).any(axis=0)]
+        if len(rel) == n_pts:
+            phi = np.minimum.reduceat(W[:, idx[: ptr[n_pts]]] * inv[: ptr[n_pts]], ptr[:n_pts], axis=1)
+            out = out + np.minimum(0.0, (phi * d[:n_pts]).min(axis=1))
+        elif len(rel):
+            ln = lens[rel]
+            ends = np.cumsum(ln)
+            pos = np.repeat(ptr[rel] - ends + ln, ln) + np.arange(int(ends[-1]))
+            phi = np.minimum.reduceat(W[:, idx[pos]] * inv[pos], ends - ln, axis=1)
+            out = out + np.minimum(0.0, (phi * d[rel]).min(axis=1))
     if F.shape[0]:
         out = np.minimum(out, (W @ F.T).max(axis=1))
     return out
