@@ -731,9 +731,11 @@ class _Solver:
         up = sum(p * self.upper_value(x, b) for x, p, b in self.root)
         return float(lo), float(up)
 
-    def backup(self, x: int, b: np.ndarray) -> _Eval:
-        """Back both bounds up at ``(x, b)``; return the evaluation the backup used."""
-        ev = self.evaluate(x, b)
+    def backup(self, x: int, b: np.ndarray, ev: _Eval | None = None) -> _Eval:
+        """Back both bounds up at ``(x, b)``; return the evaluation the backup used (``ev``: one made
+        with the bounds as they are now)."""
+        if ev is None:
+            ev = self.evaluate(x, b)
         self.stats.backups += 1
         fm = self.fm
         a = int(np.argmax(ev.qL))
@@ -864,13 +866,28 @@ class _Solver:
             for i, x, s in self.corner_nodes:
                 self.upper[x].lower_corner(s, float(vU[i]))
             fell = np.flatnonzero(vU < old - self.tol)
-            for i in fell.tolist():
-                x, b = self.node_xb[i]
-                if vU[i] < self.upper_value(x, b) - self.tol:
-                    self.upper[x].add(b, float(vU[i]))
+            self._add_points(fell, vU)
             if not len(fell):
                 break
         self.node_vU = vU.tolist()
+
+    def _add_points(self, nodes: np.ndarray, vU: np.ndarray) -> None:  # noqa: N803
+        """Make the nodes whose values ``vU`` are below the upper bound at their beliefs points of it
+        (the bound at them read once per group, before any is added: a point added that a later one
+        makes redundant is removed by :meth:`Sawtooth.add` or only costs room)."""
+        by: dict[int, list[int]] = {}
+        for i in nodes.tolist():
+            by.setdefault(self.node_xb[i][0], []).append(i)
+        from . import kernels_np
+
+        for x, idx in by.items():
+            up, low = self.upper[x], self.lower[x]
+            B = np.vstack([self.node_xb[i][1] for i in idx])  # noqa: N806
+            now = kernels_np._saw_many(B, up.c, up._ptr, up._idx, up._inv, up._d, up.m, up.F)
+            if low.m:
+                now = np.maximum(now, (B @ low.V[: low.m].T).max(axis=1))
+            for r in np.flatnonzero(vU[idx] < now - self.tol).tolist():
+                self.upper[x].add(B[r], float(vU[idx[r]]))
 
     # ----------------------------------------------------------------- trials
     def trial(self, eps: float) -> None:
@@ -917,7 +934,9 @@ class _Solver:
             target_u = (max(target_u, lo + thresh) - (ev.qU[a] - g * part.up[k])) / (g * pk)
             x, b = part.batch.x2, part.W[k] / pk
             t += 1
-        for xx, bb in reversed(path):
+        # the deepest belief's evaluation is still current: nothing has been backed up since
+        self.backup(x, b, ev)
+        for xx, bb in reversed(path[:-1]):
             self.backup(xx, bb)
         self.stats.trials += 1
 
