@@ -163,6 +163,107 @@ print(json.dumps({"seconds": time.perf_counter() - t,
 """
 
 
+def skdecide_missing() -> str | None:
+    """Why scikit-decide's SARSOP cannot run here (``None``: it can)."""
+    import importlib.util
+
+    if importlib.util.find_spec("skdecide") is None:
+        return "scikit-decide is not installed (pip install -e .[peers])"
+    try:
+        from skdecide.hub.solver.sarsop import SARSOP  # noqa: F401
+    except Exception as exc:  # its compiled hub may fail to load on a platform
+        return f"scikit-decide's SARSOP does not import ({type(exc).__name__}: {exc})"
+    return None
+
+
+def start_skdecide(model: Path, budget: float, gap: float) -> subprocess.Popen[str]:
+    """scikit-decide's SARSOP on ``model`` in a child process (:func:`skdecide_peer`), in the background."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "benchmarks.suite_pomdp_standard", "--skdecide-peer", str(model),
+         f"{budget:g}", f"{gap:g}"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT),
+    )
+
+
+def skdecide_peer(model: str, budget: float, gap: float) -> dict[str, Any]:
+    """Run scikit-decide 1.1's SARSOP (C++, calling the domain back in Python) on a model file.
+
+    The domain answers from the model's sparse arrays; the bounds at the start
+    belief are read after every iteration (its ``callback``), the clock started
+    after the model is loaded.  Returns ``{"history": [(s, lower, upper)], ...}``.
+    """
+    import random
+
+    import numpy as np
+    from skdecide import DiscreteDistribution, Value
+    from skdecide.core import EnumerableSpace, SamplableSpace
+    from skdecide.hub.solver.sarsop import SARSOP
+
+    arr = beliefplan.make("pomdp-file", path=model).sparse_arrays()  # type: ignore[attr-defined]
+    T = [t.tocsr() for t in arr.T]  # noqa: N806
+    O = [o.tocsr() for o in arr.O]  # noqa: N806, E741
+    R = -np.asarray(arr.C, dtype=float)  # noqa: N806
+    n_a, n_z = arr.n_actions, arr.n_observations
+
+    class Items(EnumerableSpace, SamplableSpace):
+        def __init__(self, n: int) -> None:
+            self.items = list(range(n))
+
+        def get_elements(self) -> list[int]:
+            return self.items
+
+        def contains(self, x: Any) -> bool:
+            return x in range(len(self.items))
+
+        def __getitem__(self, i: Any) -> Any:
+            return self.items[i]
+
+        def sample(self) -> int:
+            return random.choice(self.items)
+
+    def dist(row: Any) -> Any:
+        return DiscreteDistribution(list(zip(row.indices.tolist(), row.data.tolist())))
+
+    class Model(SARSOP.T_domain):  # type: ignore[misc, valid-type]
+        def _get_action_space_(self) -> Any:
+            return Items(n_a)
+
+        def _get_applicable_actions_from(self, memory: Any) -> Any:
+            return Items(n_a)
+
+        def _get_observation_space_(self) -> Any:
+            return Items(n_z)
+
+        def _get_next_state_distribution(self, memory: Any, action: Any) -> Any:
+            return dist(T[action][memory])
+
+        def _get_transition_value(self, memory: Any, action: Any, next_state: Any = None) -> Any:
+            return Value(reward=float(R[action, memory]))
+
+        def _is_terminal(self, state: Any) -> bool:
+            return False
+
+        def _get_observation_distribution(self, state: Any, action: Any = None) -> Any:
+            return dist(O[action][state])
+
+        def _get_initial_state_distribution_(self) -> Any:
+            nz = np.flatnonzero(arr.start > 0)
+            return DiscreteDistribution(list(zip(nz.tolist(), arr.start[nz].tolist())))
+
+    hist: list[tuple[float, float, float]] = []
+    t0 = time.perf_counter()
+
+    def seen(slv: Any) -> bool:
+        hist.append((time.perf_counter() - t0, float(slv.get_lower_bound()), float(slv.get_upper_bound())))
+        return False
+
+    with SARSOP(domain_factory=Model, epsilon=gap, discount=float(arr.discount),
+                time_budget=int(1000 * budget), callback=seen) as solver:
+        solver.solve()
+        seen(solver)
+    return {"history": hist}
+
+
 def measure_load(path: Path) -> dict[str, Any] | None:
     """Seconds and peak resident memory (MiB) of reading ``path`` in a fresh interpreter."""
     proc = subprocess.run([sys.executable, "-c", _LOAD, str(path)], capture_output=True, text=True, cwd=ROOT)
@@ -221,18 +322,32 @@ def _one_model(ctx: Context, fname: str, budgets: tuple[float, ...], gap: float,
     sar = None
     if bin_dir is not None:
         sar = start_sarsop(bin_dir, path, top, gap, tmp / "sarsop.policy")
+    skd = start_skdecide(path, top, gap) if SKDECIDE["on"] else None
     ctx.log(f"[{NAME}] {fname}: beliefplan and SARSOP side by side, {top:g} s")
     try:
         sol = solve(arrays, time_budget=top, target_gap=gap)
     except BaseException:
-        if sar is not None:
-            sar.kill()
+        for child in (sar, skd):
+            if child is not None:
+                child.kill()
         raise
     ours = [tuple(h) for h in sol.history]
     theirs: list[tuple[float, float, float]] = []
     if sar is not None:
         out, _err = sar.communicate()
         theirs = sarsop_history(out)
+    if skd is not None:
+        out, err = skd.communicate()
+        try:
+            skd_hist = [tuple(h) for h in json.loads(out.strip().splitlines()[-1])["history"]]
+        except (ValueError, IndexError, KeyError):
+            notes.append(f"{fname}: scikit-decide's SARSOP gave no bounds ({err.strip()[-160:]!r}).")
+            skd_hist = []
+        for t in budgets:
+            o, k, s_ = _at(ours, t), _at(skd_hist, t), _at(theirs, t)
+            SKDECIDE["rows"].append([fname, t, _fmt(o[0]) if o else None, _fmt(o[1]) if o else None,
+                                     _fmt(k[0]) if k else None, _fmt(k[1]) if k else None,
+                                     _fmt(s_[0]) if s_ else None, _fmt(s_[1]) if s_ else None])
     pol_ours = tmp / "beliefplan.policy"
     write_policy(pol_ours, sol.policy.vectors, sol.policy.actions, model=fname)
     for t in budgets:
@@ -373,6 +488,15 @@ def run(ctx: Context, *, models: Sequence[ModelRun] | None = None,
                     "that budget.",
         },
     ]
+    if SKDECIDE["rows"]:
+        tables.append({
+            "title": "scikit-decide 1.1's SARSOP as a second peer (the three at once)",
+            "columns": ["model", "budget s", "beliefplan lower", "beliefplan upper", "scikit-decide lower",
+                        "scikit-decide upper", "SARSOP lower", "SARSOP upper"],
+            "rows": SKDECIDE["rows"],
+            "note": "scikit-decide's SARSOP (C++ calling the domain back in Python) in a child process, "
+                    "started with APPL SARSOP's, at the same budget and target gap.",
+        })
     if pouct_rows:
         tables.append({
             "title": "pomdp-py POUCT on the same RockSample instances "
@@ -477,10 +601,19 @@ def ctx_load() -> str:
         return "unknown"
 
 
+#: ``--skdecide``: scikit-decide's SARSOP runs beside the others (``on``), its rows.
+SKDECIDE: dict[str, Any] = {"on": False, "rows": []}
+
+
 def main(argv: list[str] | None = None) -> int:
-    """``python -m benchmarks.suite_pomdp_standard --goals [--write-docs] [--out DIR]``: issue 21's
-    figures, side by side with SARSOP (:data:`GOALS`, quick settings otherwise)."""
+    """``python -m benchmarks.suite_pomdp_standard --goals [--skdecide] [--write-docs] [--out DIR]``:
+    issue 21's figures, side by side with SARSOP (:data:`GOALS`, quick settings otherwise)."""
     import argparse
+
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--skdecide-peer"]:  # the child process of start_skdecide
+        print(json.dumps(skdecide_peer(argv[1], float(argv[2]), float(argv[3]))))
+        return 0
 
     from benchmarks.profiles import PROFILES
     from benchmarks.report import markdown_table
@@ -491,7 +624,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--write-docs", action="store_true",
                     help="write the figures into docs/benchmarks.md (the goals' generated block)")
     ap.add_argument("--out", default="benchmark-results", help="directory for pomdp-standard-goals.json")
+    ap.add_argument("--skdecide", action="store_true",
+                    help="run scikit-decide's SARSOP too, as a second peer (the peers extra)")
     args = ap.parse_args(argv)
+    if args.skdecide:
+        why = skdecide_missing()
+        if why is None:
+            SKDECIDE["on"] = True
+        else:
+            print(f"scikit-decide skipped: {why}", file=sys.stderr)
     ctx = Context(profile=PROFILES["quick"], out=Path(args.out), log=lambda m: print(m, file=sys.stderr,
                                                                                       flush=True))
     res = run(ctx, models=GOALS, docs=args.write_docs)
