@@ -875,6 +875,12 @@ class _Solver:
         """Make the nodes whose values ``vU`` are below the upper bound at their beliefs points of it
         (the bound at them read once per group, before any is added: a point added that a later one
         makes redundant is removed by :meth:`Sawtooth.add` or only costs room)."""
+        if self.kernels == "numba":  # compiled, one node at a time is cheap (a batch in numpy is not small)
+            for i in nodes.tolist():
+                x, b = self.node_xb[i]
+                if vU[i] < self.upper_value(x, b) - self.tol:
+                    self.upper[x].add(b, float(vU[i]))
+            return
         by: dict[int, list[int]] = {}
         for i in nodes.tolist():
             by.setdefault(self.node_xb[i][0], []).append(i)
