@@ -886,7 +886,8 @@ class _Solver:
             by.setdefault(self.node_xb[i][0], []).append(i)
         from . import kernels_np
 
-        for x, idx in by.items():
+        chunks = [(x, idx[k : k + 32]) for x, idx in by.items() for k in range(0, len(idx), 32)]
+        for x, idx in chunks:
             up, low = self.upper[x], self.lower[x]
             B = np.vstack([self.node_xb[i][1] for i in idx])  # noqa: N806
             now = kernels_np._saw_many(B, up.c, up._ptr, up._idx, up._inv, up._d, up.m, up.F)
