@@ -85,6 +85,7 @@ import numpy as np
 
 from .. import progress
 from ..errors import InvalidProblem
+from . import kernels_np  # the default inner loops: imported with the solver, not on its clock
 from .arrays import SparseArrays
 from .factored import ZERO, Factored
 from .policy import AlphaPolicy
@@ -123,8 +124,6 @@ def _kernels(opts: SolverOptions, fm: Factored) -> tuple[Any, str, bool]:
         if kernels is None:
             raise InvalidProblem("kernels='numba' needs numba installed")
         return kernels, "numba", False
-    from . import kernels_np
-
     return kernels_np, "numpy", later
 
 
@@ -260,7 +259,7 @@ class _Lower:
 
     def __init__(self, n: int, cap: int = 32, K: Any = None) -> None:  # noqa: N803
         if K is None:
-            from . import kernels_np as K  # noqa: N812
+            K = kernels_np  # noqa: N806
         self.K = K
         self.V = np.zeros((cap, n))
         self.act = np.zeros(cap, dtype=np.int64)
@@ -502,7 +501,8 @@ class _Solver:
         at most the backup of kept vectors, :math:`V_L \\le H V_L` holds
         everywhere, and the greedy policy of the vectors still earns
         :math:`V_L` (Smith and Simmons 2005, Theorem 1).  :math:`V_L` is
-        unchanged at every backed-up belief.  Returns how many were dropped.
+        unchanged at every backed-up belief, and every group keeps at least
+        one vector.  Returns how many were dropped.
         """
         fm = self.fm
         by: dict[int, list[np.ndarray]] = {}
@@ -516,6 +516,9 @@ class _Solver:
             if L.m:
                 win = np.argmax(np.vstack(bs) @ L.V[: L.m].T, axis=1)
                 keep.update(int(v) for v in L.ids[np.unique(win)])
+        for L in self.lower:  # every group keeps a vector (its best at the uniform belief): a group
+            if L.m:  # that no trial has reached yet would otherwise be left with a lower bound of -inf
+                keep.add(int(L.ids[int(np.argmax(L.V[: L.m].sum(axis=1)))]))
         todo = list(keep)
         while todo:  # close under continuations
             ref = self.refs.get(todo.pop())
@@ -853,8 +856,6 @@ class _Solver:
                 e[0].append(pos + ptr[i])
                 e[1].append(W)
         small = {x2: (np.concatenate(e[0]), np.vstack(e[1])) for x2, e in by.items()}
-        from . import kernels_np
-
         for _ in range(SWEEP_ROUNDS if small else 1):
             for x2, (pos, W) in small.items():
                 up = self.upper[x2]
@@ -884,7 +885,6 @@ class _Solver:
         by: dict[int, list[int]] = {}
         for i in nodes.tolist():
             by.setdefault(self.node_xb[i][0], []).append(i)
-        from . import kernels_np
 
         chunks = [(x, idx[k : k + 32]) for x, idx in by.items() for k in range(0, len(idx), 32)]
         for x, idx in chunks:

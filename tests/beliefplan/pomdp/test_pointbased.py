@@ -396,6 +396,7 @@ def test_pruning_at_sampled_beliefs_keeps_the_bound_there_and_the_policy_sound(s
     S.prune_lower()
     after = [S.lower_value(x, b) for x, b in S.node_xb]
     assert np.allclose(before, after, atol=1e-12)
+    assert all(L.m > 0 for L in S.lower)  # no group is left without a lower bound
     live = {int(L.ids[r]) for L in S.lower for r in range(L.m)}
     for vid in live:  # closed under continuations
         for _bi, _cols, kids in S.refs.get(vid, (0, 0, []))[2]:
@@ -504,3 +505,30 @@ def test_policy_improvement_closes_tigers_listening_cycle():
     assert abs(sol.lower - 19.3713) <= 1e-4  # Cassandra's tiger.95 solution, 19.3713
     off = solve(_tiger(), time_budget=5.0, target_gap=1e-4, max_trials=3, improve=False)
     assert off.gap > 1e-3
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_pruning_leaves_every_group_a_vector(seed, monkeypatch):
+    # group 1 is never reached from the start (nothing leaves group 0) and, with no corner backups,
+    # holds no backed-up belief: pruning once emptied it, and a later visit saw a lower bound of -inf
+    import time
+
+    from beliefplan.pomdp import pointbased
+    from beliefplan.pomdp.pointbased import SolverOptions, _Solver
+
+    monkeypatch.setattr(pointbased, "CORNER_MAX_STATES", 0)
+    rng = np.random.default_rng(seed)
+    T = np.zeros((2, 4, 4))  # noqa: N806
+    for a in range(2):
+        T[a, :2, :2] = rng.dirichlet(np.ones(2), size=2)
+        T[a, 2:, 2:] = rng.dirichlet(np.ones(2), size=2)
+    O = np.zeros((2, 4, 4))  # noqa: E741
+    O[:, :2, :2] = rng.dirichlet(np.ones(2), size=(2, 2))
+    O[:, 2:, 2:] = rng.dirichlet(np.ones(2), size=(2, 2))
+    arrays = SparseArrays.from_dense(T, O, rng.uniform(-5, 5, size=(2, 4)), [0.5, 0.5, 0.0, 0.0], 0.8)
+    S = _Solver(arrays, SolverOptions(time_budget=5, max_trials=4, prune=False), time.perf_counter(),  # noqa: N806
+                observed=np.array([0, 0, 1, 1]))
+    S.run()
+    S.prune_lower()
+    assert all(L.m > 0 for L in S.lower)
+    assert np.isfinite(S.lower_value(1, np.array([0.5, 0.5])))
