@@ -76,6 +76,7 @@ E. A. Hansen, "Solving POMDPs by searching in policy space", UAI 1998.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -136,6 +137,24 @@ def _compiled() -> Any:
     return kernels
 
 
+def _blas_threads(n: int | None) -> Any:
+    """A context limiting the BLAS library's threads to ``n`` during a solve (``None``: as they are).
+
+    The solver's products are small (successor beliefs times vectors, a few
+    hundred by a few hundred): threads gain nothing on them, and on a machine
+    whose cores are busy they wait for each other.  OpenBLAS's two threads made
+    a 150 x 870 by 870 x 85 product (TagAvoid's) take 4.3 ms where one thread
+    took 0.72 ms, at a load of 6 on 2 cores.
+    """
+    if n is None:
+        return contextlib.nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # a declared dependency; without it, the threads stay as they are
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=n, user_api="blas")
+
+
 @dataclass(frozen=True)
 class SolverOptions:
     """Options of :func:`solve` (see there).
@@ -144,6 +163,8 @@ class SolverOptions:
     iteration of the upper bound on the graph of backed-up beliefs, and the
     controller's exact value below), ``improve`` (with ``sweeps``: the
     policy-improvement step of the controller after each trial),
+    ``blas_threads`` (the BLAS library's threads during the solve, 1 by
+    default, ``None`` to leave them: :func:`_blas_threads`),
     ``prune`` (pruning at backed-up beliefs)
     and ``kernels`` (``"auto"``, ``"numba"`` or ``"numpy"``: which inner loops
     run; "auto" starts with numpy and compiles after :data:`AUTO_SWITCH_AFTER`
@@ -161,6 +182,7 @@ class SolverOptions:
     kernels: str = "auto"
     prune: bool = True
     improve: bool = True
+    blas_threads: int | None = 1
 
     def __post_init__(self) -> None:
         tb = self.time_budget
@@ -179,6 +201,9 @@ class SolverOptions:
             raise InvalidProblem(f"max_trials must be an integer >= 0, got {mt!r}")
         if self.kernels not in KERNELS:
             raise InvalidProblem(f"kernels must be one of {', '.join(KERNELS)}, got {self.kernels!r}")
+        bt = self.blas_threads
+        if bt is not None and not (isinstance(bt, int) and not isinstance(bt, bool) and bt >= 1):
+            raise InvalidProblem(f"blas_threads must be an integer >= 1 or None, got {bt!r}")
         if not 0.0 < self.epsilon_fraction <= 1.0:
             raise InvalidProblem(f"epsilon_fraction must be in (0, 1], got {self.epsilon_fraction!r}")
 
@@ -1045,7 +1070,8 @@ def solve(
             "(give a finite horizon instead)"
         )
     opts = SolverOptions(time_budget=time_budget, target_gap=target_gap, max_trials=max_trials, **options)
-    return _Solver(arrays, opts, t0, observed).run()
+    with _blas_threads(opts.blas_threads):
+        return _Solver(arrays, opts, t0, observed).run()
 
 
 #: Seconds :func:`plan_infinite` runs when no time budget is given.
@@ -1100,5 +1126,6 @@ def plan_infinite(
             raise InvalidProblem(f"belief must have {arrays.n_states} probabilities, got shape {probs.shape}")
         arrays = dataclasses.replace(arrays, start=probs)
     t0 = time.perf_counter()
-    sol = _Solver(arrays, opts, t0).run()
+    with _blas_threads(opts.blas_threads):
+        sol = _Solver(arrays, opts, t0).run()
     return alpha_plan_for(problem, sol, opts)

@@ -303,6 +303,8 @@ def test_options_are_checked_before_any_work():
         dict(target_gap=float("nan")),
         dict(max_trials=-2),
         dict(time_budget=None, target_gap=0.0),
+        dict(blas_threads=0),
+        dict(blas_threads=True),
     ):
         with pytest.raises(InvalidProblem):
             solve(arrays, **bad)
@@ -532,3 +534,12 @@ def test_pruning_leaves_every_group_a_vector(seed, monkeypatch):
     S.prune_lower()
     assert all(L.m > 0 for L in S.lower)
     assert np.isfinite(S.lower_value(1, np.array([0.5, 0.5])))
+
+
+@settings(max_examples=5, deadline=None)
+@given(pomdp_specs(states=(2, 3), actions=(1, 3), observations=(1, 3), discount=0.7))
+def test_the_blas_threads_change_no_bound(spec):
+    one = solve(_arrays(spec), time_budget=5.0, target_gap=1e-6, max_trials=4, blas_threads=1)
+    free = solve(_arrays(spec), time_budget=5.0, target_gap=1e-6, max_trials=4, blas_threads=None)
+    assert math.isclose(one.lower, free.lower, rel_tol=1e-9, abs_tol=1e-9)
+    assert math.isclose(one.upper, free.upper, rel_tol=1e-9, abs_tol=1e-9)
