@@ -373,20 +373,23 @@ def _one_model(ctx: Context, fname: str, budgets: tuple[float, ...], gap: float,
             fname, g_val, g_gap, g_t, _fmt(t_ours, 3), _fmt(lo_at[0]) if lo_at else None,
             None if t_ours is None else t_ours <= g_t, _fmt(t_sar, 3),
         ])
-    ctx.log(f"[{NAME}] {fname}: simulating the policy ({episodes} episodes)")
-    sim = simulate_policy(sol.policy, episodes=episodes, seed=ctx.seed)
-    ps = run_pomdpsim(bin_dir, path, pol_ours, episodes, sim.steps) if bin_dir is not None else None
-    sim_rows.append([
-        fname, _fmt(sol.lower), _fmt(sol.upper), _fmt(sim.mean),
-        f"[{sim.ci95[0]:.4f}, {sim.ci95[1]:.4f}]",
-        sim.ci95[0] - sim.tail <= sol.lower <= sim.ci95[1] + sim.tail,
-        None if ps is None else _fmt(ps[0]), None if ps is None else f"[{ps[1]:.4f}, {ps[2]:.4f}]",
-        None if ps is None else ps[1] <= sol.lower <= ps[2],
-        None if ps is None else sol.lower <= ps[2],
-        None if ratio is None else round(ratio, 3),
-    ])
+    sim = ps = None
+    if not NO_SIM["on"]:
+        ctx.log(f"[{NAME}] {fname}: simulating the policy ({episodes} episodes)")
+        sim = simulate_policy(sol.policy, episodes=episodes, seed=ctx.seed)
+        ps = run_pomdpsim(bin_dir, path, pol_ours, episodes, sim.steps) if bin_dir is not None else None
+    if sim is not None:
+        sim_rows.append([
+            fname, _fmt(sol.lower), _fmt(sol.upper), _fmt(sim.mean),
+            f"[{sim.ci95[0]:.4f}, {sim.ci95[1]:.4f}]",
+            sim.ci95[0] - sim.tail <= sol.lower <= sim.ci95[1] + sim.tail,
+            None if ps is None else _fmt(ps[0]), None if ps is None else f"[{ps[1]:.4f}, {ps[2]:.4f}]",
+            None if ps is None else ps[1] <= sol.lower <= ps[2],
+            None if ps is None else sol.lower <= ps[2],
+            None if ratio is None else round(ratio, 3),
+        ])
     pouct = None
-    if fname.startswith("RockSample") and n_ep:
+    if fname.startswith("RockSample") and n_ep and sim is not None:
         from benchmarks.pomdp_py_tabular import run_pouct
 
         ctx.log(f"[{NAME}] {fname}: POUCT, {n_ep} episodes at {step_s:g} s a step")
@@ -403,7 +406,7 @@ def _one_model(ctx: Context, fname: str, budgets: tuple[float, ...], gap: float,
     data.append({
         "model": fname, "budgets": budgets, "target_gap": gap, "beliefplan": ours, "sarsop": theirs,
         "stats": sol.stats.as_dict(), "time_ratio": ratio, "reference_budget": ref,
-        "simulation": sim.to_dict(), "pomdpsim": ps,
+        "simulation": None if sim is None else sim.to_dict(), "pomdpsim": ps,
         "pouct": None if pouct is None else {"rewards": pouct.rewards, "steps": pouct.steps,
                                              "planning_time": pouct.planning_time},
     })
@@ -603,6 +606,9 @@ def ctx_load() -> str:
 
 #: ``--skdecide``: scikit-decide's SARSOP runs beside the others (``on``), its rows.
 SKDECIDE: dict[str, Any] = {"on": False, "rows": []}
+#: ``--no-sim``: the solves side by side only, without simulating the policies (``pomdpsim`` on
+#: Hallway2's policy of thousands of vectors takes many minutes).
+NO_SIM: dict[str, bool] = {"on": False}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -624,9 +630,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--write-docs", action="store_true",
                     help="write the figures into docs/benchmarks.md (the goals' generated block)")
     ap.add_argument("--out", default="benchmark-results", help="directory for pomdp-standard-goals.json")
+    ap.add_argument("--no-sim", action="store_true",
+                    help="the solves only: no simulation of the policies (no pomdpsim, no POUCT)")
     ap.add_argument("--skdecide", action="store_true",
                     help="run scikit-decide's SARSOP too, as a second peer (the peers extra)")
     args = ap.parse_args(argv)
+    NO_SIM["on"] = args.no_sim
     if args.skdecide:
         why = skdecide_missing()
         if why is None:
