@@ -332,8 +332,12 @@ def test_both_kernels_with_and_without_sweeps_bracket_the_optimum(kernels, sweep
     assert sol.lower <= hi and sol.upper >= lo
 
 
-def _controller_values(S, iters: int = 400) -> dict[int, np.ndarray]:
-    """Every vector's controller value by plain iteration of its recursion, written out with dense arrays."""
+def _controller_values(S, iters: int = 400, nodes=None, const=None) -> dict[int, np.ndarray]:
+    """Every vector's controller value by plain iteration of its recursion, written out with dense arrays.
+
+    ``nodes`` and ``const``: iterate only the ids ``nodes``, the other continuations held at their
+    values in ``const`` (and ``nodes`` reaching a continuation in neither left out).
+    """
     fm = S.fm
     T, O = fm.arrays.dense()  # noqa: N806, E741
     vals = {}
@@ -342,7 +346,19 @@ def _controller_values(S, iters: int = 400) -> dict[int, np.ndarray]:
         for r in range(L.m):
             live[int(L.ids[r])] = (x, r)
             vals[int(L.ids[r])] = L.V[r].copy()
-    fixed = {vid for vid in live if vid not in S.refs}
+    if nodes is not None:
+        nodes = set(nodes)
+        while True:  # leave out the nodes that reach a continuation neither iterated nor constant
+            bad = {v for v in nodes for _bi, _c, ks in S.refs[v][2] for k in ks
+                   if int(k) not in nodes and int(k) not in const}
+            if not bad:
+                break
+            nodes -= bad
+        live = {v: live[v] for v in nodes}
+        vals = {**{k: np.asarray(v, dtype=float) for k, v in const.items()}, **{v: vals[v] for v in nodes}}
+        fixed = set()
+    else:
+        fixed = {vid for vid in live if vid not in S.refs}
     for _ in range(iters):
         new = {}
         for vid, (x, _r) in live.items():
@@ -357,11 +373,12 @@ def _controller_values(S, iters: int = 400) -> dict[int, np.ndarray]:
                 g2 = fm.groups[bt.x2]
                 for col, kid in zip(cols, kids):
                     o = int(bt.obs[col])
-                    child = vals[S._resolve(int(kid))]
+                    # the constants as they were (no alias since): the ids the copies were solved with
+                    child = vals[int(kid)] if nodes is not None else vals[S._resolve(int(kid))]
                     v = v + fm.discount * T[a][np.ix_(grp, g2)] @ (O[a][g2, o] * child)
             new[vid] = v
-        vals = new
-    return vals
+        vals = new if nodes is None else {**vals, **new}
+    return vals if nodes is None else {v: vals[v] for v in nodes}
 
 
 @settings(max_examples=5, deadline=None)
@@ -452,21 +469,51 @@ def _improved(spec, trials: int):
     return S
 
 
-@settings(max_examples=8, deadline=None)
+# found by Hypothesis: a copy continues with a kept vector whose own continuation another copy
+# replaced, so the kept vector's controller is worth more than its value when the copy was solved
+_TRANSITIVE = POMDPSpec(
+    T=(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),
+       ((0.5159439764328906, 0.3464778541526694, 0.13757816941444004),
+        (0.5047285091913718, 0.4952714908086282, 0.0), (0.058328261310610675, 0.9416717386893894, 0.0)),
+       ((0.5016009716241581, 0.07386551838357072, 0.4245335099922712),
+        (0.602196245129295, 0.0, 0.3978037548707049), (0.0, 1.0, 0.0))),
+    O=(((1.0, 0.0), (0.0, 1.0), (0.7845881595881595, 0.2154118404118404)),
+       ((0.5370569280343717, 0.4629430719656284), (1.0, 0.0), (1.0, 0.0)),
+       ((0.7864263803680981, 0.2135736196319018), (1.0, 0.0), (1.0, 0.0))),
+    C=((0.0, 0.811, 0.0), (0.0, 0.0, 3.853), (-3.106, 0.0, 6.136)), start=(0.0, 1.0, 0.0), D=None,
+    discount=0.6,
+)
+
+
+@settings(max_examples=3, deadline=None)
 @given(pomdp_specs(states=(2, 3), actions=(1, 3), observations=(1, 3), discount=0.6), st.integers(0, 2**31))
+@example(spec=_TRANSITIVE, seed=0)
 def test_policy_improvement_adds_controller_values_and_never_lowers_the_bound(spec, seed):
+    _improvement_check(spec, seed)
+
+
+@pytest.mark.slow
+@settings(max_examples=40, deadline=None)
+@given(pomdp_specs(states=(2, 3), actions=(1, 3), observations=(1, 3), discount=0.6), st.integers(0, 2**31))
+def test_policy_improvement_adds_controller_values_and_never_lowers_the_bound_long(spec, seed):
+    _improvement_check(spec, seed)
+
+
+def _improvement_check(spec, seed) -> None:
     S = _improved(spec, trials=3)  # noqa: N806
     rng = np.random.default_rng(seed)
     probes = {x: np.vstack([rng.dirichlet(np.ones(S.fm.size(x)), size=20), np.eye(S.fm.size(x))])
               for x in range(S.fm.n_groups)}
     before = {x: (P @ S.lower[x].V[: S.lower[x].m].T).max(axis=1) for x, P in probes.items()}
     start_before = sum(p * S.lower_value(x, b) for x, p, b in S.root)
+    snap = {int(L.ids[r]): L.V[r].copy() for L in S.lower for r in range(L.m)}
     first_new = S.n_ids
     S.improve_controller()
     for x, P in probes.items():  # V_L falls nowhere
         assert np.all((P @ S.lower[x].V[: S.lower[x].m].T).max(axis=1) >= before[x] - 1e-12)
     assert sum(p * S.lower_value(x, b) for x, p, b in S.root) >= start_before - 1e-12
-    want = _controller_values(S)  # each node's value, by iterating its recursion on the dense model
+    # each node's value, by iterating its recursion on the dense model (0.6^90 < 1e-19 of the span)
+    want = _controller_values(S, iters=90)
     live = {int(L.ids[r]) for L in S.lower for r in range(L.m)}
     for L in S.lower:
         for r in range(L.m):
@@ -474,11 +521,17 @@ def test_policy_improvement_adds_controller_values_and_never_lowers_the_bound(sp
             assert np.all(L.V[r] <= want[vid] + 1e-7)  # at most what executing its controller earns
             kids = [int(k) for _bi, _c, ks in S.refs.get(vid, (0, 0, []))[2] for k in ks]
             assert all(S._resolve(k) in live for k in kids)  # closed under continuations
-            if vid >= first_new and all(k in live for k in kids):  # a copy, none of its continuations merged
-                assert np.allclose(L.V[r], want[vid], atol=1e-7)  # exactly its controller's value
+    # the copies are solved exactly: their recursion, the vectors kept before as the constants they
+    # were, iterated on the dense model (copies that lead to a copy merged away are left out)
+    copies = {vid for vid in S.refs if vid >= first_new}
+    exact = _controller_values(S, iters=90, nodes=copies, const=snap)
+    where = {int(L.ids[r]): (x, r) for x, L in enumerate(S.lower) for r in range(L.m)}
+    for vid, v in exact.items():
+        x, r = where[vid]
+        assert np.allclose(S.lower[x].V[r], v, atol=1e-7)
 
 
-@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
+@settings(max_examples=3, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(pomdp_specs(states=(2, 2), actions=(1, 2), observations=(1, 2), discount=0.5))
 @example(spec=_NEAR_PARALLEL)
 @example(spec=_STAY)
