@@ -172,12 +172,12 @@ _STAY = POMDPSpec(  # value 9.477 / (1 - 0.5) = 18.954 exactly; the reference ga
 )
 
 
-@settings(max_examples=6)
+@settings(max_examples=6, suppress_health_check=[HealthCheck.filter_too_much])
 @given(pomdp_specs(states=(2, 2), actions=(1, 2), observations=(1, 2), discount=0.5))
 @example(spec=_NEAR_PARALLEL)
 @example(spec=_STAY)
 def test_bounds_bracket_the_exact_optimum(spec):
-    _bracket_check(spec, steps=40, trials=8)
+    _bracket_check(spec, steps=40, trials=8, max_lines=40)
 
 
 @pytest.mark.slow
@@ -323,10 +323,12 @@ def test_an_episode_in_an_absorbing_state_still_takes_its_decision():
 
 @pytest.mark.parametrize("kernels", ["numpy", pytest.param("numba", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("sweeps", [True, False], ids=["sweeps", "no-sweeps"])
-@settings(max_examples=4, deadline=None)
+@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(spec=pomdp_specs(states=(2, 2), actions=(1, 2), observations=(1, 2), discount=0.5))
 def test_both_kernels_with_and_without_sweeps_bracket_the_optimum(kernels, sweeps, spec):
-    lo, hi = exact_bracket_2states(spec.T, spec.O, spec.C, spec.D, spec.start, spec.discount, steps=40)
+    # max_lines: an example whose reference needs more lines is rejected (one ran for 242 s in the reference)
+    lo, hi = exact_bracket_2states(spec.T, spec.O, spec.C, spec.D, spec.start, spec.discount, steps=40,
+                                   max_lines=40)
     sol = solve(_arrays(spec), time_budget=5.0, target_gap=1e-6, max_trials=6, kernels=kernels, sweeps=sweeps)
     assert sol.stats.kernels == kernels
     assert sol.lower <= hi and sol.upper >= lo
