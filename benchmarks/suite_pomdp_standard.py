@@ -168,7 +168,7 @@ def skdecide_missing() -> str | None:
     import importlib.util
 
     if importlib.util.find_spec("skdecide") is None:
-        return "scikit-decide is not installed (pip install -e .[peers])"
+        return "scikit-decide is not installed (pip install -e .[skdecide])"
     try:
         from skdecide.hub.solver.sarsop import SARSOP  # noqa: F401
     except Exception as exc:  # its compiled hub may fail to load on a platform
@@ -633,7 +633,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-sim", action="store_true",
                     help="the solves only: no simulation of the policies (no pomdpsim, no POUCT)")
     ap.add_argument("--skdecide", action="store_true",
-                    help="run scikit-decide's SARSOP too, as a second peer (the peers extra)")
+                    help="run scikit-decide's SARSOP too, as a second peer (the skdecide extra)")
     args = ap.parse_args(argv)
     NO_SIM["on"] = args.no_sim
     if args.skdecide:
