@@ -742,15 +742,35 @@ def _parse(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.Namespa
     ``{"help": text}`` (every output of ``--json`` is strict JSON)."""
     words = argv[:argv.index("--")] if "--" in argv else argv
     if "--json" not in words:
-        return parser.parse_args(argv)
+        return _one_value_each(parser, parser.parse_args(argv))
     text = io.StringIO()
     try:
         with contextlib.redirect_stdout(text):
-            return parser.parse_args(argv)
+            return _one_value_each(parser, parser.parse_args(argv))
     except SystemExit as exc:
         if exc.code in (0, None) and text.getvalue():
             print(json.dumps({"help": text.getvalue()}))
         raise
+
+
+def _one_value_each(parser: argparse.ArgumentParser, args: argparse.Namespace) -> argparse.Namespace:
+    """Refuse a positional argument that argparse filled with ``[]`` instead of a word.
+
+    argparse does that for ``beliefplan evaluate tiger -- --`` (the second ``--`` is taken as
+    the end of options again, and the plan's place gets an empty list); the command would then
+    fail inside with a Python error.  A usage error, as any other missing argument.
+    """
+    stack = [parser]
+    while stack:
+        p = stack.pop()
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                stack.extend(action.choices.values())
+            elif (not action.option_strings and action.nargs is None
+                  and p.get_default("func") is getattr(args, "func", None)
+                  and isinstance(getattr(args, action.dest, None), list)):
+                p.error(f"the argument {action.metavar or action.dest} needs a value, not '--'")
+    return args
 
 
 def _main(argv: Sequence[str] | None, debug: bool) -> int:

@@ -146,3 +146,17 @@ def test_fuzz_random_command_lines(tmp_path_factory, words):
 @given(st.lists(WORDS, min_size=1, max_size=9))
 def test_fuzz_random_command_lines_many(tmp_path_factory, words):
     _fuzz_once(tmp_path_factory.mktemp("fuzz"), words)
+
+
+@pytest.mark.parametrize("args", [
+    ("evaluate", "tiger", "--", "--"),  # the slow fuzzer's find: an internal error
+    ("evaluate", "--", "--"),
+    ("plan", "--", "--"),
+    ("rules", "show", "--", "--"),
+    ("two-box", "figures", "--", "--"),
+], ids=lambda a: " ".join(a))
+def test_a_second_double_dash_is_a_usage_error(args):
+    """argparse fills a positional with ``[]`` on ``-- --``: one usage line and exit 2, never a crash."""
+    proc = run_main(*args)
+    assert_contract(proc, args)
+    assert proc.returncode == 2 and "internal error" not in proc.stderr

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import resource
 import time
 from typing import Any
 
@@ -392,8 +393,15 @@ def scenario_files(draw):
     return data
 
 
+def _cpu_seconds() -> float:
+    """CPU seconds of this process and of its finished children."""
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + kids.ru_utime + kids.ru_stime
+
+
 def _run_fuzz(data: bytes, tmp_path, monkeypatch, run=cli) -> None:
-    """``plan two-box`` on the scenario ``data``: the CLI's contract, refusals within 10 s, no noise.
+    """``plan two-box`` on the scenario ``data``: the CLI's contract, refusals within 10 s of CPU,
+    no noise.
 
     ``run`` is :func:`cli_contract.cli` (a subprocess) or :func:`cli_contract.run_main`.
     """
@@ -401,14 +409,14 @@ def _run_fuzz(data: bytes, tmp_path, monkeypatch, run=cli) -> None:
     f.write_bytes(data)
     monkeypatch.setenv("BELIEFPLAN_CACHE", str(tmp_path / "cache"))
     args = ("plan", "two-box", "--scenario", str(f), "--json", "--time-budget", "5")
-    t0 = time.perf_counter()
+    t0 = _cpu_seconds()
     proc = run(*args)
-    seconds = time.perf_counter() - t0
+    seconds = _cpu_seconds() - t0  # CPU, ours and the child's: wall time is the machine's load
     assert_contract(proc, args)
     where = f"scenario {data!r}"
     if proc.returncode == 2:
         assert proc.stderr.startswith("beliefplan: error: "), f"{where}: {proc.stderr!r}"
-        assert seconds < 10, f"{where}: refused after {seconds:.1f} s"
+        assert seconds < 10, f"{where}: refused after {seconds:.1f} s of CPU"
     else:  # calibration_worlds = 0: nothing to calibrate, so nothing to report
         assert proc.stderr == "", f"{where}: {proc.stderr!r}"
         assert json.loads(proc.stdout)["problem"] == "two-box"
