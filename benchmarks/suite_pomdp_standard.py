@@ -224,7 +224,8 @@ def skdecide_peer(model: str, budget: float, gap: float) -> dict[str, Any]:
     def dist(row: Any) -> Any:
         return DiscreteDistribution(list(zip(row.indices.tolist(), row.data.tolist())))
 
-    class Model(SARSOP.T_domain):  # type: ignore[misc, valid-type]
+    # skdecide's base is typed only where it is installed (unused-ignore: where it is not)
+    class Model(SARSOP.T_domain):  # type: ignore[misc, valid-type, unused-ignore]
         def _get_action_space_(self) -> Any:
             return Items(n_a)
 
