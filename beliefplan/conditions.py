@@ -129,14 +129,12 @@ class Condition:
     def interval(cls, variable: str, lo: float = -math.inf, hi: float = math.inf, *,
                  hypothesis: str | None = None, unit: str = "") -> Condition:
         """``lo <= variable < hi`` (with ``hypothesis`` reported, if given)."""
-        lo, hi = float(lo), float(hi)
-        if not lo < hi:  # NaN included: what ``_normalize`` refuses, in its words
-            raise InvalidProblem(f"an interval [lo, hi) needs lo < hi, got [{lo!r}, {hi!r})")
-        # one interval and no 'also' ranges are already normal: the fields are set as
-        # ``__post_init__`` would leave them, without its checks (the sensors' hot path)
+        intervals = _normalize(((lo, hi),))  # its check and its words
+        # no 'also' ranges to check: the fields are set as ``__post_init__`` would leave them,
+        # without its other checks (the sensors' hot path)
         self = object.__new__(cls)
         for name, value in (("hypothesis", hypothesis), ("observation", ()), ("variable", variable),
-                            ("intervals", ((lo, hi),)), ("unit", unit), ("also", ())):
+                            ("intervals", intervals), ("unit", unit), ("also", ())):
             object.__setattr__(self, name, value)
         return self
 
